@@ -1,0 +1,128 @@
+"""The IPSO paper's path fitness (§1.2), vectorized over a population of decision vectors.
+
+``F_total = F_length + F_curvature + F_climb + F_collision`` with the paper's constants. The paper
+is ambiguous in three places; this module reads it as follows (README, "The paper's fitness"):
+
+* **Curvature accumulation.** ``kappa_t`` is evaluated analytically at the interior samples
+  ``t = 2 .. n-1`` (1-based; the end samples are excluded as in the paper's sum). ``p`` is a running
+  total that starts at 0 and grows at each interior sample by ``1000 (kappa - kappa_max)^3`` when
+  ``kappa > kappa_max`` and by ``50 (kappa / kappa_max)^2`` otherwise. ``F_curvature`` is the sum of
+  the squares of the running totals, ``sum_{t=2}^{n-1} p(t)^2``: the literal reading of
+  ``p(t+1) = p(t) + ...`` followed by ``sum p(t)^2``.
+* **Climb.** Per segment between consecutive samples, ``theta = atan(|dz| / h)``; the penalty is
+  ``(theta - theta_max)^2`` above the limit, ``1000`` for a vertical segment (``h = 0``, ``dz != 0``),
+  and 0 otherwise; ``F_climb`` is the plain sum over the ``n - 1`` segments.
+* **Collision.** Tested at every one of the ``n`` samples (start and goal included) against the
+  terrain height under it; any sample strictly below the terrain adds
+  ``1000 (1 + F_length / 1000)`` once.
+
+Reference: the IPSO paper kept in ``shared/paper/ipso-uav-path-planning.md`` (§1.2, Eqs. 1-8).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planners.geometry import arc_length, curvature
+from planners.path import Path, PathSamples, SplineBasis
+
+PAPER_KAPPA_MAX = 0.5
+PAPER_THETA_MAX_RAD = np.pi / 3
+VERTICAL_SEGMENT_PENALTY = 1000.0
+
+
+@dataclass(frozen=True)
+class FitnessTerms:
+    """The four fitness terms and their total, each ``(P,)`` for a population."""
+
+    length: np.ndarray
+    curvature: np.ndarray
+    climb: np.ndarray
+    collision: np.ndarray
+
+    @property
+    def total(self) -> np.ndarray:
+        return self.length + self.curvature + self.climb + self.collision
+
+    def row(self, i: int) -> dict[str, float]:
+        """The terms of path ``i`` as plain floats, keyed as in ``path.json``."""
+        return {
+            "total": float(self.total[i]),
+            "length": float(self.length[i]),
+            "curvature": float(self.curvature[i]),
+            "climb": float(self.climb[i]),
+            "collision": float(self.collision[i]),
+        }
+
+
+def curvature_penalty(kappa: np.ndarray, kappa_max: float) -> np.ndarray:
+    """Paper's graded curvature cost from curvatures at the samples ``(..., n) -> (...)``."""
+    interior = kappa[..., 1:-1]
+    with np.errstate(invalid="ignore"):
+        increments = np.where(
+            interior > kappa_max,
+            1000.0 * (interior - kappa_max) ** 3,
+            50.0 * (interior / kappa_max) ** 2,
+        )
+    running = np.cumsum(increments, axis=-1)
+    return np.sum(running**2, axis=-1)
+
+
+def climb_penalty(points_m: np.ndarray, theta_max_rad: float) -> np.ndarray:
+    """Paper's climb-angle cost summed over the segments ``(..., n, 3) -> (...)``."""
+    delta = np.diff(points_m, axis=-2)
+    dz = np.abs(delta[..., 2])
+    horizontal = np.hypot(delta[..., 0], delta[..., 1])
+    theta = np.arctan2(dz, horizontal)  # == atan(|dz| / h) for h > 0
+    over = np.where((theta > theta_max_rad) & (horizontal > 0), (theta - theta_max_rad) ** 2, 0.0)
+    vertical = (horizontal == 0) & (dz != 0) & (theta_max_rad < np.pi / 2)
+    return np.sum(np.where(vertical, VERTICAL_SEGMENT_PENALTY, over), axis=-1)
+
+
+def collision_penalty(points_m: np.ndarray, terrain, length: np.ndarray) -> np.ndarray:
+    """Paper's step collision cost ``1000 (1 + F_length / 1000)`` if any sample is underground."""
+    ground = terrain.height(points_m[..., 0], points_m[..., 1])
+    hit = np.any(points_m[..., 2] < ground, axis=-1)
+    return np.where(hit, 1000.0 * (1.0 + length / 1000.0), 0.0)
+
+
+@dataclass(frozen=True)
+class PaperFitness:
+    """The paper's ``F_total`` for paths from ``start_m`` to ``goal_m`` over ``terrain``.
+
+    Call it on a population ``X`` of shape ``(P, 3k)`` to get ``(P,)`` totals; ``terms(X)`` gives
+    the four terms. All constants default to the paper's values, in scenario units.
+    """
+
+    terrain: object
+    start_m: tuple[float, float, float]
+    goal_m: tuple[float, float, float]
+    basis: SplineBasis = SplineBasis()
+    kappa_max: float = PAPER_KAPPA_MAX
+    theta_max_rad: float = PAPER_THETA_MAX_RAD
+
+    @property
+    def dimension(self) -> int:
+        return self.basis.dimension
+
+    def sample(self, X: np.ndarray) -> PathSamples:
+        return self.basis.sample(X, self.start_m, self.goal_m)
+
+    def path(self, x: np.ndarray) -> Path:
+        return self.basis.path(x, self.start_m, self.goal_m)
+
+    def terms(self, X: np.ndarray) -> FitnessTerms:
+        samples = self.sample(X)
+        length = arc_length(samples.points_m)
+        kappa = curvature(samples.d1_m, samples.d2_m)
+        return FitnessTerms(
+            length=length,
+            curvature=curvature_penalty(kappa, self.kappa_max),
+            climb=climb_penalty(samples.points_m, self.theta_max_rad),
+            collision=collision_penalty(samples.points_m, self.terrain, length),
+        )
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        return self.terms(X).total

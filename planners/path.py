@@ -1,0 +1,107 @@
+"""Paths: start, ``k`` inner waypoints and goal joined by a cubic spline sampled at ``n`` points.
+
+The spline runs over a fixed, uniform parameter ``u`` in [0, 1] with the waypoints at
+``u_j = j / (k + 1)`` and MATLAB's ``spline`` end condition (not-a-knot), the reading of the IPSO
+paper's "cubic spline interpolation" (its experiments ran in MATLAB). With the knots fixed, the
+samples are linear in the waypoints, so the spline is a basis matrix ``B`` (n, k+2) and a whole
+population of paths is sampled by one matrix product; its first and second derivatives with
+respect to ``u`` come from the analytic derivative matrices ``B1`` and ``B2`` (no finite
+differences).
+
+Decision vector of a path: the inner waypoints flattened, ``[x1, y1, z1, x2, y2, z2, ...]``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from planners.geometry import arc_length
+
+
+def _readonly(array) -> np.ndarray:
+    array = np.array(array, dtype=float, copy=True)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class Path:
+    """A sampled path: its waypoints, dense samples and their derivatives with respect to ``u``."""
+
+    waypoints_m: np.ndarray  # (k + 2, 3): start, inner waypoints, goal
+    samples_m: np.ndarray  # (n, 3)
+    d1_m: np.ndarray  # (n, 3) d samples / du
+    d2_m: np.ndarray  # (n, 3) d^2 samples / du^2
+    length_m: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        for name in ("waypoints_m", "samples_m", "d1_m", "d2_m"):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+        object.__setattr__(self, "length_m", float(arc_length(self.samples_m)))
+
+
+@dataclass(frozen=True)
+class PathSamples:
+    """Samples and derivatives of a population of paths: each array is ``(P, n, 3)``."""
+
+    points_m: np.ndarray
+    d1_m: np.ndarray
+    d2_m: np.ndarray
+
+
+@dataclass(frozen=True)
+class SplineBasis:
+    """Fixed not-a-knot cubic-spline basis for ``k`` inner waypoints sampled at ``n`` points."""
+
+    inner_waypoints: int = 4
+    samples: int = 100
+    B0: np.ndarray = field(init=False, repr=False)
+    B1: np.ndarray = field(init=False, repr=False)
+    B2: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.inner_waypoints < 0:
+            raise ValueError("inner_waypoints must be >= 0")
+        if self.samples < 3:
+            raise ValueError("samples must be >= 3")
+        knots = np.linspace(0.0, 1.0, self.inner_waypoints + 2)
+        u = np.linspace(0.0, 1.0, self.samples)
+        # Interpolating the identity gives, column by column, each waypoint's basis function.
+        spline = CubicSpline(knots, np.eye(len(knots)), bc_type="not-a-knot")
+        for name, order in (("B0", 0), ("B1", 1), ("B2", 2)):
+            object.__setattr__(self, name, _readonly(spline(u, order)))
+
+    @property
+    def dimension(self) -> int:
+        """Length of the decision vector (3 coordinates per inner waypoint)."""
+        return 3 * self.inner_waypoints
+
+    def control_points(self, X: np.ndarray, start_m, goal_m) -> np.ndarray:
+        """Decision vectors ``(P, 3k)`` -> waypoints ``(P, k+2, 3)`` with start and goal added."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        inner = X.reshape(X.shape[0], self.inner_waypoints, 3)
+        ends = np.broadcast_to(np.asarray(start_m, float), (X.shape[0], 1, 3))
+        goal = np.broadcast_to(np.asarray(goal_m, float), (X.shape[0], 1, 3))
+        return np.concatenate([ends, inner, goal], axis=1)
+
+    def sample(self, X: np.ndarray, start_m, goal_m) -> PathSamples:
+        """Sample a population of paths in three matrix products."""
+        controls = self.control_points(X, start_m, goal_m)
+        return PathSamples(
+            points_m=np.matmul(self.B0, controls),
+            d1_m=np.matmul(self.B1, controls),
+            d2_m=np.matmul(self.B2, controls),
+        )
+
+    def path(self, x: np.ndarray, start_m, goal_m) -> Path:
+        """The :class:`Path` of one decision vector."""
+        controls = self.control_points(x, start_m, goal_m)[0]
+        return Path(
+            waypoints_m=controls,
+            samples_m=self.B0 @ controls,
+            d1_m=self.B1 @ controls,
+            d2_m=self.B2 @ controls,
+        )

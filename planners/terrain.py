@@ -1,0 +1,171 @@
+"""Terrain models in local ENU metres (x east, y north, z up above the terrain datum).
+
+Two kinds share one small interface (``height``, ``max_height_m``, ``x_bounds_m``, ``y_bounds_m``):
+
+* :class:`GaussianPeaksTerrain` -- the superposition of Gaussian peaks of the IPSO paper, §1.1:
+  ``z(x, y) = sum_i h_i exp(-((x - x_i)/xs_i)^2 - ((y - y_i)/ys_i)^2)``.
+* :class:`GridTerrain` -- a real elevation grid with bilinear interpolation (loaded from an ESRI
+  ASCII grid or an ``.npz`` by :mod:`planners.dem`).
+
+Outside the map, heights are those of the nearest edge (grids) or of the formula (peaks); the
+planner's bounds keep waypoints inside the map, but spline samples may overshoot slightly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array = np.array(array, dtype=float, copy=True)
+    array.setflags(write=False)
+    return array
+
+
+class Terrain(Protocol):
+    """What every terrain offers: vectorized heights, the map bounds and the highest point."""
+
+    @property
+    def x_bounds_m(self) -> tuple[float, float]: ...
+
+    @property
+    def y_bounds_m(self) -> tuple[float, float]: ...
+
+    @property
+    def max_height_m(self) -> float: ...
+
+    def height(self, x_m, y_m) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class GaussianPeaksTerrain:
+    """Superposition of Gaussian peaks over a rectangular map ``[0, size_x] x [0, size_y]``.
+
+    ``peaks`` has one row per peak: ``(x_m, y_m, h_m, sx_m, sy_m)`` (centre, height and the two
+    attenuation coefficients of the paper's formula).
+    """
+
+    size_m: tuple[float, float]
+    peaks: np.ndarray
+    max_height_m: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        peaks = _readonly(np.reshape(self.peaks, (-1, 5)))
+        if np.any(peaks[:, 3:5] <= 0):
+            raise ValueError("peak slopes sx_m and sy_m must be positive")
+        object.__setattr__(self, "peaks", peaks)
+        object.__setattr__(self, "size_m", (float(self.size_m[0]), float(self.size_m[1])))
+        object.__setattr__(self, "max_height_m", self._grid_max())
+
+    @property
+    def x_bounds_m(self) -> tuple[float, float]:
+        return (0.0, self.size_m[0])
+
+    @property
+    def y_bounds_m(self) -> tuple[float, float]:
+        return (0.0, self.size_m[1])
+
+    def height(self, x_m, y_m) -> np.ndarray:
+        """Terrain height at ``(x_m, y_m)``; inputs broadcast, output has their shape."""
+        x = np.asarray(x_m, dtype=float)[..., None]
+        y = np.asarray(y_m, dtype=float)[..., None]
+        xc, yc, h, sx, sy = self.peaks.T
+        z = h * np.exp(-(((x - xc) / sx) ** 2) - ((y - yc) / sy) ** 2)
+        return z.sum(axis=-1)
+
+    def _grid_max(self) -> float:
+        # The maximum of a sum of peaks is not at a centre when peaks overlap: sample a fine grid
+        # and include the centres, then refine locally.
+        if len(self.peaks) == 0:
+            return 0.0
+        gx = np.linspace(0.0, self.size_m[0], 201)
+        gy = np.linspace(0.0, self.size_m[1], 201)
+        xx, yy = np.meshgrid(gx, gy)
+        candidates_x = np.concatenate([xx.ravel(), self.peaks[:, 0]])
+        candidates_y = np.concatenate([yy.ravel(), self.peaks[:, 1]])
+        z = self.height(candidates_x, candidates_y)
+        best = int(np.argmax(z))
+        return float(max(z[best], self._refine_max(candidates_x[best], candidates_y[best])))
+
+    def _refine_max(self, x0: float, y0: float) -> float:
+        from scipy.optimize import minimize
+
+        result = minimize(lambda p: -float(self.height(p[0], p[1])), x0=[x0, y0], method="Nelder-Mead")
+        x, y = np.clip(result.x, [0.0, 0.0], self.size_m)
+        return float(self.height(x, y))
+
+
+def random_peaks(
+    count: int,
+    height_range_m: tuple[float, float],
+    slope_range_m: tuple[float, float],
+    size_m: tuple[float, float],
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """Peaks drawn uniformly: centres over the map, heights and slopes in the given ranges.
+
+    Returns the ``(count, 5)`` array that :class:`GaussianPeaksTerrain` takes.
+    """
+    centres = rng.uniform([0.0, 0.0], size_m, size=(count, 2))
+    heights = rng.uniform(*height_range_m, size=(count, 1))
+    slopes = rng.uniform(*slope_range_m, size=(count, 2))
+    return np.hstack([centres, heights, slopes])
+
+
+@dataclass(frozen=True)
+class GridTerrain:
+    """Elevation grid on increasing axes ``x_m`` (n_x,) and ``y_m`` (n_y,), heights ``z_m`` (n_y, n_x).
+
+    Heights are interpolated bilinearly; queries outside the grid take the nearest edge value.
+    """
+
+    x_m: np.ndarray
+    y_m: np.ndarray
+    z_m: np.ndarray
+    max_height_m: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        x, y, z = _readonly(self.x_m), _readonly(self.y_m), _readonly(self.z_m)
+        if x.ndim != 1 or y.ndim != 1 or len(x) < 2 or len(y) < 2:
+            raise ValueError("grid axes must be 1-D with at least two nodes each")
+        if z.shape != (len(y), len(x)):
+            raise ValueError(f"z_m has shape {z.shape}, expected (len(y_m), len(x_m)) = {(len(y), len(x))}")
+        if np.any(np.diff(x) <= 0) or np.any(np.diff(y) <= 0):
+            raise ValueError("grid axes must be strictly increasing")
+        if not np.all(np.isfinite(z)):
+            raise ValueError("grid heights must be finite (fill NODATA before building the grid)")
+        object.__setattr__(self, "x_m", x)
+        object.__setattr__(self, "y_m", y)
+        object.__setattr__(self, "z_m", z)
+        object.__setattr__(self, "max_height_m", float(z.max()))
+
+    @property
+    def x_bounds_m(self) -> tuple[float, float]:
+        return (float(self.x_m[0]), float(self.x_m[-1]))
+
+    @property
+    def y_bounds_m(self) -> tuple[float, float]:
+        return (float(self.y_m[0]), float(self.y_m[-1]))
+
+    def height(self, x_m, y_m) -> np.ndarray:
+        """Bilinear height at ``(x_m, y_m)``; inputs broadcast, output has their shape."""
+        x, y = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
+        ix, fx = _cell(self.x_m, x)
+        iy, fy = _cell(self.y_m, y)
+        z = self.z_m
+        z00 = z[iy, ix]
+        z01 = z[iy, ix + 1]
+        z10 = z[iy + 1, ix]
+        z11 = z[iy + 1, ix + 1]
+        return (1 - fy) * ((1 - fx) * z00 + fx * z01) + fy * ((1 - fx) * z10 + fx * z11)
+
+
+def _cell(axis: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index of the cell holding each query (clamped to the grid) and the fraction across it."""
+    q = np.clip(q, axis[0], axis[-1])
+    i = np.clip(np.searchsorted(axis, q, side="right") - 1, 0, len(axis) - 2)
+    frac = (q - axis[i]) / (axis[i + 1] - axis[i])
+    return i, frac
