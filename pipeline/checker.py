@@ -1,0 +1,331 @@
+"""The flyability checker: curvature, climb, descent and terrain clearance of a trajectory.
+
+One function, :func:`check`, judges a planned path (time-parameterized at cruise speed) and a
+flown trajectory alike, on top of :mod:`planners.geometry` so that "curvature" and "climb angle"
+mean what they mean in the planner's fitness:
+
+* curvature ``kappa = |v x a| / |v|^3`` (:func:`planners.geometry.curvature`) against
+  ``max_curvature_per_m``;
+* flight-path angle ``atan2(vz, |v_xy|)`` (:func:`planners.geometry.velocity_climb_angles`): above
+  ``max_climb_rad`` is a ``climb`` violation, below ``-max_descent_rad`` a ``descent`` violation
+  (its own kind: the limits differ and "worst" is then the descent magnitude);
+* clearance ``z - terrain(x, y)`` (:func:`planners.geometry.clearance`) below ``min_clearance_m``
+  is a ``clearance`` violation; if it goes below zero the interval is a terrain strike
+  (``terrain_strike_t_s`` is the first sample below ground).
+
+Derivatives. Planned paths carry exact spline derivatives (:func:`pipeline.trajectory.trajectory_from_path`).
+Flown logs are differentiated with a Savitzky-Golay filter (a local least-squares polynomial,
+Savitzky & Golay 1964, doi:10.1021/ac60214a047) over a window of fixed *time* span on uniformly
+resampled data: when velocity is logged, velocity is smoothed (order 2) and differentiated once;
+otherwise position is fitted (order 3) and differentiated twice. Raw double differences of a
+20 Hz log with 0.3 m of position noise give accelerations of ~300 m/s^2; a 2 s window brings that
+to ~0.3 m/s^2 (from ~0.1 m/s^2 with logged velocity) while following a steady turn with a relative
+curvature bias of about ``(omega h)^2 / 10`` (``omega`` turn rate, ``h`` half-window: 0.6 % for a
+100 m radius at 25 m/s). The aircraft's inner loops respond in ~1 s (DESIGN §11), so manoeuvres
+last longer than the window, and anything shorter than the default 1 s sustained-duration rule
+would be reported as transient anyway.
+
+Intervals. Contiguous violating samples form one :class:`Violation` from the time of its first to
+the time of its last violating sample; it is ``sustained`` when that span is at least
+``min_duration_s`` (default 1 s), else a transient exceedance. ``margin`` is signed so that it is
+negative by the amount the limit was exceeded, for every kind.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from pipeline.limits import Limits
+from pipeline.trajectory import Trajectory
+from planners.geometry import clearance, cumulative_arc_length, curvature, velocity_climb_angles
+
+DEFAULT_WINDOW_S = 2.0
+DEFAULT_MIN_DURATION_S = 1.0
+KINDS = ("curvature", "climb", "descent", "clearance")
+UNITS = {"curvature": "1/m", "climb": "rad", "descent": "rad", "clearance": "m"}
+SOURCES = ("planned", "flown")
+_DURATION_TOLERANCE_S = 1e-9
+
+
+def _readonly(array) -> np.ndarray:
+    out = np.array(array, dtype=float, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One interval of contiguous samples beyond one limit.
+
+    ``worst`` is the largest curvature (1/m), climb angle (rad), descent magnitude (rad) or the
+    smallest clearance (m) inside the interval; ``margin`` is ``limit - worst`` (``worst - limit``
+    for clearance), negative by how much the limit was exceeded. ``i_start`` / ``i_end`` are the
+    sample indices of the first and last violating samples (inclusive).
+    """
+
+    kind: str
+    source: str
+    t_start_s: float
+    t_end_s: float
+    start_position_m: tuple[float, float, float]
+    worst: float
+    limit: float
+    margin: float
+    sustained: bool
+    i_start: int
+    i_end: int
+    terrain_strike_t_s: float | None = None
+
+    @property
+    def duration_s(self) -> float:
+        return self.t_end_s - self.t_start_s
+
+    @property
+    def unit(self) -> str:
+        return UNITS[self.kind]
+
+    @property
+    def terrain_strike(self) -> bool:
+        return self.terrain_strike_t_s is not None
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """The checker's verdict on one trajectory: per-sample series, violations and summary numbers."""
+
+    source: str
+    limits: Limits
+    min_duration_s: float
+    derivative_method: str  # "exact", "savgol-velocity" or "savgol-position"
+    window_s: float | None  # time span of the smoothing window (None for exact derivatives)
+    t_s: np.ndarray
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    along_track_m: np.ndarray
+    curvature_per_m: np.ndarray
+    climb_rad: np.ndarray
+    clearance_m: np.ndarray
+    terrain_m: np.ndarray
+    violations: tuple[Violation, ...] = field(default=())
+
+    def __post_init__(self) -> None:
+        for name in ("t_s", "position_m", "velocity_mps", "along_track_m", "curvature_per_m",
+                     "climb_rad", "clearance_m", "terrain_m"):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+        object.__setattr__(self, "violations", tuple(self.violations))
+
+    @property
+    def sustained(self) -> tuple[Violation, ...]:
+        return tuple(v for v in self.violations if v.sustained)
+
+    @property
+    def transient(self) -> tuple[Violation, ...]:
+        return tuple(v for v in self.violations if not v.sustained)
+
+    @property
+    def first_terrain_strike_t_s(self) -> float | None:
+        times = [v.terrain_strike_t_s for v in self.violations if v.terrain_strike_t_s is not None]
+        return min(times) if times else None
+
+    @property
+    def min_clearance_m(self) -> float:
+        return float(np.min(self.clearance_m))
+
+    @property
+    def max_curvature_per_m(self) -> float:
+        return float(np.max(self.curvature_per_m))
+
+    @property
+    def max_climb_rad(self) -> float:
+        return float(np.max(self.climb_rad))
+
+    @property
+    def max_descent_rad(self) -> float:
+        return float(max(0.0, -np.min(self.climb_rad)))
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0])
+
+    @property
+    def length_m(self) -> float:
+        return float(self.along_track_m[-1])
+
+    def summary(self) -> dict[str, float | int | str | None]:
+        """Plain numbers for the report (JSON-safe except for infinite curvature, see report)."""
+        return {
+            "samples": int(len(self.t_s)),
+            "duration_s": self.duration_s,
+            "length_m": self.length_m,
+            "min_clearance_m": self.min_clearance_m,
+            "max_curvature_per_m": self.max_curvature_per_m,
+            "max_climb_rad": self.max_climb_rad,
+            "max_descent_rad": self.max_descent_rad,
+            "sustained_violations": len(self.sustained),
+            "transient_exceedances": len(self.transient),
+            "terrain_strike_t_s": self.first_terrain_strike_t_s,
+            "derivative_method": self.derivative_method,
+            "window_s": self.window_s,
+        }
+
+
+# ----------------------------------------------------------------------------------------------
+
+
+def check(
+    trajectory: Trajectory,
+    limits: Limits,
+    terrain,
+    *,
+    source: str = "planned",
+    min_duration_s: float = DEFAULT_MIN_DURATION_S,
+    window_s: float = DEFAULT_WINDOW_S,
+) -> CheckResult:
+    """Check ``trajectory`` against ``limits`` over ``terrain`` (any object with ``height(x, y)``).
+
+    If ``terrain`` is None the trajectory's own ``terrain_m`` column is used. Returns a
+    :class:`CheckResult` whose violations are ordered by start time, then kind.
+    """
+    if source not in SOURCES:
+        raise ValueError(f"source must be one of {SOURCES}, got {source!r}")
+    if len(trajectory) < 2:
+        raise ValueError("a trajectory needs at least two samples to be checked")
+    if min_duration_s < 0 or window_s <= 0:
+        raise ValueError("min_duration_s must be >= 0 and window_s > 0")
+    t = trajectory.t_s
+    position = trajectory.position_m
+    if trajectory.velocity_mps is not None and trajectory.acceleration_mps2 is not None:
+        velocity, acceleration = trajectory.velocity_mps, trajectory.acceleration_mps2
+        method, used_window = "exact", None
+    else:
+        velocity, acceleration, used_window = estimate_derivatives(
+            t, position, trajectory.velocity_mps, window_s=window_s
+        )
+        method = "savgol-velocity" if trajectory.velocity_mps is not None else "savgol-position"
+    kappa = curvature(velocity, acceleration)
+    kappa = np.where(np.isfinite(kappa), kappa, np.inf)  # a cusp (zero speed) exceeds any limit
+    gamma = velocity_climb_angles(velocity)
+    if terrain is not None:
+        ground = np.asarray(terrain.height(position[:, 0], position[:, 1]), dtype=float)
+        clear = clearance(position, terrain)
+    elif trajectory.terrain_m is not None:
+        ground = trajectory.terrain_m
+        clear = position[:, 2] - ground
+    else:
+        raise ValueError("no terrain given and the trajectory has no terrain_m column")
+    series = {
+        "curvature": (kappa, kappa > limits.max_curvature_per_m, limits.max_curvature_per_m),
+        "climb": (gamma, gamma > limits.max_climb_rad, limits.max_climb_rad),
+        "descent": (-gamma, -gamma > limits.max_descent_rad, limits.max_descent_rad),
+        "clearance": (clear, clear < limits.min_clearance_m, limits.min_clearance_m),
+    }
+    violations = []
+    for kind, (values, mask, limit) in series.items():
+        for i0, i1 in runs(mask):
+            violations.append(_violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s))
+    violations.sort(key=lambda v: (v.t_start_s, KINDS.index(v.kind)))
+    return CheckResult(
+        source=source,
+        limits=limits,
+        min_duration_s=float(min_duration_s),
+        derivative_method=method,
+        window_s=used_window,
+        t_s=t,
+        position_m=position,
+        velocity_mps=velocity,
+        along_track_m=cumulative_arc_length(position),
+        curvature_per_m=kappa,
+        climb_rad=gamma,
+        clearance_m=clear,
+        terrain_m=ground,
+        violations=tuple(violations),
+    )
+
+
+def runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Inclusive ``(first, last)`` index pairs of the runs of True in a 1-D boolean mask."""
+    padded = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s) -> Violation:
+    segment = values[i0 : i1 + 1]
+    if kind == "clearance":
+        worst = float(np.min(segment))
+        margin = worst - limit
+        below = np.flatnonzero(clear[i0 : i1 + 1] < 0.0)
+        strike = float(t[i0 + below[0]]) if below.size else None
+    else:
+        worst = float(np.max(segment))
+        margin = limit - worst
+        strike = None
+    duration = float(t[i1] - t[i0])
+    return Violation(
+        kind=kind,
+        source=source,
+        t_start_s=float(t[i0]),
+        t_end_s=float(t[i1]),
+        start_position_m=tuple(float(c) for c in position[i0]),
+        worst=worst,
+        limit=float(limit),
+        margin=float(margin),
+        sustained=duration >= min_duration_s - _DURATION_TOLERANCE_S,
+        i_start=i0,
+        i_end=i1,
+        terrain_strike_t_s=strike,
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# derivative estimation
+
+
+def estimate_derivatives(
+    t_s: np.ndarray,
+    position_m: np.ndarray,
+    velocity_mps: np.ndarray | None = None,
+    *,
+    window_s: float = DEFAULT_WINDOW_S,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Smoothed velocity and acceleration ``(N, 3)`` at the sample times, and the window used (s).
+
+    Savitzky-Golay over a window of ``window_s`` seconds on a uniform grid (the log is resampled
+    linearly onto its median step when its steps vary; results are interpolated back). With
+    ``velocity_mps`` the velocity is fitted by local quadratics (its derivative is the
+    acceleration); without it, position by local cubics. Logs shorter than a window use the
+    whole log as one window (at least 5 samples), and central differences below that.
+    """
+    t = np.asarray(t_s, dtype=float)
+    dt = float(np.median(np.diff(t)))
+    uniform = np.allclose(np.diff(t), dt, rtol=1e-6, atol=1e-9)
+    grid = t if uniform else t[0] + dt * np.arange(int(np.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
+
+    def on_grid(values: np.ndarray) -> np.ndarray:
+        return values if uniform else np.column_stack([np.interp(grid, t, values[:, j]) for j in range(3)])
+
+    def back(values: np.ndarray) -> np.ndarray:
+        return values if uniform else np.column_stack([np.interp(t, grid, values[:, j]) for j in range(3)])
+
+    n = len(grid)
+    window = int(round(window_s / dt)) // 2 * 2 + 1
+    window = min(window, n if n % 2 else n - 1)
+    order = 2 if velocity_mps is not None else 3
+    if window < order + 2:
+        source = position_m if velocity_mps is None else velocity_mps
+        first = np.gradient(np.asarray(source, float), t, axis=0)
+        if velocity_mps is not None:
+            return np.asarray(velocity_mps, float), first, 0.0
+        return first, np.gradient(first, t, axis=0), 0.0
+    if velocity_mps is not None:
+        v_grid = on_grid(np.asarray(velocity_mps, float))
+        velocity = savgol_filter(v_grid, window, order, deriv=0, axis=0)
+        acceleration = savgol_filter(v_grid, window, order, deriv=1, delta=dt, axis=0)
+    else:
+        p_grid = on_grid(np.asarray(position_m, float))
+        velocity = savgol_filter(p_grid, window, order, deriv=1, delta=dt, axis=0)
+        acceleration = savgol_filter(p_grid, window, order, deriv=2, delta=dt, axis=0)
+    return back(velocity), back(acceleration), float((window - 1) * dt)
