@@ -1,0 +1,119 @@
+"""Randomly permuted Halton points and the terrain-aware initialization of the IPSO paper (§2.1).
+
+Permuted Halton, exactly as §2.1 writes it. Coordinate ``d`` uses the ``d``-th prime ``b_d`` as
+base and one random permutation ``sigma_d`` of the digits ``{0, ..., b_d - 1}`` (drawn from
+``rng``, one per base/dimension). Point ``n >= 1`` has, in coordinate ``d``::
+
+    p_d(n) = sum_{k=0}^{K} sigma_d(a_k) / b_d^(k+1),   K = floor(log_{b_d} n),
+    a_k = floor(n / b_d^k) mod b_d                      (the k-th base-b_d digit of n)
+
+so exactly the ``K + 1`` significant digits of ``n`` are permuted. Note that when
+``sigma_d(0) != 0`` the digits beyond ``K`` (zeros of ``n``) would contribute ``sigma_d(0)`` at every
+further place if they were included (as in Owen-style scrambling); the paper's finite sum leaves
+them out, and so do we. ``K`` is computed with integer arithmetic (no floating ``log``), so
+``n = b^m`` gets its ``m + 1`` digits exactly. Points ``n = 1 .. N`` are used (``n = 0`` has no
+digits and would be the origin in every coordinate).
+
+Terrain awareness (§2.1): after mapping the points onto the box, every waypoint's height is
+raised to at least a safe clearance above the terrain under it::
+
+    Z_safe = max(Z_raw, Z_terrain(x, y) + H_safe),   H_safe = alpha * max terrain height
+
+and then capped at the box's upper z bound (the ceiling). The decision vector is the inner
+waypoints flattened ``[x1, y1, z1, x2, y2, z2, ...]`` (see :mod:`planners.path`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planners.optimizer import Bounds
+
+
+def first_primes(count: int) -> np.ndarray:
+    """The first ``count`` primes (2, 3, 5, ...)."""
+    primes: list[int] = []
+    candidate = 2
+    while len(primes) < count:
+        if all(candidate % p for p in primes if p * p <= candidate):
+            primes.append(candidate)
+        candidate += 1
+    return np.array(primes, dtype=np.int64)
+
+
+def digits(n: int, base: int) -> list[int]:
+    """Base-``base`` digits ``a_0, a_1, ..., a_K`` of ``n >= 1``, least significant first."""
+    if n < 1:
+        raise ValueError("n must be >= 1")
+    out = []
+    while n:
+        n, digit = divmod(n, base)
+        out.append(digit)
+    return out
+
+
+def radical_inverse_permuted(indices: np.ndarray, base: int, permutation: np.ndarray) -> np.ndarray:
+    """``sum_{k=0}^{K(n)} sigma(a_k) / base^(k+1)`` for each ``n`` in ``indices`` (all ``>= 1``)."""
+    n = np.asarray(indices, dtype=np.int64)
+    if np.any(n < 1):
+        raise ValueError("Halton indices must be >= 1")
+    permutation = np.asarray(permutation, dtype=np.int64)
+    result = np.zeros(n.shape, dtype=float)
+    remaining = n.copy()
+    scale = 1.0 / base
+    while np.any(remaining > 0):
+        alive = remaining > 0  # the digit a_k exists (k <= K(n))
+        digit = remaining % base
+        result += np.where(alive, permutation[digit] * scale, 0.0)
+        remaining //= base
+        scale /= base
+    return result
+
+
+def permuted_halton(count: int, dimension: int, rng: np.random.Generator, *, start: int = 1) -> np.ndarray:
+    """``count`` points of the randomly permuted Halton sequence in ``[0, 1)^dimension``.
+
+    One permutation per dimension is drawn from ``rng`` (``rng.permutation(b_d)``), in dimension
+    order; the points are ``n = start .. start + count - 1``.
+    """
+    bases = first_primes(dimension)
+    permutations = [rng.permutation(int(b)) for b in bases]
+    indices = np.arange(start, start + count, dtype=np.int64)
+    columns = [radical_inverse_permuted(indices, int(b), perm) for b, perm in zip(bases, permutations)]
+    return np.stack(columns, axis=1) if columns else np.zeros((count, 0))
+
+
+def terrain_safe_heights(
+    X: np.ndarray, terrain, alpha: float, z_ceiling_m: np.ndarray | float, *, min_margin_m: float = 0.0
+) -> np.ndarray:
+    """Raise each waypoint's ``z`` to ``terrain + H_safe``, capped at the ceiling.
+
+    ``H_safe = max(alpha * terrain.max_height_m, min_margin_m)`` (the paper's margin, or a minimum
+    clearance if that is larger). ``X`` is ``(P, 3k)``; returns a new array. ``z_ceiling_m`` is
+    the upper bound of the z coordinates (scalar or ``(k,)``).
+    """
+    X = np.array(X, dtype=float, copy=True)
+    P = X.shape[0]
+    waypoints = X.reshape(P, -1, 3)
+    h_safe_m = max(alpha * float(terrain.max_height_m), float(min_margin_m))
+    ground_m = terrain.height(waypoints[..., 0], waypoints[..., 1])
+    waypoints[..., 2] = np.minimum(np.maximum(waypoints[..., 2], ground_m + h_safe_m), z_ceiling_m)
+    return waypoints.reshape(P, -1)
+
+
+def terrain_aware_halton(
+    count: int,
+    bounds: Bounds,
+    terrain,
+    rng: np.random.Generator,
+    *,
+    alpha: float,
+    min_margin_m: float = 0.0,
+    start: int = 1,
+) -> np.ndarray:
+    """The paper's initial swarm: permuted Halton points on the box, then :func:`terrain_safe_heights`."""
+    X = bounds.from_unit_cube(permuted_halton(count, bounds.dimension, rng, start=start))
+    if terrain is None:
+        return X
+    z_upper = bounds.upper.reshape(-1, 3)[:, 2]
+    return terrain_safe_heights(X, terrain, alpha, z_upper, min_margin_m=min_margin_m)

@@ -1,0 +1,367 @@
+"""The optimizer contract shared by IPSO, CPSO, ABC, AFSA and user optimizers (DESIGN §4).
+
+Every optimizer is an object with a ``name`` and one method::
+
+    minimize(fitness, bounds, *, rng, budget=None, callback=None) -> OptimizeResult
+
+* ``fitness`` maps a population ``X`` of shape ``(P, D)`` to ``(P,)`` costs (lower is better). Path
+  fitnesses (:class:`planners.fitness.PaperFitness`, ``planners.fitness_aircraft.AircraftFitness``)
+  also offer ``terms(X)`` and ``path(x)``, which fill the result's ``best_terms`` and ``best_path``.
+* ``bounds`` is a :class:`Bounds` (box of the decision space, plus the size of one of the paper's
+  map units in these coordinates, so that the paper's constants scale with the map).
+* ``rng`` is the only source of randomness (a :class:`numpy.random.Generator`).
+* ``budget=None`` runs the algorithm's own iteration count (the paper's, in its settings);
+  ``budget=N`` is the equal-evaluations mode: the run ends when ``N`` fitness evaluations are spent.
+  Either way every evaluation -- initialization, scouts, re-initializations -- goes through a
+  :class:`BudgetedFitness`, which evaluates at most the remaining rows, so no optimizer can overrun.
+* ``callback(progress)`` is called once per iteration with a :class:`Progress`; returning ``True``
+  stops the run (status ``"stopped"``).
+
+Optimizers are built from a settings mapping by the factories in :data:`OPTIMIZERS`; unknown keys
+are rejected with :class:`SettingsError`. ``"package.module:Name"`` names a user optimizer: ``Name``
+is called with the settings mapping and must return an object with ``minimize`` as above.
+
+The result's best point is the best row the :class:`BudgetedFitness` ever evaluated, not the
+optimizer's own bookkeeping, so ``best_fitness`` is always a value that was really computed. The
+final ``terms`` / ``path`` of the best point are computed once more for the report and are not
+counted in ``evaluations`` (they are reporting, not search).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Protocol
+
+import numpy as np
+
+from planners.path import Path
+
+
+class SettingsError(ValueError):
+    """Bad optimizer settings (unknown key, wrong type or value). The pipeline adds file and key."""
+
+    def __init__(self, message: str, *, key: str | None = None):
+        self.key = key
+        super().__init__(message)
+
+
+def _readonly(values, dtype=float) -> np.ndarray:
+    array = np.array(values, dtype=dtype, copy=True)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Box ``lower <= x <= upper`` of the decision space, and the map unit.
+
+    ``unit`` is the length of one unit of the IPSO paper's 100 x 100 map in these coordinates
+    (``decision_bounds`` sets it to the horizontal map extent / 100). Every paper constant with a
+    length in it (velocity clamp 10, Laplace step, AFSA visual 50 and step 3) is multiplied by it.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    unit: float = 1.0
+
+    def __post_init__(self) -> None:
+        lower = _readonly(np.ravel(self.lower))
+        upper = _readonly(np.ravel(self.upper))
+        if lower.shape != upper.shape or lower.size == 0:
+            raise ValueError(f"bounds need lower and upper of one non-empty shape, got {lower.shape} and {upper.shape}")
+        if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)) and np.all(upper > lower)):
+            raise ValueError("bounds must be finite with upper > lower in every coordinate")
+        if not (math.isfinite(self.unit) and self.unit > 0):
+            raise ValueError(f"bounds unit must be positive, got {self.unit}")
+        object.__setattr__(self, "lower", lower)
+        object.__setattr__(self, "upper", upper)
+        object.__setattr__(self, "unit", float(self.unit))
+
+    @property
+    def dimension(self) -> int:
+        return int(self.lower.size)
+
+    @property
+    def width(self) -> np.ndarray:
+        return self.upper - self.lower
+
+    def clip(self, X: np.ndarray) -> np.ndarray:
+        return np.clip(X, self.lower, self.upper)
+
+    def contains(self, X: np.ndarray) -> bool:
+        X = np.atleast_2d(X)
+        return bool(np.all(X >= self.lower) and np.all(X <= self.upper))
+
+    def uniform(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """``count`` points drawn uniformly in the box."""
+        return self.lower + rng.random((count, self.dimension)) * self.width
+
+    def from_unit_cube(self, P: np.ndarray) -> np.ndarray:
+        """Map points of ``[0, 1)^D`` onto the box."""
+        return self.lower + np.asarray(P, dtype=float) * self.width
+
+
+@dataclass(frozen=True)
+class Progress:
+    """What the callback sees once per iteration."""
+
+    iteration: int
+    evaluations: int
+    best_fitness: float
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    """Outcome of one optimizer run.
+
+    ``history_evaluations[i]`` evaluations had been spent when the best-so-far fitness was
+    ``history_best[i]`` (one entry per evaluated batch, non-increasing in ``history_best``).
+    ``status`` is ``"completed"`` (iterations done), ``"budget_exhausted"`` or ``"stopped"``.
+    """
+
+    optimizer: str
+    best_x: np.ndarray
+    best_fitness: float
+    best_terms: dict[str, float]
+    best_path: Path | None
+    history_evaluations: np.ndarray
+    history_best: np.ndarray
+    evaluations: int
+    iterations: int
+    wall_time_s: float
+    status: str
+    message: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "best_x", _readonly(self.best_x))
+        object.__setattr__(self, "history_evaluations", _readonly(self.history_evaluations, dtype=np.int64))
+        object.__setattr__(self, "history_best", _readonly(self.history_best))
+        object.__setattr__(self, "best_terms", dict(self.best_terms))
+
+
+class Optimizer(Protocol):
+    """What :func:`make_optimizer` returns."""
+
+    name: str
+
+    def minimize(self, fitness, bounds: Bounds, *, rng: np.random.Generator, budget: int | None = None, callback=None) -> OptimizeResult: ...
+
+
+class BudgetedFitness:
+    """Wraps a fitness: counts evaluations, caps them at ``budget``, tracks the best row seen.
+
+    Calling it on ``(P, D)`` evaluates at most the remaining budget's worth of rows (the first
+    ones); rows left unevaluated get ``+inf``, so an optimizer treats them as worse than anything.
+    Non-finite costs (NaN) are turned into ``+inf`` for the same reason.
+    """
+
+    def __init__(self, fitness, budget: int | None):
+        if budget is not None and int(budget) < 1:
+            raise SettingsError(f"budget must be a positive number of evaluations, got {budget}", key="budget")
+        self.fitness = fitness
+        self.budget = None if budget is None else int(budget)
+        self.evaluations = 0
+        self.best_fitness = math.inf
+        self.best_x: np.ndarray | None = None
+        self._history_evaluations: list[int] = []
+        self._history_best: list[float] = []
+
+    @property
+    def remaining(self) -> int | float:
+        return math.inf if self.budget is None else self.budget - self.evaluations
+
+    @property
+    def exhausted(self) -> bool:
+        return self.remaining <= 0
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        costs = np.full(X.shape[0], np.inf)
+        count = int(min(X.shape[0], self.remaining))
+        if count <= 0:
+            return costs
+        values = np.asarray(self.fitness(X[:count]), dtype=float).reshape(count)
+        costs[:count] = np.where(np.isnan(values), np.inf, values)
+        self.evaluations += count
+        best = int(np.argmin(costs[:count]))
+        if costs[best] < self.best_fitness or self.best_x is None:
+            self.best_fitness = float(costs[best])
+            self.best_x = X[best].copy()
+        self._history_evaluations.append(self.evaluations)
+        self._history_best.append(self.best_fitness)
+        return costs
+
+
+class RunLoop:
+    """Shared bookkeeping of a run: the budgeted fitness, the clock, the callback, the status.
+
+    Optimizers use it as ``loop = RunLoop(name, fitness, budget, callback)``; evaluate with
+    ``loop.evaluate(X)``; end each iteration with ``if not loop.next_iteration(): break``
+    (``False`` once the budget is spent or the callback asked to stop), and return
+    ``loop.result()``.
+    """
+
+    def __init__(self, name: str, fitness, budget: int | None, callback: Callable[[Progress], Any] | None):
+        self.name = name
+        self.fitness = fitness
+        self.budgeted = BudgetedFitness(fitness, budget)
+        self.callback = callback
+        self.iterations = 0
+        self.status = "completed"
+        self._start_s = time.perf_counter()
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        return self.budgeted(X)
+
+    @property
+    def exhausted(self) -> bool:
+        return self.budgeted.exhausted
+
+    def next_iteration(self) -> bool:
+        """Count one finished iteration; tell whether to go on."""
+        self.iterations += 1
+        if self.callback is not None:
+            stop = self.callback(Progress(self.iterations, self.budgeted.evaluations, self.budgeted.best_fitness))
+            if stop is True:
+                self.status = "stopped"
+                return False
+        if self.budgeted.exhausted:
+            self.status = "budget_exhausted"
+            return False
+        return True
+
+    def result(self, message: str = "") -> OptimizeResult:
+        wall_time_s = time.perf_counter() - self._start_s
+        budgeted = self.budgeted
+        if budgeted.best_x is None:
+            raise RuntimeError(f"{self.name}: no fitness evaluation was made")
+        if self.status == "completed" and budgeted.exhausted:
+            self.status = "budget_exhausted"
+        best_x = budgeted.best_x
+        terms = {"total": budgeted.best_fitness}
+        if hasattr(self.fitness, "terms"):
+            terms = self.fitness.terms(best_x[None, :]).row(0)
+        path = self.fitness.path(best_x) if hasattr(self.fitness, "path") else None
+        return OptimizeResult(
+            optimizer=self.name,
+            best_x=best_x,
+            best_fitness=budgeted.best_fitness,
+            best_terms=terms,
+            best_path=path,
+            history_evaluations=np.array(budgeted._history_evaluations, dtype=np.int64),
+            history_best=np.array(budgeted._history_best, dtype=float),
+            evaluations=budgeted.evaluations,
+            iterations=self.iterations,
+            wall_time_s=wall_time_s,
+            status=self.status,
+            message=message,
+        )
+
+
+def velocity_limit(bounds: Bounds, paper_clamp: float = 10.0) -> float:
+    """The paper's velocity clamp ``[-10, 10]`` in map units: ``10 * bounds.unit`` per coordinate."""
+    return paper_clamp * bounds.unit
+
+
+def clip_to_bounds(X: np.ndarray, V: np.ndarray, bounds: Bounds) -> tuple[np.ndarray, np.ndarray]:
+    """Boundary rule of the PSOs: clip positions to the box, zero the velocity components that hit it.
+
+    (An absorbing wall: a particle that tried to leave stops there instead of pushing on.)
+    """
+    clipped = bounds.clip(X)
+    V = np.where(clipped != X, 0.0, V)
+    return clipped, V
+
+
+# --- settings -----------------------------------------------------------------------------------
+
+
+def settings_from_mapping(cls, options: Mapping[str, Any] | None, *, owner: str):
+    """Build the frozen settings dataclass ``cls`` from ``options``, rejecting unknown keys.
+
+    Values are checked against the field's default type (bool, int, float, str); an int is
+    accepted for a float field. Raises :class:`SettingsError` naming the key and what was expected.
+    """
+    options = dict(options or {})
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(options) - set(fields))
+    if unknown:
+        raise SettingsError(
+            f"{owner}: unknown setting {unknown[0]!r} (known: {', '.join(sorted(fields))})", key=unknown[0]
+        )
+    defaults = cls()
+    values = {}
+    for key, value in options.items():
+        values[key] = _coerce(owner, key, value, getattr(defaults, key))
+    try:
+        return dataclasses.replace(defaults, **values)
+    except ValueError as error:
+        raise SettingsError(f"{owner}: {error}") from None
+
+
+def _coerce(owner: str, key: str, value, default):
+    expected = type(default)
+    if expected is bool:
+        if isinstance(value, bool):
+            return value
+    elif expected is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif expected is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif isinstance(value, expected):
+        return value
+    raise SettingsError(f"{owner}: setting {key!r} must be {expected.__name__}, got {value!r}", key=key)
+
+
+def require(condition: bool, message: str) -> None:
+    """Validation helper for settings ``__post_init__``: raise ``ValueError(message)`` if false."""
+    if not condition:
+        raise ValueError(message)
+
+
+# --- registry -----------------------------------------------------------------------------------
+
+
+def _factory(module: str, cls: str) -> Callable[[Mapping[str, Any] | None], Optimizer]:
+    # Imported lazily: the optimizer modules import this one.
+    def build(options: Mapping[str, Any] | None = None) -> Optimizer:
+        return getattr(importlib.import_module(module), cls).from_options(options)
+
+    build.__name__ = f"make_{cls.lower()}"
+    return build
+
+
+OPTIMIZERS: dict[str, Callable[[Mapping[str, Any] | None], Optimizer]] = {
+    "ipso": _factory("planners.ipso", "IPSO"),
+    "cpso": _factory("planners.cpso", "CPSO"),
+    "abc": _factory("planners.bee_colony", "BeeColony"),
+    "afsa": _factory("planners.fish_swarm", "FishSwarm"),
+}
+
+
+def make_optimizer(name: str, options: Mapping[str, Any] | None = None) -> Optimizer:
+    """A built-in optimizer by name, or ``"package.module:Name"`` (``Name(options)`` -> optimizer)."""
+    if name in OPTIMIZERS:
+        return OPTIMIZERS[name](options)
+    if ":" not in name:
+        raise SettingsError(f"unknown planner {name!r} (built-in: {', '.join(OPTIMIZERS)}, or 'package.module:Name')", key="name")
+    module_name, _, attr = name.partition(":")
+    try:
+        target = getattr(importlib.import_module(module_name), attr)
+    except (ImportError, AttributeError) as error:
+        raise SettingsError(f"cannot load planner {name!r}: {error}", key="name") from None
+    optimizer = target(dict(options or {}))
+    if not callable(getattr(optimizer, "minimize", None)):
+        raise SettingsError(f"planner {name!r} did not return an object with a minimize method", key="name")
+    if not hasattr(optimizer, "name"):
+        try:
+            optimizer.name = name
+        except AttributeError:
+            pass
+    return optimizer
