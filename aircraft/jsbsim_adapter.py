@@ -1,0 +1,212 @@
+"""The one module that speaks JSBSim: every property string and every unit conversion lives here.
+
+JSBSim works in ft, deg, kt and geodetic coordinates; the rest of the project in SI, radians and
+local ENU metres about a reference point. Local ENU <-> geodetic is a flat-earth (local tangent
+plane) mapping with the WGS-84 meridian and prime-vertical radii of curvature at the reference
+latitude (e.g. Stevens, Lewis & Johnson, *Aircraft Control and Simulation*, 3rd ed., Wiley 2016,
+§1.7, doi:10.1002/9781119174882); its inverse is exact, so a round trip is exact to rounding.
+Heading: JSBSim's compass heading psi (from north, clockwise) is ``yaw = pi/2 - psi`` in ENU.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import jsbsim
+
+from aircraft.autopilot import Controls, Measurements
+from aircraft.types import AircraftState, InitialCondition, TrimError
+
+FT_M = 0.3048
+KT_MPS = 1852.0 / 3600.0
+_WGS84_A_M = 6378137.0
+_WGS84_E2 = 6.69437999014e-3
+
+# MIL-F-8785C turbulence: probability-of-exceedance index and wind speed at 20 ft (kt) per level.
+_TURBULENCE = {"light": (3, 15.0), "moderate": (4, 30.0), "severe": (6, 45.0)}
+_TURB_MILSPEC = 3
+_TURB_TUSTIN = 4
+
+
+@dataclass(frozen=True)
+class GeodeticReference:
+    """The geodetic point the local ENU origin sits at; ENU z = altitude above sea level - alt_m."""
+
+    lat_deg: float = 45.0
+    lon_deg: float = 7.0
+    alt_m: float = 0.0
+
+    def radii_m(self) -> tuple[float, float]:
+        """Meridian (north) and prime-vertical-times-cos(lat) (east) metres per radian."""
+        lat = math.radians(self.lat_deg)
+        w = 1.0 - _WGS84_E2 * math.sin(lat) ** 2
+        meridian = _WGS84_A_M * (1.0 - _WGS84_E2) / w**1.5 + self.alt_m
+        prime = (_WGS84_A_M / math.sqrt(w) + self.alt_m) * math.cos(lat)
+        return meridian, prime
+
+
+def enu_to_geodetic(x_m: float, y_m: float, z_m: float, ref: GeodeticReference) -> tuple[float, float, float]:
+    """Local ENU metres -> (latitude deg, longitude deg, altitude above sea level m)."""
+    north_m_per_rad, east_m_per_rad = ref.radii_m()
+    return (
+        ref.lat_deg + math.degrees(y_m / north_m_per_rad),
+        ref.lon_deg + math.degrees(x_m / east_m_per_rad),
+        ref.alt_m + z_m,
+    )
+
+
+def geodetic_to_enu(lat_deg: float, lon_deg: float, alt_m: float, ref: GeodeticReference) -> tuple[float, float, float]:
+    """(latitude deg, longitude deg, altitude above sea level m) -> local ENU metres."""
+    north_m_per_rad, east_m_per_rad = ref.radii_m()
+    return (
+        math.radians(lon_deg - ref.lon_deg) * east_m_per_rad,
+        math.radians(lat_deg - ref.lat_deg) * north_m_per_rad,
+        alt_m - ref.alt_m,
+    )
+
+
+class _SilentLogger(jsbsim.FGLogger):
+    """Drops every JSBSim log record: library code is silent."""
+
+    def set_level(self, level) -> None:
+        pass
+
+    def file_location(self, filename, line) -> None:
+        pass
+
+    def message(self, message) -> None:
+        pass
+
+    def format(self, format) -> None:
+        pass
+
+    def flush(self) -> None:
+        pass
+
+
+_LOGGER = _SilentLogger()
+
+
+def create_fdm(model: str, model_dir: Path | None, dt_s: float) -> jsbsim.FGFDMExec:
+    """A silent FGFDMExec with ``model`` loaded (``model_dir`` None: JSBSim's bundled models)."""
+    jsbsim.set_logger(_LOGGER)
+    fdm = jsbsim.FGFDMExec(jsbsim.get_default_root_dir())
+    fdm.set_debug_level(0)
+    if model_dir is not None:
+        # Project models: <model_dir>/<model>/<model>.xml; engines from <model>/Engines, then the wheel.
+        fdm.set_aircraft_path(str(model_dir))
+    if not fdm.load_model(model):
+        raise FileNotFoundError(f"JSBSim could not load model {model!r} from {model_dir or 'the bundled models'}")
+    fdm.disable_output()
+    fdm.set_dt(dt_s)  # simulation/dt is read-only
+    return fdm
+
+
+def set_initial_condition(fdm, initial: InitialCondition, ref: GeodeticReference, terrain_m: float) -> None:
+    x, y, z = (float(v) for v in initial.position_m)
+    lat, lon, alt = enu_to_geodetic(x, y, z, ref)
+    fdm["ic/lat-geod-deg"] = lat
+    fdm["ic/long-gc-deg"] = lon
+    fdm["ic/terrain-elevation-ft"] = (terrain_m + ref.alt_m) / FT_M
+    fdm["ic/h-sl-ft"] = alt / FT_M
+    fdm["ic/vt-fps"] = initial.airspeed_mps / FT_M
+    fdm["ic/psi-true-deg"] = math.degrees(math.pi / 2 - initial.course_rad) % 360.0
+    fdm["ic/gamma-deg"] = math.degrees(initial.flight_path_rad)
+    fdm["ic/phi-deg"] = 0.0
+    fdm.run_ic()
+    fdm["propulsion/set-running"] = -1  # all engines running
+
+
+def set_mixture(fdm, mixture: float) -> None:
+    fdm["fcs/mixture-cmd-norm"] = mixture
+
+
+def trim(fdm, where: str) -> None:
+    """Full trim (do_trim(1)); :class:`TrimError` naming ``where`` if JSBSim cannot trim."""
+    try:
+        fdm.do_trim(1)
+    except jsbsim.TrimFailureError as error:
+        raise TrimError(f"JSBSim could not trim {fdm.get_model_name()} {where}") from error
+
+
+def read_controls(fdm) -> Controls:
+    return Controls(
+        aileron=fdm["fcs/aileron-cmd-norm"],
+        elevator=fdm["fcs/elevator-cmd-norm"],
+        rudder=fdm["fcs/rudder-cmd-norm"],
+        throttle=fdm["fcs/throttle-cmd-norm"],
+    )
+
+
+def write_controls(fdm, controls: Controls) -> None:
+    fdm["fcs/aileron-cmd-norm"] = controls.aileron
+    fdm["fcs/elevator-cmd-norm"] = controls.elevator
+    fdm["fcs/rudder-cmd-norm"] = controls.rudder
+    fdm["fcs/throttle-cmd-norm"] = controls.throttle
+
+
+def set_terrain_m(fdm, terrain_m: float, ref: GeodeticReference) -> None:
+    fdm["position/terrain-elevation-asl-ft"] = (terrain_m + ref.alt_m) / FT_M
+
+
+def set_wind(fdm, east_mps: float, north_mps: float) -> None:
+    """Steady wind as the air-mass velocity (where it blows TO). Must be set after trimming."""
+    fdm["atmosphere/wind-east-fps"] = east_mps / FT_M
+    fdm["atmosphere/wind-north-fps"] = north_mps / FT_M
+    fdm["atmosphere/wind-down-fps"] = 0.0
+
+
+def set_turbulence(fdm, level: str, *, model: str = "milspec") -> None:
+    """``level`` none/light/moderate/severe with JSBSim's Milspec (Dryden) or Tustin model."""
+    if level == "none":
+        fdm["atmosphere/turbulence/milspec/severity"] = 0
+        fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 0.0
+        fdm["atmosphere/turb-type"] = 0
+        return
+    if level not in _TURBULENCE:
+        raise ValueError(f"turbulence must be one of none, {', '.join(_TURBULENCE)}; got {level!r}")
+    severity, wind20_kt = _TURBULENCE[level]
+    fdm["atmosphere/turb-type"] = _TURB_MILSPEC if model == "milspec" else _TURB_TUSTIN
+    fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = wind20_kt * KT_MPS / FT_M
+    fdm["atmosphere/turbulence/milspec/severity"] = severity
+
+
+def set_seed(fdm, seed: int) -> None:
+    """Seed JSBSim's generators (simulation and atmosphere) so a seed fixes the turbulence."""
+    value = int(seed) % 2_147_483_647
+    fdm["simulation/randomseed"] = value
+    fdm["atmosphere/randomseed"] = value
+
+
+def read_measurements(fdm) -> Measurements:
+    v_east, v_north, v_up = fdm["velocities/v-east-fps"], fdm["velocities/v-north-fps"], -fdm["velocities/v-down-fps"]
+    return Measurements(
+        roll_rad=fdm["attitude/phi-rad"],
+        pitch_rad=fdm["attitude/theta-rad"],
+        flight_path_rad=math.atan2(v_up, math.hypot(v_east, v_north)),
+        airspeed_mps=fdm["velocities/vt-fps"] * FT_M,
+        alpha_rad=fdm["aero/alpha-rad"],
+        beta_rad=fdm["aero/beta-rad"],
+        p_radps=fdm["velocities/p-rad_sec"],
+        q_radps=fdm["velocities/q-rad_sec"],
+        r_radps=fdm["velocities/r-rad_sec"],
+    )
+
+
+def read_position_m(fdm, ref: GeodeticReference) -> tuple[float, float, float]:
+    return geodetic_to_enu(fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"], fdm["position/h-sl-ft"] * FT_M, ref)
+
+
+def read_state(fdm, ref: GeodeticReference, terrain_m: float) -> AircraftState:
+    return AircraftState(
+        t_s=fdm.get_sim_time(),
+        position_m=read_position_m(fdm, ref),
+        velocity_mps=(fdm["velocities/v-east-fps"] * FT_M, fdm["velocities/v-north-fps"] * FT_M, -fdm["velocities/v-down-fps"] * FT_M),
+        roll_rad=fdm["attitude/phi-rad"],
+        pitch_rad=fdm["attitude/theta-rad"],
+        yaw_rad=math.remainder(math.pi / 2 - fdm["attitude/psi-rad"], 2 * math.pi),
+        airspeed_mps=fdm["velocities/vt-fps"] * FT_M,
+        terrain_m=terrain_m,
+    )
