@@ -60,12 +60,11 @@ class FitnessTerms:
 def curvature_penalty(kappa: np.ndarray, kappa_max: float) -> np.ndarray:
     """Paper's graded curvature cost from curvatures at the samples ``(..., n) -> (...)``."""
     interior = kappa[..., 1:-1]
+    excess = interior - kappa_max
+    ratio = interior / kappa_max
     with np.errstate(invalid="ignore"):
-        increments = np.where(
-            interior > kappa_max,
-            1000.0 * (interior - kappa_max) ** 3,
-            50.0 * (interior / kappa_max) ** 2,
-        )
+        # products, not ** 3: np.power is ~50x slower on negative bases
+        increments = np.where(interior > kappa_max, 1000.0 * excess * excess * excess, 50.0 * ratio * ratio)
     running = np.cumsum(increments, axis=-1)
     return np.sum(running**2, axis=-1)
 

@@ -10,9 +10,15 @@ from __future__ import annotations
 import numpy as np
 
 
+def _norm3(vectors: np.ndarray) -> np.ndarray:
+    # sqrt of the sum of squares written out: several times faster than np.linalg.norm(axis=-1)
+    # on the small trailing xyz axis, which dominates the population fitness.
+    return np.sqrt(np.einsum("...i,...i->...", vectors, vectors))
+
+
 def segment_lengths(points_m: np.ndarray) -> np.ndarray:
     """Euclidean length of each segment between consecutive samples: ``(..., n, 3) -> (..., n-1)``."""
-    return np.linalg.norm(np.diff(points_m, axis=-2), axis=-1)
+    return _norm3(np.diff(points_m, axis=-2))
 
 
 def arc_length(points_m: np.ndarray) -> np.ndarray:
@@ -33,8 +39,12 @@ def curvature(velocity: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
     The derivatives may be taken with respect to any parameter (time, or the spline parameter):
     curvature is a property of the curve. A point with zero speed has infinite curvature (a cusp).
     """
-    cross = np.linalg.norm(np.cross(velocity, acceleration), axis=-1)
-    speed = np.linalg.norm(velocity, axis=-1)
+    v, a = np.asarray(velocity, dtype=float), np.asarray(acceleration, dtype=float)
+    cx = v[..., 1] * a[..., 2] - v[..., 2] * a[..., 1]
+    cy = v[..., 2] * a[..., 0] - v[..., 0] * a[..., 2]
+    cz = v[..., 0] * a[..., 1] - v[..., 1] * a[..., 0]
+    cross = np.sqrt(cx * cx + cy * cy + cz * cz)  # |v x a|, written out (np.cross is slow)
+    speed = _norm3(v)
     with np.errstate(divide="ignore", invalid="ignore"):
         kappa = cross / speed**3
     return np.where(speed > 0, kappa, np.inf)

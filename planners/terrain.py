@@ -70,11 +70,18 @@ class GaussianPeaksTerrain:
 
     def height(self, x_m, y_m) -> np.ndarray:
         """Terrain height at ``(x_m, y_m)``; inputs broadcast, output has their shape."""
-        x = np.asarray(x_m, dtype=float)[..., None]
-        y = np.asarray(y_m, dtype=float)[..., None]
+        x, y = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
         xc, yc, h, sx, sy = self.peaks.T
-        z = h * np.exp(-(((x - xc) / sx) ** 2) - ((y - yc) / sy) ** 2)
-        return z.sum(axis=-1)
+        ax, ay = 1.0 / sx**2, 1.0 / sy**2
+        # The exponent -((x - xc)/sx)^2 - ((y - yc)/sy)^2 expanded in powers of x and y is one
+        # matrix product (N, 5) @ (5, peaks): the population fitness calls this on (P, n) points,
+        # where elementwise temporaries of shape (P, n, peaks) cost more than the exp itself.
+        features = np.stack([x * x, x, y * y, y, np.ones_like(x)], axis=-1)
+        coefficients = np.stack([-ax, 2 * xc * ax, -ay, 2 * yc * ay, -(xc**2) * ax - (yc**2) * ay])
+        exponent = features @ coefficients
+        np.minimum(exponent, 0.0, out=exponent)  # rounding must never lift a peak above h
+        np.exp(exponent, out=exponent)
+        return exponent @ h
 
     def _grid_max(self) -> float:
         # The maximum of a sum of peaks is not at a centre when peaks overlap: sample a fine grid
