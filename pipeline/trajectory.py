@@ -25,6 +25,7 @@ from planners.geometry import cumulative_arc_length
 
 REQUIRED_COLUMNS = ("t_s", "x_m", "y_m", "z_m")
 VELOCITY_COLUMNS = ("vx_mps", "vy_mps", "vz_mps")
+OPTIONAL_COLUMNS = ("terrain_m", "cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m")
 
 
 def _readonly(array) -> np.ndarray | None:
@@ -41,7 +42,8 @@ class Trajectory:
 
     ``position_m`` (N, 3) ENU; optional ``velocity_mps`` (N, 3) (logged or exact),
     ``acceleration_mps2`` (N, 3) (exact, planned paths only), ``terrain_m`` (N,) (terrain height
-    the simulator saw) and ``cross_track_m`` (N,) (the controller's tracking error);
+    the simulator saw), ``cross_track_m`` (N,) (the distance to the reference path) and its
+    signed ``lateral_`` and ``vertical_`` parts;
     ``source_file`` names the CSV it was read from, if any.
     """
 
@@ -51,6 +53,8 @@ class Trajectory:
     acceleration_mps2: np.ndarray | None = None
     terrain_m: np.ndarray | None = None
     cross_track_m: np.ndarray | None = None
+    lateral_cross_track_m: np.ndarray | None = None
+    vertical_cross_track_m: np.ndarray | None = None
     source_file: str | None = None
 
     def __post_init__(self) -> None:
@@ -64,7 +68,8 @@ class Trajectory:
         object.__setattr__(self, "t_s", t)
         object.__setattr__(self, "position_m", position)
         for name, shape in (("velocity_mps", (n, 3)), ("acceleration_mps2", (n, 3)),
-                            ("terrain_m", (n,)), ("cross_track_m", (n,))):
+                            ("terrain_m", (n,)), ("cross_track_m", (n,)),
+                            ("lateral_cross_track_m", (n,)), ("vertical_cross_track_m", (n,))):
             value = _readonly(getattr(self, name))
             if value is not None and value.shape != shape:
                 raise ValueError(f"{name} must have shape {shape}, got {value.shape}")
@@ -118,7 +123,7 @@ def read_flight_csv(path: str | Path) -> Trajectory:
     if present_velocity and len(present_velocity) != 3:
         absent = [c for c in VELOCITY_COLUMNS if c not in header]
         raise ConfigError(f"velocity columns incomplete: missing {', '.join(absent)}", file=name, key=absent[0])
-    wanted = list(REQUIRED_COLUMNS) + present_velocity + [c for c in ("terrain_m", "cross_track_m") if c in header]
+    wanted = list(REQUIRED_COLUMNS) + present_velocity + [c for c in OPTIONAL_COLUMNS if c in header]
     values = _parse_columns(rows, header, wanted, name)
     t = values["t_s"]
     steps = np.diff(t)
@@ -134,8 +139,7 @@ def read_flight_csv(path: str | Path) -> Trajectory:
         t_s=t,
         position_m=np.column_stack([values["x_m"], values["y_m"], values["z_m"]]),
         velocity_mps=velocity,
-        terrain_m=values.get("terrain_m"),
-        cross_track_m=values.get("cross_track_m"),
+        **{column: values.get(column) for column in OPTIONAL_COLUMNS},
         source_file=name,
     )
 
@@ -216,3 +220,22 @@ def _arc_length_spline_derivatives(points: np.ndarray, s: np.ndarray) -> tuple[n
         return d1, np.zeros_like(points)
     spline = CubicSpline(s, points, axis=0, bc_type="not-a-knot")
     return spline(s, 1), spline(s, 2)
+
+
+def trajectory_from_flight_log(log) -> Trajectory:
+    """The :class:`Trajectory` of a :class:`flight.log.FlightLog` (its ``columns`` mapping).
+
+    Rows whose time does not advance (a final state logged at the time of the last row) are
+    dropped, keeping the later one.
+    """
+    c = log.columns
+    t = np.asarray(c["t_s"], dtype=float)
+    keep = np.concatenate([np.diff(t) > 0, [True]])
+    pick = lambda *names: np.column_stack([np.asarray(c[n], float)[keep] for n in names])
+    optional = lambda name: np.asarray(c[name], float)[keep] if name in c else None
+    return Trajectory(
+        t_s=t[keep],
+        position_m=pick("x_m", "y_m", "z_m"),
+        velocity_mps=pick(*VELOCITY_COLUMNS) if all(n in c for n in VELOCITY_COLUMNS) else None,
+        **{column: optional(column) for column in OPTIONAL_COLUMNS},
+    )

@@ -1,0 +1,420 @@
+"""The flyability report of one job: ``report.json`` (DESIGN §6) and a self-contained ``report.html``.
+
+* :func:`build_report` assembles the JSON-ready dict from the checks, the verdict and what the job
+  knows (scenario, planner terms, tracking, termination, seed);
+* :func:`error_report` is the report of a job that failed (verdict ``ERROR``, message, traceback);
+* :func:`write_report` writes ``report.json`` and ``report.html`` (figures embedded as base64 PNG,
+  inline CSS, no external reference) atomically;
+* :func:`write_check_report` is the one call that checks, decides, draws and writes; the ``plan``
+  and ``fly`` commands' ``--report`` use it through :func:`write_plan_report` and
+  :func:`write_flight_report`.
+
+Units in ``report.json`` are SI and radians (``unit`` says which per violation); the HTML shows
+angles in degrees.
+"""
+
+from __future__ import annotations
+
+import base64
+import datetime
+import html
+import math
+import platform
+import sys
+import traceback as traceback_module
+from importlib import metadata
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from pipeline.checker import DEFAULT_MIN_DURATION_S, CheckResult, Violation, check
+from pipeline.io import write_json_atomic, write_text_atomic
+from pipeline.limits import Limits
+from pipeline.trajectory import Trajectory
+from pipeline.verdict import ERROR, FLYABLE, Verdict, decide
+
+SCHEMA_VERSION = 1
+VERSIONED_PACKAGES = ("flightworthy", "numpy", "scipy", "matplotlib", "jsbsim", "casadi")
+VERDICT_COLOURS = {"FLYABLE": "#1a7f37", "NOT_FLYABLE": "#c62828", "ERROR": "#6a1b9a"}
+
+
+# ----------------------------------------------------------------------------------------------
+# JSON
+
+
+def json_safe(value):
+    """Plain JSON types; non-finite floats become None (files are written with ``allow_nan=False``)."""
+    if isinstance(value, Mapping):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    if value is None or isinstance(value, str):
+        return value
+    if hasattr(value, "value") and isinstance(value.value, str):  # enums such as Termination
+        return value.value
+    return str(value)
+
+
+def violation_record(violation: Violation) -> dict:
+    """One violation as in ``report.json``."""
+    return {
+        "kind": violation.kind,
+        "t_start_s": violation.t_start_s,
+        "t_end_s": violation.t_end_s,
+        "duration_s": violation.duration_s,
+        "worst": violation.worst,
+        "limit": violation.limit,
+        "margin": violation.margin,
+        "unit": violation.unit,
+        "sustained": violation.sustained,
+        "position_m": list(violation.start_position_m),
+        "terrain_strike": violation.terrain_strike,
+        "terrain_strike_t_s": violation.terrain_strike_t_s,
+    }
+
+
+def limits_record(limits: Limits) -> dict:
+    return {
+        "mode": limits.mode,
+        "max_curvature_per_m": limits.max_curvature_per_m,
+        "min_turn_radius_m": 1.0 / limits.max_curvature_per_m if limits.max_curvature_per_m > 0 else None,
+        "max_climb_rad": limits.max_climb_rad,
+        "max_descent_rad": limits.max_descent_rad,
+        "min_clearance_m": limits.min_clearance_m,
+    }
+
+
+def provenance(scenario=None) -> dict:
+    """Versions, interpreter, platform, time and the scenario's name, source and resolved settings."""
+    versions = {}
+    for name in VERSIONED_PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    out = {
+        "versions": versions,
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+    if scenario is not None:
+        out["scenario"] = {"name": getattr(scenario, "name", None), "source": getattr(scenario, "source", None)}
+        to_dict = getattr(scenario, "to_dict", None)
+        out["settings"] = to_dict() if callable(to_dict) else None
+    return out
+
+
+def tracking_from_trajectory(flown: Trajectory | None) -> dict:
+    """Cross-track RMS / max from a trajectory's ``cross_track_m`` (used when no summary is given)."""
+    if flown is None or flown.cross_track_m is None:
+        return {}
+    e = flown.cross_track_m
+    return {"cross_track_rms_m": float(np.sqrt(np.mean(e**2))), "cross_track_max_m": float(np.max(np.abs(e)))}
+
+
+def build_report(
+    *,
+    verdict: Verdict,
+    limits: Limits | None = None,
+    planned: CheckResult | None = None,
+    flown: CheckResult | None = None,
+    scenario=None,
+    tracking: Mapping | None = None,
+    termination: str | None = None,
+    seed: int | None = None,
+    planner: Mapping | None = None,
+    speed_mps: float | None = None,
+    error: Mapping | None = None,
+    extra: Mapping | None = None,
+) -> dict:
+    """The ``report.json`` dict (DESIGN §6), JSON-safe.
+
+    ``planner`` holds what ``path.json`` says about the plan (``name``, ``fitness`` terms,
+    ``evaluations``, ``seed``); ``tracking`` is the flight's tracking summary; ``speed_mps`` the
+    speed the planned path was time-parameterized at; ``error`` {``message``, ``traceback``, ``stage``}
+    for ERROR reports.
+    """
+    checks = {"planned": planned, "flown": flown}
+    report = {
+        "schema_version": SCHEMA_VERSION,
+        "verdict": verdict.verdict,
+        "reasons": list(verdict.reasons),
+        "basis": verdict.basis,
+        "diagnosis": verdict.diagnosis,
+        "scenario": getattr(scenario, "name", None),
+        "seed": seed,
+        "termination": termination,
+        "limits": limits_record(limits) if limits is not None else None,
+        "violations": {
+            source: [violation_record(v) for v in c.violations] if c is not None else []
+            for source, c in checks.items()
+        },
+        "checks": {source: c.summary() if c is not None else None for source, c in checks.items()},
+        "min_duration_s": next((c.min_duration_s for c in checks.values() if c is not None), None),
+        "planned_speed_mps": speed_mps,
+        "tracking": dict(tracking or {}),
+        "planner": dict(planner or {}),
+        "provenance": provenance(scenario),
+    }
+    if error is not None:
+        report["error"] = dict(error)
+    if extra:
+        report.update(extra)
+    return json_safe(report)
+
+
+def error_report(
+    error: BaseException | str,
+    *,
+    scenario=None,
+    stage: str = "unknown",
+    seed: int | None = None,
+    traceback_text: str | None = None,
+    limits: Limits | None = None,
+) -> dict:
+    """The report of a failed job: verdict ERROR, the error's message and traceback."""
+    if isinstance(error, BaseException):
+        message = f"{type(error).__name__}: {error}"
+        if traceback_text is None:
+            traceback_text = "".join(traceback_module.format_exception(error))
+    else:
+        message = str(error)
+    verdict = decide(error=f"{stage} failed: {message}")
+    return build_report(
+        verdict=verdict, scenario=scenario, seed=seed, limits=limits,
+        error={"stage": stage, "message": message, "traceback": traceback_text},
+    )
+
+
+# ----------------------------------------------------------------------------------------------
+# HTML
+
+_CSS = """
+body{font-family:-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:24px auto;max-width:1180px;color:#222;line-height:1.4}
+h1.verdict{color:#fff;padding:12px 18px;border-radius:6px;margin:0 0 12px 0;font-size:26px}
+h2{border-bottom:1px solid #ccc;padding-bottom:3px;margin-top:28px;font-size:19px}
+table{border-collapse:collapse;margin:8px 0;font-size:13px}
+th,td{border:1px solid #ccc;padding:4px 8px;text-align:right}
+th{background:#f2f2f2} td.l,th.l{text-align:left}
+tr.sustained td{background:#fde2e2} tr.transient td{background:#fff6d5}
+figure{margin:14px 0} figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:13px;color:#555}
+pre{background:#f6f6f6;padding:10px;overflow-x:auto;font-size:12px}
+.muted{color:#666;font-size:13px}
+"""
+
+
+def _fmt(value, digits: int = 4) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return html.escape(str(value))
+
+
+def _deg(value) -> str:
+    return "–" if value is None else f"{math.degrees(value):.2f}"
+
+
+def _user_value(kind: str, value) -> str:
+    return _deg(value) if kind in ("climb", "descent") else _fmt(value)
+
+
+def _user_unit(kind: str) -> str:
+    return {"curvature": "1/m", "climb": "deg", "descent": "deg", "clearance": "m"}[kind]
+
+
+def _rows(pairs) -> str:
+    return "".join(f"<tr><th class='l'>{html.escape(k)}</th><td class='l'>{v}</td></tr>" for k, v in pairs)
+
+
+def _violations_table(report: dict) -> str:
+    rows = []
+    for source in ("planned", "flown"):
+        for v in report["violations"][source]:
+            kind = v["kind"] + (" (terrain strike)" if v.get("terrain_strike") else "")
+            pos = ", ".join(f"{c:.0f}" for c in v["position_m"])
+            rows.append(
+                f"<tr class='{'sustained' if v['sustained'] else 'transient'}'>"
+                f"<td class='l'>{source}</td><td class='l'>{html.escape(kind)}</td>"
+                f"<td>{v['t_start_s']:.2f}</td><td>{v['t_end_s']:.2f}</td><td>{v['duration_s']:.2f}</td>"
+                f"<td>{_user_value(v['kind'], v['worst'])}</td><td>{_user_value(v['kind'], v['limit'])}</td>"
+                f"<td>{_user_value(v['kind'], v['margin'])}</td><td class='l'>{_user_unit(v['kind'])}</td>"
+                f"<td class='l'>{'sustained' if v['sustained'] else 'transient'}</td><td class='l'>({pos})</td></tr>"
+            )
+    if not rows:
+        return "<p>No violations.</p>"
+    head = ("<tr><th class='l'>source</th><th class='l'>kind</th><th>start (s)</th><th>end (s)</th>"
+            "<th>duration (s)</th><th>worst</th><th>limit</th><th>margin</th><th class='l'>unit</th>"
+            "<th class='l'></th><th class='l'>start position (m)</th></tr>")
+    return f"<table>{head}{''.join(rows)}</table>"
+
+
+def _checks_table(report: dict) -> str:
+    checks = {k: v for k, v in report["checks"].items() if v is not None}
+    if not checks:
+        return ""
+    lines = [
+        ("samples", "samples", _fmt), ("duration (s)", "duration_s", _fmt), ("length (m)", "length_m", _fmt),
+        ("min clearance (m)", "min_clearance_m", _fmt), ("max curvature (1/m)", "max_curvature_per_m", _fmt),
+        ("max climb (deg)", "max_climb_rad", _deg), ("max descent (deg)", "max_descent_rad", _deg),
+        ("sustained violations", "sustained_violations", _fmt), ("transient exceedances", "transient_exceedances", _fmt),
+        ("terrain strike at (s)", "terrain_strike_t_s", _fmt), ("derivatives", "derivative_method", _fmt),
+        ("smoothing window (s)", "window_s", _fmt),
+    ]
+    head = "<tr><th class='l'></th>" + "".join(f"<th>{s}</th>" for s in checks) + "</tr>"
+    body = "".join(
+        f"<tr><th class='l'>{label}</th>" + "".join(f"<td>{fmt(c.get(key))}</td>" for c in checks.values()) + "</tr>"
+        for label, key, fmt in lines
+    )
+    return f"<table>{head}{body}</table>"
+
+
+def _limits_table(limits: dict | None) -> str:
+    if not limits:
+        return ""
+    return "<table>" + _rows([
+        ("mode", _fmt(limits["mode"])),
+        ("max curvature (1/m)", _fmt(limits["max_curvature_per_m"])),
+        ("min turn radius (m)", _fmt(limits["min_turn_radius_m"])),
+        ("max climb (deg)", _deg(limits["max_climb_rad"])),
+        ("max descent (deg)", _deg(limits["max_descent_rad"])),
+        ("min clearance (m)", _fmt(limits["min_clearance_m"])),
+    ]) + "</table>"
+
+
+def _flat_table(mapping: Mapping) -> str:
+    pairs = [(k, _fmt(v)) for k, v in mapping.items() if not isinstance(v, (Mapping, list))]
+    return "<table>" + _rows(pairs) + "</table>" if pairs else "<p class='muted'>none</p>"
+
+
+def render_html(report: dict, figures: Mapping[str, bytes] | None = None) -> str:
+    """The report as one HTML page; figures are embedded as ``data:image/png;base64`` images."""
+    verdict = report["verdict"]
+    title = f"{verdict} — {report.get('scenario') or 'job'}"
+    parts = [
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1 class='verdict' style='background:{VERDICT_COLOURS.get(verdict, '#444')}'>{html.escape(title)}</h1>",
+        f"<p><b>Judged on:</b> {html.escape(str(report.get('basis')))} trajectory. "
+        f"<b>Diagnosis:</b> {html.escape(str(report.get('diagnosis') or '–'))}.</p>",
+    ]
+    if report["reasons"]:
+        parts.append("<ul>" + "".join(f"<li>{html.escape(r)}</li>" for r in report["reasons"]) + "</ul>")
+    parts.append(
+        f"<p class='muted'>seed {_fmt(report.get('seed'))} · termination {_fmt(report.get('termination'))} · "
+        f"planned path timed at {_fmt(report.get('planned_speed_mps'))} m/s · sustained when at least "
+        f"{_fmt(report.get('min_duration_s'))} s</p>"
+    )
+    if "error" in report:
+        err = report["error"]
+        parts.append(f"<h2>Error ({html.escape(str(err.get('stage')))})</h2><p>{html.escape(str(err.get('message')))}</p>")
+        if err.get("traceback"):
+            parts.append(f"<pre>{html.escape(err['traceback'])}</pre>")
+    parts.append("<h2>Violations</h2>" + _violations_table(report))
+    if any(report["checks"].values()):
+        parts.append("<h2>Checks</h2>" + _checks_table(report))
+    if report.get("limits"):
+        parts.append("<h2>Limits</h2>" + _limits_table(report["limits"]))
+    for caption, png in (figures or {}).items():
+        data = base64.b64encode(png).decode("ascii")
+        parts.append(f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
+                     f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+    if report.get("tracking"):
+        parts.append("<h2>Tracking</h2>" + _flat_table(report["tracking"]))
+    if report.get("planner"):
+        planner = report["planner"]
+        parts.append("<h2>Planner</h2>" + _flat_table(planner))
+        if isinstance(planner.get("fitness"), Mapping):
+            parts.append("<p class='muted'>fitness terms</p>" + _flat_table(planner["fitness"]))
+    prov = report.get("provenance", {})
+    parts.append("<h2>Provenance</h2>" + _flat_table({
+        **{f"{k} version": v for k, v in prov.get("versions", {}).items()},
+        "python": prov.get("python"), "platform": prov.get("platform"), "created (UTC)": prov.get("created_utc"),
+        "scenario": (prov.get("scenario") or {}).get("name"), "scenario source": (prov.get("scenario") or {}).get("source"),
+        "schema version": report.get("schema_version"),
+    }))
+    if prov.get("settings"):
+        import json
+
+        parts.append("<details><summary>resolved settings</summary><pre>"
+                     + html.escape(json.dumps(prov["settings"], indent=2)) + "</pre></details>")
+    parts.append("</body></html>\n")
+    return "".join(parts)
+
+
+def write_report(out_dir: str | Path, report: dict, figures: Mapping[str, bytes] | None = None) -> dict[str, Path]:
+    """Write ``report.json`` and ``report.html`` into ``out_dir``; returns their paths."""
+    out = Path(out_dir)
+    json_path = write_json_atomic(out / "report.json", report)
+    html_path = write_text_atomic(out / "report.html", render_html(report, figures))
+    return {"json": json_path, "html": html_path}
+
+
+# ----------------------------------------------------------------------------------------------
+# one-call entry points
+
+
+def write_check_report(
+    out_dir: str | Path,
+    *,
+    terrain,
+    limits: Limits,
+    planned: Trajectory | None = None,
+    flown: Trajectory | None = None,
+    scenario=None,
+    termination: str | None = None,
+    tracking: Mapping | None = None,
+    seed: int | None = None,
+    planner: Mapping | None = None,
+    speed_mps: float | None = None,
+    min_duration_s: float = DEFAULT_MIN_DURATION_S,
+    figures: bool = True,
+) -> dict:
+    """Check the planned and/or flown trajectory, decide, draw and write the report; returns it."""
+    planned_check = check(planned, limits, terrain, source="planned", min_duration_s=min_duration_s) if planned else None
+    flown_check = check(flown, limits, terrain, source="flown", min_duration_s=min_duration_s) if flown else None
+    verdict = decide(planned=planned_check, flown=flown_check, termination=termination)
+    if tracking is None:
+        tracking = tracking_from_trajectory(flown)
+    report = build_report(
+        verdict=verdict, limits=limits, planned=planned_check, flown=flown_check, scenario=scenario,
+        tracking=tracking, termination=termination, seed=seed, planner=planner, speed_mps=speed_mps,
+    )
+    images = None
+    if figures:
+        from pipeline.report_plots import report_figures
+
+        cross = None
+        if flown is not None:
+            series = {k: getattr(flown, k) for k in ("cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m")
+                      if getattr(flown, k) is not None}
+            cross = (flown.t_s, series) if series else None
+        images = report_figures(
+            terrain, planned=planned_check, flown=flown_check, cross_track=cross,
+            start_m=getattr(scenario, "start_m", None), goal_m=getattr(scenario, "goal_m", None),
+            ceiling_m=getattr(scenario, "ceiling_m", None),
+        )
+    write_report(out_dir, report, images)
+    return report
+
+
+def is_flyable(report: Mapping) -> bool:
+    return report.get("verdict") == FLYABLE
+
+
+def exit_code(report: Mapping) -> int:
+    """CLI exit code of a verdict: 0 FLYABLE, 1 NOT_FLYABLE, 3 ERROR (pipeline.cli's convention)."""
+    return {FLYABLE: 0, ERROR: 3}.get(report.get("verdict"), 1)

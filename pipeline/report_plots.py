@@ -1,0 +1,215 @@
+"""Figures of the flyability report: where the path and the flight went, and where they broke a limit.
+
+Every function takes :class:`~pipeline.checker.CheckResult` objects (``planned``, ``flown``; either
+may be None) and returns a matplotlib figure; :func:`report_figures` makes all of them as PNG bytes
+for :func:`pipeline.report.write_report`. The terrain drawing is :mod:`pipeline.plot_terrain`'s.
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+
+from pipeline.checker import CheckResult  # noqa: E402
+from pipeline.plot_terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
+
+PLANNED_STYLE = {"color": "tab:blue", "linestyle": "--", "linewidth": 1.8, "label": "planned path"}
+FLOWN_STYLE = {"color": "black", "linestyle": "-", "linewidth": 1.4, "label": "flown trajectory"}
+KIND_COLOURS = {"curvature": "tab:red", "climb": "tab:orange", "descent": "tab:purple", "clearance": "magenta"}
+KIND_MARKERS = {"curvature": "X", "climb": "^", "descent": "v", "clearance": "s"}
+SUSTAINED_SHADE = {"color": "tab:red", "alpha": 0.22}
+TRANSIENT_SHADE = {"color": "gold", "alpha": 0.35}
+
+
+def _checks(planned, flown):
+    return [(c, style) for c, style in ((planned, PLANNED_STYLE), (flown, FLOWN_STYLE)) if c is not None]
+
+
+def _mark_violations(ax, check: CheckResult, *, three_d: bool = False) -> None:
+    """Thick coloured segments over the violating samples, a marker at each interval's start."""
+    for v in check.violations:
+        seg = check.position_m[v.i_start : v.i_end + 1]
+        colour = KIND_COLOURS[v.kind]
+        width = 5.0 if v.sustained else 3.0
+        alpha = 0.75 if v.sustained else 0.5
+        marker = {"marker": KIND_MARKERS[v.kind], "color": colour, "markeredgecolor": "black", "markersize": 8}
+        if three_d:
+            ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=colour, linewidth=width, alpha=alpha)
+            ax.plot([seg[0, 0]], [seg[0, 1]], [seg[0, 2]], linestyle="none", **marker)
+        else:
+            ax.plot(seg[:, 0], seg[:, 1], color=colour, linewidth=width, alpha=alpha, solid_capstyle="round")
+            ax.plot([seg[0, 0]], [seg[0, 1]], linestyle="none", **marker)
+
+
+def _violation_legend_handles(checks) -> list:
+    kinds = sorted({v.kind for c, _ in checks for v in c.violations}, key=list(KIND_COLOURS).index)
+    return [
+        plt.Line2D([], [], color=KIND_COLOURS[k], marker=KIND_MARKERS[k], markeredgecolor="black",
+                   linewidth=4, alpha=0.8, label=f"{k} violation")
+        for k in kinds
+    ]
+
+
+def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=None, ceiling_m=None, title=""):
+    """Top view (left) and 3-D view (right) of the terrain with the planned path and the flight."""
+    checks = _checks(planned, flown)
+    fig = plt.figure(figsize=(14, 6.2), layout="constrained")
+    ax_top = fig.add_subplot(1, 2, 1)
+    ax_3d = fig.add_subplot(1, 2, 2, projection="3d")
+    mappable = draw_top_view(ax_top, terrain, start_m=start_m, goal_m=goal_m)
+    fig.colorbar(mappable, ax=ax_top, label="terrain height (m)", shrink=0.85)
+    for check, style in checks:
+        ax_top.plot(check.position_m[:, 0], check.position_m[:, 1], **style)
+        _mark_violations(ax_top, check)
+    handles, _ = ax_top.get_legend_handles_labels()
+    ax_top.legend(handles=handles + _violation_legend_handles(checks), loc="upper left", fontsize=8, framealpha=0.85)
+    ax_top.set_title("top view")
+    draw_surface(ax_3d, terrain, start_m=start_m, goal_m=goal_m, ceiling_m=_z_top(checks, ceiling_m))
+    for check, style in checks:
+        ax_3d.plot(check.position_m[:, 0], check.position_m[:, 1], check.position_m[:, 2], **style)
+        _mark_violations(ax_3d, check, three_d=True)
+    ax_3d.set_title("3-D view")
+    ax_3d.view_init(elev=28, azim=-125)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def _z_top(checks, ceiling_m):
+    # Scale the 3-D box to what was flown (with headroom), not to a far-away airspace ceiling.
+    highest = max((float(np.max(c.position_m[:, 2])) for c, _ in checks), default=None)
+    if highest is None:
+        return ceiling_m
+    top = 1.15 * highest
+    return min(top, ceiling_m) if ceiling_m is not None else top
+
+
+def altitude_profile_figure(*, planned=None, flown=None, title=""):
+    """Altitude along the track with the terrain under it and the clearance floor."""
+    checks = _checks(planned, flown)
+    fig, ax = plt.subplots(figsize=(12, 4.6), layout="constrained")
+    ground_check = flown if flown is not None else planned
+    s = ground_check.along_track_m
+    floor = ground_check.limits.min_clearance_m
+    base = min(0.0, float(np.min(ground_check.terrain_m)))
+    ax.fill_between(s, base, ground_check.terrain_m, color="saddlebrown", alpha=0.45,
+                    label=f"terrain under the {ground_check.source} track")
+    if floor > 0:
+        ax.plot(s, ground_check.terrain_m + floor, color="saddlebrown", linestyle=":", linewidth=1.5,
+                label=f"clearance floor (terrain + {floor:g} m)")
+    if flown is not None and planned is not None:
+        ax.plot(planned.along_track_m, planned.terrain_m, color="tab:blue", linewidth=0.8, alpha=0.6,
+                label="terrain under the planned path")
+    for check, style in checks:
+        ax.plot(check.along_track_m, check.position_m[:, 2], **style)
+        for v in check.violations:
+            if v.kind == "clearance":
+                seg = slice(v.i_start, v.i_end + 1)
+                ax.plot(check.along_track_m[seg], check.position_m[seg, 2], color=KIND_COLOURS["clearance"],
+                        linewidth=5 if v.sustained else 3, alpha=0.7)
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=handles + _violation_legend_handles([(c, s) for c, s in checks if any(
+        v.kind == "clearance" for v in c.violations)]), loc="best", fontsize=8, framealpha=0.85)
+    ax.set_xlabel("distance along track (m)")
+    ax.set_ylabel("altitude z (m)")
+    ax.set_xlim(0, max(float(c.along_track_m[-1]) for c, _ in checks))
+    ax.set_ylim(bottom=base)
+    ax.grid(alpha=0.3)
+    ax.set_title(title or "altitude profile")
+    return fig
+
+
+def _shade(ax, check: CheckResult, kinds: tuple[str, ...]) -> None:
+    for v in check.violations:
+        if v.kind in kinds:
+            # A one-sample interval has zero width: widen it to one sample step so it shows.
+            half = 0.5 * float(np.median(np.diff(check.t_s)))
+            ax.axvspan(v.t_start_s - half, v.t_end_s + half, **(SUSTAINED_SHADE if v.sustained else TRANSIENT_SHADE),
+                       linewidth=0)
+
+
+def limits_figure(*, planned=None, flown=None, title=""):
+    """Curvature (top) and flight-path angle (bottom) against time, limits and violations shaded.
+
+    One column per trajectory (planned at cruise speed, flown), so each has its own shading.
+    """
+    checks = _checks(planned, flown)
+    fig, axes = plt.subplots(2, len(checks), figsize=(7 * len(checks), 7), layout="constrained", squeeze=False)
+    for col, (check, style) in enumerate(checks):
+        limits = check.limits
+        ax_k, ax_g = axes[0, col], axes[1, col]
+        kappa = np.where(np.isfinite(check.curvature_per_m), check.curvature_per_m, np.nan)
+        ax_k.plot(check.t_s, kappa, color=style["color"], linewidth=1.2, label=f"curvature ({check.derivative_method})")
+        ax_k.axhline(limits.max_curvature_per_m, color="tab:red", linestyle="--", linewidth=1.2,
+                     label=f"limit {limits.max_curvature_per_m:.4g} 1/m (R = {1 / limits.max_curvature_per_m:.4g} m)")
+        _shade(ax_k, check, ("curvature",))
+        positive = kappa[np.isfinite(kappa) & (kappa > 0)]
+        if positive.size and limits.max_curvature_per_m / max(positive.min(), 1e-12) > 30:
+            ax_k.set_yscale("log")
+        ax_k.set_ylabel("curvature (1/m)")
+        ax_k.set_title(f"{check.source}: curvature")
+        ax_g.plot(check.t_s, np.degrees(check.climb_rad), color=style["color"], linewidth=1.2, label="flight-path angle")
+        ax_g.axhline(math.degrees(limits.max_climb_rad), color="tab:orange", linestyle="--", linewidth=1.2,
+                     label=f"max climb {math.degrees(limits.max_climb_rad):.1f} deg")
+        ax_g.axhline(-math.degrees(limits.max_descent_rad), color="tab:purple", linestyle="--", linewidth=1.2,
+                     label=f"max descent {math.degrees(limits.max_descent_rad):.1f} deg")
+        _shade(ax_g, check, ("climb", "descent"))
+        ax_g.set_ylabel("flight-path angle (deg)")
+        ax_g.set_xlabel("time (s)" + (" at cruise speed" if check.source == "planned" else ""))
+        ax_g.set_title(f"{check.source}: climb / descent angle")
+        for ax in (ax_k, ax_g):
+            ax.set_xlim(check.t_s[0], check.t_s[-1])
+            ax.grid(alpha=0.3)
+            handles, _ = ax.get_legend_handles_labels()
+            handles += [Patch(**SUSTAINED_SHADE, label="sustained violation"),
+                        Patch(**TRANSIENT_SHADE, label="transient exceedance")]
+            ax.legend(handles=handles, loc="best", fontsize=7, framealpha=0.85)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def cross_track_figure(t_s, series_m: dict, *, title=""):
+    """Tracking error of the flight against time: one line per series (3-D distance, lateral, vertical)."""
+    t = np.asarray(t_s, float)
+    colours = {"cross_track_m": "black", "lateral_cross_track_m": "tab:blue", "vertical_cross_track_m": "tab:orange"}
+    names = {"cross_track_m": "3-D distance to the path", "lateral_cross_track_m": "lateral (signed)",
+             "vertical_cross_track_m": "vertical (signed)"}
+    fig, ax = plt.subplots(figsize=(12, 3.8), layout="constrained")
+    for key, values in series_m.items():
+        e = np.asarray(values, float)
+        rms = float(np.sqrt(np.mean(e**2)))
+        ax.plot(t, e, color=colours.get(key, None), linewidth=1.0 if key == "cross_track_m" else 0.9,
+                label=f"{names.get(key, key)}: RMS {rms:.2f} m, max |e| {np.max(np.abs(e)):.2f} m")
+    ax.axhline(0.0, color="grey", linewidth=0.6)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("tracking error (m)")
+    ax.set_xlim(t[0], t[-1])
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(title or "cross-track error")
+    return fig
+
+
+def report_figures(terrain, *, planned=None, flown=None, cross_track=None, start_m=None, goal_m=None,
+                   ceiling_m=None, dpi: int = 110) -> dict[str, bytes]:
+    """All figures of a report as ``{caption: PNG bytes}``, in reading order.
+
+    ``cross_track`` is ``(t_s, {column name: errors})`` of the flight, if known.
+    """
+    figures = {
+        "Terrain with the planned path and the flown trajectory (violations marked)": overview_figure(
+            terrain, planned=planned, flown=flown, start_m=start_m, goal_m=goal_m, ceiling_m=ceiling_m),
+        "Altitude along the track": altitude_profile_figure(planned=planned, flown=flown),
+        "Curvature and flight-path angle against time": limits_figure(planned=planned, flown=flown),
+    }
+    if cross_track is not None:
+        figures["Cross-track error"] = cross_track_figure(*cross_track)
+    return {caption: figure_png_bytes(fig, dpi=dpi) for caption, fig in figures.items()}

@@ -1,0 +1,104 @@
+"""The verdict of a job: FLYABLE, NOT_FLYABLE or ERROR, with the reasons in words.
+
+Rule (README, "Flyability"):
+
+* ``ERROR`` -- planning or flying failed (an exception, a trim failure); the error is the reason.
+* ``FLYABLE`` -- the flown trajectory has no sustained violation, never went below the terrain and
+  the flight ended with ``goal_reached``.
+* ``NOT_FLYABLE`` -- otherwise; every sustained flown violation, a terrain strike (even a
+  transient one: a strike ends a real flight) and a termination other than ``goal_reached`` is a
+  reason.
+
+When nothing was flown (``flightworthy plan --report``) the planned path is judged by the same
+rule without the goal condition and ``basis`` says ``"planned"``. The ``diagnosis`` separates "the
+planner asked for something the aircraft cannot do" (sustained planned violations) from "the
+plan was feasible but the flight failed to follow it" (DESIGN §1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pipeline.checker import CheckResult, Violation
+
+FLYABLE = "FLYABLE"
+NOT_FLYABLE = "NOT_FLYABLE"
+ERROR = "ERROR"
+GOAL_REACHED = "goal_reached"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The verdict, the reasons behind it, what it was judged on and the planned-vs-flown diagnosis."""
+
+    verdict: str
+    reasons: tuple[str, ...]
+    basis: str  # "flown", "planned" or "none" (ERROR before anything could be checked)
+    diagnosis: str
+
+
+def decide(
+    *,
+    planned: CheckResult | None = None,
+    flown: CheckResult | None = None,
+    termination: str | None = None,
+    error: str | None = None,
+) -> Verdict:
+    """Apply the verdict rule to the checks of one job (see the module docstring)."""
+    if error is not None:
+        return Verdict(ERROR, (error,), "none", "the job failed before a verdict could be reached")
+    if flown is None and planned is None:
+        return Verdict(ERROR, ("nothing to check: neither a planned nor a flown trajectory",), "none", "")
+    planned_problems = _problems(planned) if planned is not None else []
+    if flown is None:
+        reasons = [f"planned: {text}" for text in planned_problems]
+        verdict = NOT_FLYABLE if reasons else FLYABLE
+        note = "judged on the planned path only (not flown)"
+        return Verdict(verdict, tuple(reasons) or (note,), "planned", _diagnosis(planned_problems, None))
+    reasons = [f"flown: {text}" for text in _problems(flown)]
+    if termination != GOAL_REACHED:
+        reasons.append(f"the flight did not reach the goal (termination: {termination or 'unknown'})")
+    verdict = NOT_FLYABLE if reasons else FLYABLE
+    return Verdict(verdict, tuple(reasons), "flown", _diagnosis(planned_problems, reasons))
+
+
+def _problems(result: CheckResult) -> list[str]:
+    out = [describe(v) for v in result.sustained]
+    out += [describe(v) for v in result.transient if v.terrain_strike]
+    return out
+
+
+def _diagnosis(planned_problems: list[str], flown_reasons: list[str] | None) -> str:
+    planned_bad = bool(planned_problems)
+    if flown_reasons is None:
+        return ("the planner asked for something the aircraft cannot do" if planned_bad
+                else "the planned path is within the limits")
+    if not flown_reasons:
+        return ("the aircraft flew within the limits although the plan exceeded them" if planned_bad
+                else "plan and flight within the limits")
+    if planned_bad:
+        return "the planner asked for something the aircraft cannot do"
+    return "the plan was feasible but the controller or aircraft failed to follow it"
+
+
+def describe(violation: Violation) -> str:
+    """One line about a violation, in user units (degrees for angles)."""
+    worst, limit, unit = _user_units(violation)
+    span = f"{violation.t_start_s:.1f}-{violation.t_end_s:.1f} s"
+    kind = "terrain strike" if violation.terrain_strike else violation.kind
+    strength = "sustained" if violation.sustained else "transient"
+    relation = "below" if violation.kind == "clearance" else "above"
+    text = f"{strength} {kind} violation at {span}: worst {worst} {unit} {relation} the limit {limit} {unit}"
+    if violation.terrain_strike:
+        text += f" (below ground from t = {violation.terrain_strike_t_s:.2f} s)"
+    return text
+
+
+def _user_units(violation: Violation) -> tuple[str, str, str]:
+    if violation.kind in ("climb", "descent"):
+        return f"{math.degrees(violation.worst):.1f}", f"{math.degrees(violation.limit):.1f}", "deg"
+    if violation.kind == "curvature":
+        worst = "inf" if math.isinf(violation.worst) else f"{violation.worst:.4g}"
+        return worst, f"{violation.limit:.4g}", "1/m"
+    return f"{violation.worst:.1f}", f"{violation.limit:.1f}", "m"
