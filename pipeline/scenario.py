@@ -1,0 +1,614 @@
+"""Scenario files (TOML): validated at load into frozen, typed settings (schema: README, "Scenarios").
+
+Validation is table-driven. Each section is a dict of :class:`Field` specs (type, default, range,
+choices, and the conversion between the file's units and the internal ones, e.g. degrees to
+radians) plus the frozen dataclass it builds; :data:`SECTIONS` lists the optional sections. A new
+section is one spec, one dataclass and one line in :data:`SECTIONS`; ``to_dict`` runs the same
+table backwards. Every error is a :class:`~pipeline.errors.ConfigError` naming the file and the
+key, e.g. ``ridge.toml: [planner] unknown key 'swarm_sise'``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import re
+import tomllib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pipeline.errors import ConfigError
+from planners import dem as dem_io
+from planners.terrain import GaussianPeaksTerrain, GridTerrain, random_peaks
+
+PLANNER_NAMES = ("ipso", "cpso", "abc", "afsa")
+AIRCRAFT_NAMES = ("c172p", "aerosonde")
+CONTROLLER_NAMES = ("nmpc", "l1")
+TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
+LIMITS_MODES = ("paper", "aircraft")
+BUDGETS = ("paper", "equal")
+TERRAIN_KINDS = ("gaussian", "dem")
+PACKAGE_PREFIX = "package:"
+_NAME_PATTERN = re.compile(r"[a-z0-9_-]+")
+_USER_CLASS_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*")
+
+
+class FrozenMapping(Mapping):
+    """A read-only, picklable mapping (``options`` tables); nested tables and arrays are frozen too."""
+
+    def __init__(self, data: Mapping | None = None):
+        self._data = {str(k): _freeze(v) for k, v in (data or {}).items()}
+
+    def __getitem__(self, key):
+        return self._data[key]
+
+    def __iter__(self):
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __repr__(self) -> str:
+        return f"FrozenMapping({self._data!r})"
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Mapping) and dict(self.items()) == dict(other.items())
+
+    def __hash__(self) -> int:
+        return hash(tuple(sorted((k, repr(v)) for k, v in self._data.items())))
+
+    def to_dict(self) -> dict:
+        return {k: _thaw(v) for k, v in self._data.items()}
+
+
+def _freeze(value):
+    if isinstance(value, Mapping):
+        return value if isinstance(value, FrozenMapping) else FrozenMapping(value)
+    if isinstance(value, (list, tuple)):
+        return tuple(_freeze(v) for v in value)
+    return value
+
+
+def _thaw(value):
+    if isinstance(value, FrozenMapping):
+        return value.to_dict()
+    if isinstance(value, tuple):
+        return [_thaw(v) for v in value]
+    return value
+
+
+# ----------------------------------------------------------------------------- settings objects
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    name: str = "ipso"
+    budget: str = "paper"
+    evaluations: int = 5000
+    waypoints: int = 4
+    samples: int = 100
+    options: Mapping = field(default_factory=FrozenMapping)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "options", _freeze(dict(self.options)))
+
+
+@dataclass(frozen=True)
+class LimitsConfig:
+    """``None`` = not overridden (the mode's own value applies)."""
+
+    mode: str = "paper"
+    max_curvature_per_m: float | None = None
+    max_climb_rad: float | None = None
+    max_descent_rad: float | None = None
+    min_clearance_m: float | None = None
+
+
+@dataclass(frozen=True)
+class AircraftConfig:
+    name: str = "c172p"
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    name: str = "nmpc"
+    rate_hz: float = 10.0
+    options: Mapping = field(default_factory=FrozenMapping)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "options", _freeze(dict(self.options)))
+
+
+@dataclass(frozen=True)
+class WindConfig:
+    """``from_rad``: meteorological direction the wind blows FROM, clockwise from north."""
+
+    speed_mps: float = 0.0
+    from_rad: float = math.radians(270.0)
+    turbulence: str = "none"
+
+
+@dataclass(frozen=True)
+class FlightConfig:
+    """0 = automatic (see the scenario schema)."""
+
+    goal_radius_m: float = 0.0
+    max_time_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class TerrainConfig:
+    """How the terrain was built, for ``to_dict`` (provenance) and listings."""
+
+    kind: str
+    ceiling_m: float
+    size_m: tuple[float, float]
+    random_peaks: Mapping | None = None  # the seed spec of generated peaks
+    file: str | None = None  # DEM: resolved file path or "package:<name>"
+    crop_m: tuple[float, float, float, float] | None = None
+    grid_sha256: str | None = None  # DEM: the grid actually used (axes and heights, after fill and crop)
+    nodata_filled: int = 0
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario. ``terrain`` is a :mod:`planners.terrain` object; positions are ENU metres."""
+
+    name: str
+    description: str
+    source: str
+    terrain: Any
+    ceiling_m: float
+    start_m: tuple[float, float, float]
+    goal_m: tuple[float, float, float]
+    planner: PlannerConfig = PlannerConfig()
+    limits: LimitsConfig = LimitsConfig()
+    aircraft: AircraftConfig = AircraftConfig()
+    controller: ControllerConfig = ControllerConfig()
+    wind: WindConfig = WindConfig()
+    flight: FlightConfig = FlightConfig()
+    terrain_config: TerrainConfig | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start_m", tuple(float(v) for v in self.start_m))
+        object.__setattr__(self, "goal_m", tuple(float(v) for v in self.goal_m))
+
+    def replace(self, **changes) -> Scenario:
+        """A copy with fields replaced (``dataclasses.replace``), e.g. CLI overrides."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fully resolved settings, JSON-ready, keyed and in units as in the TOML file."""
+        out: dict[str, Any] = {"name": self.name, "description": self.description, "source": self.source}
+        out["terrain"] = _terrain_dict(self)
+        out["start"] = {"position_m": list(self.start_m)}
+        out["goal"] = {"position_m": list(self.goal_m)}
+        for section, (_, spec) in SECTIONS.items():
+            out[section] = _section_dict(getattr(self, section), spec)
+        return out
+
+
+# ----------------------------------------------------------------------------- field specs
+
+_REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class Field:
+    """One key of a section: its TOML type and constraints, and the conversion to the internal value.
+
+    ``kind``: ``number`` (int or float, finite), ``integer``, ``string``, ``vector`` (numbers,
+    ``length`` of them), ``table`` (validated by ``spec``), ``tables`` (array of tables, each
+    validated by ``spec``) or ``mapping`` (free-form table, checked by its consumer).
+    ``low`` / ``high`` bound numbers (and each vector element); ``open_low`` makes ``low`` strict.
+    ``check`` returns an error text or ``None``. ``attr`` names the dataclass field when it differs
+    (``max_climb_deg`` -> ``max_climb_rad``); ``inward`` / ``outward`` convert units.
+    """
+
+    kind: str
+    default: Any = _REQUIRED
+    choices: tuple = ()
+    low: float | None = None
+    high: float | None = None
+    open_low: bool = False
+    length: int | None = None
+    spec: Mapping[str, Field] | None = None
+    check: Callable[[Any], str | None] | None = None
+    attr: str | None = None
+    inward: Callable[[Any], Any] | None = None
+    outward: Callable[[Any], Any] | None = None
+
+
+def _degrees_in(value):
+    return None if value is None else math.radians(value)
+
+
+def _degrees_out(value):
+    return None if value is None else math.degrees(value)
+
+
+def _ordered_range(value) -> str | None:
+    return None if value[0] <= value[1] else f"needs [low, high] with low <= high, got {list(value)}"
+
+
+def _crop_order(value) -> str | None:
+    x0, y0, x1, y1 = value
+    return None if x0 < x1 and y0 < y1 else f"needs [x0, y0, x1, y1] with x0 < x1 and y0 < y1, got {list(value)}"
+
+
+def _planner_name(value) -> str | None:
+    if value in PLANNER_NAMES or _USER_CLASS_PATTERN.fullmatch(value):
+        return None
+    return f"expected one of {_quoted(PLANNER_NAMES)} or 'package.module:Name', got '{value}'"
+
+
+def _dem_file(value) -> str | None:
+    return None if value.strip() else "expected a file path or 'package:<name>', got an empty string"
+
+
+def _scenario_name(value) -> str | None:
+    return None if _NAME_PATTERN.fullmatch(value) else f"expected lower-case letters, digits, '_' or '-' (it names output folders), got '{value}'"
+
+
+TOP_SPEC: dict[str, Field] = {
+    "name": Field("string", check=_scenario_name),
+    "description": Field("string", default=""),
+}
+POSITION_SPEC = {"position_m": Field("vector", length=3)}
+PEAK_SPEC = {
+    "x_m": Field("number"),
+    "y_m": Field("number"),
+    "h_m": Field("number", low=0.0),
+    "sx_m": Field("number", low=0.0, open_low=True),
+    "sy_m": Field("number", low=0.0, open_low=True),
+}
+RANDOM_PEAKS_SPEC = {
+    "count": Field("integer", low=1),
+    "seed": Field("integer", low=0),
+    "h_m": Field("vector", length=2, low=0.0, check=_ordered_range),
+    "s_m": Field("vector", length=2, low=0.0, open_low=True, check=_ordered_range),
+}
+TERRAIN_COMMON_SPEC = {
+    "kind": Field("string", choices=TERRAIN_KINDS),
+    "ceiling_m": Field("number", low=0.0, open_low=True),
+}
+TERRAIN_KIND_SPECS: dict[str, dict[str, Field]] = {
+    "gaussian": {
+        "size_m": Field("vector", length=2, low=0.0, open_low=True),
+        "peaks": Field("tables", default=None, spec=PEAK_SPEC),
+        "random_peaks": Field("table", default=None, spec=RANDOM_PEAKS_SPEC),
+    },
+    "dem": {
+        "file": Field("string", check=_dem_file),
+        "crop_m": Field("vector", default=None, length=4, check=_crop_order),
+    },
+}
+PLANNER_SPEC = {
+    "name": Field("string", default="ipso", check=_planner_name),
+    "budget": Field("string", default="paper", choices=BUDGETS),
+    "evaluations": Field("integer", default=5000, low=1),
+    "waypoints": Field("integer", default=4, low=1),
+    "samples": Field("integer", default=100, low=3),
+    "options": Field("mapping", default={}),
+}
+LIMITS_SPEC = {
+    "mode": Field("string", default="paper", choices=LIMITS_MODES),
+    "max_curvature_per_m": Field("number", default=None, low=0.0, open_low=True),
+    "max_climb_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_climb_rad", inward=_degrees_in, outward=_degrees_out),
+    "max_descent_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_descent_rad", inward=_degrees_in, outward=_degrees_out),
+    "min_clearance_m": Field("number", default=None, low=0.0),
+}
+AIRCRAFT_SPEC = {"name": Field("string", default="c172p", choices=AIRCRAFT_NAMES)}
+CONTROLLER_SPEC = {
+    "name": Field("string", default="nmpc", choices=CONTROLLER_NAMES),
+    "rate_hz": Field("number", default=10.0, low=0.0, open_low=True),
+    "options": Field("mapping", default={}),
+}
+WIND_SPEC = {
+    "speed_mps": Field("number", default=0.0, low=0.0),
+    "from_deg": Field("number", default=270.0, attr="from_rad", inward=_degrees_in, outward=_degrees_out),
+    "turbulence": Field("string", default="none", choices=TURBULENCE_LEVELS),
+}
+FLIGHT_SPEC = {
+    "goal_radius_m": Field("number", default=0.0, low=0.0),
+    "max_time_s": Field("number", default=0.0, low=0.0),
+}
+
+# Optional sections: name -> (dataclass, spec). Scenario has a field of the same name for each.
+SECTIONS: dict[str, tuple[type, dict[str, Field]]] = {
+    "planner": (PlannerConfig, PLANNER_SPEC),
+    "limits": (LimitsConfig, LIMITS_SPEC),
+    "aircraft": (AircraftConfig, AIRCRAFT_SPEC),
+    "controller": (ControllerConfig, CONTROLLER_SPEC),
+    "wind": (WindConfig, WIND_SPEC),
+    "flight": (FlightConfig, FLIGHT_SPEC),
+}
+_TOP_TABLES = ("terrain", "start", "goal", *SECTIONS)
+
+
+# ----------------------------------------------------------------------------- validation
+
+
+@dataclass(frozen=True)
+class _Context:
+    file: str
+    base_dir: Path
+
+    def fail(self, section: str, key: str | None, message: str) -> ConfigError:
+        where = f"[{section}] " if section else ""
+        what = f"{key}: " if key else ""
+        dotted = ".".join(p for p in (section, key) if p) or None
+        return ConfigError(f"{where}{what}{message}", file=self.file, key=dotted)
+
+
+def _describe(value) -> str:
+    kind = {bool: "boolean", int: "integer", float: "number", str: "string", list: "array", dict: "table"}.get(type(value), type(value).__name__)
+    shown = repr(value) if not isinstance(value, (list, dict)) or len(repr(value)) < 40 else repr(value)[:37] + "..."
+    return f"{kind} {shown}"
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _read_section(data, spec: Mapping[str, Field], ctx: _Context, section: str) -> dict[str, Any]:
+    """Validate one table against its spec: unknown keys, missing keys, types, ranges, choices."""
+    if not isinstance(data, dict):
+        raise ctx.fail("", section, f"expected a table, got {_describe(data)}")
+    for key in data:
+        if key not in spec:
+            raise ctx.fail(section, None, f"unknown key '{key}' (known: {', '.join(spec)})")
+    values = {}
+    for key, fld in spec.items():
+        if key not in data:
+            if fld.default is _REQUIRED:
+                raise ctx.fail(section, None, f"missing required key '{key}'")
+            values[key] = fld.default
+            continue
+        values[key] = _read_value(data[key], fld, ctx, section, key)
+    return values
+
+
+def _read_value(value, fld: Field, ctx: _Context, section: str, key: str):
+    def fail(message: str) -> ConfigError:
+        return ctx.fail(section, key, message)
+
+    if fld.kind == "number":
+        if not _number(value) or not math.isfinite(value):
+            raise fail(f"expected a number, got {_describe(value)}")
+        value = float(value)
+        _check_range(value, fld, fail)
+    elif fld.kind == "integer":
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise fail(f"expected an integer, got {_describe(value)}")
+        _check_range(value, fld, fail)
+    elif fld.kind == "string":
+        if not isinstance(value, str):
+            raise fail(f"expected a string, got {_describe(value)}")
+        if fld.choices and value not in fld.choices:
+            raise fail(f"expected one of {_quoted(fld.choices)}, got '{value}'")
+    elif fld.kind == "vector":
+        if not isinstance(value, list) or len(value) != fld.length or not all(_number(v) and math.isfinite(v) for v in value):
+            raise fail(f"expected an array of {fld.length} numbers, got {_describe(value)}")
+        value = tuple(float(v) for v in value)
+        for v in value:
+            _check_range(v, fld, fail)
+    elif fld.kind == "table":
+        value = _read_section(value, fld.spec, ctx, f"{section}.{key}")
+    elif fld.kind == "tables":
+        if not isinstance(value, list):
+            raise fail(f"expected an array of tables, got {_describe(value)}")
+        value = tuple(_read_section(item, fld.spec, ctx, f"{section}.{key}[{i}]") for i, item in enumerate(value))
+    elif fld.kind == "mapping":
+        if not isinstance(value, dict):
+            raise fail(f"expected a table, got {_describe(value)}")
+        _check_plain(value, fail)
+        value = FrozenMapping(value)
+    else:  # a spec error, not a user error
+        raise AssertionError(f"unknown field kind {fld.kind!r}")
+    if fld.check is not None:
+        problem = fld.check(value)
+        if problem:
+            raise fail(problem)
+    return value
+
+
+def _check_range(value, fld: Field, fail) -> None:
+    if fld.low is not None and (value <= fld.low if fld.open_low else value < fld.low):
+        raise fail(f"expected a value {'>' if fld.open_low else '>='} {fld.low:g}, got {value:g}")
+    if fld.high is not None and value > fld.high:
+        raise fail(f"expected a value <= {fld.high:g}, got {value:g}")
+
+
+def _check_plain(value, fail) -> None:
+    """Options must survive JSON (provenance): strings, numbers, booleans, arrays and tables only."""
+    if isinstance(value, dict):
+        for v in value.values():
+            _check_plain(v, fail)
+    elif isinstance(value, list):
+        for v in value:
+            _check_plain(v, fail)
+    elif not isinstance(value, (str, int, float, bool)) or (isinstance(value, float) and not math.isfinite(value)):
+        raise fail(f"option values must be strings, finite numbers, booleans, arrays or tables, got {_describe(value)}")
+
+
+def _quoted(names) -> str:
+    return ", ".join(f"'{n}'" for n in names)
+
+
+def _build(cls, values: dict[str, Any], spec: Mapping[str, Field]):
+    kwargs = {}
+    for key, fld in spec.items():
+        value = values[key]
+        kwargs[fld.attr or key] = fld.inward(value) if fld.inward else value
+    return cls(**kwargs)
+
+
+def _section_dict(obj, spec: Mapping[str, Field]) -> dict[str, Any]:
+    out = {}
+    for key, fld in spec.items():
+        value = getattr(obj, fld.attr or key)
+        value = fld.outward(value) if fld.outward else value
+        out[key] = _thaw(value) if isinstance(value, FrozenMapping) else value
+    return out
+
+
+# ----------------------------------------------------------------------------- terrain
+
+
+def _read_terrain(data, ctx: _Context) -> tuple[Any, TerrainConfig]:
+    if not isinstance(data, dict):
+        raise ctx.fail("", "terrain", f"expected a table, got {_describe(data)}")
+    kind = _read_value(data["kind"], TERRAIN_COMMON_SPEC["kind"], ctx, "terrain", "kind") if "kind" in data else None
+    if kind is None:
+        raise ctx.fail("terrain", None, "missing required key 'kind'")
+    values = _read_section(data, {**TERRAIN_COMMON_SPEC, **TERRAIN_KIND_SPECS[kind]}, ctx, "terrain")
+    if kind == "gaussian":
+        return _gaussian_terrain(values, ctx)
+    return _dem_terrain(values, ctx)
+
+
+def _gaussian_terrain(values, ctx: _Context) -> tuple[GaussianPeaksTerrain, TerrainConfig]:
+    listed, generated = values["peaks"], values["random_peaks"]
+    if (listed is None) == (generated is None):
+        raise ctx.fail("terrain", None, "give exactly one of 'peaks' (a list) or 'random_peaks' (count, seed, h_m, s_m)")
+    size = values["size_m"]
+    if listed is not None:
+        peaks = np.array([[p["x_m"], p["y_m"], p["h_m"], p["sx_m"], p["sy_m"]] for p in listed], dtype=float).reshape(-1, 5)
+    else:
+        rng = np.random.default_rng(generated["seed"])
+        peaks = random_peaks(generated["count"], generated["h_m"], generated["s_m"], size, rng)
+    terrain = GaussianPeaksTerrain(size_m=size, peaks=peaks)
+    spec = FrozenMapping(generated) if generated is not None else None
+    return terrain, TerrainConfig(kind="gaussian", ceiling_m=values["ceiling_m"], size_m=size, random_peaks=spec)
+
+
+def _dem_terrain(values, ctx: _Context) -> tuple[GridTerrain, TerrainConfig]:
+    ref, crop = values["file"], values["crop_m"]
+    try:
+        if ref.startswith(PACKAGE_PREFIX):
+            name = ref[len(PACKAGE_PREFIX):]
+            if name not in dem_io.package_dem_names():
+                raise ctx.fail("terrain", "file", f"unknown package DEM '{name}' (known: {', '.join(dem_io.package_dem_names())})")
+            dem = dem_io.load_package_dem(name, crop)
+            resolved = ref
+        else:
+            path = Path(ref) if Path(ref).is_absolute() else ctx.base_dir / ref
+            if not path.is_file():
+                raise ctx.fail("terrain", "file", f"DEM file not found: {path}")
+            if path.suffix.lower() not in (".asc", ".npz"):
+                raise ctx.fail("terrain", "file", f"unsupported DEM format '{path.suffix}' (expected .asc or .npz): {path}")
+            dem = dem_io.load_dem(path, crop)
+            resolved = str(path)
+    except ValueError as error:
+        key = "crop_m" if crop is not None and "crop" in str(error) else "file"
+        raise ctx.fail("terrain", key, f"malformed DEM '{ref}': {error}") from None
+    terrain = dem.terrain
+    size = (terrain.x_bounds_m[1], terrain.y_bounds_m[1])
+    digest = hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in (terrain.x_m, terrain.y_m, terrain.z_m)))
+    config = TerrainConfig(
+        kind="dem", ceiling_m=values["ceiling_m"], size_m=size, file=resolved, crop_m=crop,
+        grid_sha256=digest.hexdigest(), nodata_filled=dem.nodata_filled,
+    )
+    return terrain, config
+
+
+def _terrain_dict(scenario: Scenario) -> dict[str, Any]:
+    terrain, config = scenario.terrain, scenario.terrain_config
+    out: dict[str, Any] = {"kind": config.kind if config else type(terrain).__name__, "ceiling_m": scenario.ceiling_m}
+    out["size_m"] = [terrain.x_bounds_m[1] - terrain.x_bounds_m[0], terrain.y_bounds_m[1] - terrain.y_bounds_m[0]]
+    if isinstance(terrain, GaussianPeaksTerrain):
+        keys = ("x_m", "y_m", "h_m", "sx_m", "sy_m")
+        out["peaks"] = [dict(zip(keys, map(float, row))) for row in terrain.peaks]
+        out["random_peaks"] = _thaw(config.random_peaks) if config and config.random_peaks else None
+    elif isinstance(terrain, GridTerrain):
+        out.update(
+            file=config.file if config else None,
+            crop_m=list(config.crop_m) if config and config.crop_m else None,
+            grid_sha256=config.grid_sha256 if config else None,
+            nodata_filled=config.nodata_filled if config else 0,
+            shape=list(terrain.z_m.shape),
+            min_height_m=float(terrain.z_m.min()),
+        )
+    out["max_height_m"] = float(terrain.max_height_m)
+    return out
+
+
+def _check_endpoint(section: str, position, terrain, ceiling_m: float, ctx: _Context) -> None:
+    x, y, z = position
+    (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
+    if not (x0 <= x <= x1 and y0 <= y <= y1):
+        raise ctx.fail(section, "position_m", f"({x:g}, {y:g}) is outside the map x in [{x0:g}, {x1:g}] m, y in [{y0:g}, {y1:g}] m")
+    ground = float(terrain.height(x, y))
+    if z < ground:
+        raise ctx.fail(section, "position_m", f"z = {z:g} m is below the terrain ({ground:.1f} m) at ({x:g}, {y:g})")
+    if z > ceiling_m:
+        raise ctx.fail(section, "position_m", f"z = {z:g} m is above the ceiling ({ceiling_m:g} m, [terrain] ceiling_m)")
+
+
+# ----------------------------------------------------------------------------- loading
+
+
+def _scenario_dir() -> Path:
+    return Path(str(resources.files("pipeline.scenarios")))
+
+
+def builtin_names() -> list[str]:
+    """Names of the built-in scenarios (files ``pipeline/scenarios/*.toml``)."""
+    return sorted(p.stem for p in _scenario_dir().glob("*.toml"))
+
+
+def load_scenario(ref: str | Path) -> Scenario:
+    """Load and validate a scenario from a file path or a built-in name; raises ConfigError."""
+    path = Path(ref)
+    if path.is_file():
+        return _load_file(path, label=str(ref), source=str(path))
+    if isinstance(ref, str) and ref in builtin_names():
+        return _load_file(_scenario_dir() / f"{ref}.toml", label=f"{ref}.toml", source=f"builtin:{ref}")
+    if path.suffix == ".toml" or len(path.parts) > 1:
+        raise ConfigError("scenario file not found", file=str(ref))
+    raise ConfigError(f"'{ref}' is neither a scenario file nor a built-in scenario (built-ins: {', '.join(builtin_names())})")
+
+
+def _load_file(path: Path, *, label: str, source: str) -> Scenario:
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"invalid TOML: {error}", file=label) from None
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"cannot read the file: {error}", file=label) from None
+    return parse_scenario(data, file=label, base_dir=path.parent, source=source)
+
+
+def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source: str) -> Scenario:
+    """Validate an already parsed TOML document (``file`` names it in messages)."""
+    ctx = _Context(file=file, base_dir=Path(base_dir))
+    for key in data:
+        if key not in TOP_SPEC and key not in _TOP_TABLES:
+            raise ConfigError(f"unknown top-level key '{key}' (known: {', '.join((*TOP_SPEC, *_TOP_TABLES))})", file=file, key=key)
+    top = _read_section({k: v for k, v in data.items() if k in TOP_SPEC}, TOP_SPEC, ctx, "")
+    for required in ("terrain", "start", "goal"):
+        if required not in data:
+            raise ConfigError(f"missing required table [{required}]", file=file, key=required)
+    terrain, terrain_config = _read_terrain(data["terrain"], ctx)
+    ceiling_m = terrain_config.ceiling_m
+    start = _read_section(data["start"], POSITION_SPEC, ctx, "start")["position_m"]
+    goal = _read_section(data["goal"], POSITION_SPEC, ctx, "goal")["position_m"]
+    _check_endpoint("start", start, terrain, ceiling_m, ctx)
+    _check_endpoint("goal", goal, terrain, ceiling_m, ctx)
+    if start == goal:
+        raise ctx.fail("goal", "position_m", "is the same point as [start] position_m")
+    sections = {
+        name: _build(cls, _read_section(data.get(name, {}), spec, ctx, name), spec)
+        for name, (cls, spec) in SECTIONS.items()
+    }
+    return Scenario(
+        name=top["name"], description=top["description"], source=source, terrain=terrain, ceiling_m=ceiling_m,
+        start_m=start, goal_m=goal, terrain_config=terrain_config, **sections,
+    )
