@@ -19,6 +19,7 @@ from pipeline.errors import ConfigError
 COMMANDS: dict[str, tuple[str, str]] = {
     "scenarios": ("pipeline.commands.scenarios", "list the built-in scenarios"),
     "terrain": ("pipeline.commands.terrain", "draw a scenario's terrain with start and goal"),
+    "batch": ("pipeline.commands.batch", "plan and fly many scenarios; flyability reports per job and scenario"),
 }
 
 EXIT_USAGE = 2

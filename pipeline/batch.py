@@ -1,0 +1,174 @@
+"""Batch orchestration: jobs → executor → summaries, resume, Ctrl-C, summary files and exit code.
+
+:func:`run_batch` takes the expanded jobs (see :mod:`pipeline.batch_config`), skips the complete
+ones on ``resume``, runs the others through :func:`pipeline.executors.run_supervised` (one
+submission per job, so a worker death is pinned on its job), and writes ``OUT/summary.csv``,
+``OUT/index.html`` and one report per scenario for every job that finished, also after Ctrl-C.
+The job function is a parameter so that tests can run the same machinery on tiny job kinds.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import csv
+import io
+import logging
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from pipeline.batch_config import JobSpec
+from pipeline.executors import WorkerDied, make_executor, run_supervised
+from pipeline.io import write_text_atomic
+from pipeline.job import VIOLATION_COLUMNS, JobSummary, error_result, finish_job, job_dir_of, read_complete_summary, run_job, write_died_report
+from pipeline.progress import Progress
+
+logger = logging.getLogger(__name__)
+
+EXIT_OK = 0
+EXIT_NOT_FLYABLE = 1
+EXIT_USAGE = 2
+EXIT_ERROR = 3
+EXIT_INTERRUPTED = 130
+
+SUMMARY_COLUMNS = (
+    "scenario", "planner", "controller", "aircraft", "wind", "repetition", "seed", "verdict", "fitness",
+    "path_length_m", *VIOLATION_COLUMNS, "cross_track_rms_m", "cross_track_max_m", "min_clearance_m",
+    "termination", "wall_s", "report", "error",
+)
+
+JobFunction = Callable[[JobSpec, str], JobSummary]
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """What a batch did: the summaries of finished jobs in job order, and whether it was interrupted."""
+
+    summaries: tuple[JobSummary, ...]
+    total: int
+    skipped: int
+    interrupted: bool
+
+    @property
+    def exit_code(self) -> int:
+        return exit_code(self.summaries, interrupted=self.interrupted)
+
+
+def exit_code(summaries: Sequence[JobSummary], *, interrupted: bool = False) -> int:
+    """3 if any job is ERROR, else 1 if any is NOT_FLYABLE, else 0 (130 when interrupted)."""
+    if interrupted:
+        return EXIT_INTERRUPTED
+    verdicts = {s.verdict for s in summaries}
+    if "ERROR" in verdicts:
+        return EXIT_ERROR
+    if "NOT_FLYABLE" in verdicts:
+        return EXIT_NOT_FLYABLE
+    return EXIT_OK
+
+
+def _submit(job_function: JobFunction, out_root: str):
+    def submit(executor: cf.Executor, spec: JobSpec) -> cf.Future:
+        return executor.submit(job_function, spec, out_root)
+
+    return submit
+
+
+def run_batch(
+    jobs: Sequence[JobSpec],
+    out_root: str | Path,
+    *,
+    executor: str = "serial",
+    workers: int = 1,
+    dask_address: str | None = None,
+    resume: bool = False,
+    job_function: JobFunction = run_job,
+    progress: Progress | None = None,
+    scenario_reports: bool = True,
+) -> BatchResult:
+    """Run ``jobs`` into ``out_root``; see the module docstring. Never raises for a job's failure."""
+    out = Path(out_root).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    order = {spec.rel_dir: i for i, spec in enumerate(jobs)}
+    if len(order) != len(jobs):
+        raise ValueError("two jobs share an output folder")
+    progress = progress or Progress(len(jobs))
+    finished: dict[str, JobSummary] = {}
+    todo = []
+    for spec in jobs:
+        previous = read_complete_summary(spec, out) if resume else None
+        if previous is None:
+            todo.append(spec)
+        else:
+            finished[spec.rel_dir] = previous
+            progress.skip(previous.verdict)
+    skipped = len(finished)
+    progress.start()
+
+    def on_result(spec: JobSpec, summary: JobSummary) -> None:
+        finished[spec.rel_dir] = summary
+        progress.update(summary.verdict)
+
+    def on_death(spec: JobSpec, death: WorkerDied) -> None:
+        logger.error("%s: %s", spec.rel_dir, death.message)
+        on_result(spec, write_died_report(spec, out, death.message))
+
+    def on_failure(spec: JobSpec, error: BaseException) -> None:
+        message = f"job function raised {type(error).__name__}: {error}"
+        on_result(spec, finish_job(spec, job_dir_of(spec, out), error_result(spec, message), log_lines=[message], wall_s=0.0))
+
+    interrupted = False
+    try:
+        if todo:
+            window = 1 if executor == "serial" else workers
+            run_supervised(
+                todo, _submit(job_function, str(out)), lambda: make_executor(executor, workers, dask_address),
+                window=window, on_result=on_result, on_death=on_death, on_failure=on_failure,
+            )
+    except KeyboardInterrupt:
+        interrupted = True
+    summaries = tuple(sorted(finished.values(), key=lambda s: order[s.rel_dir]))
+    progress.finish("interrupted: the summary covers the finished jobs; run again with --resume" if interrupted else "")
+    write_batch_outputs(out, jobs, summaries, interrupted=interrupted, scenario_reports=scenario_reports)
+    return BatchResult(summaries=summaries, total=len(jobs), skipped=skipped, interrupted=interrupted)
+
+
+def write_batch_outputs(out: Path, jobs: Sequence[JobSpec], summaries: Sequence[JobSummary], *, interrupted: bool, scenario_reports: bool = True) -> None:
+    """summary.csv, then the per-scenario reports, then index.html (which links to them)."""
+    from pipeline import batch_report  # noqa: PLC0415 (matplotlib)
+
+    write_text_atomic(out / "summary.csv", summary_csv(summaries))
+    if scenario_reports:
+        batch_report.write_scenario_reports(out, jobs, summaries)
+    batch_report.write_index(out, jobs, summaries, interrupted=interrupted)
+
+
+def _cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def summary_row(summary: JobSummary) -> dict[str, str]:
+    m = summary.metrics
+    row = {
+        "scenario": summary.scenario, "planner": summary.planner, "controller": summary.controller,
+        "aircraft": summary.aircraft, "wind": summary.wind, "repetition": summary.repetition, "seed": summary.seed,
+        "verdict": m.verdict, "fitness": m.fitness, "path_length_m": m.path_length_m,
+        **{column: summary.violation_count(column) for column in VIOLATION_COLUMNS},
+        "cross_track_rms_m": m.cross_track_rms_m, "cross_track_max_m": m.cross_track_max_m,
+        "min_clearance_m": m.min_clearance_m, "termination": m.termination, "wall_s": round(summary.wall_s, 3),
+        "report": f"{summary.rel_dir}/report.html", "error": m.error,
+    }
+    return {key: _cell(value) for key, value in row.items()}
+
+
+def summary_csv(summaries: Sequence[JobSummary]) -> str:
+    """One row per finished job, in job order; header first."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for summary in summaries:
+        writer.writerow(summary_row(summary))
+    return buffer.getvalue()

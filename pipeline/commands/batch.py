@@ -1,0 +1,83 @@
+"""Plan and fly many scenarios: flyability reports per job and per scenario, resumable.
+
+``flightworthy batch [BATCH.toml | SCENARIO... | DIR] --out DIR``; with no argument it runs the
+built-in suite (``pipeline/suites/default.toml``). Exit codes: 0 every job FLYABLE, 1 some
+NOT_FLYABLE, 2 usage or configuration error, 3 some job ERROR, 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from pipeline.batch_config import BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
+from pipeline.errors import ConfigError
+from pipeline.executors import EXECUTOR_KINDS, default_workers
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("inputs", nargs="*", metavar="BATCH.toml | SCENARIO... | DIR",
+                        help="a batch file, scenario files or built-in names, or a folder of scenario files; none = the built-in suite")
+    parser.add_argument("--out", required=True, type=Path, help="output folder")
+    parser.add_argument("--executor", choices=EXECUTOR_KINDS, default="process", help="where jobs run (default: process)")
+    parser.add_argument("--workers", type=int, default=None, help="parallel workers (default: the number of cores)")
+    parser.add_argument("--dask-address", default=None, help="address of an existing Dask scheduler (with --executor dask)")
+    parser.add_argument("--resume", action="store_true", help="skip jobs whose report exists with the same settings")
+    parser.add_argument("--seeds", type=int, default=None, help="repetitions per combination (overrides the batch file)")
+    parser.add_argument("--planners", nargs="+", default=None, metavar="PLANNER", help="planners to run (overrides the batch file)")
+    parser.add_argument("--root-seed", type=int, default=None, help="root seed of the job seeds (overrides the batch file)")
+
+
+def config_from_inputs(inputs: list[str]) -> BatchConfig:
+    """The batch named by the positional arguments (see the module docstring)."""
+    if not inputs:
+        return default_suite()
+    if len(inputs) == 1 and Path(inputs[0]).is_dir():
+        files = sorted(str(p) for p in Path(inputs[0]).glob("*.toml"))
+        if not files:
+            raise ConfigError("no *.toml scenario file in this folder", file=inputs[0])
+        batch_files = [f for f in files if is_batch_file(f)]
+        if batch_files:
+            raise ConfigError(f"the folder holds a batch file ({batch_files[0]}): pass it alone", file=inputs[0])
+        return scenario_batch(files, source=inputs[0])
+    if len(inputs) == 1 and inputs[0].endswith(".toml") and Path(inputs[0]).is_file() and is_batch_file(inputs[0]):
+        return load_batch(inputs[0])
+    batch_files = [i for i in inputs if i.endswith(".toml") and Path(i).is_file() and is_batch_file(i)]
+    if batch_files:
+        raise ConfigError("a batch file must be the only argument", file=batch_files[0])
+    return scenario_batch(list(inputs))
+
+
+def apply_overrides(config: BatchConfig, args: argparse.Namespace) -> BatchConfig:
+    changes = {}
+    if args.seeds is not None:
+        if args.seeds < 1:
+            raise ConfigError(f"--seeds must be >= 1, got {args.seeds}", key="seeds")
+        changes["seeds"] = args.seeds
+    if args.planners is not None:
+        changes["planners"] = tuple(dict.fromkeys(args.planners))
+    if args.root_seed is not None:
+        if args.root_seed < 0:
+            raise ConfigError(f"--root-seed must be >= 0, got {args.root_seed}", key="root-seed")
+        changes["root_seed"] = args.root_seed
+    return config.replace(**changes)
+
+
+def run(args: argparse.Namespace) -> int:
+    from pipeline.batch import run_batch  # noqa: PLC0415
+    from pipeline.batch_config import expand_jobs  # noqa: PLC0415
+
+    workers = default_workers() if args.workers is None else args.workers
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}", key="workers")
+    if args.dask_address and args.executor != "dask":
+        raise ConfigError("--dask-address needs --executor dask", key="dask-address")
+    config = apply_overrides(config_from_inputs(args.inputs), args)
+    jobs = expand_jobs(config)  # validates the batch and every scenario before any job starts
+    print(f"flightworthy batch: {len(jobs)} jobs from {config.source} on {args.executor} x{workers} -> {args.out}", file=sys.stderr)
+    result = run_batch(jobs, args.out, executor=args.executor, workers=workers, dask_address=args.dask_address, resume=args.resume)
+    if result.skipped:
+        print(f"flightworthy batch: {result.skipped} jobs were already complete (--resume)", file=sys.stderr)
+    print(f"flightworthy batch: summary in {Path(args.out) / 'index.html'}", file=sys.stderr)
+    return result.exit_code

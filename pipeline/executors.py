@@ -1,0 +1,231 @@
+"""The executor seam of a batch: any ``concurrent.futures.Executor``, plus a supervisor.
+
+* ``serial``: :class:`SerialExecutor`, in-process; ``submit`` runs the call at once.
+* ``process``: ``ProcessPoolExecutor`` with the ``spawn`` context (JSBSim and CasADi are not
+  fork-safe) and one native thread per worker (``OMP_NUM_THREADS`` & co. set before the pool starts).
+* ``dask``: ``distributed.Client(address or LocalCluster(n_workers, threads_per_worker=1))``'s
+  executor; Dask is imported only here, with a clear error when the ``dask`` extra is missing.
+
+:func:`run_supervised` runs one submission per job, at most ``window`` at a time, so that when a
+worker process dies (segfault, out of memory, ``kill -9``) the jobs that were running are known.
+``ProcessPoolExecutor`` then fails *all* pending futures with ``BrokenProcessPool``: the supervisor
+rebuilds the pool, re-runs the suspects one at a time to find the culprit (a job that dies alone
+is the one that kills its worker) and resubmits everything that had not finished.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import logging
+import os
+import signal
+from collections import deque
+from collections.abc import Callable, Iterable
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+
+from pipeline.errors import ConfigError
+
+logger = logging.getLogger(__name__)
+
+EXECUTOR_KINDS = ("serial", "process", "dask")
+NATIVE_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+
+
+class SerialExecutor(cf.Executor):
+    """Runs each call in the calling process when it is submitted (the reference executor)."""
+
+    def __init__(self) -> None:
+        self._shutdown = False
+
+    def submit(self, fn, /, *args, **kwargs) -> cf.Future:
+        if self._shutdown:
+            raise RuntimeError("cannot schedule new futures after shutdown")
+        future: cf.Future = cf.Future()
+        future.set_running_or_notify_cancel()
+        try:
+            result = fn(*args, **kwargs)
+        except Exception as error:  # KeyboardInterrupt and SystemExit propagate to the caller
+            future.set_exception(error)
+        else:
+            future.set_result(result)
+        return future
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        self._shutdown = True
+
+
+def pin_native_threads() -> None:
+    """One native thread per worker: workers are the unit of parallelism, not BLAS threads."""
+    for name in NATIVE_THREAD_VARIABLES:
+        os.environ[name] = "1"
+
+
+def _worker_initializer() -> None:
+    pin_native_threads()
+
+
+class DaskExecutor(cf.Executor):
+    """A Dask client's executor that also closes the client (and its local cluster) on shutdown."""
+
+    def __init__(self, client, cluster=None) -> None:
+        self.client = client
+        self._cluster = cluster
+        self._inner = client.get_executor(pure=False)
+
+    def submit(self, fn, /, *args, **kwargs) -> cf.Future:
+        return self._inner.submit(fn, *args, **kwargs)
+
+    def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
+        try:
+            self._inner.shutdown(wait=wait and not cancel_futures)
+        finally:
+            self.client.close()
+            if self._cluster is not None:
+                self._cluster.close()
+
+
+def make_executor(kind: str, workers: int, dask_address: str | None = None) -> cf.Executor:
+    """An executor of ``kind`` (``serial``, ``process`` or ``dask``) with ``workers`` workers."""
+    if kind not in EXECUTOR_KINDS:
+        raise ConfigError(f"--executor must be one of {', '.join(EXECUTOR_KINDS)}, got {kind!r}", key="executor")
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}", key="workers")
+    if kind == "serial":
+        return SerialExecutor()
+    pin_native_threads()  # inherited by spawned workers and Dask nannies
+    if kind == "process":
+        import multiprocessing  # noqa: PLC0415
+
+        return cf.ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_initializer)
+    return _make_dask_executor(workers, dask_address)
+
+
+def _make_dask_executor(workers: int, dask_address: str | None) -> DaskExecutor:
+    try:
+        import distributed  # noqa: PLC0415
+    except ImportError:
+        raise ConfigError("--executor dask needs the dask extra: pip install 'flightworthy[dask]'", key="executor") from None
+    if dask_address:
+        try:
+            client = distributed.Client(dask_address, timeout="10s")
+        except (OSError, TimeoutError) as error:
+            raise ConfigError(f"cannot connect to the Dask scheduler at {dask_address}: {error}", key="dask-address") from None
+        client.run(_worker_initializer)
+        return DaskExecutor(client)
+    cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+    client = distributed.Client(cluster)
+    return DaskExecutor(client, cluster)
+
+
+def default_workers() -> int:
+    """The number of cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+# --------------------------------------------------------------------------------- supervisor
+
+
+@dataclass(frozen=True)
+class WorkerDied:
+    """The outcome of a job whose worker process died while running it."""
+
+    message: str
+
+
+def _is_worker_death(error: BaseException) -> bool:
+    if isinstance(error, BrokenProcessPool):
+        return True
+    # Dask reports a job that killed its worker (allowed-failures times) as KilledWorker
+    return type(error).__name__ in ("KilledWorker", "CommClosedError")
+
+
+def run_supervised(
+    items: Iterable,
+    submit_job: Callable[[cf.Executor, object], cf.Future],
+    make: Callable[[], cf.Executor],
+    *,
+    window: int,
+    on_result: Callable[[object, object], None],
+    on_death: Callable[[object, WorkerDied], None],
+    on_failure: Callable[[object, BaseException], None],
+) -> None:
+    """Run every item through executors from ``make``, at most ``window`` submissions in flight.
+
+    ``submit_job(executor, item)`` submits one item. Each finished item calls exactly one of
+    ``on_result(item, result)``, ``on_death(item, WorkerDied)`` (its worker died running it) or
+    ``on_failure(item, error)`` (the call raised, which a job function should never do). On
+    ``KeyboardInterrupt`` pending submissions are cancelled, running workers are stopped and the
+    interrupt is re-raised: items not reported did not finish.
+    """
+    todo = deque(items)
+    suspects: deque = deque()  # items in flight at a pool break: re-run alone to find the culprit
+    executor = make()
+    in_flight: dict[cf.Future, object] = {}
+    try:
+        while todo or suspects or in_flight:
+            isolating = bool(suspects)
+            limit = 1 if isolating else window
+            source = suspects if isolating else todo
+            while source and len(in_flight) < limit:
+                item = source.popleft()
+                in_flight[submit_job(executor, item)] = item
+            done, _ = cf.wait(list(in_flight), return_when=cf.FIRST_COMPLETED)
+            broken: list = []
+            for future in done:
+                item = in_flight.pop(future)
+                error = future.exception()
+                if error is None:
+                    on_result(item, future.result())
+                elif isinstance(error, BrokenProcessPool):
+                    broken.append((item, error))
+                elif _is_worker_death(error):
+                    on_death(item, WorkerDied(f"worker process died: {type(error).__name__}: {error}"))
+                else:
+                    on_failure(item, error)
+            if not broken:
+                continue
+            # The pool is broken: every other in-flight future fails too; collect them.
+            for future, item in list(in_flight.items()):
+                error = future.exception()  # resolves promptly once the pool is broken
+                if error is None:
+                    on_result(item, future.result())
+                else:
+                    broken.append((item, error))
+            in_flight.clear()
+            _discard(executor)
+            executor = make()
+            if len(broken) == 1 or isolating:
+                for item, error in broken:
+                    on_death(item, WorkerDied(f"worker process died: {error}"))
+            else:
+                logger.warning("a worker died with %d jobs in flight: re-running them one at a time", len(broken))
+                suspects.extend(item for item, _ in broken)
+    except BaseException:
+        for future in in_flight:
+            future.cancel()
+        _discard(executor)
+        raise
+    executor.shutdown(wait=True)
+
+
+def _discard(executor: cf.Executor) -> None:
+    """Shut an executor down without waiting; stop its worker processes, if it has any."""
+    processes = []
+    if isinstance(executor, cf.ProcessPoolExecutor):
+        processes = list((executor._processes or {}).values())  # noqa: SLF001 (no public API to stop workers)
+    try:
+        executor.shutdown(wait=False, cancel_futures=True)
+    except TypeError:  # executors without cancel_futures
+        executor.shutdown(wait=False)
+    for process in processes:
+        if process.is_alive():
+            try:
+                os.kill(process.pid, signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+    for process in processes:
+        process.join(timeout=5)

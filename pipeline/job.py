@@ -1,0 +1,238 @@
+"""One batch job: plan, check the plan, fly, check the flight, write the job's files.
+
+Files of a job, in ``OUT/<scenario>/<planner>-<controller>-<aircraft>-<wind>/seed-<k>/``:
+``path.json``, ``flight.csv``, ``tracking.json``, ``report.html``, ``job.log`` and, written LAST,
+``report.json``: its presence (parsable, with the job's ``settings_key``) marks the job complete,
+so a batch killed at any moment and resumed re-runs exactly the jobs that had not finished.
+
+:func:`execute_job` is the guard every job kind goes through: it clears a stale report first,
+captures log records into ``job.log``, turns any exception into an ``ERROR`` report with the
+message and traceback, and never raises (except ``KeyboardInterrupt``). :func:`run_job` is the
+real job kind: :func:`plan_and_fly` inside that guard.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from pipeline.batch_config import JobSpec
+from pipeline.io import write_json_atomic, write_text_atomic
+
+logger = logging.getLogger(__name__)
+
+REPORT_JSON = "report.json"
+REPORT_HTML = "report.html"
+JOB_LOG = "job.log"
+VERDICTS = ("FLYABLE", "NOT_FLYABLE", "ERROR")
+VIOLATION_COLUMNS = tuple(f"{source}_{kind}" for source in ("planned", "flown") for kind in ("curvature", "climb", "descent", "clearance"))
+
+
+@dataclass(frozen=True)
+class JobMetrics:
+    """The key numbers of a finished job (``None`` where the job did not get that far)."""
+
+    verdict: str
+    fitness: float | None = None
+    path_length_m: float | None = None
+    violations: tuple[tuple[str, int], ...] = ()  # ("flown_curvature", 2): sustained violations by source and kind
+    cross_track_rms_m: float | None = None
+    cross_track_max_m: float | None = None
+    min_clearance_m: float | None = None
+    termination: str | None = None
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class JobResult:
+    """What a job body hands to the guard: the report (written as report.json), its HTML and metrics."""
+
+    report: dict
+    html: str
+    metrics: JobMetrics
+
+
+@dataclass(frozen=True)
+class JobSummary:
+    """A finished job in one small, picklable object: the row of summary.csv."""
+
+    scenario: str
+    planner: str
+    controller: str
+    aircraft: str
+    wind: str
+    repetition: int
+    seed: int
+    rel_dir: str
+    metrics: JobMetrics
+    wall_s: float
+
+    @property
+    def verdict(self) -> str:
+        return self.metrics.verdict
+
+    def violation_count(self, column: str) -> int:
+        return dict(self.metrics.violations).get(column, 0)
+
+    def to_dict(self) -> dict[str, Any]:
+        data = dataclasses.asdict(self)
+        data["metrics"]["violations"] = dict(self.metrics.violations)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "JobSummary":
+        metrics = dict(data["metrics"])
+        metrics["violations"] = tuple(sorted((str(k), int(v)) for k, v in metrics["violations"].items()))
+        return cls(**{**data, "metrics": JobMetrics(**metrics)})
+
+
+JobBody = Callable[[JobSpec, Path, logging.Logger], JobResult]
+
+
+class _ListHandler(logging.Handler):
+    def __init__(self, start: float) -> None:
+        super().__init__(level=logging.INFO)
+        self.start = start
+        self.lines: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.lines.append(f"{record.created - self.start:9.3f}s {record.levelname:<7} {record.name}: {record.getMessage()}")
+
+
+def job_dir_of(spec: JobSpec, out_root: str | Path) -> Path:
+    return Path(out_root) / spec.rel_dir
+
+
+def _clear_stale(job_dir: Path) -> None:
+    """Remove the completion marker first, then temp files a killed run left (``.name.xxx.tmp``)."""
+    (job_dir / REPORT_JSON).unlink(missing_ok=True)
+    for leftover in job_dir.glob(".*.tmp"):
+        leftover.unlink(missing_ok=True)
+
+
+def execute_job(spec: JobSpec, out_root: str | Path, body: JobBody) -> JobSummary:
+    """Run ``body`` for ``spec`` under the guard described in the module docstring."""
+    start_wall = time.time()
+    start = time.perf_counter()
+    job_dir = job_dir_of(spec, out_root)
+    job_dir.mkdir(parents=True, exist_ok=True)
+    _clear_stale(job_dir)
+    handler = _ListHandler(start_wall)
+    root = logging.getLogger()
+    previous_level = root.level
+    root.addHandler(handler)
+    root.setLevel(min(previous_level, logging.INFO) if previous_level else logging.INFO)
+    job_logger = logging.getLogger("flightworthy.job")
+    try:
+        job_logger.info("job %s seed %d (root seed %d, repetition %d)", spec.rel_dir, spec.seed, spec.root_seed, spec.repetition)
+        try:
+            result = body(spec, job_dir, job_logger)
+        except Exception as error:  # noqa: BLE001 (every failure becomes an ERROR report)
+            job_logger.error("job failed: %s: %s\n%s", type(error).__name__, error, traceback.format_exc())
+            result = error_result(spec, f"{type(error).__name__}: {error}", traceback.format_exc())
+    finally:
+        root.removeHandler(handler)
+        root.setLevel(previous_level)
+    wall_s = time.perf_counter() - start
+    handler.lines.append(f"{wall_s:9.3f}s INFO    flightworthy.job: verdict {result.metrics.verdict} in {wall_s:.3f} s")
+    return finish_job(spec, job_dir, result, log_lines=handler.lines, wall_s=wall_s)
+
+
+def finish_job(spec: JobSpec, job_dir: Path, result: JobResult, *, log_lines: list[str], wall_s: float) -> JobSummary:
+    """Write job.log and report.html, then report.json LAST (the completion marker)."""
+    summary = JobSummary(
+        scenario=spec.scenario, planner=spec.planner, controller=spec.controller, aircraft=spec.aircraft,
+        wind=spec.wind.name, repetition=spec.repetition, seed=spec.seed, rel_dir=spec.rel_dir,
+        metrics=result.metrics, wall_s=wall_s,
+    )
+    write_text_atomic(job_dir / JOB_LOG, "\n".join(log_lines) + "\n")
+    write_text_atomic(job_dir / REPORT_HTML, result.html)
+    report = dict(result.report)
+    report["batch"] = {"settings_key": spec.settings_key, "job": spec.to_dict(), "summary": summary.to_dict()}
+    write_json_atomic(job_dir / REPORT_JSON, _json_safe(report))
+    return summary
+
+
+def _json_safe(value):
+    """Replace non-finite floats by None (report.json is written with allow_nan=False)."""
+    if isinstance(value, float):
+        return value if value == value and value not in (float("inf"), float("-inf")) else None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def error_result(spec: JobSpec, message: str, details: str = "") -> JobResult:
+    """An ERROR report for a job that failed (an exception, or a worker that died)."""
+    report = {
+        "schema_version": 1,
+        "verdict": "ERROR",
+        "error": {"message": message, "details": details},
+        "violations": {"planned": [], "flown": []},
+        "tracking": {},
+        "termination": None,
+        "seed": spec.seed,
+    }
+    html = _error_html(spec, message, details)
+    return JobResult(report=report, html=html, metrics=JobMetrics(verdict="ERROR", error=message))
+
+
+def _error_html(spec: JobSpec, message: str, details: str) -> str:
+    import html  # noqa: PLC0415
+
+    return (
+        "<!DOCTYPE html><html><head><meta charset='utf-8'><title>ERROR: " + html.escape(spec.rel_dir) + "</title></head>"
+        "<body style='font-family:sans-serif'><h1 style='color:#b00'>ERROR</h1>"
+        f"<p>Job <code>{html.escape(spec.rel_dir)}</code>, seed {spec.seed}.</p>"
+        f"<p><b>{html.escape(message)}</b></p><pre>{html.escape(details)}</pre>"
+        "<p>The full log is in <a href='job.log'>job.log</a>.</p></body></html>\n"
+    )
+
+
+def write_died_report(spec: JobSpec, out_root: str | Path, message: str) -> JobSummary:
+    """Written by the batch for a job whose worker process died: no code of the job ran to the end."""
+    job_dir = job_dir_of(spec, out_root)
+    job_dir.mkdir(parents=True, exist_ok=True)
+    _clear_stale(job_dir)
+    lines = [f"ERROR   flightworthy.batch: {message}", "the worker process running this job died (segfault, out of memory or killed); the files above, if any, are partial"]
+    return finish_job(spec, job_dir, error_result(spec, message), log_lines=lines, wall_s=0.0)
+
+
+def read_complete_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | None:
+    """The summary of a completed job with the same settings, or None (missing, broken, other settings, ERROR)."""
+    path = job_dir_of(spec, out_root) / REPORT_JSON
+    try:
+        report = json.loads(path.read_text(encoding="utf-8"))
+        batch = report["batch"]
+        if batch["settings_key"] != spec.settings_key:
+            return None
+        summary = JobSummary.from_dict(batch["summary"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if summary.verdict not in VERDICTS or summary.verdict == "ERROR":
+        return None  # errors may be transient (a worker killed by the OOM killer): run them again
+    return summary
+
+
+# -------------------------------------------------------------------------------- the real job
+
+
+def run_job(spec: JobSpec, out_root: str | Path) -> JobSummary:
+    """The batch's job: plan → check plan → fly → check flight → files. Never raises."""
+    return execute_job(spec, out_root, plan_and_fly)
+
+
+def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult:
+    """Plan, check the plan, fly, check the flight, and build the report (raises on failure)."""
+    from pipeline import job_steps  # noqa: PLC0415 (heavy imports: JSBSim, CasADi)
+
+    return job_steps.plan_and_fly(spec, job_dir, log)

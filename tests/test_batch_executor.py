@@ -1,0 +1,179 @@
+"""The batch machinery on a tiny real job kind (tests/batch_testkit.py): executors, crashes, resume."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from batch_testkit import environment_variable, toy_job, toy_jobs
+from pipeline.batch import EXIT_ERROR, EXIT_NOT_FLYABLE, EXIT_OK, exit_code, run_batch
+from pipeline.executors import SerialExecutor, make_executor
+from pipeline.job import read_complete_summary
+from pipeline.progress import Progress
+
+TIMING_KEYS = {"wall_s"}
+
+
+def strip_timings(value):
+    """A report without its timings (they differ from run to run)."""
+    if isinstance(value, dict):
+        return {k: strip_timings(v) for k, v in value.items() if k not in TIMING_KEYS}
+    if isinstance(value, list):
+        return [strip_timings(v) for v in value]
+    return value
+
+
+def report_set(out: Path) -> dict[str, dict]:
+    """Every job report under ``out``, timings stripped, keyed by its folder."""
+    return {
+        str(p.parent.relative_to(out)): strip_timings(json.loads(p.read_text()))
+        for p in sorted(out.glob("*/*/seed-*/report.json"))
+    }
+
+
+def quiet() -> Progress:
+    return Progress(1, stream=io.StringIO(), tty=False)
+
+
+def run(jobs, out, **kwargs):
+    kwargs.setdefault("progress", Progress(len(jobs), stream=io.StringIO(), tty=False))
+    return run_batch(jobs, out, job_function=toy_job, scenario_reports=False, **kwargs)
+
+
+def test_serial_executor_runs_at_submit_and_keeps_exceptions():
+    executor = SerialExecutor()
+    assert executor.submit(pow, 2, 5).result() == 32
+    failed = executor.submit(int, "x")
+    assert isinstance(failed.exception(), ValueError)
+    executor.shutdown()
+    with pytest.raises(RuntimeError):
+        executor.submit(pow, 2, 2)
+
+
+def test_process_executor_pins_native_threads():
+    executor = make_executor("process", 1)
+    try:
+        variables = executor.submit(environment_variable, "OMP_NUM_THREADS").result()
+        assert variables == "1"
+        assert executor.submit(os.getpid).result() != os.getpid()
+    finally:
+        executor.shutdown()
+
+
+def test_serial_and_process_give_identical_reports(tmp_path):
+    jobs = toy_jobs()
+    serial = run(jobs, tmp_path / "serial", executor="serial")
+    process = run(jobs, tmp_path / "process", executor="process", workers=2)
+    assert [s.rel_dir for s in serial.summaries] == [j.rel_dir for j in jobs]
+    assert [s.metrics for s in serial.summaries] == [s.metrics for s in process.summaries]
+    assert report_set(tmp_path / "serial") == report_set(tmp_path / "process")
+    assert len(report_set(tmp_path / "serial")) == len(jobs)
+    csv_serial = (tmp_path / "serial" / "summary.csv").read_text().splitlines()
+    csv_process = (tmp_path / "process" / "summary.csv").read_text().splitlines()
+    assert len(csv_serial) == len(jobs) + 1
+    wall = csv_serial[0].split(",").index("wall_s")
+    drop = lambda lines: [",".join(c for i, c in enumerate(line.split(",")) if i != wall) for line in lines]  # noqa: E731
+    assert drop(csv_serial) == drop(csv_process)
+
+
+def test_a_raising_job_becomes_error_and_the_others_finish(tmp_path):
+    jobs = toy_jobs(planners=("good", "raise"), scenarios=("alpha",), seeds=2)
+    result = run(jobs, tmp_path, executor="serial")
+    verdicts = {s.rel_dir: s.verdict for s in result.summaries}
+    assert len(verdicts) == 4
+    assert [verdicts[j.rel_dir] for j in jobs] == ["FLYABLE", "FLYABLE", "ERROR", "ERROR"]
+    failed = tmp_path / jobs[2].rel_dir
+    report = json.loads((failed / "report.json").read_text())
+    assert report["verdict"] == "ERROR" and "toy failure" in report["error"]["message"]
+    log = (failed / "job.log").read_text()
+    assert "Traceback" in log and "ValueError: toy failure" in log
+    assert result.exit_code == EXIT_ERROR
+
+
+def test_a_killed_worker_is_survived_and_blamed_on_its_job(tmp_path):
+    jobs = toy_jobs(planners=("good", "die", "bad"), scenarios=("alpha",), seeds=2)
+    result = run(jobs, tmp_path, executor="process", workers=2)
+    verdicts = [s.verdict for s in result.summaries]
+    assert [s.rel_dir for s in result.summaries] == [j.rel_dir for j in jobs]
+    assert verdicts == ["FLYABLE", "FLYABLE", "ERROR", "ERROR", "NOT_FLYABLE", "NOT_FLYABLE"]
+    for job in jobs[2:4]:
+        report = json.loads((tmp_path / job.rel_dir / "report.json").read_text())
+        assert report["error"]["message"].startswith("worker process died")
+    assert result.exit_code == EXIT_ERROR
+
+
+def test_resume_skips_complete_jobs_and_reruns_changed_and_failed_ones(tmp_path):
+    jobs = toy_jobs(planners=("good", "raise"), scenarios=("alpha",), seeds=2)
+    first = run(jobs, tmp_path, executor="serial")
+    assert first.skipped == 0
+    # a job whose report was truncated by hand, and a job with other settings, run again
+    (tmp_path / jobs[0].rel_dir / "report.json").write_text('{"verdict": "FLY')
+    changed = toy_jobs(planners=("good",), scenarios=("alpha",), seeds=2, salt="new")[1]
+    jobs2 = [jobs[0], changed, *jobs[2:]]
+    assert read_complete_summary(changed, tmp_path) is None
+    second = run(jobs2, tmp_path, executor="serial", resume=True)
+    assert second.skipped == 0  # the ERROR jobs are re-run too
+    third = run(jobs2, tmp_path, executor="serial", resume=True)
+    assert third.skipped == 2 and len(third.summaries) == 4
+    assert [s.metrics for s in third.summaries] == [s.metrics for s in second.summaries]
+
+
+def test_exit_codes(tmp_path):
+    def summaries(*planners):
+        out = tmp_path / "-".join(planners)
+        return run(toy_jobs(planners=planners, scenarios=("alpha",), seeds=1), out, executor="serial").summaries
+
+    assert exit_code(summaries("good")) == EXIT_OK
+    assert exit_code(summaries("good", "bad")) == EXIT_NOT_FLYABLE
+    assert exit_code(summaries("good", "bad", "raise")) == EXIT_ERROR
+
+
+def test_kill_9_of_the_whole_batch_then_resume_gives_the_identical_set(tmp_path):
+    script = Path(__file__).with_name("batch_testkit.py")
+    reference = tmp_path / "reference"
+    env = {**os.environ, "FW_TESTKIT_SLOW_S": "0.4"}
+    subprocess.run([sys.executable, str(script), str(reference), "--workers", "2"], check=False, env=env, capture_output=True, timeout=120)
+    expected = report_set(reference)
+    assert len(expected) == 18
+
+    killed = tmp_path / "killed"
+    process = subprocess.Popen([sys.executable, str(script), str(killed), "--workers", "2"], env=env,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while len(list(killed.glob("*/*/seed-*/report.json"))) < 5 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    partial = len(list(killed.glob("*/*/seed-*/report.json")))
+    assert 5 <= partial < 18
+    assert not (killed / "summary.csv").exists()
+    resumed = subprocess.run([sys.executable, str(script), str(killed), "--workers", "2", "--resume"], env=env, capture_output=True, timeout=120)
+    assert resumed.returncode == EXIT_OK
+    assert report_set(killed) == expected
+    assert not list(killed.rglob("*.tmp"))
+
+
+def test_ctrl_c_keeps_finished_reports_and_writes_the_summary(tmp_path):
+    script = Path(__file__).with_name("batch_testkit.py")
+    env = {**os.environ, "FW_TESTKIT_SLOW_S": "0.4"}
+    process = subprocess.Popen([sys.executable, str(script), str(tmp_path), "--workers", "2"], env=env,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while len(list(tmp_path.glob("*/*/seed-*/report.json"))) < 4 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGINT)  # like Ctrl-C on a terminal: the whole process group
+    _, stderr = process.communicate(timeout=60)
+    assert process.returncode == 130, stderr.decode()
+    rows = (tmp_path / "summary.csv").read_text().splitlines()
+    finished = list(tmp_path.glob("*/*/seed-*/report.json"))
+    assert 4 <= len(finished) < 18
+    assert len(rows) - 1 == len(finished)
+    assert "Interrupted" in (tmp_path / "index.html").read_text()
