@@ -19,6 +19,8 @@ from pipeline.errors import ConfigError
 COMMANDS: dict[str, tuple[str, str]] = {
     "scenarios": ("pipeline.commands.scenarios", "list the built-in scenarios"),
     "terrain": ("pipeline.commands.terrain", "draw a scenario's terrain with start and goal"),
+    "check": ("pipeline.commands.check", "check a flight log (and its planned path) against the limits; write the flyability report"),
+    "envelope": ("pipeline.commands.envelope", "measure an airframe's envelope from JSBSim trims (envelope.json, envelope.png)"),
     "batch": ("pipeline.commands.batch", "plan and fly many scenarios; flyability reports per job and scenario"),
 }
 
