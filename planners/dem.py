@@ -32,6 +32,7 @@ loader adds the file and key).
 from __future__ import annotations
 
 import math
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -117,13 +118,15 @@ def load_esri_ascii(path: str | Path) -> Dem:
 def load_npz(path: str | Path) -> Dem:
     """Read an ``.npz`` with ``x_m``, ``y_m`` (strictly increasing) and ``z_m`` (n_y, n_x)."""
     path = Path(path)
+    if not zipfile.is_zipfile(path):  # np.load would try to unpickle anything else
+        raise ValueError("not an .npz archive (expected a zip of x_m, y_m, z_m arrays)")
     try:
         with np.load(path, allow_pickle=False) as archive:
             missing = [k for k in ("x_m", "y_m", "z_m") if k not in archive.files]
             if missing:
                 raise ValueError(f"missing array(s) {', '.join(missing)} (has: {', '.join(archive.files) or 'none'})")
             x, y, z = (np.asarray(archive[k], dtype=float) for k in ("x_m", "y_m", "z_m"))
-    except (OSError, EOFError) as error:
+    except (OSError, EOFError, zipfile.BadZipFile) as error:
         raise ValueError(f"not a readable .npz archive ({error})") from None
     if x.ndim != 1 or y.ndim != 1 or len(x) < 2 or len(y) < 2:
         raise ValueError("x_m and y_m must be 1-D with at least two nodes each")

@@ -1,0 +1,235 @@
+"""Terrain: the paper's Gaussian peaks, bilinear grids, and DEM loading (.asc, .npz, matplotlib's Jacksboro)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from planners import dem as dem_io
+from planners.terrain import GaussianPeaksTerrain, GridTerrain, random_peaks
+
+DATA = Path(__file__).parent / "data"
+
+
+def paper_height(x: float, y: float, peaks) -> float:
+    """The IPSO paper's Eq. of §1.1, written out independently: sum h exp(-((x-xi)/xs)^2 - ((y-yi)/ys)^2)."""
+    total = 0.0
+    for xi, yi, hi, xsi, ysi in peaks:
+        total += hi * math.exp(-(((x - xi) / xsi) ** 2) - ((y - yi) / ysi) ** 2)
+    return total
+
+
+def test_gaussian_matches_paper_formula_at_random_points():
+    rng = np.random.default_rng(1)
+    peaks = random_peaks(20, (20.0, 80.0), (6.0, 14.0), (100.0, 100.0), rng)
+    terrain = GaussianPeaksTerrain(size_m=(100.0, 100.0), peaks=peaks)
+    x, y = rng.uniform(-10, 110, 300), rng.uniform(-10, 110, 300)
+    expected = [paper_height(a, b, peaks) for a, b in zip(x, y)]
+    np.testing.assert_allclose(terrain.height(x, y), expected, rtol=1e-12, atol=1e-12)
+    # any input shape, output has the broadcast shape
+    assert terrain.height(x.reshape(3, 100), y.reshape(3, 100)).shape == (3, 100)
+    assert np.ndim(terrain.height(1.0, 2.0)) == 0
+
+
+def test_gaussian_max_height_bounds_every_sample_and_is_attained():
+    rng = np.random.default_rng(2)
+    terrain = GaussianPeaksTerrain((100.0, 100.0), random_peaks(20, (20.0, 80.0), (6.0, 14.0), (100.0, 100.0), rng))
+    xx, yy = np.meshgrid(np.linspace(0, 100, 401), np.linspace(0, 100, 401))
+    sampled = terrain.height(xx, yy).max()
+    assert terrain.max_height_m >= sampled - 1e-9
+    assert terrain.max_height_m <= sampled + 0.5  # a 0.25 m grid misses the true top by very little
+    assert terrain.x_bounds_m == (0.0, 100.0) and terrain.y_bounds_m == (0.0, 100.0)
+
+
+def test_random_peaks_in_ranges_and_reproducible():
+    draw = lambda seed: random_peaks(50, (10.0, 30.0), (2.0, 5.0), (200.0, 100.0), np.random.default_rng(seed))  # noqa: E731
+    peaks = draw(3)
+    assert peaks.shape == (50, 5)
+    assert np.all((peaks[:, 0] >= 0) & (peaks[:, 0] <= 200) & (peaks[:, 1] >= 0) & (peaks[:, 1] <= 100))
+    assert np.all((peaks[:, 2] >= 10) & (peaks[:, 2] <= 30))
+    assert np.all((peaks[:, 3:] >= 2) & (peaks[:, 3:] <= 5))
+    np.testing.assert_array_equal(peaks, draw(3))
+    assert not np.array_equal(peaks, draw(4))
+
+
+def _random_grid(rng, nx=7, ny=5):
+    x = np.cumsum(rng.uniform(5, 15, nx)) - 5
+    y = np.cumsum(rng.uniform(5, 15, ny)) - 5
+    z = rng.uniform(0, 100, (ny, nx))
+    return GridTerrain(x_m=x, y_m=y, z_m=z)
+
+
+def test_bilinear_exact_at_grid_nodes():
+    grid = _random_grid(np.random.default_rng(4))
+    xx, yy = np.meshgrid(grid.x_m, grid.y_m)
+    np.testing.assert_array_equal(grid.height(xx, yy), grid.z_m)
+
+
+def test_bilinear_reproduces_a_plane_exactly():
+    rng = np.random.default_rng(5)
+    x, y = np.array([0.0, 3.0, 10.0, 11.0, 30.0]), np.array([0.0, 7.0, 8.0, 20.0])
+    plane = lambda a, b: 12.0 + 0.7 * a - 1.3 * b  # noqa: E731
+    xx, yy = np.meshgrid(x, y)
+    grid = GridTerrain(x_m=x, y_m=y, z_m=plane(xx, yy))
+    qx, qy = rng.uniform(0, 30, 500), rng.uniform(0, 20, 500)
+    np.testing.assert_allclose(grid.height(qx, qy), plane(qx, qy), rtol=0, atol=1e-10)
+
+
+def test_bilinear_continuous_across_cell_edges_and_clamped_outside():
+    grid = _random_grid(np.random.default_rng(6))
+    steepest = np.abs(np.diff(grid.z_m, axis=1) / np.diff(grid.x_m)).max() + np.abs(np.diff(grid.z_m, axis=0).T / np.diff(grid.y_m)).max()
+    eps = 1e-7
+    for xe in grid.x_m[1:-1]:  # across every interior vertical cell edge, at random y
+        y = np.random.default_rng(7).uniform(grid.y_m[0], grid.y_m[-1], 20)
+        jump = np.abs(grid.height(xe + eps, y) - grid.height(xe - eps, y))
+        assert np.all(jump <= 2 * eps * steepest + 1e-12)
+    for ye in grid.y_m[1:-1]:
+        x = np.random.default_rng(8).uniform(grid.x_m[0], grid.x_m[-1], 20)
+        jump = np.abs(grid.height(x, ye + eps) - grid.height(x, ye - eps))
+        assert np.all(jump <= 2 * eps * steepest + 1e-12)
+    # outside the grid: the nearest edge value
+    assert grid.height(grid.x_m[0] - 50, grid.y_m[0] - 50) == grid.z_m[0, 0]
+    assert grid.height(grid.x_m[-1] + 50, grid.y_m[-1] + 50) == grid.z_m[-1, -1]
+
+
+# ------------------------------------------------------------------------------------------ .asc
+
+
+def test_asc_rows_north_to_south_origin_and_nodata_fill():
+    dem = dem_io.load_dem(DATA / "nodata.asc")
+    t = dem.terrain
+    np.testing.assert_array_equal(t.x_m, np.arange(5) * 30.0)
+    np.testing.assert_array_equal(t.y_m, np.arange(4) * 30.0)
+    # the file's last row is the southern edge, y = 0
+    np.testing.assert_array_equal(t.z_m[0, :4], [103, 113, 123, 133])
+    np.testing.assert_array_equal(t.z_m[3], [100, 110, 120, t.z_m[3, 3], 140])
+    assert dem.nodata_filled == 4
+    # xllcorner: the first node is half a cell in from the corner
+    assert dem.origin_xy == (500015.0, 4000015.0)
+    assert t.height(60.0, 0.0) == 123.0
+
+
+def test_asc_nodata_takes_a_nearest_valid_value():
+    text = (DATA / "nodata.asc").read_text().split("\n")
+    rows = [[float(v) for v in line.split()] for line in text[6:] if line.strip()]
+    raw = np.array(rows)[::-1]  # south to north
+    invalid = raw == -9999
+    z = dem_io.load_dem(DATA / "nodata.asc").terrain.z_m
+    valid_cells = np.argwhere(~invalid)
+    for iy, ix in np.argwhere(invalid):
+        distance = np.hypot(valid_cells[:, 0] - iy, valid_cells[:, 1] - ix)
+        nearest = valid_cells[np.isclose(distance, distance.min())]
+        assert z[iy, ix] in {raw[a, b] for a, b in nearest}
+    np.testing.assert_array_equal(z[~invalid], raw[~invalid])
+
+
+def _write_asc(tmp_path, header: str, rows: str, name="g.asc") -> Path:
+    path = tmp_path / name
+    path.write_text(header.strip() + "\n" + rows.strip() + "\n")
+    return path
+
+
+HEADER = "ncols 3\nnrows 2\nxllcenter 0\nyllcenter 0\ncellsize 10"
+
+
+def test_asc_xllcenter_is_the_first_node(tmp_path):
+    dem = dem_io.load_dem(_write_asc(tmp_path, HEADER.replace("xllcenter 0", "xllcenter 100"), "1 2 3\n4 5 6"))
+    assert dem.origin_xy == (100.0, 0.0)
+    np.testing.assert_array_equal(dem.terrain.z_m, [[4, 5, 6], [1, 2, 3]])
+
+
+@pytest.mark.parametrize(
+    ("header", "rows", "message"),
+    [
+        ("nrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10", "1 2 3\n4 5 6", "missing ncols"),
+        ("ncols 3\nnrows 2\nyllcorner 0\ncellsize 10", "1 2 3\n4 5 6", "missing xllcorner or xllcenter"),
+        (HEADER, "1 2 3\n4 5", "expected nrows x ncols = 2 x 3 = 6 values, found 5"),
+        (HEADER, "1 2 3\n4 x 6", "'x' is not a number"),
+        (HEADER.replace("cellsize 10", "cellsize 0.000833"), "1 2 3\n4 5 6", "looks like degrees"),
+        (HEADER.replace("cellsize 10", "cellsize -1"), "1 2 3\n4 5 6", "cellsize must be a positive"),
+        (HEADER.replace("ncols 3", "ncols 2.5"), "1 2 3\n4 5 6", "ncols must be a positive integer"),
+        (HEADER + "\nNODATA_value -1", "-1 -1 -1\n-1 -1 -1", "every grid value is NODATA"),
+        (HEADER + "\nfoo 3", "1 2 3\n4 5 6", "unknown header key 'foo'"),
+        (HEADER.replace("cellsize 10", "cellsize"), "1 2 3\n4 5 6", "header key 'cellsize' needs one number"),
+        ("ncols 1\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 10", "1\n2", "at least 2 x 2"),
+    ],
+)
+def test_asc_malformed_raises_clear_value_error(tmp_path, header, rows, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        dem_io.load_dem(_write_asc(tmp_path, header, rows))
+
+
+def test_crop_keeps_nodes_inside_and_moves_the_origin():
+    full = dem_io.load_dem(DATA / "nodata.asc")
+    cropped = dem_io.load_dem(DATA / "nodata.asc", crop_m=[25.0, 25.0, 95.0, 95.0])
+    t = cropped.terrain
+    np.testing.assert_array_equal(t.x_m, [0.0, 30.0, 60.0])
+    np.testing.assert_array_equal(t.y_m, [0.0, 30.0, 60.0])
+    np.testing.assert_array_equal(t.z_m, full.terrain.z_m[1:4, 1:4])
+    assert cropped.origin_xy == (500045.0, 4000045.0)
+    with pytest.raises(ValueError, match="fewer than 2 x 2 nodes"):
+        dem_io.load_dem(DATA / "nodata.asc", crop_m=[0.0, 0.0, 5.0, 5.0])
+
+
+# ------------------------------------------------------------------------------------------ .npz
+
+
+def test_npz_grid_shifted_to_origin_with_nan_filled(tmp_path):
+    x, y = np.array([100.0, 110.0, 120.0]), np.array([-5.0, 5.0])
+    z = np.array([[1.0, np.nan, 3.0], [4.0, 5.0, 6.0]])
+    np.savez(tmp_path / "g.npz", x_m=x, y_m=y, z_m=z)
+    dem = dem_io.load_dem(tmp_path / "g.npz")
+    np.testing.assert_array_equal(dem.terrain.x_m, [0.0, 10.0, 20.0])
+    np.testing.assert_array_equal(dem.terrain.y_m, [0.0, 10.0])
+    assert dem.terrain.z_m[0, 1] in (1.0, 3.0, 5.0) and dem.nodata_filled == 1
+    assert dem.origin_xy == (100.0, -5.0)
+
+
+@pytest.mark.parametrize(
+    ("arrays", "message"),
+    [
+        ({"x_m": np.arange(3.0), "y_m": np.arange(2.0)}, "missing array"),
+        ({"x_m": np.arange(3.0), "y_m": np.arange(2.0), "z_m": np.zeros((3, 2))}, "z_m has shape"),
+        ({"x_m": np.array([0.0, 2.0, 1.0]), "y_m": np.arange(2.0), "z_m": np.zeros((2, 3))}, "strictly increasing"),
+    ],
+)
+def test_npz_malformed_raises(tmp_path, arrays, message):
+    np.savez(tmp_path / "g.npz", **arrays)
+    with pytest.raises(ValueError, match=message):
+        dem_io.load_dem(tmp_path / "g.npz")
+
+
+def test_npz_not_an_archive(tmp_path):
+    (tmp_path / "g.npz").write_text("not a zip")
+    with pytest.raises(ValueError, match="npz"):
+        dem_io.load_dem(tmp_path / "g.npz")
+
+
+# ------------------------------------------------------------------------------------- jacksboro
+
+
+def test_jacksboro_units_orientation_and_scale():
+    from matplotlib import cbook
+
+    raw = np.load(cbook.get_sample_data("jacksboro_fault_dem.npz", asfileobj=False))
+    dem = dem_io.load_package_dem("jacksboro")
+    t = dem.terrain
+    assert t.z_m.shape == raw["elevation"].shape == (344, 403)
+    # first file row is the north edge (its "ymin" key holds the larger latitude): it becomes the last row
+    assert float(raw["ymin"]) > float(raw["ymax"])
+    np.testing.assert_array_equal(t.z_m[-1], raw["elevation"][0])
+    np.testing.assert_array_equal(t.z_m[0], raw["elevation"][-1])
+    # metres: 3 arc-seconds is ~92.6 m north and ~92.6 cos(36.6 deg) = ~74.4 m east (sphere, 1 % tolerance)
+    lat = math.radians(36.59)
+    assert t.x_m[1] == pytest.approx(math.radians(float(raw["dx"])) * 6371000.0 * math.cos(lat), rel=0.01)
+    assert t.y_m[1] == pytest.approx(math.radians(float(raw["dy"])) * 6371000.0, rel=0.01)
+    assert t.x_bounds_m[0] == 0.0 and t.y_bounds_m[0] == 0.0
+    assert 25_000 < t.x_bounds_m[1] < 35_000 and 25_000 < t.y_bounds_m[1] < 35_000
+    # heights are metres above sea level, kept unshifted: the Tennessee valley to the Cumberland Mountains
+    assert t.z_m.min() == 236.0 and t.max_height_m == 1076.0
+    assert dem.origin_xy[0] == pytest.approx(float(raw["xmin"]) + 0.5 * float(raw["dx"]))
+    with pytest.raises(ValueError, match="unknown package DEM"):
+        dem_io.load_package_dem("atlantis")
