@@ -23,6 +23,7 @@ import platform
 import sys
 import traceback as traceback_module
 from importlib import metadata
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
 
@@ -367,8 +368,24 @@ def write_report(out_dir: str | Path, report: dict, figures: Mapping[str, bytes]
 # one-call entry points
 
 
-def write_check_report(
-    out_dir: str | Path,
+@dataclass(frozen=True)
+class CheckedReport:
+    """A report made but not written: the dict, its HTML page, the checks and the verdict."""
+
+    report: dict
+    html: str
+    planned: CheckResult | None
+    flown: CheckResult | None
+    verdict: Verdict
+
+    def write(self, out_dir: str | Path) -> dict[str, Path]:
+        """Write ``report.json`` and ``report.html`` into ``out_dir``."""
+        out = Path(out_dir)
+        return {"json": write_json_atomic(out / "report.json", self.report),
+                "html": write_text_atomic(out / "report.html", self.html)}
+
+
+def make_check_report(
     *,
     terrain,
     limits: Limits,
@@ -382,8 +399,12 @@ def write_check_report(
     speed_mps: float | None = None,
     min_duration_s: float = DEFAULT_MIN_DURATION_S,
     figures: bool = True,
-) -> dict:
-    """Check the planned and/or flown trajectory, decide, draw and write the report; returns it."""
+) -> CheckedReport:
+    """Check the planned and/or flown trajectory, decide and draw: the whole report, not yet written.
+
+    ``termination`` is the flight's termination value (``"goal_reached"``, ...); without a flown
+    trajectory the verdict is judged on the plan (see :mod:`pipeline.verdict`).
+    """
     planned_check = check(planned, limits, terrain, source="planned", min_duration_s=min_duration_s) if planned else None
     flown_check = check(flown, limits, terrain, source="flown", min_duration_s=min_duration_s) if flown else None
     verdict = decide(planned=planned_check, flown=flown_check, termination=termination)
@@ -407,8 +428,14 @@ def write_check_report(
             start_m=getattr(scenario, "start_m", None), goal_m=getattr(scenario, "goal_m", None),
             ceiling_m=getattr(scenario, "ceiling_m", None),
         )
-    write_report(out_dir, report, images)
-    return report
+    return CheckedReport(report, render_html(report, images), planned_check, flown_check, verdict)
+
+
+def write_check_report(out_dir: str | Path, **kwargs) -> dict:
+    """:func:`make_check_report` (same keyword arguments), written into ``out_dir``; returns the report."""
+    made = make_check_report(**kwargs)
+    made.write(out_dir)
+    return made.report
 
 
 def is_flyable(report: Mapping) -> bool:

@@ -1,0 +1,105 @@
+"""Check a flight log (and optionally its planned path) and write report.json and report.html.
+
+``flightworthy check flight.csv --scenario SCENARIO [--path path.json] --out DIR``
+
+The CSV needs ``t_s, x_m, y_m, z_m`` (and uses ``vx_mps, vy_mps, vz_mps``, ``terrain_m`` and the
+cross-track columns when present), so logs from another simulator can be checked too. How the
+flight ended comes from ``tracking.json`` beside the CSV (written by ``flightworthy fly``), else
+from ``--termination``, else from the distance of the last sample to the goal (within the
+scenario's goal radius: ``goal_reached``, otherwise ``goal_not_reached``).
+Exit codes: 0 FLYABLE, 1 NOT_FLYABLE, 2 a malformed input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+
+from pipeline.errors import ConfigError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("flight_csv", metavar="FLIGHT_CSV", type=Path, help="flight log (CSV with a header row)")
+    parser.add_argument("--scenario", required=True, help="scenario file or built-in name the flight belongs to")
+    parser.add_argument("--path", type=Path, default=None, help="path.json of the planned path (checked too)")
+    parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (created if missing)")
+    parser.add_argument("--min-duration-s", type=float, default=1.0,
+                        help="shorter violations are transient exceedances, not sustained violations (default 1 s)")
+    parser.add_argument("--speed-mps", type=float, default=None,
+                        help="speed the planned path is timed at (default: the airframe's cruise speed)")
+    parser.add_argument("--termination", default=None,
+                        help="how the flight ended, e.g. goal_reached (default: tracking.json or goal distance)")
+    parser.add_argument("--no-figures", action="store_true", help="write the report without figures (faster)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pipeline.limits import scenario_limits
+    from pipeline.report import exit_code, make_check_report
+    from pipeline.scenario import load_scenario
+    from pipeline.trajectory import planned_trajectory, read_flight_csv, read_path_json
+
+    if args.min_duration_s < 0 or (args.speed_mps is not None and not args.speed_mps > 0):
+        raise ConfigError("--min-duration-s must be >= 0 and --speed-mps > 0")
+    flown = read_flight_csv(args.flight_csv)
+    scenario = load_scenario(args.scenario)
+    limits = scenario_limits(scenario)
+    speed_mps = args.speed_mps if args.speed_mps is not None else cruise_speed_mps(scenario)
+    planned, planner = None, None
+    if args.path is not None:
+        path_data = read_path_json(args.path)
+        planned = planned_trajectory(path_data["waypoints_m"], path_data["samples_m"], speed_mps)
+        planner = {k: path_data[k] for k in ("planner", "seed", "evaluations", "fitness") if k in path_data}
+    tracking = _sidecar_tracking(args.flight_csv)
+    termination = args.termination or (tracking or {}).get("termination")
+    if termination is None:
+        termination = infer_termination(flown, scenario, planned, speed_mps)
+    made = make_check_report(
+        terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
+        termination=termination, tracking=tracking, seed=(planner or {}).get("seed"), planner=planner,
+        speed_mps=speed_mps, min_duration_s=args.min_duration_s, figures=not args.no_figures,
+    )
+    paths = made.write(args.out)
+    print(f"{made.verdict.verdict}: {scenario.name}")
+    for reason in made.verdict.reasons:
+        print(f"  - {reason}")
+    print(paths["json"])
+    print(paths["html"])
+    return exit_code(made.report)
+
+
+def cruise_speed_mps(scenario) -> float:
+    """The scenario airframe's cruise speed (the speed planned paths are flown at)."""
+    from aircraft.airframe import load_airframe
+
+    try:
+        return float(load_airframe(scenario.aircraft.name).envelope.cruise_speed_mps)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+
+
+def infer_termination(flown, scenario, planned, speed_mps: float) -> str:
+    """``goal_reached`` if the last sample is within the goal radius, else ``goal_not_reached``.
+
+    The radius is the scenario's ``[flight] goal_radius_m``, or automatically
+    ``max(3 * cruise speed * controller period, 2 % of the path length)`` (the scenario schema).
+    """
+    radius = scenario.flight.goal_radius_m
+    if radius <= 0:
+        length = planned.length_m if planned is not None else flown.length_m
+        radius = max(3.0 * speed_mps / scenario.controller.rate_hz, 0.02 * length)
+    last = flown.position_m[-1]
+    distance = math.dist(last, scenario.goal_m)
+    return "goal_reached" if distance <= radius else "goal_not_reached"
+
+
+def _sidecar_tracking(flight_csv: Path) -> dict | None:
+    sidecar = flight_csv.parent / "tracking.json"
+    if not sidecar.is_file():
+        return None
+    try:
+        data = json.loads(sidecar.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as error:
+        raise ConfigError(f"cannot read tracking summary: {error}", file=str(sidecar)) from None
+    return data if isinstance(data, dict) else None
