@@ -171,19 +171,20 @@ def _json_safe(value):
     return value
 
 
-def error_result(spec: JobSpec, message: str, details: str = "") -> JobResult:
+def error_result(spec: JobSpec, message: str, details: str = "", *, stage: str = "job") -> JobResult:
     """An ERROR report for a job that failed (an exception, or a worker that died)."""
-    report = {
-        "schema_version": 1,
-        "verdict": "ERROR",
-        "error": {"message": message, "details": details},
-        "violations": {"planned": [], "flown": []},
-        "tracking": {},
-        "termination": None,
-        "seed": spec.seed,
-    }
-    html = _error_html(spec, message, details)
-    return JobResult(report=report, html=html, metrics=JobMetrics(verdict="ERROR", error=message))
+    try:
+        from pipeline.report import error_report, render_html  # noqa: PLC0415
+
+        report = error_report(message, stage=stage, seed=spec.seed, traceback_text=details or None)
+        page = render_html(report)
+    except Exception:  # noqa: BLE001 (the report module itself may be what is broken)
+        report = {
+            "schema_version": 1, "verdict": "ERROR", "error": {"stage": stage, "message": message, "traceback": details},
+            "violations": {"planned": [], "flown": []}, "tracking": {}, "termination": None, "seed": spec.seed,
+        }
+        page = _error_html(spec, message, details)
+    return JobResult(report=report, html=page, metrics=JobMetrics(verdict="ERROR", error=message))
 
 
 def _error_html(spec: JobSpec, message: str, details: str) -> str:
