@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from pipeline.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class Limits:
@@ -28,3 +30,83 @@ PAPER_LIMITS = Limits(
     max_descent_rad=math.pi / 3,
     min_clearance_m=0.0,
 )
+
+
+# --- resolution from a scenario's [limits] section (issue 6, item 1) ------------------------------
+
+LIMIT_KEYS = ("max_curvature_per_m", "max_climb_rad", "max_descent_rad", "min_clearance_m")
+
+
+def resolve_limits(limits_config, envelope=None, *, file: str | None = None) -> Limits:
+    """The :class:`Limits` of a scenario's ``[limits]`` section (a ``pipeline.scenario.LimitsConfig``).
+
+    * ``mode = "paper"``: :data:`PAPER_LIMITS` (kappa_max = 0.5, theta_max = pi/3 for climb and
+      descent, zero clearance), in scenario units;
+    * ``mode = "aircraft"``: from the airframe's :class:`aircraft.types.Envelope` (``envelope``,
+      required): ``1 / min_turn_radius_m``, ``max_climb_rad``, ``max_descent_rad``, ``min_clearance_m``;
+    * any field of the config that is not ``None`` overrides the mode's value.
+    """
+    mode = getattr(limits_config, "mode", "paper")
+    if mode == "paper":
+        base = {key: getattr(PAPER_LIMITS, key) for key in LIMIT_KEYS}
+    elif mode == "aircraft":
+        if envelope is None:
+            raise ConfigError("[limits] mode = 'aircraft' needs an airframe envelope ([aircraft] name)", file=file, key="limits.mode")
+        base = {
+            "max_curvature_per_m": float(envelope.max_curvature_per_m),
+            "max_climb_rad": float(envelope.max_climb_rad),
+            "max_descent_rad": float(envelope.max_descent_rad),
+            "min_clearance_m": float(envelope.min_clearance_m),
+        }
+    else:
+        raise ConfigError(f"[limits] mode must be 'paper' or 'aircraft', got {mode!r}", file=file, key="limits.mode")
+    for key in LIMIT_KEYS:
+        value = getattr(limits_config, key, None)
+        if value is not None:
+            base[key] = float(value)
+    for key in LIMIT_KEYS[:3]:
+        if not (math.isfinite(base[key]) and base[key] > 0):
+            raise ConfigError(f"[limits] {key} must be positive, got {base[key]}", file=file, key=f"limits.{key}")
+    if not (math.isfinite(base["min_clearance_m"]) and base["min_clearance_m"] >= 0):
+        raise ConfigError(f"[limits] min_clearance_m must be >= 0, got {base['min_clearance_m']}", file=file, key="limits.min_clearance_m")
+    return Limits(mode=mode, **base)
+
+
+def scenario_limits(scenario) -> Limits:
+    """:func:`resolve_limits` for a scenario, loading the airframe's envelope in aircraft mode."""
+    envelope = None
+    if scenario.limits.mode == "aircraft":
+        from aircraft.airframe import load_airframe
+
+        try:
+            envelope = load_airframe(scenario.aircraft.name).envelope
+        except ValueError as error:  # unknown airframe or malformed airframe file
+            raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+    return resolve_limits(scenario.limits, envelope, file=scenario.source)
+
+
+def make_fitness(scenario, limits: Limits, basis=None):
+    """The planner's fitness: the paper's in paper mode, the scale-free aircraft fitness otherwise.
+
+    Paper mode uses the paper's formula with ``limits.max_curvature_per_m`` and
+    ``limits.max_climb_rad`` as kappa_max and theta_max (its climb penalty is symmetric, and it has
+    no clearance). ``basis`` defaults to the scenario's ``[planner] waypoints`` and ``samples``.
+    """
+    from planners.fitness import PaperFitness
+    from planners.fitness_aircraft import AircraftFitness
+    from planners.path import SplineBasis
+
+    if basis is None:
+        basis = SplineBasis(scenario.planner.waypoints, scenario.planner.samples)
+    if limits.mode == "paper":
+        return PaperFitness(
+            scenario.terrain, scenario.start_m, scenario.goal_m, basis,
+            kappa_max=limits.max_curvature_per_m, theta_max_rad=limits.max_climb_rad,
+        )
+    return AircraftFitness(
+        scenario.terrain, scenario.start_m, scenario.goal_m, basis,
+        max_curvature_per_m=limits.max_curvature_per_m,
+        max_climb_rad=limits.max_climb_rad,
+        max_descent_rad=limits.max_descent_rad,
+        min_clearance_m=limits.min_clearance_m,
+    )

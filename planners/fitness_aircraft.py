@@ -1,0 +1,122 @@
+"""Aircraft-aware, scale-free path fitness (issue 6, item 2), interface of :class:`planners.fitness.PaperFitness`.
+
+The paper's constants assume a 100-unit map: in metres its climb penalty ``(theta - theta_max)^2``
+is negligible beside a length of thousands, and its collision step has no slope. Here every term
+is dimensionless. With ``D = |goal - start|`` (3-D), the samples ``p_i`` of the spline, the
+arc-length weight ``w_i`` of each sample or segment (``sum w_i = L``, the path length) and
+``C = violation_weight`` (default 10)::
+
+    F_length    = L / D                                         (1 for the straight line)
+    F_curvature = C [any r > 0] + C sum_i (r_i + r_i^2) w_i / D,   r_i = max(0, kappa_i / kappa_max - 1)
+    F_climb     = C [any r > 0] + C sum_j (r_j + r_j^2) w_j / D,   r_j = max(0, gamma_j / gamma_climb - 1)
+                                                                       or max(0, -gamma_j / gamma_descent - 1)
+    F_collision = C [any d > 0] + C sum_i (d_i + d_i^2) w_i / D,   d_i = max(0, floor_i - z_i) / h_ref
+    F_total     = F_length + F_curvature + F_climb + F_collision
+
+* ``kappa_i = |v x a| / |v|^3`` at the interior samples (as the paper; ends excluded), weight = half
+  the two adjacent segments;
+* ``gamma_j = atan2(dz, horizontal)`` per segment (signed: climbs and descents have their own
+  limits), weight = the segment's length;
+* ``floor_i = terrain(x_i, y_i) + min_clearance`` at the samples between the (fixed) start and goal,
+  ``h_ref = max(min_clearance, 0.01 D)``: a penetration of one clearance (or 1 % of the trip when
+  the clearance is 0) counts as a relative violation of 1.
+
+Why this shape: the bracket ``C [any r > 0]`` makes any violated limit cost at least ``C = 10``
+start-goal distances, more than the length of any sensible path, so a feasible path always beats
+an infeasible one that is not ten times longer; the graded sum (linear + quadratic, weighted by
+the fraction of the trip in violation) gives the swarm a slope towards feasibility that grows with
+the size and the duration of the excess. Every quantity is a ratio of like units, so scaling the
+map, the path and the length limits (``kappa_max / s``, clearance ``* s``) by ``s`` leaves the cost
+unchanged, and the number of samples only refines the integrals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planners.fitness import FitnessTerms
+from planners.geometry import curvature, segment_climb_angles, segment_lengths
+from planners.path import Path, PathSamples, SplineBasis
+
+
+def graded_violation(ratio: np.ndarray, weights: np.ndarray, distance: float, weight: float) -> np.ndarray:
+    """``C [any r > 0] + C sum (r + r^2) w / D`` over the last axis (``r`` already ``>= 0``)."""
+    ratio = np.where(np.isfinite(ratio), ratio, 1e12)  # a cusp (kappa = inf) is a huge, finite violation
+    graded = np.sum((ratio + ratio * ratio) * weights, axis=-1) / distance
+    return weight * (np.any(ratio > 0, axis=-1) + graded)
+
+
+@dataclass(frozen=True)
+class AircraftFitness:
+    """Scale-free fitness with an aircraft's limits. See the module docstring for the formula.
+
+    Limits are plain floats (``planners`` does not import ``pipeline``); build it with
+    ``pipeline.limits.make_fitness``. ``max_descent_rad`` is a positive magnitude.
+    """
+
+    terrain: object
+    start_m: tuple[float, float, float]
+    goal_m: tuple[float, float, float]
+    basis: SplineBasis
+    max_curvature_per_m: float
+    max_climb_rad: float
+    max_descent_rad: float
+    min_clearance_m: float = 0.0
+    violation_weight: float = 10.0
+
+    def __post_init__(self) -> None:
+        if not (self.max_curvature_per_m > 0 and self.max_climb_rad > 0 and self.max_descent_rad > 0):
+            raise ValueError("curvature, climb and descent limits must be positive")
+        if self.min_clearance_m < 0:
+            raise ValueError("min_clearance_m must be >= 0")
+        if self.distance_m <= 0:
+            raise ValueError("start and goal coincide: the scale-free fitness needs a start-goal distance")
+
+    @property
+    def dimension(self) -> int:
+        return self.basis.dimension
+
+    @property
+    def distance_m(self) -> float:
+        return float(np.linalg.norm(np.subtract(self.goal_m, self.start_m)))
+
+    @property
+    def depth_scale_m(self) -> float:
+        return max(self.min_clearance_m, 0.01 * self.distance_m)
+
+    def sample(self, X: np.ndarray) -> PathSamples:
+        return self.basis.sample(X, self.start_m, self.goal_m)
+
+    def path(self, x: np.ndarray) -> Path:
+        return self.basis.path(x, self.start_m, self.goal_m)
+
+    def terms(self, X: np.ndarray) -> FitnessTerms:
+        samples = self.sample(X)
+        points = samples.points_m
+        D, C = self.distance_m, self.violation_weight
+        seg = segment_lengths(points)  # (P, n-1)
+        length = seg.sum(axis=-1)
+        node_w = 0.5 * (seg[..., :-1] + seg[..., 1:])  # weight of each interior sample (P, n-2)
+
+        kappa = curvature(samples.d1_m, samples.d2_m)[..., 1:-1]
+        with np.errstate(invalid="ignore"):
+            r_kappa = np.maximum(kappa / self.max_curvature_per_m - 1.0, 0.0)
+
+        gamma = segment_climb_angles(points)
+        r_climb = np.maximum(gamma / self.max_climb_rad - 1.0, 0.0) + np.maximum(-gamma / self.max_descent_rad - 1.0, 0.0)
+
+        inner = points[..., 1:-1, :]
+        floor = self.terrain.height(inner[..., 0], inner[..., 1]) + self.min_clearance_m
+        depth = np.maximum(floor - inner[..., 2], 0.0) / self.depth_scale_m
+
+        return FitnessTerms(
+            length=length / D,
+            curvature=graded_violation(r_kappa, node_w, D, C),
+            climb=graded_violation(r_climb, seg, D, C),
+            collision=graded_violation(depth, node_w, D, C),
+        )
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        return self.terms(X).total
