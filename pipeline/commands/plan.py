@@ -1,0 +1,67 @@
+"""Plan a path for a scenario with IPSO, CPSO, ABC or AFSA: DIR/path.json and DIR/path.png."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _budget(text: str):
+    if text in ("paper", "equal"):
+        return text
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected 'paper', 'equal' or a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"budget must be >= 1 evaluation, got {value}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("scenario", metavar="SCENARIO", help="scenario file or built-in name (see `flightworthy scenarios`)")
+    parser.add_argument(
+        "--planner", metavar="NAME", default=None,
+        help="ipso | cpso | abc | afsa | package.module:Name (default: the scenario's [planner] name)",
+    )
+    parser.add_argument("--seed", type=int, required=True, help="seed of the planner's random generator")
+    parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (created if missing)")
+    parser.add_argument(
+        "--budget", type=_budget, default=None, metavar="N",
+        help="fitness evaluations (equal-evaluations mode), 'paper' (the paper's iteration counts) or 'equal' "
+        "(the scenario's [planner] evaluations); default: the scenario's [planner] budget",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+
+
+def run(args: argparse.Namespace) -> int:
+    from pipeline.planning import plan, write_path_json
+    from pipeline.plot_path import write_path_png
+    from pipeline.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    name = args.planner or scenario.planner.name
+
+    def progress(p) -> None:
+        if p.iteration % 10 == 0:
+            print(f"plan {name}: iteration {p.iteration}, {p.evaluations} evaluations, best {p.best_fitness:.4g}", file=sys.stderr)
+
+    outcome = plan(scenario, planner=args.planner, seed=args.seed, budget=args.budget, callback=None if args.quiet else progress)
+    result = outcome.result
+    json_file = write_path_json(args.out, outcome)
+    terms = result.best_terms
+    budget_text = "paper budget" if outcome.budget is None else f"{outcome.budget} evaluations"
+    png_file = write_path_png(
+        args.out / "path.png", scenario.terrain, result.best_path.samples_m, result.best_path.waypoints_m,
+        ceiling_m=scenario.ceiling_m,
+        title=f"{scenario.name}: {outcome.planner} path (seed {outcome.seed}, {budget_text}, limits {outcome.limits.mode})",
+        subtitle=(
+            f"fitness {terms['total']:.4g} = length {terms['length']:.4g} + curvature {terms['curvature']:.4g}"
+            f" + climb {terms['climb']:.3g} + collision {terms['collision']:.4g}"
+        ),
+    )
+    print(f"{outcome.planner}: fitness {terms['total']:.6g} after {result.evaluations} evaluations ({result.wall_time_s:.2f} s, {result.status})")
+    print(json_file)
+    print(png_file)
+    return 0
