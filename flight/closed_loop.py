@@ -1,0 +1,114 @@
+"""The closed loop: a controller at its own rate commanding a plant stepped at its rate (120 Hz).
+
+The aircraft starts trimmed on the path start, aligned with the path tangent, at the cruise
+airspeed (:func:`initial_condition`). The flight ends when the aircraft is within
+``goal_radius_m`` of the goal (while projected near the path's end) or has passed the end of the
+path (``GOAL_REACHED``), when the plant
+reports a termination (terrain strike, stall, ...), or at ``max_time_s`` (``TIMEOUT``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Callable
+
+import numpy as np
+
+from aircraft.types import Command, InitialCondition, Termination
+from flight.controller import ControllerStats
+from flight.log import CONTROLLER_STEP_COLUMNS, FLIGHT_COLUMNS, FlightLog
+from flight.reference import Reference
+
+
+def initial_condition(reference: Reference, airspeed_mps: float, wind_mps=(0.0, 0.0, 0.0)) -> InitialCondition:
+    """Trimmed on the path start at ``airspeed_mps``, its ground track along the path tangent.
+
+    With a known steady wind the air course is crabbed into it (wind correction angle), so the
+    flight does not start by drifting off the path.
+    """
+    ref = reference.at(0.0)
+    t = ref.tangent
+    course = math.atan2(t[1], t[0])
+    w = np.asarray(wind_mps, dtype=float).reshape(3)
+    w_left = -t[1] * w[0] + t[0] * w[1]
+    horizontal_air = max(airspeed_mps * math.cos(float(ref.flight_path_rad)), 1.0)
+    course -= math.asin(max(-1.0, min(1.0, w_left / horizontal_air)))
+    return InitialCondition(
+        position_m=ref.position_m, course_rad=course, flight_path_rad=float(ref.flight_path_rad),
+        airspeed_mps=float(airspeed_mps),
+    )
+
+
+def fly(plant, controller, reference: Reference, *, initial: InitialCondition, seed: int | None,
+        controller_rate_hz: float, goal_radius_m: float, max_time_s: float,
+        terrain=None, log_rate_hz: float = 20.0,
+        callback: Callable | None = None) -> FlightLog:
+    """Fly ``reference`` with ``controller`` on ``plant`` and return the :class:`FlightLog`.
+
+    ``terrain.height(x, y)`` gives the terrain column (else the plant's ``terrain_m``);
+    ``callback(state, command, stats)`` is called after every control step.
+    """
+    tic = time.perf_counter()
+    steps_per_control = max(1, int(round(1.0 / (controller_rate_hz * plant.dt_s))))
+    steps_per_log = max(1, int(round(1.0 / (log_rate_hz * plant.dt_s))))
+    max_steps = int(math.ceil(max_time_s / plant.dt_s))
+    state = plant.reset(initial, seed=seed)
+    controller.reset(reference, state)
+    rows: list[tuple] = []
+    control_rows: list[tuple] = []
+    goal = reference.goal_m
+    end_tangent = reference.tangent[-1]
+    window = 4.0 * max(initial.airspeed_mps, 1.0) + 50.0
+    s_m = 0.0
+    command: Command | None = None
+    stats: ControllerStats | None = None
+    termination = Termination.TIMEOUT
+    step = 0
+    while True:
+        if step % steps_per_control == 0:
+            command, stats = controller.step(state)
+            control_rows.append((state.t_s, stats.status, stats.iterations, stats.solve_time_s, stats.fallback))
+            if callback is not None:
+                callback(state, command, stats)
+        if step % steps_per_log == 0:
+            s_m = _log_row(rows, state, command, stats, reference, s_m, window, terrain)
+            offset = state.position_m - goal
+            near_end = s_m >= reference.length_m - 2.0 * goal_radius_m - window  # a loop may pass the goal early
+            if (near_end and float(np.linalg.norm(offset)) <= goal_radius_m) or (
+                    s_m >= reference.length_m - 1e-6 and float(np.dot(offset, end_tangent)) >= 0.0):
+                termination = Termination.GOAL_REACHED
+                break
+        if step >= max_steps:
+            break
+        state = plant.step(command)
+        step += 1
+        if plant.termination is not None:
+            termination = plant.termination
+            s_m = _log_row(rows, state, command, stats, reference, s_m, window, terrain)
+            break
+    columns = {name: np.array([row[i] for row in rows]) for i, name in enumerate(FLIGHT_COLUMNS)}
+    steps = {name: np.array([row[i] for row in control_rows]) for i, name in enumerate(CONTROLLER_STEP_COLUMNS)}
+    return FlightLog(
+        columns=columns, controller_steps=steps, termination=termination,
+        controller=getattr(controller, "name", type(controller).__name__),
+        controller_rate_hz=1.0 / (steps_per_control * plant.dt_s), plant_dt_s=plant.dt_s,
+        log_rate_hz=1.0 / (steps_per_log * plant.dt_s), wall_time_s=time.perf_counter() - tic,
+        path_length_m=reference.length_m, goal_distance_m=float(np.linalg.norm(state.position_m - goal)),
+        goal_radius_m=float(goal_radius_m),
+    )
+
+
+def _log_row(rows, state, command, stats, reference, s_m, window, terrain) -> float:
+    p, v = state.position_m, state.velocity_mps
+    projection = reference.project(p, s_m, window)
+    ref_p = reference.at(projection.s_m).position_m
+    terrain_m = float(terrain.height(p[0], p[1])) if terrain is not None else state.terrain_m
+    rows.append((
+        state.t_s, p[0], p[1], p[2], v[0], v[1], v[2], state.roll_rad, state.pitch_rad, state.yaw_rad,
+        state.airspeed_mps, terrain_m, projection.distance_m, projection.lateral_m, projection.vertical_m,
+        projection.s_m, ref_p[0], ref_p[1], ref_p[2],
+        command.bank_rad, command.flight_path_rad, command.airspeed_mps,
+        stats.status, stats.iterations, stats.solve_time_s, stats.fallback,
+    ))
+    return projection.s_m

@@ -1,0 +1,348 @@
+"""Path-following NMPC in CasADi: Gauss-Newton SQP (``sqpmethod`` + ``qrqp``), built once per flight.
+
+Prediction model: the airframe's point-mass model (:func:`aircraft.point_mass.point_mass_derivative`,
+7 states: position, air course, flight-path angle, airspeed, bank, with the inner loops' identified
+first-order lags), discretized by one RK4 step per interval, multiple shooting over ``N`` intervals
+of ``dt_s``. Inputs: bank, flight-path-angle and airspeed commands, bounded by the envelope, the
+bank bound kept ``bank_margin`` below the envelope's limit because real inner loops overshoot.
+
+Cost: only squared residuals, so the Gauss-Newton Hessian ``2 J^T J`` is a good, positive
+semi-definite approximation (Bock's generalized Gauss-Newton; Diehl et al., "Real-time
+optimization and nonlinear model predictive control of processes governed by
+differential-algebraic equations", J. Process Control 12(4), 2002, doi:10.1016/S0959-1524(01)00023-3).
+CasADi 3.8's ``sqpmethod`` offers only ``exact`` or ``limited-memory`` Hessians, so the
+Gauss-Newton Hessian is passed through its ``hess_lag`` option. Residuals per stage:
+
+* lateral and vertical cross-track error of the predicted position against the reference point
+  at the predicted arc length (the along-track offset is left free);
+* direction error: unit ground velocity minus the path's unit tangent (never wraps);
+* bank command minus the coordinated-turn bank of the path's curvature (feed-forward), climb
+  command minus the path's flight-path angle, airspeed command minus cruise speed;
+* command rates (including the step from the previously applied command);
+* optional soft terrain clearance ``z_k >= h_k + clearance - slack_k``, ``slack_k >= 0``, with
+  ``h_k`` the terrain height under the reference horizon (parameters: cheap and smooth).
+
+The reference along the horizon is sampled at arc lengths advanced from the aircraft's projection
+at its along-path ground speed (cruise airspeed in still air), and passed as parameters.
+Warm start: the previous solution shifted by the elapsed time; the measured course is unwrapped
+against the prediction so the initial-state constraint never sees a 2 pi jump.
+Fallback when a solve fails: the previous plan shifted to now while it lasts, then the L1 law.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, fields
+
+import casadi as ca
+import numpy as np
+
+from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLags, rk4_step
+from aircraft.types import AircraftState, Command, Envelope
+from flight.controller import (
+    FALLBACK_GUIDANCE_LAW, FALLBACK_NONE, FALLBACK_SHIFTED_PLAN, STATUS_FAILED, STATUS_ITERATION_LIMIT,
+    STATUS_SOLVED, ControllerStats,
+)
+from flight.l1 import L1Options, l1_command
+from flight.reference import Reference
+
+_STAGE_PARAMS = 9  # reference point (3), tangent (3), bank feed-forward, flight-path angle, terrain height
+
+
+@dataclass(frozen=True)
+class NMPCOptions:
+    """NMPC settings; weights are inverse scales of the residuals (1 / acceptable size)."""
+
+    horizon_steps: int = 30
+    dt_s: float = 0.2
+    bank_margin_rad: float = math.radians(5.0)
+    w_lateral_per_m: float = 1.0
+    w_vertical_per_m: float = 1.0
+    w_direction: float = 10.0
+    w_bank_feedforward_per_rad: float = 1.0
+    w_flight_path_per_rad: float = 1.0
+    w_airspeed_per_mps: float = 0.5
+    w_bank_rate_s_per_rad: float = 2.0
+    w_flight_path_rate_s_per_rad: float = 4.0
+    w_airspeed_rate_s_per_mps: float = 0.5
+    terrain_clearance_m: float | None = None  # None: no terrain constraint
+    w_terrain_slack_per_m: float = 10.0
+    real_time_iteration: bool = False  # one SQP iteration per control step
+    max_iter: int = 10
+    tolerance: float = 1e-6
+    inject_failure_steps: tuple[int, ...] = ()  # control steps solved with max_iter = 0 (tests)
+
+
+def nmpc_options(options: dict | None = None) -> NMPCOptions:
+    """Options from a mapping with :class:`NMPCOptions` keys (``bank_margin_deg`` accepted in degrees)."""
+    options = dict(options or {})
+    if "bank_margin_deg" in options:
+        options["bank_margin_rad"] = math.radians(float(options.pop("bank_margin_deg")))
+    types = {f.name: f.type for f in fields(NMPCOptions)}
+    unknown = sorted(set(options) - set(types))
+    if unknown:
+        raise ValueError(f"unknown NMPC option(s) {unknown}; expected some of {sorted(types)}")
+    out = {}
+    for key, value in options.items():
+        if key in ("horizon_steps", "max_iter"):
+            out[key] = int(value)
+        elif key == "real_time_iteration":
+            out[key] = bool(value)
+        elif key == "inject_failure_steps":
+            out[key] = tuple(int(v) for v in value)
+        elif key == "terrain_clearance_m":
+            out[key] = None if value is None else float(value)
+        else:
+            out[key] = float(value)
+    return NMPCOptions(**out)
+
+
+def _unit_ground_velocity(x, wind):
+    chi, gamma, speed = x[3], x[4], x[5]
+    vg = ca.vertcat(speed * ca.cos(gamma) * ca.cos(chi) + wind[0],
+                    speed * ca.cos(gamma) * ca.sin(chi) + wind[1],
+                    speed * ca.sin(gamma) + wind[2])
+    return vg / ca.sqrt(ca.sumsqr(vg) + 1e-6)
+
+
+class _Problem:
+    """The NLP, its Gauss-Newton Hessian and two solvers (normal, and max_iter = 0 for injected failures)."""
+
+    def __init__(self, lags: InnerLoopLags, envelope: Envelope, o: NMPCOptions):
+        N, nx, nu = o.horizon_steps, N_STATES, N_COMMANDS
+        self.N = N
+        X = ca.SX.sym("X", nx, N + 1)
+        U = ca.SX.sym("U", nu, N)
+        S = ca.SX.sym("S", N) if o.terrain_clearance_m is not None else ca.SX.sym("S", 0)
+        x0 = ca.SX.sym("x0", nx)
+        wind = ca.SX.sym("wind", 3)
+        u_prev = ca.SX.sym("u_prev", nu)
+        v_ref = ca.SX.sym("v_ref")
+        stage = ca.SX.sym("stage", _STAGE_PARAMS, N)
+        p = ca.vertcat(x0, wind, u_prev, v_ref, ca.vec(stage))
+
+        xs, us = ca.SX.sym("xs", nx), ca.SX.sym("us", nu)
+        step = rk4_step([xs[i] for i in range(nx)], [us[i] for i in range(nu)],
+                        [wind[i] for i in range(3)], lags, o.dt_s, ca)
+        F = ca.Function("F", [xs, us, wind], [ca.vertcat(*step)])
+
+        g = [X[:, 0] - x0]
+        res = []
+        for k in range(N):
+            g.append(X[:, k + 1] - F(X[:, k], U[:, k], wind))
+            r_k, t_k = stage[0:3, k], stage[3:6, k]
+            phi_ff, gamma_ref, h_k = stage[6, k], stage[7, k], stage[8, k]
+            x_next = X[:, k + 1]
+            e = x_next[0:3] - r_k
+            th = ca.sqrt(t_k[0] ** 2 + t_k[1] ** 2 + 1e-9)
+            lateral = (-t_k[1] * e[0] + t_k[0] * e[1]) / th
+            res += [o.w_lateral_per_m * lateral, o.w_vertical_per_m * e[2]]
+            res.append(o.w_direction * (_unit_ground_velocity(x_next, wind) - t_k))
+            res += [o.w_bank_feedforward_per_rad * (U[0, k] - phi_ff),
+                    o.w_flight_path_per_rad * (U[1, k] - gamma_ref),
+                    o.w_airspeed_per_mps * (U[2, k] - v_ref)]
+            du = (U[:, k] - (u_prev if k == 0 else U[:, k - 1])) / o.dt_s
+            res += [o.w_bank_rate_s_per_rad * du[0], o.w_flight_path_rate_s_per_rad * du[1],
+                    o.w_airspeed_rate_s_per_mps * du[2]]
+            if o.terrain_clearance_m is not None:
+                g.append(x_next[2] - h_k - o.terrain_clearance_m + S[k])
+                res.append(o.w_terrain_slack_per_m * S[k])
+        w = ca.vertcat(ca.vec(X), ca.vec(U), S)
+        r = ca.vertcat(*res)
+        f = ca.sumsqr(r)
+        g = ca.vertcat(*g)
+        self.n_w, self.n_g = w.numel(), g.numel()
+        self.n_x_vars, self.n_u_vars = nx * (N + 1), nu * N
+
+        # Gauss-Newton Hessian of the Lagrangian: 2 lam_f J^T J (constraint curvature dropped).
+        lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
+        J = ca.jacobian(r, w)
+        hess = ca.Function("hess_gn", [w, p, lam_f, lam_g], [2.0 * lam_f * ca.mtimes(J.T, J)])
+        nlp = {"x": w, "p": p, "f": f, "g": g}
+        qp_opts = {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False}
+        base = {"qpsol": "qrqp", "qpsol_options": qp_opts, "hess_lag": hess, "print_header": False,
+                "print_iteration": False, "print_status": False, "print_time": False,
+                "tol_pr": o.tolerance, "tol_du": o.tolerance, "error_on_fail": False}
+        max_iter = 1 if o.real_time_iteration else o.max_iter
+        if o.real_time_iteration:
+            base["max_iter_ls"] = 0
+        self.solver = ca.nlpsol("nmpc", "sqpmethod", nlp, {**base, "max_iter": max_iter})
+        self.failing_solver = ca.nlpsol("nmpc_fail", "sqpmethod", nlp, {**base, "max_iter": 0})
+        self.F = F
+
+        bank_bound = envelope.max_bank_rad - o.bank_margin_rad
+        lbu = np.array([-bank_bound, -envelope.max_descent_rad, envelope.min_speed_mps])
+        ubu = np.array([bank_bound, envelope.max_climb_rad, envelope.max_speed_mps])
+        lbx = np.full((nx, N + 1), -np.inf)
+        ubx = np.full((nx, N + 1), np.inf)
+        lbx[5], ubx[5] = 0.5 * envelope.min_speed_mps, 2.0 * envelope.max_speed_mps
+        lbx[6], ubx[6] = -1.3, 1.3  # bank states: keep tan() away from its pole
+        n_s = S.numel()
+        self.lbw = np.concatenate([lbx.ravel(order="F"), np.tile(lbu, N), np.zeros(n_s)])
+        self.ubw = np.concatenate([ubx.ravel(order="F"), np.tile(ubu, N), np.full(n_s, np.inf)])
+        self.lbu, self.ubu = lbu, ubu
+        self.lbg = np.zeros(self.n_g)
+        self.ubg = np.zeros(self.n_g)
+        if n_s:  # terrain rows are inequalities (>= 0); they are every (nx + 1)-th row after x0
+            rows = nx + np.arange(N) * (nx + 1) + nx
+            self.ubg[rows] = np.inf
+
+    def split(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        X = w[: self.n_x_vars].reshape((N_STATES, self.N + 1), order="F")
+        U = w[self.n_x_vars: self.n_x_vars + self.n_u_vars].reshape((N_COMMANDS, self.N), order="F")
+        return X, U
+
+
+class NMPCController:
+    """The NMPC behind the controller interface (see the module docstring)."""
+
+    name = "nmpc"
+
+    def __init__(self, envelope: Envelope, lags: InnerLoopLags, options: dict | NMPCOptions | None = None, *,
+                 wind_mps=(0.0, 0.0, 0.0), terrain=None, l1_options: L1Options | None = None):
+        self.envelope = envelope
+        self.lags = lags
+        self.options = options if isinstance(options, NMPCOptions) else nmpc_options(options)
+        self.wind_mps = np.asarray(wind_mps, dtype=float).reshape(3)
+        self.terrain = terrain
+        if self.options.terrain_clearance_m is not None and terrain is None:
+            raise ValueError("terrain_clearance_m needs a terrain (an object with height(x, y))")
+        self.l1_options = l1_options or L1Options()
+        self.problem = _Problem(lags, envelope, self.options)
+        self._reference: Reference | None = None
+
+    # -- interface ---------------------------------------------------------------------------
+    def reset(self, reference: Reference, state0: AircraftState) -> None:
+        self._reference = reference
+        self._s_m = reference.project(state0.position_m).s_m
+        self._plan_X: np.ndarray | None = None  # last successful plan
+        self._plan_U: np.ndarray | None = None
+        self._plan_t_s = 0.0
+        self._w = None
+        self._lam_x = None
+        self._lam_g = None
+        self._u_prev = np.array([0.0, state0.flight_path_rad, state0.airspeed_mps])
+        self._steps = 0
+
+    def step(self, state: AircraftState) -> tuple[Command, ControllerStats]:
+        o, pb = self.options, self.problem
+        window = 4.0 * max(state.ground_speed_mps, 1.0) + 50.0
+        self._s_m = self._reference.project(state.position_m, self._s_m, window).s_m
+        x0 = self._measured_state(state)
+        params = self._parameters(x0, state)
+        w0 = self._warm_start(x0, state.t_s, params)
+        solver = pb.failing_solver if self._steps in o.inject_failure_steps else pb.solver
+        self._steps += 1
+        args = {"x0": w0, "p": params, "lbx": pb.lbw, "ubx": pb.ubw, "lbg": pb.lbg, "ubg": pb.ubg}
+        if self._lam_x is not None:
+            args["lam_x0"], args["lam_g0"] = self._lam_x, self._lam_g
+        tic = time.perf_counter()
+        try:
+            sol = solver(**args)
+            stats = solver.stats()
+            w = np.asarray(sol["x"]).ravel()
+        except RuntimeError as error:  # a solver that throws is a failed solve too
+            stats, w, sol = {"return_status": f"exception: {error}", "iter_count": 0, "success": False}, None, None
+        solve_time_s = time.perf_counter() - tic
+        status = self._classify(stats, w)
+        iterations = int(stats.get("iter_count", 0))
+        detail = str(stats.get("return_status", ""))
+        if status != STATUS_FAILED:
+            self._w = w
+            self._lam_x = np.asarray(sol["lam_x"]).ravel()
+            self._lam_g = np.asarray(sol["lam_g"]).ravel()
+            self._plan_X, self._plan_U = pb.split(w)
+            self._plan_t_s = state.t_s
+            u = np.clip(self._plan_U[:, 0], pb.lbu, pb.ubu)
+            fallback = FALLBACK_NONE
+        else:
+            u, fallback = self._fallback(state)
+        self._u_prev = u
+        command = Command(bank_rad=float(u[0]), flight_path_rad=float(u[1]), airspeed_mps=float(u[2]))
+        return command, ControllerStats(status, iterations, solve_time_s, fallback, detail)
+
+    # -- pieces ------------------------------------------------------------------------------
+    def _classify(self, stats: dict, w) -> int:
+        if w is None or not np.all(np.isfinite(w)):
+            return STATUS_FAILED
+        if stats.get("success", False):
+            return STATUS_SOLVED
+        # An iteration limit after at least one full SQP step is an acceptable (RTI-style) iterate.
+        if stats.get("return_status") == "Maximum_Iterations_Exceeded" and stats.get("iter_count", 0) >= 1:
+            return STATUS_ITERATION_LIMIT
+        return STATUS_FAILED
+
+    def _fallback(self, state: AircraftState) -> tuple[np.ndarray, int]:
+        if self._plan_U is not None:
+            k = int((state.t_s - self._plan_t_s) / self.options.dt_s + 1e-9)
+            if k < self.problem.N:
+                return np.array(self._plan_U[:, k]), FALLBACK_SHIFTED_PLAN
+        command = l1_command(self._reference, state, self._s_m, self.envelope, self.l1_options)
+        return np.array([command.bank_rad, command.flight_path_rad, command.airspeed_mps]), FALLBACK_GUIDANCE_LAW
+
+    def _measured_state(self, state: AircraftState) -> np.ndarray:
+        air = state.velocity_mps - self.wind_mps
+        chi = math.atan2(air[1], air[0])
+        gamma = math.atan2(air[2], math.hypot(air[0], air[1]))
+        if self._plan_X is not None:  # unwrap against the prediction for now
+            chi_pred = self._predicted(self._plan_X, state.t_s)[3]
+            chi += 2.0 * math.pi * round((chi_pred - chi) / (2.0 * math.pi))
+        p = state.position_m
+        return np.array([p[0], p[1], p[2], chi, gamma, max(state.airspeed_mps, 1.0), state.roll_rad])
+
+    def _predicted(self, X: np.ndarray, t_s: float) -> np.ndarray:
+        tau = (t_s - self._plan_t_s) / self.options.dt_s
+        i = min(int(tau), self.problem.N - 1)
+        f = min(tau - i, 1.0)
+        return X[:, i] + f * (X[:, i + 1] - X[:, i])
+
+    def _parameters(self, x0: np.ndarray, state: AircraftState) -> np.ndarray:
+        o, N = self.options, self.problem.N
+        ref_now = self._reference.at(self._s_m)
+        along = float(np.dot(state.velocity_mps, ref_now.tangent))
+        cruise = self.envelope.cruise_speed_mps
+        along = min(max(along, 0.5 * cruise), 1.5 * cruise + float(np.linalg.norm(self.wind_mps)))
+        s = self._s_m + along * o.dt_s * np.arange(1, N + 1)
+        ref = self._reference.at(s)
+        beyond = np.maximum(s - self._reference.length_m, 0.0)  # past the end: continue straight
+        position = ref.position_m + beyond[:, None] * ref.tangent
+        # Coordinated-turn bank for the path's horizontal curvature (positive bank turns right).
+        phi_ff = -np.arctan(ref.horizontal_curvature_per_m * along * cruise / GRAVITY_MPS2)
+        bank_bound = self.envelope.max_bank_rad - o.bank_margin_rad
+        phi_ff = np.clip(phi_ff, -bank_bound, bank_bound)
+        if self.terrain is not None and o.terrain_clearance_m is not None:
+            heights = np.asarray(self.terrain.height(position[:, 0], position[:, 1]), dtype=float).reshape(N)
+        else:
+            heights = np.zeros(N)
+        stage = np.column_stack([position, ref.tangent, phi_ff, ref.flight_path_rad, heights]).T
+        return np.concatenate([x0, self.wind_mps, self._u_prev, [cruise], stage.ravel(order="F")])
+
+    def _warm_start(self, x0: np.ndarray, t_s: float, params: np.ndarray) -> np.ndarray:
+        pb, N = self.problem, self.problem.N
+        if self._w is None:  # first solve: roll the model out under the feed-forward commands
+            stage = params[N_STATES + 7:].reshape((_STAGE_PARAMS, N), order="F")
+            U = np.vstack([stage[6], stage[7], np.full(N, self.envelope.cruise_speed_mps)])
+            X = np.empty((N_STATES, N + 1))
+            X[:, 0] = x0
+            for k in range(N):
+                X[:, k + 1] = rk4_step(list(X[:, k]), list(U[:, k]), list(self.wind_mps), self.lags, self.options.dt_s)
+        else:
+            Xp, Up = pb.split(self._w)
+            times = (t_s - self._plan_t_s) / self.options.dt_s + np.arange(N + 1)
+            grid = np.arange(N + 1)
+            X = np.vstack([np.interp(times, grid, Xp[i]) for i in range(N_STATES)])
+            X[:, 0] = x0
+            idx = np.minimum(np.floor(times[:N] + 1e-9).astype(int), N - 1)
+            U = Up[:, idx]
+        n_s = pb.n_w - pb.n_x_vars - pb.n_u_vars
+        slack = np.zeros(n_s)
+        if n_s:
+            clearance = X[2, 1:] - params_heights(params, N) - self.options.terrain_clearance_m
+            slack = np.maximum(-clearance, 0.0)
+        return np.concatenate([X.ravel(order="F"), U.ravel(order="F"), slack])
+
+
+def params_heights(params: np.ndarray, N: int) -> np.ndarray:
+    """Terrain heights along the horizon out of the parameter vector (layout of :class:`_Problem`)."""
+    return params[N_STATES + 7:].reshape((_STAGE_PARAMS, N), order="F")[8]

@@ -1,0 +1,162 @@
+"""The path to fly as a function of arc length, and the aircraft's projection onto it.
+
+A planned path arrives as dense spline samples ``(n, 3)`` whose spacing is not uniform in arc
+length. We interpolate them with a cubic spline over the chord length, resample that spline
+finely, re-parameterize by the (now accurate) arc length and keep a dense table
+``s -> position, unit tangent, curvature, horizontal signed curvature, flight-path angle``; any
+arc length is then a cheap linear interpolation into the table (vectorized over many ``s``).
+
+Projection: the nearest table point inside a forward search window from the previous arc
+length, refined on its segment. Searching forward only keeps the arc length monotone, so a path
+that comes back near itself (a loop, an S) never makes the projection jump back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+
+def _readonly(array) -> np.ndarray:
+    array = np.array(array, dtype=float, copy=True)
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
+class ReferencePoints:
+    """The reference at several arc lengths (each array has the arc lengths' leading shape)."""
+
+    s_m: np.ndarray
+    position_m: np.ndarray  # (..., 3)
+    tangent: np.ndarray  # (..., 3) unit
+    curvature_per_m: np.ndarray  # 3-D curvature, >= 0
+    horizontal_curvature_per_m: np.ndarray  # signed, positive turning left (CCW, course increasing)
+    flight_path_rad: np.ndarray
+    course_rad: np.ndarray
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Where the aircraft is relative to the path."""
+
+    s_m: float
+    lateral_m: float  # horizontal, positive left of the path
+    vertical_m: float  # positive above the path
+    distance_m: float  # 3-D distance to the projected point
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Arc-length parameterized path, built by :func:`reference_from_samples`."""
+
+    s_m: np.ndarray  # (m,) table arc lengths, uniform spacing
+    position_m: np.ndarray  # (m, 3)
+    tangent: np.ndarray  # (m, 3)
+    curvature_per_m: np.ndarray  # (m,)
+    horizontal_curvature_per_m: np.ndarray  # (m,)
+    flight_path_rad: np.ndarray  # (m,)
+    course_rad: np.ndarray  # (m,) unwrapped
+    length_m: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        for name in ("s_m", "position_m", "tangent", "curvature_per_m", "horizontal_curvature_per_m",
+                     "flight_path_rad", "course_rad"):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+        object.__setattr__(self, "length_m", float(self.s_m[-1]))
+
+    @property
+    def start_m(self) -> np.ndarray:
+        return self.position_m[0]
+
+    @property
+    def goal_m(self) -> np.ndarray:
+        return self.position_m[-1]
+
+    def at(self, s_m) -> ReferencePoints:
+        """The reference at arc lengths ``s_m`` (clamped to ``[0, length]``)."""
+        s = np.clip(np.asarray(s_m, dtype=float), 0.0, self.length_m)
+        ds = self.s_m[1] - self.s_m[0]
+        u = s / ds
+        i = np.minimum(np.floor(u).astype(int), len(self.s_m) - 2)
+        f = (u - i)[..., None]
+        lerp = lambda table: table[i] + (table[i + 1] - table[i]) * (f if table.ndim == 2 else f[..., 0])
+        tangent = lerp(self.tangent)
+        tangent = tangent / np.linalg.norm(tangent, axis=-1, keepdims=True)
+        return ReferencePoints(
+            s_m=s, position_m=lerp(self.position_m), tangent=tangent,
+            curvature_per_m=lerp(self.curvature_per_m),
+            horizontal_curvature_per_m=lerp(self.horizontal_curvature_per_m),
+            flight_path_rad=np.arcsin(np.clip(tangent[..., 2], -1.0, 1.0)), course_rad=lerp(self.course_rad),
+        )
+
+    def project(self, position_m, s_prev_m: float = 0.0, window_m: float | None = None) -> Projection:
+        """Nearest point of the path at arc length in ``[s_prev, s_prev + window]`` (whole path if None)."""
+        p = np.asarray(position_m, dtype=float)
+        ds = self.s_m[1] - self.s_m[0]
+        lo = int(np.clip(np.floor(s_prev_m / ds), 0, len(self.s_m) - 1))
+        hi = len(self.s_m) if window_m is None else min(len(self.s_m), lo + int(np.ceil(window_m / ds)) + 2)
+        chunk = self.position_m[lo:hi]
+        j = lo + int(np.argmin(np.einsum("ij,ij->i", chunk - p, chunk - p)))
+        s = self._refine(p, j)
+        s = max(s, float(s_prev_m)) if window_m is not None else s
+        return self._offsets(p, s)
+
+    def _refine(self, p: np.ndarray, j: int) -> float:
+        # Project onto the two segments next to the nearest table point; keep the closer foot.
+        best_s, best_d = float(self.s_m[j]), np.inf
+        for a in (j - 1, j):
+            if a < 0 or a + 1 >= len(self.s_m):
+                continue
+            seg = self.position_m[a + 1] - self.position_m[a]
+            t = float(np.clip(np.dot(p - self.position_m[a], seg) / np.dot(seg, seg), 0.0, 1.0))
+            d = float(np.linalg.norm(self.position_m[a] + t * seg - p))
+            if d < best_d:
+                best_s, best_d = float(self.s_m[a] + t * (self.s_m[a + 1] - self.s_m[a])), d
+        return best_s
+
+    def _offsets(self, p: np.ndarray, s: float) -> Projection:
+        ref = self.at(s)
+        e = p - ref.position_m
+        t = ref.tangent
+        left = np.array([-t[1], t[0], 0.0])
+        norm = np.hypot(t[0], t[1])
+        lateral = float(np.dot(e, left) / norm) if norm > 1e-9 else float(np.hypot(e[0], e[1]))
+        return Projection(s_m=float(s), lateral_m=lateral, vertical_m=float(e[2]), distance_m=float(np.linalg.norm(e)))
+
+
+def reference_from_samples(samples_m, *, spacing_m: float = 0.5) -> Reference:
+    """Build the arc-length reference from path samples ``(n, 3)`` (at least 2 distinct points).
+
+    The samples are interpolated by a not-a-knot cubic spline over chord length (2 points give a
+    straight line), resampled at about ``spacing_m / 4``, and tabulated every ``spacing_m`` of arc.
+    """
+    points = np.asarray(samples_m, dtype=float)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"samples_m must have shape (n, 3), got {points.shape}")
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=1) > 1e-9])
+    points = points[keep]
+    if len(points) < 2:
+        raise ValueError("a reference needs at least two distinct samples")
+    chord = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    spline = CubicSpline(chord, points, bc_type="not-a-knot" if len(points) > 3 else "natural")
+    fine_u = np.linspace(0.0, chord[-1], max(int(np.ceil(4 * chord[-1] / spacing_m)) + 1, 9))
+    fine = spline(fine_u)
+    fine_s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(fine, axis=0), axis=1))])
+    n_table = max(int(np.ceil(fine_s[-1] / spacing_m)) + 1, 3)
+    s = np.linspace(0.0, fine_s[-1], n_table)
+    u = np.interp(s, fine_s, fine_u)
+    d1, d2 = spline(u, 1), spline(u, 2)
+    speed = np.linalg.norm(d1, axis=1)
+    tangent = d1 / speed[:, None]
+    curvature = np.linalg.norm(np.cross(d1, d2), axis=1) / speed**3
+    horizontal_speed_sq = d1[:, 0] ** 2 + d1[:, 1] ** 2
+    horizontal_curvature = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / np.maximum(horizontal_speed_sq, 1e-12) ** 1.5
+    return Reference(
+        s_m=s, position_m=spline(u), tangent=tangent, curvature_per_m=curvature,
+        horizontal_curvature_per_m=horizontal_curvature,
+        flight_path_rad=np.arcsin(np.clip(tangent[:, 2], -1.0, 1.0)),
+        course_rad=np.unwrap(np.arctan2(tangent[:, 1], tangent[:, 0])),
+    )
