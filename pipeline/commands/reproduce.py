@@ -1,0 +1,193 @@
+"""reproduce the IPSO paper's experiment (runs of IPSO, CPSO, ABC, AFSA; ablation; initialization study)
+
+Writes to ``--out``: ``runs.csv``, ``table.md``, ``table.csv``, ``stats.json``, ``convergence.png``,
+``boxplot.png``, ``paths.png`` (comparison, or the IPSO ablation with ``--ablation``), and
+``init_study.csv`` / ``init_study.md`` with ``--init-study``. ``--init-study`` alone runs only the
+study; add ``--ablation`` or ``--compare`` to run an experiment too.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from pipeline.errors import ConfigError
+
+DEFAULT_ROOT_SEED = 20261213
+DEFAULT_SCENARIO = "paper"
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer seed, got {value}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from pipeline.reproduce import EQUAL_EVALUATIONS
+
+    parser.add_argument("--out", required=True, type=Path, help="output folder")
+    parser.add_argument("--runs", type=_positive_int, default=60, help="independent runs per algorithm (default 60, as the paper)")
+    parser.add_argument("--root-seed", type=_seed, default=DEFAULT_ROOT_SEED, help=f"root seed of all runs (default {DEFAULT_ROOT_SEED})")
+    parser.add_argument(
+        "--budget", choices=("paper", "equal"), default="paper",
+        help="paper: each optimizer's iteration count of the paper (Table 3); equal: the same number of fitness evaluations for all",
+    )
+    parser.add_argument(
+        "--evaluations", type=_positive_int, default=EQUAL_EVALUATIONS,
+        help=f"fitness evaluations per run with --budget equal (default {EQUAL_EVALUATIONS} = IPSO's 50 particles x 100 iterations)",
+    )
+    parser.add_argument("--ablation", action="store_true", help="run IPSO with each mechanism switched off in turn instead of the four algorithms")
+    parser.add_argument("--compare", action="store_true", help="run the four-algorithm comparison (the default unless --ablation or --init-study)")
+    parser.add_argument("--init-study", action="store_true", help="the initialization study (paper's Table 1): discrepancy and coverage of initial swarms")
+    parser.add_argument("--replicates", type=_positive_int, default=500, help="replicate swarms per method in the initialization study (default 500)")
+    parser.add_argument("--workers", type=_positive_int, default=1, help="worker processes (results are identical to --workers 1)")
+    parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help=f"scenario file or built-in name (default {DEFAULT_SCENARIO!r}, the paper's set-up)")
+
+
+class ProgressLine:
+    """``label done/total`` on stderr: redrawn in place on a terminal, a plain line every ~10 s otherwise."""
+
+    def __init__(self, label: str, stream=None, interval_s: float = 10.0):
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = self.stream.isatty()
+        self.interval_s = interval_s
+        self.start = time.monotonic()
+        self.last = -float("inf")
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        elapsed = now - self.start
+        eta = elapsed / done * (total - done) if done else 0.0
+        final = done >= total
+        if self.tty:
+            filled = int(24 * done / total) if total else 24
+            bar = "#" * filled + "-" * (24 - filled)
+            self.stream.write(f"\r{self.label} [{bar}] {done}/{total}  {elapsed:5.0f} s elapsed, ETA {eta:4.0f} s")
+            if final:
+                self.stream.write("\n")
+            self.stream.flush()
+        elif final or now - self.last >= self.interval_s:
+            self.last = now
+            self.stream.write(f"{self.label}: {done}/{total} done, {elapsed:.0f} s elapsed, ETA {eta:.0f} s\n")
+            self.stream.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    from pipeline.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)  # ConfigError -> exit 2 (before any work)
+    out: Path = args.out
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} exists and is not a folder", key="--out")
+    experiments = []
+    if args.compare or not (args.ablation or args.init_study):
+        experiments.append("compare")
+    if args.ablation:
+        experiments.append("ablation")
+    if "compare" in experiments and "ablation" in experiments:
+        raise ConfigError("--compare and --ablation write the same files; run them into different --out folders", key="--ablation")
+    for experiment in experiments:
+        _run_experiment(args, scenario, experiment)
+    if args.init_study:
+        _run_init_study(args, scenario)
+    return 0
+
+
+def _run_experiment(args, scenario, experiment: str) -> None:
+    from pipeline import plot_reproduce as plots
+    from pipeline import reproduce, reproduce_report as report
+    from pipeline.io import write_json_atomic, write_text_atomic
+
+    arms = reproduce.ablation_arms() if experiment == "ablation" else reproduce.comparison_arms()
+    reference = reproduce.ABLATION_REFERENCE if experiment == "ablation" else reproduce.REFERENCE
+    budget = None if args.budget == "paper" else args.evaluations
+    specs = reproduce.make_specs(arms, args.runs, args.root_seed, budget)
+    started = time.monotonic()
+    records = reproduce.run_all(specs, args.scenario, workers=args.workers, progress=ProgressLine(experiment))
+    elapsed_s = time.monotonic() - started
+
+    budget_text = "paper iteration counts (Table 3)" if budget is None else f"equal budget: {budget} fitness evaluations per run"
+    what = "IPSO ablation (each mechanism off in turn)" if experiment == "ablation" else "IPSO against CPSO, ABC and AFSA"
+    settings = {
+        "experiment": experiment,
+        "scenario": scenario.source,
+        "runs": args.runs,
+        "root_seed": args.root_seed,
+        "budget": args.budget,
+        "evaluations": budget,
+        "seed_rule": "derive_seed(root_seed, algorithm, run); ablation variants use algorithm 'ipso'",
+        "arms": {arm.label: {"optimizer": arm.optimizer, "options": arm.settings()} for arm in arms},
+        "workers": args.workers,
+        "wall_time_s": round(elapsed_s, 2),
+    }
+    settings_lines = [
+        f"{what}; scenario `{scenario.source}`; {args.runs} runs per algorithm; root seed {args.root_seed}",
+        f"budget: {budget_text}",
+        f"evaluations per run (mean): "
+        + ", ".join(f"{plots.display_name(n)} {sum(r.evaluations for r in g) / len(g):.0f}" for n, g in reproduce.group_by_algorithm(records).items()),
+        f"wall time {elapsed_s:.1f} s with {args.workers} worker(s)",
+    ]
+    table = report.summaries(records)
+    tests = report.comparisons(records, reference)
+    out: Path = args.out
+    write_text_atomic(out / "runs.csv", report.runs_csv(records))
+    write_text_atomic(out / "table.csv", report.table_csv(table, paper=experiment == "compare"))
+    title = "Reproduction of the IPSO paper's Table 4" if experiment == "compare" else "IPSO ablation"
+    write_text_atomic(
+        out / "table.md",
+        report.table_markdown(table, tests, title=title, settings_lines=settings_lines, paper=experiment == "compare", reference=reference),
+    )
+    write_json_atomic(out / "stats.json", report.stats_payload(table, tests, settings=settings, paper=experiment == "compare", reference=reference))
+
+    groups = reproduce.group_by_algorithm(records)
+    subtitle = f"{scenario.name}, {args.runs} runs each, {budget_text}"
+    plots.write_png(out / "convergence.png", plots.convergence_figure(groups, title=f"Convergence ({subtitle})"))
+    plots.write_png(out / "boxplot.png", plots.boxplot_figure(groups, title=f"Final best fitness ({subtitle})"))
+    best = {name: reproduce.best_record(group) for name, group in groups.items()}
+    plots.write_png(
+        out / "paths.png",
+        plots.paths_figure(
+            best, scenario.terrain, start_m=scenario.start_m, goal_m=scenario.goal_m, ceiling_m=scenario.ceiling_m,
+            title=f"Best path of each {'variant' if experiment == 'ablation' else 'algorithm'} over {args.runs} runs ({scenario.name}, {budget_text})",
+        ),
+    )
+    print(f"{experiment}: wrote runs.csv, table.md, table.csv, stats.json, convergence.png, boxplot.png, paths.png to {out}")
+
+
+def _run_init_study(args, scenario) -> None:
+    from pipeline import init_study
+    from pipeline import reproduce_report as report
+    from pipeline.io import write_text_atomic
+    from pipeline.planning import decision_bounds
+    from planners.ipso import IPSOSettings
+
+    alpha = IPSOSettings().halton_alpha
+    problem = init_study.InitProblem(decision_bounds(scenario), scenario.terrain, particles=IPSOSettings().swarm_size, alpha=alpha)
+    result = init_study.run_init_study(
+        problem, replicates=args.replicates, root_seed=args.root_seed, progress=ProgressLine("init-study")
+    )
+    settings_lines = [
+        f"scenario `{scenario.source}`; root seed {args.root_seed}; replicate r uses derive_seed(root, 'init-study', r) for every method",
+        f"logistic map z <- 4 z (1 - z), z_0 ~ U(0, 1) per coordinate from the replicate's generator; terrain lift alpha = {alpha}",
+    ]
+    write_text_atomic(args.out / "init_study.csv", report.init_study_csv(result))
+    write_text_atomic(args.out / "init_study.md", report.init_study_markdown(result, settings_lines=settings_lines))
+    print(f"init-study: wrote init_study.csv, init_study.md to {args.out}")
