@@ -77,7 +77,7 @@ def draw_top_view(ax, terrain, *, start_m=None, goal_m=None, resolution: int = 3
     return mappable
 
 
-def draw_surface(ax3d, terrain, *, start_m=None, goal_m=None, ceiling_m=None, resolution: int = 80):
+def draw_surface(ax3d, terrain, *, start_m=None, goal_m=None, ceiling_m=None, resolution: int = 60):
     """Shaded 3-D surface on 3-D axes (``projection="3d"``); returns the surface."""
     grid = sample_grid(terrain, resolution)
     xx, yy = np.meshgrid(grid.x_m, grid.y_m)

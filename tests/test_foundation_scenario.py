@@ -1,0 +1,224 @@
+"""Scenario loading: built-ins, defaults, unit conversion, DEM scenarios, to_dict, replace, pickling."""
+
+from __future__ import annotations
+
+import json
+import math
+import pickle
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.errors import ConfigError
+from pipeline.scenario import (
+    SECTIONS,
+    LimitsConfig,
+    PlannerConfig,
+    Scenario,
+    builtin_names,
+    load_scenario,
+)
+from planners.terrain import GaussianPeaksTerrain, GridTerrain
+
+DATA = Path(__file__).parent / "data"
+
+MINIMAL = """
+name = "ridge"
+[terrain]
+kind = "gaussian"
+size_m = [1000.0, 800.0]
+ceiling_m = 1500.0
+peaks = [ { x_m = 300.0, y_m = 400.0, h_m = 250.0, sx_m = 80.0, sy_m = 120.0 },
+          { x_m = 700, y_m = 200, h_m = 100, sx_m = 50, sy_m = 50 } ]
+[start]
+position_m = [50.0, 50.0, 200.0]
+[goal]
+position_m = [950.0, 750.0, 300.0]
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "ridge.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_builtins_include_paper_and_jacksboro_and_all_load():
+    names = builtin_names()
+    assert {"paper", "jacksboro"} <= set(names)
+    for name in names:
+        scenario = load_scenario(name)
+        assert scenario.source == f"builtin:{name}"
+        assert scenario.name == name
+        json.dumps(scenario.to_dict(), allow_nan=False)
+
+
+def test_paper_builtin_is_the_papers_set_up():
+    s = load_scenario("paper")
+    assert isinstance(s.terrain, GaussianPeaksTerrain)
+    assert s.terrain.x_bounds_m == (0.0, 100.0) and s.terrain.y_bounds_m == (0.0, 100.0)
+    assert s.ceiling_m == 150.0
+    assert s.terrain.peaks.shape == (20, 5)
+    assert 80.0 < s.terrain.max_height_m < s.ceiling_m
+    # opposite corners, both above flat ground
+    assert s.start_m[0] < 10 and s.start_m[1] < 10 and s.goal_m[0] > 90 and s.goal_m[1] > 90
+    for p in (s.start_m, s.goal_m):
+        assert p[2] > s.terrain.height(p[0], p[1]) + 5
+    # the straight line between them crosses mountains
+    u = np.linspace(0, 1, 200)
+    line = np.outer(1 - u, s.start_m) + np.outer(u, s.goal_m)
+    assert np.any(line[:, 2] < s.terrain.height(line[:, 0], line[:, 1]))
+    assert s.limits.mode == "paper" and s.planner == PlannerConfig(name="ipso", budget="paper", waypoints=4, samples=100)
+
+
+def test_jacksboro_builtin_is_a_real_dem_for_a_light_aircraft():
+    s = load_scenario("jacksboro")
+    assert isinstance(s.terrain, GridTerrain)
+    assert s.terrain_config.kind == "dem" and s.terrain_config.file == "package:jacksboro"
+    assert min(s.terrain_config.size_m) > 10_000  # km scale
+    assert s.limits.mode == "aircraft" and s.aircraft.name == "c172p"
+    assert s.ceiling_m > s.terrain.max_height_m + 500
+    for p in (s.start_m, s.goal_m):
+        assert p[2] - s.terrain.height(p[0], p[1]) > 300  # a safe height above ground at both ends
+
+
+def test_defaults_for_omitted_sections(tmp_path):
+    s = load_scenario(write(tmp_path, MINIMAL))
+    assert s.description == ""
+    assert s.planner == PlannerConfig()
+    assert s.planner.options == {} and s.controller.options == {}
+    assert (s.planner.name, s.planner.budget, s.planner.evaluations, s.planner.waypoints, s.planner.samples) == ("ipso", "paper", 5000, 4, 100)
+    assert s.limits == LimitsConfig(mode="paper")
+    assert s.aircraft.name == "c172p"
+    assert (s.controller.name, s.controller.rate_hz) == ("nmpc", 10.0)
+    assert (s.wind.speed_mps, s.wind.from_rad, s.wind.turbulence) == (0.0, math.radians(270.0), "none")
+    assert (s.flight.goal_radius_m, s.flight.max_time_s) == (0.0, 0.0)
+    assert s.start_m == (50.0, 50.0, 200.0) and isinstance(s.start_m, tuple)
+    np.testing.assert_array_equal(s.terrain.peaks[1], [700, 200, 100, 50, 50])
+
+
+def test_every_section_parsed_with_degrees_converted(tmp_path):
+    text = MINIMAL + """
+[planner]
+name = "mypkg.planners:Greedy"
+budget = "equal"
+evaluations = 1200
+waypoints = 6
+samples = 80
+options = { swarm_size = 30, schedule = { kind = "linear", steps = [1, 2] } }
+[limits]
+mode = "aircraft"
+max_curvature_per_m = 0.01
+max_climb_deg = 10.0
+max_descent_deg = 7.5
+min_clearance_m = 50.0
+[aircraft]
+name = "aerosonde"
+[controller]
+name = "l1"
+rate_hz = 20
+options = { period_s = 15.0 }
+[wind]
+speed_mps = 8
+from_deg = 90.0
+turbulence = "moderate"
+[flight]
+goal_radius_m = 40.0
+max_time_s = 900.0
+"""
+    s = load_scenario(write(tmp_path, text))
+    assert s.planner.name == "mypkg.planners:Greedy" and s.planner.budget == "equal" and s.planner.evaluations == 1200
+    assert s.planner.options["schedule"]["steps"] == (1, 2)
+    assert s.limits.max_climb_rad == pytest.approx(math.radians(10.0))
+    assert s.limits.max_descent_rad == pytest.approx(math.radians(7.5))
+    assert s.limits.max_curvature_per_m == 0.01 and s.limits.min_clearance_m == 50.0
+    assert s.aircraft.name == "aerosonde" and s.controller.rate_hz == 20.0 and isinstance(s.controller.rate_hz, float)
+    assert s.wind.from_rad == pytest.approx(math.pi / 2) and s.wind.speed_mps == 8.0
+    assert s.flight.goal_radius_m == 40.0
+    d = s.to_dict()
+    assert d["limits"]["max_climb_deg"] == pytest.approx(10.0) and d["wind"]["from_deg"] == pytest.approx(90.0)
+    assert d["planner"]["options"] == {"swarm_size": 30, "schedule": {"kind": "linear", "steps": [1, 2]}}
+    # the resolved sections read back through the same tables give the same settings
+    again = load_scenario(write(tmp_path, MINIMAL + _sections_toml(d), "again.toml"))
+    for section in SECTIONS:
+        assert getattr(again, section) == getattr(s, section)
+
+
+def _sections_toml(d: dict) -> str:
+    lines = []
+    for section in SECTIONS:
+        lines.append(f"[{section}]")
+        for key, value in d[section].items():
+            if value is None:
+                continue
+            lines.append(f"{key} = {_toml_value(value)}")
+    return "\n" + "\n".join(lines) + "\n"
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return json.dumps(value)
+
+
+def test_random_peaks_are_reproducible_from_the_seed(tmp_path):
+    text = MINIMAL.replace(
+        MINIMAL[MINIMAL.index("peaks = ["):MINIMAL.index("[start]")],
+        'random_peaks = { count = 7, seed = 3, h_m = [50.0, 300.0], s_m = [40.0, 150.0] }\n',
+    ).replace("50.0, 200.0]", "50.0, 900.0]").replace("750.0, 300.0]", "750.0, 900.0]")
+    a, b = load_scenario(write(tmp_path, text)), load_scenario(write(tmp_path, text, "b.toml"))
+    np.testing.assert_array_equal(a.terrain.peaks, b.terrain.peaks)
+    assert a.terrain.peaks.shape == (7, 5)
+    assert np.all((a.terrain.peaks[:, 2] >= 50) & (a.terrain.peaks[:, 2] <= 300))
+    assert a.to_dict()["terrain"]["random_peaks"] == {"count": 7, "seed": 3, "h_m": [50.0, 300.0], "s_m": [40.0, 150.0]}
+    other = load_scenario(write(tmp_path, text.replace("seed = 3", "seed = 4"), "c.toml"))
+    assert not np.array_equal(other.terrain.peaks, a.terrain.peaks)
+
+
+def test_dem_scenario_relative_to_its_file_and_cropped(tmp_path):
+    folder = tmp_path / "elsewhere"
+    folder.mkdir()
+    shutil.copy(DATA / "nodata.asc", folder / "nodata.asc")
+    shutil.copy(DATA / "dem_ok.toml", folder / "dem_ok.toml")
+    s = load_scenario(folder / "dem_ok.toml")
+    assert isinstance(s.terrain, GridTerrain) and s.terrain.x_bounds_m == (0.0, 120.0)
+    d = s.to_dict()["terrain"]
+    assert d["file"] == str(folder / "nodata.asc") and d["nodata_filled"] == 4 and d["shape"] == [4, 5]
+    assert len(d["grid_sha256"]) == 64
+    cropped_text = (folder / "dem_ok.toml").read_text().replace('file = "nodata.asc"', 'file = "nodata.asc"\ncrop_m = [0.0, 0.0, 90.0, 90.0]')
+    cropped = load_scenario(write(folder, cropped_text.replace("110.0, 80.0", "80.0, 80.0"), "cropped.toml"))
+    assert cropped.terrain.x_bounds_m == (0.0, 90.0) and cropped.to_dict()["terrain"]["crop_m"] == [0.0, 0.0, 90.0, 90.0]
+    assert cropped.to_dict()["terrain"]["grid_sha256"] != d["grid_sha256"]
+
+
+def test_npz_dem_scenario(tmp_path):
+    x, y = np.linspace(0, 200, 5), np.linspace(0, 100, 3)
+    np.savez(tmp_path / "hill.npz", x_m=x, y_m=y, z_m=np.outer(np.ones(3), x) * 0.1)
+    text = 'name = "hill"\n[terrain]\nkind = "dem"\nfile = "hill.npz"\nceiling_m = 100.0\n[start]\nposition_m = [0.0, 0.0, 10.0]\n[goal]\nposition_m = [200.0, 100.0, 50.0]\n'
+    s = load_scenario(write(tmp_path, text, "hill.toml"))
+    assert float(s.terrain.height(100.0, 50.0)) == pytest.approx(10.0)
+
+
+def test_replace_pickle_and_to_dict_json(tmp_path):
+    s = load_scenario(write(tmp_path, MINIMAL))
+    changed = s.replace(planner=PlannerConfig(name="cpso", options={"w": 1.5}))
+    assert changed.planner.name == "cpso" and s.planner.name == "ipso"
+    assert changed.planner.options["w"] == 1.5 and changed.to_dict()["planner"]["options"] == {"w": 1.5}
+    with pytest.raises(TypeError):
+        changed.planner.options["w"] = 2.0  # read-only
+    clone = pickle.loads(pickle.dumps(changed))
+    assert clone.to_dict() == changed.to_dict()
+    text = json.dumps(s.to_dict(), allow_nan=False)
+    assert json.loads(text)["terrain"]["peaks"][0] == {"x_m": 300.0, "y_m": 400.0, "h_m": 250.0, "sx_m": 80.0, "sy_m": 120.0}
+    assert isinstance(s, Scenario) and s.to_dict()["source"] == str(tmp_path / "ridge.toml")
+
+
+def test_unknown_reference_is_a_config_error():
+    with pytest.raises(ConfigError, match="neither a scenario file nor a built-in"):
+        load_scenario("no-such-scenario")
+    with pytest.raises(ConfigError, match="scenario file not found"):
+        load_scenario("missing/dir/x.toml")
