@@ -19,7 +19,7 @@ from pipeline.executors import SerialExecutor, make_executor
 from pipeline.job import read_complete_summary
 from pipeline.progress import Progress
 
-TIMING_KEYS = {"wall_s"}
+TIMING_KEYS = {"wall_s", "created_utc"}
 
 
 def strip_timings(value):
@@ -177,3 +177,12 @@ def test_ctrl_c_keeps_finished_reports_and_writes_the_summary(tmp_path):
     assert 4 <= len(finished) < 18
     assert len(rows) - 1 == len(finished)
     assert "Interrupted" in (tmp_path / "index.html").read_text()
+
+
+def test_a_two_worker_dask_cluster_gives_the_same_reports(tmp_path):
+    pytest.importorskip("distributed")
+    jobs = toy_jobs(planners=("good", "bad", "raise"), scenarios=("alpha",), seeds=2)
+    serial = run(jobs, tmp_path / "serial", executor="serial")
+    dask = run(jobs, tmp_path / "dask", executor="dask", workers=2)
+    assert [s.metrics for s in serial.summaries] == [s.metrics for s in dask.summaries]
+    assert report_set(tmp_path / "serial") == report_set(tmp_path / "dask")

@@ -1,0 +1,1 @@
+"""Batch suites shipped with the package (TOML files)."""
