@@ -1,0 +1,1 @@
+"""Benchmarks: they report measured numbers and never assert times."""
