@@ -5,9 +5,9 @@
 * :func:`error_report` is the report of a job that failed (verdict ``ERROR``, message, traceback);
 * :func:`write_report` writes ``report.json`` and ``report.html`` (figures embedded as base64 PNG,
   inline CSS, no external reference) atomically;
-* :func:`write_check_report` is the one call that checks, decides, draws and writes; the ``plan``
-  and ``fly`` commands' ``--report`` use it through :func:`write_plan_report` and
-  :func:`write_flight_report`.
+* :func:`make_check_report` checks, decides and draws (returns report, HTML, checks, verdict);
+  :func:`write_check_report` also writes; the ``plan`` and ``fly`` commands' ``--report`` call
+  :func:`write_plan_report` and :func:`write_flight_report`.
 
 Units in ``report.json`` are SI and radians (``unit`` says which per violation); the HTML shows
 angles in degrees.
@@ -30,6 +30,7 @@ from typing import Mapping
 import numpy as np
 
 from pipeline.checker import DEFAULT_MIN_DURATION_S, CheckResult, Violation, check
+from pipeline.errors import ConfigError
 from pipeline.io import write_json_atomic, write_text_atomic
 from pipeline.limits import Limits
 from pipeline.trajectory import Trajectory
@@ -436,6 +437,94 @@ def write_check_report(out_dir: str | Path, **kwargs) -> dict:
     made = make_check_report(**kwargs)
     made.write(out_dir)
     return made.report
+
+
+def planned_from(plan, speed_mps: float) -> Trajectory:
+    """The planned trajectory at ``speed_mps`` of a plan in any of its forms.
+
+    ``plan`` is a :class:`pipeline.planning.PlanOutcome` (its ``result.best_path``), a
+    :class:`planners.path.Path` (exact derivatives ``d1_m``, ``d2_m``), or anything with
+    ``waypoints_m`` and ``samples_m`` (``pipeline.planning.PlannedPath``, a read ``path.json``).
+    """
+    from pipeline.trajectory import planned_trajectory, trajectory_from_path
+
+    result = getattr(plan, "result", None)
+    path = getattr(result, "best_path", None) if result is not None else plan
+    if path is None:
+        raise ValueError("the plan has no path")
+    if getattr(path, "d1_m", None) is not None and getattr(path, "d2_m", None) is not None:
+        return trajectory_from_path(path.samples_m, speed_mps, d1_m=path.d1_m, d2_m=path.d2_m)
+    if isinstance(path, Mapping):
+        return planned_trajectory(path.get("waypoints_m"), path["samples_m"], speed_mps)
+    return planned_trajectory(getattr(path, "waypoints_m", None), path.samples_m, speed_mps)
+
+
+def planner_summary(plan) -> dict:
+    """``name``, ``seed``, ``evaluations``, ``budget`` and the ``fitness`` terms of a plan, where known."""
+    result = getattr(plan, "result", None)
+    if result is not None:  # PlanOutcome
+        terms = getattr(result, "best_terms", None) or {}
+        return {
+            "name": plan.planner, "seed": plan.seed, "evaluations": int(result.evaluations),
+            "budget": "paper" if plan.budget is None else plan.budget,
+            "fitness": {k: float(terms[k]) for k in ("total", "length", "curvature", "climb", "collision") if k in terms},
+        }
+    get = plan.get if isinstance(plan, Mapping) else (lambda key, default=None: getattr(plan, key, default))
+    out = {"name": get("planner"), "seed": get("seed"), "evaluations": get("evaluations"), "fitness": get("fitness")}
+    return {k: v for k, v in out.items() if v is not None}
+
+
+def write_plan_report(out_dir: str | Path, scenario, plan, *, limits: Limits | None = None,
+                      speed_mps: float | None = None, figures: bool = True) -> dict:
+    """``flightworthy plan --report``: check the planned path (at cruise speed) and write the report.
+
+    ``plan`` as in :func:`planned_from`. Without a flight, the verdict is judged on the plan.
+    """
+    limits = limits or getattr(plan, "limits", None) or _scenario_limits(scenario)
+    speed_mps = speed_mps or cruise_speed_mps(scenario)
+    info = planner_summary(plan)
+    return write_check_report(
+        out_dir, terrain=scenario.terrain, limits=limits, planned=planned_from(plan, speed_mps), scenario=scenario,
+        seed=info.get("seed"), planner=info, speed_mps=speed_mps, figures=figures,
+    )
+
+
+def write_flight_report(out_dir: str | Path, scenario, plan, flight_log, *, limits: Limits | None = None,
+                        speed_mps: float | None = None, seed: int | None = None, figures: bool = True) -> dict:
+    """``flightworthy fly --report``: check the plan and the flight (a :class:`flight.log.FlightLog`), write the report.
+
+    The tracking summary is :func:`flight.log.tracking_summary`; the termination is the log's.
+    """
+    from flight.log import tracking_summary
+    from pipeline.trajectory import trajectory_from_flight_log
+
+    limits = limits or getattr(plan, "limits", None) or _scenario_limits(scenario)
+    speed_mps = speed_mps or cruise_speed_mps(scenario)
+    info = planner_summary(plan) if plan is not None else {}
+    termination = getattr(flight_log.termination, "value", flight_log.termination)
+    return write_check_report(
+        out_dir, terrain=scenario.terrain, limits=limits,
+        planned=planned_from(plan, speed_mps) if plan is not None else None,
+        flown=trajectory_from_flight_log(flight_log), scenario=scenario, termination=termination,
+        tracking=tracking_summary(flight_log), seed=seed if seed is not None else info.get("seed"),
+        planner=info, speed_mps=speed_mps, figures=figures,
+    )
+
+
+def _scenario_limits(scenario) -> Limits:
+    from pipeline.limits import scenario_limits
+
+    return scenario_limits(scenario)
+
+
+def cruise_speed_mps(scenario) -> float:
+    """The scenario airframe's cruise speed: the speed planned paths are time-parameterized at."""
+    from aircraft.airframe import load_airframe
+
+    try:
+        return float(load_airframe(scenario.aircraft.name).envelope.cruise_speed_mps)
+    except ValueError as error:  # unknown or malformed airframe
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
 
 
 def is_flyable(report: Mapping) -> bool:

@@ -36,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.limits import scenario_limits
-    from pipeline.report import exit_code, make_check_report
+    from pipeline.report import cruise_speed_mps, exit_code, make_check_report
     from pipeline.scenario import load_scenario
     from pipeline.trajectory import planned_trajectory, read_flight_csv, read_path_json
 
@@ -67,16 +67,6 @@ def run(args: argparse.Namespace) -> int:
     print(paths["json"])
     print(paths["html"])
     return exit_code(made.report)
-
-
-def cruise_speed_mps(scenario) -> float:
-    """The scenario airframe's cruise speed (the speed planned paths are flown at)."""
-    from aircraft.airframe import load_airframe
-
-    try:
-        return float(load_airframe(scenario.aircraft.name).envelope.cruise_speed_mps)
-    except ValueError as error:
-        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
 
 
 def infer_termination(flown, scenario, planned, speed_mps: float) -> str:

@@ -1,0 +1,158 @@
+"""report.json (the DESIGN §6 contract keys, valid strict JSON) and report.html (self-contained), and the verdict rule."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+
+import numpy as np
+import pytest
+
+from pipeline.checker import check
+from pipeline.limits import Limits
+from pipeline.report import error_report, exit_code, make_check_report, render_html, write_plan_report, write_report
+from pipeline.scenario import load_scenario
+from pipeline.trajectory import Trajectory
+from pipeline.verdict import ERROR, FLYABLE, NOT_FLYABLE, decide
+from planners.fitness import PaperFitness
+from planners.path import SplineBasis
+
+LIMITS = Limits("aircraft", 0.01, math.radians(8.0), math.radians(8.0), 20.0)
+
+
+class Flat:
+    """Flat ground under a 1200 m x 200 m map (what the figures draw)."""
+
+    x_bounds_m = (0.0, 1200.0)
+    y_bounds_m = (-100.0, 100.0)
+    max_height_m = 0.0
+
+    def height(self, x_m, y_m):
+        return np.zeros(np.broadcast(np.asarray(x_m), np.asarray(y_m)).shape)
+
+
+def line(duration_s=40.0, *, climb_rate_mps=0.0, climb_window=None, altitude_m=100.0):
+    t = np.arange(0.0, duration_s, 0.05)
+    vz = np.zeros_like(t)
+    if climb_window is not None:
+        vz[(t >= climb_window[0]) & (t <= climb_window[1])] = climb_rate_mps
+    z = altitude_m + np.cumsum(vz) * 0.05
+    p = np.column_stack([25.0 * t, 0 * t, z])
+    v = np.column_stack([np.full_like(t, 25.0), 0 * t, vz])
+    return Trajectory(t, p, v, cross_track_m=0.3 * np.sin(t))
+
+
+# -------------------------------------------------------------------------------------- verdict
+
+
+def test_verdict_rule():
+    clean = check(line(), LIMITS, Flat(), source="flown")
+    steep_long = check(line(climb_rate_mps=6.0, climb_window=(10.0, 14.0)), LIMITS, Flat(), source="flown")
+    steep_short = check(line(climb_rate_mps=6.0, climb_window=(10.0, 10.5)), LIMITS, Flat(), source="flown")
+    assert decide(flown=clean, termination="goal_reached").verdict == FLYABLE
+    assert decide(flown=steep_short, termination="goal_reached").verdict == FLYABLE  # transient only
+    long_verdict = decide(flown=steep_long, termination="goal_reached")
+    assert long_verdict.verdict == NOT_FLYABLE and "sustained climb" in long_verdict.reasons[0]
+    timeout = decide(flown=clean, termination="timeout")
+    assert timeout.verdict == NOT_FLYABLE and "timeout" in timeout.reasons[0]
+    assert decide(error="fly failed: boom").verdict == ERROR
+    # a terrain strike ends a real flight, however short
+    dip = line(altitude_m=100.0)
+    z = dip.position_m.copy()
+    z[300:305, 2] = -1.0
+    strike = check(Trajectory(dip.t_s, z, dip.velocity_mps), LIMITS, Flat(), source="flown")
+    assert all(not v.sustained for v in strike.violations if v.kind == "clearance")
+    assert decide(flown=strike, termination="goal_reached").verdict == NOT_FLYABLE
+    # diagnosis separates planner from flight
+    planned_bad = check(line(climb_rate_mps=6.0, climb_window=(10.0, 14.0)), LIMITS, Flat(), source="planned")
+    assert "planner asked" in decide(planned=planned_bad, flown=steep_long, termination="goal_reached").diagnosis
+    assert "failed to follow" in decide(planned=clean, flown=steep_long, termination="goal_reached").diagnosis
+    assert decide(planned=planned_bad).basis == "planned"
+
+
+# --------------------------------------------------------------------------------------- report
+
+
+@pytest.fixture(scope="module")
+def made():
+    planned = line(climb_rate_mps=6.0, climb_window=(10.0, 14.0))
+    flown = line(climb_rate_mps=5.0, climb_window=(11.0, 15.0))
+    return make_check_report(terrain=Flat(), limits=LIMITS, planned=planned, flown=flown,
+                             termination="goal_reached", seed=42, speed_mps=25.0,
+                             planner={"name": "ipso", "fitness": {"total": 1.0, "length": 1.0}})
+
+
+def test_report_json_contract(made, tmp_path):
+    paths = made.write(tmp_path)
+    report = json.loads(paths["json"].read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
+    for key in ("schema_version", "verdict", "reasons", "violations", "tracking", "termination", "seed",
+                "planner", "provenance", "limits"):
+        assert key in report
+    assert report["verdict"] == NOT_FLYABLE and report["seed"] == 42 and report["termination"] == "goal_reached"
+    assert set(report["violations"]) == {"planned", "flown"}
+    for source in ("planned", "flown"):
+        (violation,) = report["violations"][source]
+        for key in ("kind", "t_start_s", "t_end_s", "worst", "limit", "margin", "sustained", "position_m"):
+            assert key in violation
+        assert violation["kind"] == "climb" and violation["sustained"] is True
+        assert violation["margin"] < 0 and len(violation["position_m"]) == 3
+    assert report["violations"]["flown"][0]["t_start_s"] == pytest.approx(11.0, abs=0.6)
+    assert report["tracking"]["cross_track_rms_m"] == pytest.approx(0.3 / math.sqrt(2), rel=0.05)
+    versions = report["provenance"]["versions"]
+    assert {"flightworthy", "numpy", "jsbsim", "casadi"} <= set(versions) and versions["numpy"] == np.__version__
+    assert "python" in report["provenance"] and "platform" in report["provenance"]
+
+
+def test_report_html_is_self_contained(made, tmp_path):
+    text = made.write(tmp_path)["html"].read_text()
+    first_heading = re.search(r"<h1[^>]*>(.*?)</h1>", text).group(1)
+    assert first_heading.startswith(NOT_FLYABLE)
+    sources = re.findall(r"src=['\"]([^'\"]*)['\"]", text)
+    assert len(sources) == 4  # overview, altitude profile, curvature/climb, cross-track
+    assert all(s.startswith("data:image/png;base64,") for s in sources)
+    assert not re.search(r"(href|src)=['\"](https?:|//|file:)", text)
+    assert "<link" not in text and "<script" not in text
+
+
+def test_non_finite_values_become_null(tmp_path):
+    # A planned path that stops dead has infinite curvature: the report stays strict JSON.
+    t = np.arange(0.0, 5.0, 0.05)
+    p = np.column_stack([25.0 * t, 0 * t, np.full_like(t, 100.0)])
+    v = np.tile([25.0, 0.0, 0.0], (len(t), 1))
+    v[50] = 0.0
+    trajectory = Trajectory(t, p, v, acceleration_mps2=np.zeros_like(p))
+    made = make_check_report(terrain=Flat(), limits=LIMITS, planned=trajectory, figures=False)
+    made.write(tmp_path)
+    report = json.loads((tmp_path / "report.json").read_text())
+    (violation,) = report["violations"]["planned"]
+    assert violation["worst"] is None and report["checks"]["planned"]["max_curvature_per_m"] is None
+
+
+def test_error_report(tmp_path):
+    try:
+        raise RuntimeError("trim failed at 50 m/s")
+    except RuntimeError as error:
+        report = error_report(error, stage="fly", seed=7)
+    write_report(tmp_path, report)
+    loaded = json.loads((tmp_path / "report.json").read_text())
+    assert loaded["verdict"] == ERROR and exit_code(loaded) == 3
+    assert "trim failed" in loaded["error"]["message"] and "Traceback" in loaded["error"]["traceback"]
+    assert loaded["violations"] == {"planned": [], "flown": []}
+    html = (tmp_path / "report.html").read_text()
+    assert re.search(r"<h1[^>]*>ERROR", html) and "trim failed" in html
+
+
+def test_plan_report_on_the_paper_scenario(tmp_path):
+    scenario = load_scenario("paper")
+    fitness = PaperFitness(scenario.terrain, scenario.start_m, scenario.goal_m, SplineBasis(4, 100))
+    inner = np.array([[20.0, 20.0, 120.0], [40.0, 40.0, 140.0], [60.0, 60.0, 140.0], [80.0, 80.0, 120.0]])
+    path = fitness.path(inner.ravel())
+    report = write_plan_report(tmp_path, scenario, path, speed_mps=20.0, figures=False)
+    assert report["basis"] == "planned" and report["scenario"] == "paper"
+    assert report["limits"]["mode"] == "paper" and report["planned_speed_mps"] == 20.0
+    assert report["checks"]["planned"]["derivative_method"] == "exact"
+    assert report["checks"]["flown"] is None
+    assert report["provenance"]["settings"]["name"] == "paper"
+    assert exit_code(report) in (0, 1)
+    assert "<h1" in render_html(report)
