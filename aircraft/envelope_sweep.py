@@ -1,7 +1,7 @@
 """Measure an airframe's flight envelope from JSBSim trims (no margins applied).
 
-Each quantity is the boundary of the set of conditions JSBSim can trim (``do_trim(1)``, a fresh
-model per trial, so a failed trim cannot poison the next one), found by bisection:
+Each quantity is the edge of the interval of conditions JSBSim can trim (``do_trim(1)``, a fresh
+model per trial, so a failed trim cannot poison the next one), found by a scan out from cruise and bisection (:func:`_boundary`):
 
 * stall speed: the lowest airspeed that trims in level flight;
 * max speed: the highest airspeed that trims in level flight (throttle <= 1);
@@ -61,12 +61,24 @@ def trim_throttle(airframe: Airframe, airspeed_mps: float, flight_path_rad: floa
     return js.read_controls(fdm).throttle
 
 
-def _boundary(trims, inside: float, outside: float, tolerance: float) -> float:
-    """Bisect between a value that trims and one that does not; returns the last value that trimmed."""
+def _boundary(trims, inside: float, outside: float, tolerance: float, steps: int = 10) -> float:
+    """The edge of the trimmable interval that contains ``inside``, towards ``outside``.
+
+    JSBSim's trim success is not monotonic near a boundary (c172p at 50 m/s trims at 7.8 deg and
+    8.35 deg but not at 7.85 deg), so first scan out from ``inside`` in ``steps`` equal steps to the
+    first failure, then bisect between it and the last success: the result is the conservative,
+    contiguous boundary, to within ``tolerance``.
+    """
     if not trims(inside):
         raise TrimError(f"the sweep's starting point {inside:g} does not trim")
-    if trims(outside):
+    step = (outside - inside) / steps
+    for k in range(1, steps + 1):
+        if not trims(inside + k * step):
+            outside = inside + k * step
+            break
+    else:
         return outside
+    inside = outside - step
     while abs(outside - inside) > tolerance:
         middle = 0.5 * (inside + outside)
         if trims(middle):
@@ -96,10 +108,10 @@ def measure_envelope(
     if not math.isfinite(cruise_throttle):
         raise TrimError(f"{airframe.name} does not trim level at its cruise speed {cruise:g} m/s at {altitude_m:g} m")
     trials.append(Trial(cruise, 0.0, cruise_throttle))
-    stall = _boundary(lambda v: trims(v, 0.0), cruise, 0.3 * cruise, speed_tolerance_mps)
-    vmax = _boundary(lambda v: trims(v, 0.0), cruise, 2.0 * cruise, speed_tolerance_mps)
-    climb = _boundary(lambda g: trims(cruise, g), 0.0, math.radians(25.0), angle_tolerance_rad)
-    descent = -_boundary(lambda g: trims(cruise, g), 0.0, math.radians(-25.0), angle_tolerance_rad)
+    stall = _boundary(lambda v: trims(v, 0.0), cruise, 0.3 * cruise, speed_tolerance_mps, steps=14)
+    vmax = _boundary(lambda v: trims(v, 0.0), cruise, 2.0 * cruise, speed_tolerance_mps, steps=20)
+    climb = _boundary(lambda g: trims(cruise, g), 0.0, math.radians(30.0), angle_tolerance_rad, steps=30)
+    descent = -_boundary(lambda g: trims(cruise, g), 0.0, math.radians(-30.0), angle_tolerance_rad, steps=30)
     bank = airframe.margins.bank_limit_rad
     return EnvelopeSweep(
         airframe=airframe.name,

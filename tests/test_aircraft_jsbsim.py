@@ -1,0 +1,196 @@
+"""The JSBSim plant against the real JSBSim: trim, coordinated turn, climb, terrain strike, seeds, silence."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from aircraft.airframe import AIRFRAMES, load_airframe
+from aircraft.jsbsim_plant import JSBSimPlant
+from aircraft.plant import Plant, Wind
+from aircraft.types import Command, InitialCondition, Termination, TrimError
+
+G = 9.80665
+UAV = "aerosonde"
+# The project's UAV file is written by another team member; until it exists its cases are skipped.
+NAMES = sorted(set(AIRFRAMES) | {UAV})
+
+
+def _airframe(name):
+    if name not in AIRFRAMES:
+        pytest.skip(f"aircraft/airframes/{name}.toml does not exist yet")
+    return load_airframe(name)
+
+
+class Flat:
+    x_bounds_m = (-50_000.0, 50_000.0)
+    y_bounds_m = (-50_000.0, 50_000.0)
+
+    def height(self, x_m, y_m):
+        return 0.0
+
+
+class Ridge:
+    """A north-south ridge: h * exp(-((x - x0) / s)^2), independent of y."""
+
+    x_bounds_m = (-1000.0, 10_000.0)
+    y_bounds_m = (-5000.0, 5000.0)
+
+    def __init__(self, x0_m, h_m, s_m):
+        self.x0_m, self.h_m, self.s_m = x0_m, h_m, s_m
+
+    def height(self, x_m, y_m):
+        return self.h_m * np.exp(-(((np.asarray(x_m) - self.x0_m) / self.s_m) ** 2))
+
+
+def _fly(plant, command, duration_s):
+    states = []
+    for _ in range(int(round(duration_s / plant.dt_s))):
+        states.append(plant.step(command))
+        if plant.termination is not None:
+            break
+    return states
+
+
+def _start(airframe, altitude_m=1000.0, flight_path_rad=0.0):
+    return InitialCondition(np.array([0.0, 0.0, altitude_m]), 0.0, flight_path_rad, airframe.margins.cruise_speed_mps)
+
+
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("altitude_m", [500.0, 2000.0])
+def test_trims_at_cruise_and_flies_hands_off(name, altitude_m):
+    airframe = _airframe(name)
+    plant = JSBSimPlant(airframe, Flat())
+    assert isinstance(plant, Plant)
+    cruise = airframe.margins.cruise_speed_mps
+    state = plant.reset(_start(airframe, altitude_m), seed=0)
+    assert state.airspeed_mps == pytest.approx(cruise, rel=1e-3)
+    assert abs(state.flight_path_rad) < math.radians(0.1)
+    states = _fly(plant, Command(0.0, 0.0, cruise), 20.0)
+    assert plant.termination is None
+    last = states[-1]
+    assert last.airspeed_mps == pytest.approx(cruise, abs=0.5)
+    assert last.position_m[2] == pytest.approx(altitude_m, abs=5.0)
+    assert abs(last.roll_rad) < math.radians(1.0)
+    assert abs(last.course_rad) < math.radians(2.0)  # started heading east
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_trim_failure_is_a_clear_error(name):
+    airframe = _airframe(name)
+    plant = JSBSimPlant(airframe, Flat())
+    too_slow = InitialCondition(np.array([0.0, 0.0, 1000.0]), 0.0, 0.0, 0.3 * airframe.measured.stall_speed_mps)
+    with pytest.raises(TrimError, match="could not trim"):
+        plant.reset(too_slow, seed=0)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_30_degree_coordinated_turn_radius(name):
+    airframe = _airframe(name)
+    plant = JSBSimPlant(airframe, Flat())
+    cruise = airframe.margins.cruise_speed_mps
+    plant.reset(_start(airframe), seed=0)
+    bank = math.radians(30.0)
+    states = _fly(plant, Command(bank, 0.0, cruise), 40.0)
+    assert plant.termination is None
+    settled = [s for s in states if s.t_s > 15.0]
+    xy = np.array([s.position_m[:2] for s in settled])
+    # Algebraic circle fit: x^2 + y^2 = 2 a x + 2 b y + c.
+    a, b, c = np.linalg.lstsq(np.c_[2 * xy, np.ones(len(xy))], (xy**2).sum(axis=1), rcond=None)[0]
+    radius = math.sqrt(c + a * a + b * b)
+    speed = np.mean([s.ground_speed_mps for s in settled])
+    assert radius == pytest.approx(speed**2 / (G * math.tan(bank)), rel=0.03)
+    assert b < 0  # positive bank turns right: the centre is south of an eastbound start
+    assert np.mean(np.diff([s.course_rad for s in settled[:100]])) < 0
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_5_degree_climb_is_held(name):
+    airframe = _airframe(name)
+    plant = JSBSimPlant(airframe, Flat())
+    cruise = airframe.margins.cruise_speed_mps
+    plant.reset(_start(airframe), seed=0)
+    climb = math.radians(5.0)
+    states = _fly(plant, Command(0.0, climb, cruise), 30.0)
+    assert plant.termination is None
+    settled = np.array([s.flight_path_rad for s in states if s.t_s > 10.0])
+    assert np.max(np.abs(settled - climb)) < math.radians(0.5)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_level_flight_into_a_ridge_ends_in_terrain_strike_at_the_right_place(name):
+    airframe = _airframe(name)
+    ridge = Ridge(x0_m=40.0 * airframe.margins.cruise_speed_mps, h_m=900.0, s_m=300.0)
+    plant = JSBSimPlant(airframe, ridge)
+    cruise = airframe.margins.cruise_speed_mps
+    plant.reset(InitialCondition(np.array([0.0, 0.0, 500.0]), 0.0, 0.0, cruise), seed=0)
+    states = _fly(plant, Command(0.0, 0.0, cruise), 80.0)
+    assert plant.termination is Termination.TERRAIN_STRIKE
+    strike = states[-1]
+    x, _, z = strike.position_m
+    assert z <= strike.terrain_m == pytest.approx(float(ridge.height(x, 0.0)))
+    # Where the ridge's flank reaches the strike altitude, on the near side.
+    expected_x = ridge.x0_m - ridge.s_m * math.sqrt(math.log(ridge.h_m / z))
+    assert x == pytest.approx(expected_x, abs=2.0)
+    assert states[-2].position_m[2] > states[-2].terrain_m  # it was still flying one step before
+
+
+def _turbulent_log(airframe, seed):
+    plant = JSBSimPlant(airframe, Flat(), wind=Wind(5.0, math.radians(300.0)), turbulence="moderate")
+    plant.reset(_start(airframe), seed=seed)
+    states = _fly(plant, Command(0.0, 0.0, airframe.margins.cruise_speed_mps), 10.0)
+    return np.array([[s.t_s, *s.position_m, *s.velocity_mps, s.roll_rad, s.pitch_rad, s.yaw_rad, s.airspeed_mps] for s in states])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_same_seed_same_turbulent_flight_different_seed_differs(name):
+    airframe = _airframe(name)
+    first, again, other = (_turbulent_log(airframe, seed) for seed in (11, 11, 12))
+    assert np.array_equal(first, again)
+    assert np.abs(first[:, 7] - other[:, 7]).max() > math.radians(0.5)  # roll differs visibly
+
+
+def test_turbulence_levels_order_the_roll_disturbance():
+    airframe = load_airframe("c172p")
+    spread = {}
+    for level in ("none", "light", "severe"):
+        plant = JSBSimPlant(airframe, Flat(), turbulence=level)
+        plant.reset(_start(airframe), seed=3)
+        spread[level] = np.std([s.roll_rad for s in _fly(plant, Command(0.0, 0.0, 50.0), 20.0)])
+    assert spread["none"] < spread["light"] < spread["severe"]
+
+
+@pytest.mark.parametrize("from_deg", [90.0, 0.0])
+def test_steady_wind_moves_the_air_mass(from_deg):
+    """Ground velocity = air velocity + wind: a headwind (from the east) slows the eastbound ground speed."""
+    airframe = load_airframe("c172p")
+    wind = Wind(10.0, math.radians(from_deg))
+    plant = JSBSimPlant(airframe, Flat(), wind=wind)
+    plant.reset(_start(airframe), seed=0)
+    states = _fly(plant, Command(0.0, 0.0, 50.0), 20.0)[-600:]
+    air_velocity = np.array([s.velocity_mps[:2] for s in states]) - np.array(wind.east_north_mps)
+    assert np.linalg.norm(air_velocity, axis=1) == pytest.approx([s.airspeed_mps for s in states], abs=0.3)
+    assert np.mean([s.airspeed_mps for s in states]) == pytest.approx(50.0, abs=1.0)
+    if from_deg == 90.0:
+        assert np.mean([s.velocity_mps[0] for s in states]) == pytest.approx(40.0, abs=1.0)
+
+
+def test_plant_is_silent_and_writes_no_files(tmp_path, monkeypatch, capfd):
+    monkeypatch.chdir(tmp_path)
+    airframe = load_airframe("c172p")
+    plant = JSBSimPlant(airframe, Flat(), turbulence="light")
+    plant.reset(_start(airframe), seed=0)
+    _fly(plant, Command(0.1, 0.0, 50.0), 2.0)
+    with pytest.raises(TrimError):
+        plant.reset(InitialCondition(np.array([0.0, 0.0, 1000.0]), 0.0, 0.0, 5.0), seed=0)
+    plant.close()
+    captured = capfd.readouterr()
+    assert captured.out == "" and captured.err == ""
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_turbulence_level_is_rejected():
+    with pytest.raises(ValueError, match="turbulence"):
+        JSBSimPlant("c172p", Flat(), turbulence="stormy")
