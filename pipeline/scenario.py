@@ -496,7 +496,7 @@ def _dem_terrain(values, ctx: _Context) -> tuple[GridTerrain, TerrainConfig]:
             name = ref[len(PACKAGE_PREFIX):]
             if name not in dem_io.package_dem_names():
                 raise ctx.fail("terrain", "file", f"unknown package DEM '{name}' (known: {', '.join(dem_io.package_dem_names())})")
-            dem = dem_io.load_package_dem(name, crop)
+            dem = dem_io.load_package_dem(name)
             resolved = ref
         else:
             path = Path(ref) if Path(ref).is_absolute() else ctx.base_dir / ref
@@ -504,11 +504,15 @@ def _dem_terrain(values, ctx: _Context) -> tuple[GridTerrain, TerrainConfig]:
                 raise ctx.fail("terrain", "file", f"DEM file not found: {path}")
             if path.suffix.lower() not in (".asc", ".npz"):
                 raise ctx.fail("terrain", "file", f"unsupported DEM format '{path.suffix}' (expected .asc or .npz): {path}")
-            dem = dem_io.load_dem(path, crop)
+            dem = dem_io.load_dem(path)
             resolved = str(path)
     except ValueError as error:
-        key = "crop_m" if crop is not None and "crop" in str(error) else "file"
-        raise ctx.fail("terrain", key, f"malformed DEM '{ref}': {error}") from None
+        raise ctx.fail("terrain", "file", f"malformed DEM '{ref}': {error}") from None
+    if crop is not None:
+        try:
+            dem = dem_io.crop_dem(dem, crop)
+        except ValueError as error:
+            raise ctx.fail("terrain", "crop_m", str(error)) from None
     terrain = dem.terrain
     size = (terrain.x_bounds_m[1], terrain.y_bounds_m[1])
     digest = hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in (terrain.x_m, terrain.y_m, terrain.z_m)))

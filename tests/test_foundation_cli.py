@@ -86,7 +86,7 @@ BAD_SCENARIOS = [
     ("dem-bad-format", DEM.replace("grid.asc", "grid.tif"), "[terrain] file: unsupported DEM format '.tif'"),
     ("dem-unknown-package", DEM.replace("grid.asc", "package:atlantis"), "[terrain] file: unknown package DEM 'atlantis' (known: jacksboro)"),
     ("dem-crop-order", DEM.replace('file = "grid.asc"', 'file = "grid.asc"\ncrop_m = [50.0, 0.0, 10.0, 90.0]'), "[terrain] crop_m: needs [x0, y0, x1, y1] with x0 < x1"),
-    ("dem-crop-too-small", DEM.replace('file = "grid.asc"', 'file = "grid.asc"\ncrop_m = [0.0, 0.0, 5.0, 5.0]'), "[terrain] crop_m: malformed DEM 'grid.asc': crop"),
+    ("dem-crop-too-small", DEM.replace('file = "grid.asc"', 'file = "grid.asc"\ncrop_m = [0.0, 0.0, 5.0, 5.0]'), "[terrain] crop_m: crop [0.0, 0.0, 5.0, 5.0] keeps fewer than 2 x 2 nodes of the grid [0, 120] x [0, 90] m"),
     ("dem-start-outside", DEM.replace("[10.0, 10.0, 300.0]", "[130.0, 10.0, 300.0]"), "[start] position_m: (130, 10) is outside the map x in [0, 120] m, y in [0, 90] m"),
     ("dem-below-terrain", DEM.replace("[10.0, 10.0, 300.0]", "[10.0, 10.0, 100.0]"), "[start] position_m: z = 100 m is below the terrain"),
 ]
