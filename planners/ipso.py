@@ -12,7 +12,11 @@ Each mechanism has a switch in :class:`IPSOSettings` so an ablation can turn it 
        S = c3 rand3 r_theta [cos(theta) (gbest - x) + sin(theta) D]
        v = omega v + c1 r1 (pbest - 2x + x_l) + c2 r2 (gbest - 2x + x_l) + S
 
-   off: the classic ``v = omega v + c1 r1 (pbest - x) + c2 r2 (gbest - x)``.
+   off: the classic ``v = omega v + c1 r1 (pbest - x) + c2 r2 (gbest - x)``. The sub-switch
+   ``previous_position_term = False`` keeps ``S`` but uses the classic attraction terms: since
+   ``pbest - 2x + x_l = (pbest - x) - (x - x_l)``, the written form subtracts about
+   ``(c1 r1 + c2 r2) ~ 1.65`` times the previous step from the velocity, a feedback that makes the
+   velocity oscillate; we keep it as the default because the paper writes it, and measure it.
 4. ``laplace`` -- position update ``x = x + b_t v + L delta`` with ``L = b_t ln(1/u - 1)`` (§2.4);
    off: ``x = x + v``.
 5. ``elite_reinit`` -- on stagnation (global best improved by less than ``1e-4`` over 3
@@ -173,6 +177,7 @@ class IPSOSettings:
     halton_init: bool = True
     adaptive_parameters: bool = True
     spiral: bool = True
+    previous_position_term: bool = True  # within the spiral mechanism: (pbest - 2x + x_l) as written
     laplace: bool = True
     elite_reinit: bool = True
     # §2.1
@@ -259,7 +264,9 @@ class IPSO:
         angle = theta(t, t_max)
         radius = r_theta(t, t_max, a=s.spiral_a, b=s.spiral_b)
         S = c3(t, t_max, c3_initial=s.c3_initial) * rand3 * radius * (math.cos(angle) * to_best + math.sin(angle) * D)
-        return w * V + k1 * r1 * (pbest - 2.0 * X + X_last) + k2 * r2 * (g - 2.0 * X + X_last) + S
+        if s.previous_position_term:
+            return w * V + k1 * r1 * (pbest - 2.0 * X + X_last) + k2 * r2 * (g - 2.0 * X + X_last) + S
+        return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X) + S
 
     def _move(self, X, V, t, t_max, unit, rng):
         s = self.settings
