@@ -10,6 +10,7 @@ Heading: JSBSim's compass heading psi (from north, clockwise) is ``yaw = pi/2 - 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,11 +41,16 @@ class GeodeticReference:
 
     def radii_m(self) -> tuple[float, float]:
         """Meridian (north) and prime-vertical-times-cos(lat) (east) metres per radian."""
-        lat = math.radians(self.lat_deg)
-        w = 1.0 - _WGS84_E2 * math.sin(lat) ** 2
-        meridian = _WGS84_A_M * (1.0 - _WGS84_E2) / w**1.5 + self.alt_m
-        prime = (_WGS84_A_M / math.sqrt(w) + self.alt_m) * math.cos(lat)
-        return meridian, prime
+        return _radii_m(self.lat_deg, self.alt_m)
+
+
+@functools.lru_cache(maxsize=64)
+def _radii_m(lat_deg: float, alt_m: float) -> tuple[float, float]:
+    lat = math.radians(lat_deg)
+    w = 1.0 - _WGS84_E2 * math.sin(lat) ** 2
+    meridian = _WGS84_A_M * (1.0 - _WGS84_E2) / w**1.5 + alt_m
+    prime = (_WGS84_A_M / math.sqrt(w) + alt_m) * math.cos(lat)
+    return meridian, prime
 
 
 def enu_to_geodetic(x_m: float, y_m: float, z_m: float, ref: GeodeticReference) -> tuple[float, float, float]:
@@ -199,10 +205,11 @@ def read_position_m(fdm, ref: GeodeticReference) -> tuple[float, float, float]:
     return geodetic_to_enu(fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"], fdm["position/h-sl-ft"] * FT_M, ref)
 
 
-def read_state(fdm, ref: GeodeticReference, terrain_m: float) -> AircraftState:
+def read_state(fdm, ref: GeodeticReference, terrain_m: float, position_m=None) -> AircraftState:
+    """The aircraft state in ENU; ``position_m`` if the caller has just read it."""
     return AircraftState(
         t_s=fdm.get_sim_time(),
-        position_m=read_position_m(fdm, ref),
+        position_m=read_position_m(fdm, ref) if position_m is None else position_m,
         velocity_mps=(fdm["velocities/v-east-fps"] * FT_M, fdm["velocities/v-north-fps"] * FT_M, -fdm["velocities/v-down-fps"] * FT_M),
         roll_rad=fdm["attitude/phi-rad"],
         pitch_rad=fdm["attitude/theta-rad"],

@@ -90,10 +90,11 @@ class JSBSimPlant:
         fdm = self._fdm
         js.write_controls(fdm, self._autopilot.step(command, js.read_measurements(fdm)))
         fdm.run()
-        x, y, _ = js.read_position_m(fdm, self.reference)
+        position_m = js.read_position_m(fdm, self.reference)
+        x, y, _ = position_m
         terrain_m = self._terrain_m(x, y) if math.isfinite(x) and math.isfinite(y) else math.nan
         js.set_terrain_m(fdm, terrain_m, self.reference)  # AGL follows the map from the next step on
-        self.state = js.read_state(fdm, self.reference, terrain_m)
+        self.state = js.read_state(fdm, self.reference, terrain_m, position_m)
         self.termination = detect_termination(
             self.state, limits=self.airframe.limits, x_bounds_m=self._x_bounds, y_bounds_m=self._y_bounds
         )

@@ -74,8 +74,9 @@ def detect_termination(
     ``limits.stall_airspeed_mps``. Loss of control: |bank| or |pitch| beyond the hard limits.
     """
     x, y, z = (float(v) for v in state.position_m)
-    values = (x, y, z, state.roll_rad, state.pitch_rad, state.yaw_rad, state.airspeed_mps, *state.velocity_mps)
-    if not all(math.isfinite(float(v)) for v in values):
+    vx, vy, vz = (float(v) for v in state.velocity_mps)
+    # NaN and infinities propagate through a sum (an overflow to inf is a failure too).
+    if not math.isfinite(x + y + z + state.roll_rad + state.pitch_rad + state.yaw_rad + state.airspeed_mps + vx + vy + vz):
         return Termination.NAN
     ground_m = float(terrain.height(x, y)) if terrain is not None else float(state.terrain_m)
     if z <= ground_m:
