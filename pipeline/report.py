@@ -480,7 +480,7 @@ def write_plan_report(out_dir: str | Path, scenario, plan, *, limits: Limits | N
 
     ``plan`` as in :func:`planned_from`. Without a flight, the verdict is judged on the plan.
     """
-    limits = limits or getattr(plan, "limits", None) or _scenario_limits(scenario)
+    limits = limits or _plan_limits(plan) or _scenario_limits(scenario)
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan)
     return write_check_report(
@@ -498,7 +498,7 @@ def write_flight_report(out_dir: str | Path, scenario, plan, flight_log, *, limi
     from flight.log import tracking_summary
     from pipeline.trajectory import trajectory_from_flight_log
 
-    limits = limits or getattr(plan, "limits", None) or _scenario_limits(scenario)
+    limits = limits or _plan_limits(plan) or _scenario_limits(scenario)
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan) if plan is not None else {}
     termination = getattr(flight_log.termination, "value", flight_log.termination)
@@ -509,6 +509,12 @@ def write_flight_report(out_dir: str | Path, scenario, plan, flight_log, *, limi
         tracking=tracking_summary(flight_log), seed=seed if seed is not None else info.get("seed"),
         planner=info, speed_mps=speed_mps, figures=figures,
     )
+
+
+def _plan_limits(plan) -> Limits | None:
+    # A PlanOutcome carries the Limits object it was planned with; a path.json only a dict of them.
+    limits = getattr(plan, "limits", None)
+    return limits if isinstance(limits, Limits) else None
 
 
 def _scenario_limits(scenario) -> Limits:

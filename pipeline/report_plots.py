@@ -60,14 +60,16 @@ def _violation_legend_handles(checks) -> list:
 def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=None, ceiling_m=None, title=""):
     """Top view (left) and 3-D view (right) of the terrain with the planned path and the flight."""
     checks = _checks(planned, flown)
-    fig = plt.figure(figsize=(14, 6.2), layout="constrained")
-    ax_top = fig.add_subplot(1, 2, 1)
-    ax_3d = fig.add_subplot(1, 2, 2, projection="3d")
+    fig = plt.figure(figsize=(15, 6.2), layout="constrained")
+    grid = fig.add_gridspec(1, 3, width_ratios=[1.0, 0.06, 1.0])  # a spacer keeps the 3-D labels off the colorbar
+    ax_top = fig.add_subplot(grid[0, 0])
+    ax_3d = fig.add_subplot(grid[0, 2], projection="3d")
     mappable = draw_top_view(ax_top, terrain, start_m=start_m, goal_m=goal_m)
     fig.colorbar(mappable, ax=ax_top, label="terrain height (m)", shrink=0.85)
     for check, style in checks:
         ax_top.plot(check.position_m[:, 0], check.position_m[:, 1], **style)
         _mark_violations(ax_top, check)
+    _include_tracks(ax_top, terrain, checks)
     handles, _ = ax_top.get_legend_handles_labels()
     ax_top.legend(handles=handles + _violation_legend_handles(checks), loc="upper left", fontsize=8, framealpha=0.85)
     ax_top.set_title("top view")
@@ -80,6 +82,19 @@ def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=N
     if title:
         fig.suptitle(title)
     return fig
+
+
+def _include_tracks(ax, terrain, checks) -> None:
+    """Widen the top view beyond the map when a path or flight leaves it (that is worth seeing)."""
+    (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
+    xs = np.concatenate([[x0, x1]] + [c.position_m[:, 0] for c, _ in checks])
+    ys = np.concatenate([[y0, y1]] + [c.position_m[:, 1] for c, _ in checks])
+    if xs.min() < x0 or xs.max() > x1 or ys.min() < y0 or ys.max() > y1:
+        pad = 0.02 * max(xs.max() - xs.min(), ys.max() - ys.min())
+        ax.set_xlim(xs.min() - pad, xs.max() + pad)
+        ax.set_ylim(ys.min() - pad, ys.max() + pad)
+        ax.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, edgecolor="grey", linewidth=1.0,
+                                   linestyle="-", label="map boundary"))
 
 
 def _z_top(checks, ceiling_m):
