@@ -13,8 +13,11 @@
   polynomials evaluated at J = 0.0 ... 1.4 (beyond J ~ 0.7 the propeller windmills;
   JSBSim holds the end value past J = 1.4).
 
-  Propeller inertia is not in the book: 0.1 kg blade pair as a slender rod of length D,
-  I = m D^2 / 12 = 0.0022 kg m^2 (an estimate; it only sets the rpm spin-up time).
+  Propeller inertia is not in the book (chosen here): a 0.1 kg blade pair as a slender rod of
+  length D has I = m D^2 / 12 = 0.0022 kg m^2; we use 0.006 kg m^2 (prop plus motor bell, rounded
+  up) because JSBSim's engine steady-state search during trim steps the rpm with explicit Euler at
+  0.5 s, which diverges near cruise below I ~ 0.0023. It only sets the rpm spin-up time
+  (~0.5 s at cruise).
 -->
 <propeller name="aerosonde_prop">
   <ixx unit="KG*M2"> 0.006 </ixx>
