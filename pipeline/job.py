@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import math
 import time
 import traceback
 from collections.abc import Callable
@@ -233,7 +234,81 @@ def run_job(spec: JobSpec, out_root: str | Path) -> JobSummary:
 
 
 def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult:
-    """Plan, check the plan, fly, check the flight, and build the report (raises on failure)."""
-    from pipeline import job_steps  # noqa: PLC0415 (heavy imports: JSBSim, CasADi)
+    """Plan, check the plan, fly, check the flight, and build the report (raises on failure).
 
-    return job_steps.plan_and_fly(spec, job_dir, log)
+    The planner and the flight both get the job's seed, so ``flightworthy plan/fly --seed SEED``
+    reproduces one job alone. The checks read back the files just written (path.json,
+    flight.csv, tracking.json): the report is about exactly what is on disk.
+    """
+    # heavy imports (JSBSim, CasADi, matplotlib) only where a job runs
+    from pipeline.batch_config import job_scenario  # noqa: PLC0415
+    from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
+    from pipeline.limits import scenario_limits  # noqa: PLC0415
+    from pipeline.planning import plan, write_path_json  # noqa: PLC0415
+    from pipeline.report import cruise_speed_mps, make_check_report  # noqa: PLC0415
+    from pipeline.scenario import load_scenario  # noqa: PLC0415
+    from pipeline.trajectory import planned_trajectory, read_flight_csv, read_path_json  # noqa: PLC0415
+
+    scenario = job_scenario(load_scenario(spec.scenario_ref), spec)
+    limits = scenario_limits(scenario)
+    speed_mps = cruise_speed_mps(scenario)
+
+    t0 = time.perf_counter()
+    outcome = plan(scenario, planner=spec.planner, seed=spec.seed, limits=limits)
+    write_path_json(job_dir, outcome)
+    path_data = read_path_json(job_dir / "path.json")
+    fitness = dict(path_data["fitness"])
+    log.info("planned with %s: fitness %.6g after %d evaluations (%.2f s)", spec.planner, fitness["total"], path_data["evaluations"], time.perf_counter() - t0)
+    planned = planned_trajectory(path_data["waypoints_m"], path_data["samples_m"], speed_mps)
+
+    t0 = time.perf_counter()
+    flight = fly_scenario(
+        scenario, path_data["samples_m"], aircraft=spec.aircraft, controller=spec.controller,
+        wind=(spec.wind.speed_mps, math.radians(spec.wind.from_deg)), turbulence=spec.wind.turbulence, seed=spec.seed,
+    )
+    write_flight_outputs(job_dir, flight, terrain=scenario.terrain, plot=False)  # report.html has the figures
+    flown = read_flight_csv(job_dir / "flight.csv")
+    tracking = json.loads((job_dir / "tracking.json").read_text(encoding="utf-8"))
+    termination = tracking.get("termination")
+    log.info("flew with %s on %s: %s after %.1f s of flight (%.2f s)", spec.controller, spec.aircraft, termination, flown.duration_s, time.perf_counter() - t0)
+
+    t0 = time.perf_counter()
+    planner_info = {"name": spec.planner, "seed": spec.seed, "evaluations": path_data["evaluations"], "fitness": fitness}
+    made = make_check_report(
+        terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
+        termination=termination, tracking=tracking, seed=spec.seed, planner=planner_info, speed_mps=speed_mps,
+    )
+    log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
+    return JobResult(report=made.report, html=made.html, metrics=_metrics(made, fitness["total"], planned.length_m, tracking, termination))
+
+
+def _count_sustained(check_result, source: str) -> list[tuple[str, int]]:
+    if check_result is None:
+        return []
+    counts: dict[str, int] = {}
+    for violation in check_result.sustained:
+        column = f"{source}_{violation.kind}"
+        counts[column] = counts.get(column, 0) + 1
+    return list(counts.items())
+
+
+def _float_or_none(value) -> float | None:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return None
+    return number if number == number and abs(number) != float("inf") else None
+
+
+def _metrics(made, fitness: float, path_length_m: float, tracking: dict, termination) -> JobMetrics:
+    violations = tuple(sorted(_count_sustained(made.planned, "planned") + _count_sustained(made.flown, "flown")))
+    return JobMetrics(
+        verdict=made.verdict.verdict,
+        fitness=_float_or_none(fitness),
+        path_length_m=_float_or_none(path_length_m),
+        violations=violations,
+        cross_track_rms_m=_float_or_none(tracking.get("cross_track_rms_m")),
+        cross_track_max_m=_float_or_none(tracking.get("cross_track_max_m")),
+        min_clearance_m=_float_or_none(made.flown.min_clearance_m) if made.flown is not None else None,
+        termination=None if termination is None else str(termination),
+    )

@@ -1,0 +1,84 @@
+"""Batch throughput: the same real jobs with 1 and 2 worker processes; speed-up and jobs per minute.
+
+    python -m bench.bench_batch [--scenarios open_plains windy_ridge] [--planners ipso cpso] [--seeds 2]
+
+Both runs use the process executor (same spawn and import costs), each into a fresh folder, and
+must give the same verdicts. Writes a table to stdout and ``bench/results/batch.json``. The target
+on 2 cores is a speed-up of at least 1.8x; it is reported, not asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from pipeline.batch import run_batch  # noqa: E402
+from pipeline.batch_config import BatchConfig, expand_jobs, resolve_scenario_ref  # noqa: E402
+from pipeline.executors import default_workers  # noqa: E402
+from pipeline.progress import Progress  # noqa: E402
+
+RESULTS = Path(__file__).resolve().parent / "results" / "batch.json"
+
+
+def bench_jobs(scenarios: list[str], planners: list[str], seeds: int, root_seed: int = 1):
+    config = BatchConfig(
+        source="bench", description="", root_seed=root_seed,
+        scenarios=tuple(resolve_scenario_ref(s, Path.cwd()) for s in scenarios),
+        planners=tuple(planners), seeds=seeds, controllers=None, aircraft=None, winds=None,
+    )
+    return expand_jobs(config)
+
+
+def timed_run(jobs, workers: int, out: Path) -> dict:
+    start = time.perf_counter()
+    result = run_batch(jobs, out, executor="process", workers=workers,
+                       progress=Progress(len(jobs), stream=io.StringIO(), tty=False), scenario_reports=False)
+    wall_s = time.perf_counter() - start
+    return {
+        "workers": workers,
+        "jobs": len(jobs),
+        "wall_s": wall_s,
+        "jobs_per_minute": 60.0 * len(jobs) / wall_s,
+        "mean_job_wall_s": sum(s.wall_s for s in result.summaries) / len(result.summaries),
+        "verdicts": [s.verdict for s in result.summaries],
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenarios", nargs="+", default=["open_plains", "windy_ridge"])
+    parser.add_argument("--planners", nargs="+", default=["ipso", "cpso"])
+    parser.add_argument("--seeds", type=int, default=2)
+    args = parser.parse_args(argv)
+    jobs = bench_jobs(args.scenarios, args.planners, args.seeds)
+    runs = []
+    with tempfile.TemporaryDirectory(prefix="bench_batch_") as tmp:
+        for workers in (1, 2):
+            runs.append(timed_run(jobs, workers, Path(tmp) / f"w{workers}"))
+    speedup = runs[0]["wall_s"] / runs[1]["wall_s"]
+    same = runs[0]["verdicts"] == runs[1]["verdicts"]
+    print(f"batch throughput: {len(jobs)} jobs ({', '.join(args.scenarios)} x {', '.join(args.planners)} x {args.seeds} seeds), process executor, {default_workers()} cores")
+    print(f"{'workers':>8} {'wall (s)':>10} {'jobs/min':>10} {'mean job (s)':>13}")
+    for run in runs:
+        print(f"{run['workers']:>8} {run['wall_s']:>10.1f} {run['jobs_per_minute']:>10.1f} {run['mean_job_wall_s']:>13.2f}")
+    print(f"speed-up 2 vs 1 workers: {speedup:.2f}x (target >= 1.8x on 2 cores); same verdicts: {same}")
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    payload = {
+        "benchmark": "batch", "jobs": len(jobs), "scenarios": args.scenarios, "planners": args.planners, "seeds": args.seeds,
+        "cores": default_workers(), "python": platform.python_version(), "runs": runs, "speedup": speedup, "same_verdicts": same,
+    }
+    RESULTS.write_text(json.dumps(payload, indent=2) + "\n")
+    print(RESULTS)
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
