@@ -100,3 +100,34 @@ def test_cli_exits_2_with_a_clear_message(tmp_path, capsys, case):
 def test_cli_bad_scenario_exits_2(tmp_path, capsys):
     path = write(tmp_path, [HEADER] + good_rows())
     assert main(["check", str(path), "--scenario", "no_such_scenario", "--out", str(tmp_path / "o")]) == 2
+
+
+def test_cli_checks_a_log_against_its_plan(tmp_path, capsys):
+    """End to end: plan (paper scenario, small budget), a log that follows the plan exactly, check."""
+    import json
+
+    from pipeline.planning import plan, write_path_json
+    from pipeline.report import planned_from
+    from pipeline.scenario import load_scenario
+
+    scenario = load_scenario("paper")
+    outcome = plan(scenario, seed=5, budget=300)
+    write_path_json(tmp_path, outcome)
+    planned = planned_from(outcome, 20.0)
+    t = np.arange(0.0, planned.t_s[-1], 0.05)
+    columns = [t] + [np.interp(t, planned.t_s, planned.position_m[:, j]) for j in range(3)]
+    columns += [np.interp(t, planned.t_s, planned.velocity_mps[:, j]) for j in range(3)]
+    lines = ["t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps"] + [",".join(f"{c[i]:.6f}" for c in columns) for i in range(len(t))]
+    csv_path = write(tmp_path, lines)
+    code = main(["check", str(csv_path), "--scenario", "paper", "--path", str(tmp_path / "path.json"),
+                 "--speed-mps", "20", "--termination", "goal_reached", "--out", str(tmp_path / "out"), "--no-figures"])
+    report = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert code == {"FLYABLE": 0, "NOT_FLYABLE": 1}[report["verdict"]]
+    assert report["checks"]["planned"]["derivative_method"] == "exact"
+    assert report["checks"]["flown"]["derivative_method"] == "savgol-velocity"
+    assert report["planner"]["fitness"]["total"] == pytest.approx(float(outcome.result.best_terms["total"]))
+    assert report["seed"] == 5 and report["termination"] == "goal_reached"
+    # the log follows the plan, so both see the same clearance (the flown check samples it finer)
+    planned_min = report["checks"]["planned"]["min_clearance_m"]
+    assert report["checks"]["flown"]["min_clearance_m"] == pytest.approx(planned_min, abs=1.0)
+    assert capsys.readouterr().out.startswith(report["verdict"])

@@ -36,9 +36,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.limits import scenario_limits
-    from pipeline.report import cruise_speed_mps, exit_code, make_check_report
+    from pipeline.planning import read_path_json
+    from pipeline.report import cruise_speed_mps, exit_code, make_check_report, planned_from, planner_summary
     from pipeline.scenario import load_scenario
-    from pipeline.trajectory import planned_trajectory, read_flight_csv, read_path_json
+    from pipeline.trajectory import read_flight_csv
 
     if args.min_duration_s < 0 or (args.speed_mps is not None and not args.speed_mps > 0):
         raise ConfigError("--min-duration-s must be >= 0 and --speed-mps > 0")
@@ -48,9 +49,9 @@ def run(args: argparse.Namespace) -> int:
     speed_mps = args.speed_mps if args.speed_mps is not None else cruise_speed_mps(scenario)
     planned, planner = None, None
     if args.path is not None:
-        path_data = read_path_json(args.path)
-        planned = planned_trajectory(path_data["waypoints_m"], path_data["samples_m"], speed_mps)
-        planner = {k: path_data[k] for k in ("planner", "seed", "evaluations", "fitness") if k in path_data}
+        plan = read_path_json(args.path)
+        planned = planned_from(plan, speed_mps)
+        planner = planner_summary(plan)
     tracking = _sidecar_tracking(args.flight_csv)
     termination = args.termination or (tracking or {}).get("termination")
     if termination is None:
