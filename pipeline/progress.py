@@ -32,6 +32,7 @@ class Progress:
         self._clock = clock
         self._start = clock()
         self._last_line = -float("inf")
+        self._last_text = ""
         self.done = 0
         self.skipped = 0
         self.flyable = 0
@@ -78,7 +79,8 @@ class Progress:
         text = self.line() + (f"  {note}" if note else "")
         if self.tty:
             self.stream.write("\r" + self.bar() + text + "\x1b[K" + ("\n" if final else ""))
-        elif final or force or now - self._last_line >= self.interval_s:
+        elif (final and text != self._last_text) or force or now - self._last_line >= self.interval_s:
             self.stream.write("batch: " + text + "\n")
             self._last_line = now
+            self._last_text = text
         self.stream.flush()

@@ -186,3 +186,30 @@ def test_a_two_worker_dask_cluster_gives_the_same_reports(tmp_path):
     dask = run(jobs, tmp_path / "dask", executor="dask", workers=2)
     assert [s.metrics for s in serial.summaries] == [s.metrics for s in dask.summaries]
     assert report_set(tmp_path / "serial") == report_set(tmp_path / "dask")
+
+
+def test_progress_bar_on_a_terminal_and_lines_otherwise():
+    now = [0.0]
+    terminal = io.StringIO()
+    bar = Progress(4, stream=terminal, tty=True, clock=lambda: now[0])
+    bar.start()
+    bar.skip("FLYABLE")
+    now[0] = 10.0
+    bar.update("ERROR")
+    text = terminal.getvalue()
+    assert "\r[############............] 2/4 jobs  flyable 1  errors 1" in text and "ETA 20s" in text
+    assert "\n" not in text
+    bar.finish()
+    assert terminal.getvalue().endswith("\n")
+
+    log = io.StringIO()
+    lines = Progress(3, stream=log, tty=False, interval_s=5.0, clock=lambda: now[0])
+    lines.start()
+    for step in (1.0, 2.0, 7.0):
+        now[0] = 10.0 + step
+        lines.update("FLYABLE")
+    lines.finish()
+    rows = log.getvalue().splitlines()
+    assert "\r" not in log.getvalue()
+    assert rows[0].startswith("batch: 0/3 jobs") and rows[-1].startswith("batch: 3/3 jobs  flyable 3  errors 0")
+    assert len(rows) == 2  # start, the update past the 5 s interval; the final line would repeat it
