@@ -260,3 +260,40 @@ def planned_trajectory(waypoints_m, samples_m, speed_mps: float) -> Trajectory:
                 d1, d2 = basis.B1 @ waypoints, basis.B2 @ waypoints
     return trajectory_from_path(samples, speed_mps, d1_m=d1, d2_m=d2)
 
+
+def read_path_json(path: str | Path) -> dict:
+    """``waypoints_m`` and ``samples_m`` (arrays) and the rest of a ``path.json`` (DESIGN §6), as a dict.
+
+    A lenient reader (only ``samples_m`` is required) for paths from other planners; the strict
+    contract reader is :func:`pipeline.planning.read_path_json`.
+
+    Raises :class:`ConfigError` naming the file and key on a missing file, bad JSON, or missing /
+    malformed ``samples_m``.
+    """
+    import json
+
+    path = Path(path)
+    name = str(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError("file not found", file=name) from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ConfigError(f"cannot read path file: {error}", file=name) from None
+    if not isinstance(data, dict):
+        raise ConfigError("expected a JSON object", file=name)
+    out = dict(data)
+    for key, required in (("samples_m", True), ("waypoints_m", False)):
+        if key not in data:
+            if required:
+                raise ConfigError(f"missing key '{key}'", file=name, key=key)
+            out[key] = None
+            continue
+        try:
+            array = np.asarray(data[key], dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(f"'{key}' must be a list of [x, y, z] triples", file=name, key=key) from None
+        if array.ndim != 2 or array.shape[1] != 3 or len(array) < 2 or not np.all(np.isfinite(array)):
+            raise ConfigError(f"'{key}' must be a list of at least two finite [x, y, z] triples", file=name, key=key)
+        out[key] = array
+    return out
