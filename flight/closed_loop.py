@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from aircraft.types import Command, InitialCondition, Termination
+from aircraft.types import Command, InitialCondition, Termination, TrimError
 from flight.controller import ControllerStats
 from flight.log import CONTROLLER_STEP_COLUMNS, FLIGHT_COLUMNS, FlightLog
 from flight.reference import Reference
@@ -49,14 +49,18 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
     ``terrain.height(x, y)`` gives the terrain column (else the plant's ``terrain_m``);
     ``callback(state, command, stats)`` is called after every control step.
     """
-    tic = time.perf_counter()
+    tic = (time.perf_counter(), time.process_time())
     steps_per_control = max(1, int(round(1.0 / (controller_rate_hz * plant.dt_s))))
     steps_per_log = max(1, int(round(1.0 / (log_rate_hz * plant.dt_s))))
     max_steps = int(math.ceil(max_time_s / plant.dt_s))
-    state = plant.reset(initial, seed=seed)
-    controller.reset(reference, state)
     rows: list[tuple] = []
     control_rows: list[tuple] = []
+    try:
+        state = plant.reset(initial, seed=seed)
+    except TrimError:  # no flight: an empty log that says why
+        return _flight_log(rows, control_rows, Termination.TRIM_FAILED, controller, plant, reference,
+                           steps_per_control, steps_per_log, tic, initial.position_m, goal_radius_m)
+    controller.reset(reference, state)
     goal = reference.goal_m
     end_tangent = reference.tangent[-1]
     window = 4.0 * max(initial.airspeed_mps, 1.0) + 50.0
@@ -87,14 +91,23 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
             termination = plant.termination
             s_m = _log_row(rows, state, command, stats, reference, s_m, window, terrain)
             break
-    columns = {name: np.array([row[i] for row in rows]) for i, name in enumerate(FLIGHT_COLUMNS)}
-    steps = {name: np.array([row[i] for row in control_rows]) for i, name in enumerate(CONTROLLER_STEP_COLUMNS)}
+    return _flight_log(rows, control_rows, termination, controller, plant, reference, steps_per_control,
+                       steps_per_log, tic, state.position_m, goal_radius_m)
+
+
+def _flight_log(rows, control_rows, termination, controller, plant, reference, steps_per_control, steps_per_log,
+                tic, final_position_m, goal_radius_m) -> FlightLog:
+    columns = {name: np.array([row[i] for row in rows], dtype=float) for i, name in enumerate(FLIGHT_COLUMNS)}
+    steps = {name: np.array([row[i] for row in control_rows], dtype=float)
+             for i, name in enumerate(CONTROLLER_STEP_COLUMNS)}
     return FlightLog(
         columns=columns, controller_steps=steps, termination=termination,
         controller=getattr(controller, "name", type(controller).__name__),
         controller_rate_hz=1.0 / (steps_per_control * plant.dt_s), plant_dt_s=plant.dt_s,
-        log_rate_hz=1.0 / (steps_per_log * plant.dt_s), wall_time_s=time.perf_counter() - tic,
-        path_length_m=reference.length_m, goal_distance_m=float(np.linalg.norm(state.position_m - goal)),
+        log_rate_hz=1.0 / (steps_per_log * plant.dt_s), wall_time_s=time.perf_counter() - tic[0],
+        cpu_time_s=time.process_time() - tic[1],
+        path_length_m=reference.length_m,
+        goal_distance_m=float(np.linalg.norm(np.asarray(final_position_m) - reference.goal_m)),
         goal_radius_m=float(goal_radius_m),
     )
 

@@ -47,6 +47,7 @@ class FlightLog:
     plant_dt_s: float
     log_rate_hz: float
     wall_time_s: float
+    cpu_time_s: float  # process CPU time: the speed measure that survives a busy machine
     path_length_m: float
     goal_distance_m: float  # distance to the goal at the end
     goal_radius_m: float
@@ -62,7 +63,7 @@ class FlightLog:
 
     @property
     def real_time_factor(self) -> float:
-        return self.duration_s / self.wall_time_s if self.wall_time_s > 0 else float("inf")
+        return self.duration_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
 
 
 def _rms(values: np.ndarray) -> float:
@@ -105,6 +106,8 @@ def tracking_summary(log: FlightLog) -> dict:
         "fallbacks_guidance_law": int(np.sum(fallback == 2)),
         "wall_time_s": log.wall_time_s,
         "real_time_factor": log.real_time_factor,
+        "cpu_time_s": log.cpu_time_s,
+        "cpu_real_time_factor": log.duration_s / log.cpu_time_s if log.cpu_time_s > 0 else 0.0,
         "controller_rate_hz": log.controller_rate_hz,
         "plant_rate_hz": 1.0 / log.plant_dt_s,
         "log_rate_hz": log.log_rate_hz,

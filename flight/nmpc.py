@@ -70,7 +70,7 @@ class NMPCOptions:
     w_terrain_slack_per_m: float = 10.0
     real_time_iteration: bool = False  # one SQP iteration per control step
     max_iter: int = 10
-    tolerance: float = 1e-6
+    tolerance: float = 1e-4  # residuals are scaled to ~1, so 1e-4 is far below what matters
     inject_failure_steps: tuple[int, ...] = ()  # control steps solved with max_iter = 0 (tests)
 
 

@@ -20,6 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "scenarios": ("pipeline.commands.scenarios", "list the built-in scenarios"),
     "terrain": ("pipeline.commands.terrain", "draw a scenario's terrain with start and goal"),
     "plan": ("pipeline.commands.plan", "plan a path with ipso, cpso, abc or afsa: path.json and path.png"),
+    "fly": ("pipeline.commands.fly", "fly a path in JSBSim with the NMPC or L1: flight.csv, tracking.json, flight.png"),
     "check": ("pipeline.commands.check", "check a flight log (and its planned path) against the limits; write the flyability report"),
     "envelope": ("pipeline.commands.envelope", "measure an airframe's envelope from JSBSim trims (envelope.json, envelope.png)"),
     "batch": ("pipeline.commands.batch", "plan and fly many scenarios; flyability reports per job and scenario"),

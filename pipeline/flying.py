@@ -1,0 +1,182 @@
+"""Flying a scenario's path: plant, controller, reference and wind wired together; the flight files.
+
+* :func:`fly_scenario` -- build the plant (JSBSim or the point-mass model), the controller
+  (registry ``nmpc`` / ``l1`` or ``"package.module:Name"``), the arc-length reference of the
+  path samples, wind and turbulence from the scenario (or overrides), and fly.
+* :func:`write_flight_outputs` -- ``flight.csv`` (DESIGN §6), ``tracking.json`` and ``flight.png``.
+
+A user controller named ``"package.module:Name"`` is constructed as
+``Name(envelope=..., lags=..., options=..., wind_mps=..., terrain=...)`` and must offer
+``reset(reference, state0)`` and ``step(state) -> (Command, ControllerStats)`` (flight.controller).
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from aircraft.airframe import UnknownAirframeError, load_airframe
+from aircraft.plant import TURBULENCE_LEVELS, Wind
+from aircraft.point_mass import PointMassPlant, lags_of
+from flight.closed_loop import fly, initial_condition
+from flight.l1 import L1Controller
+from flight.log import FlightLog, flight_csv_text, tracking_summary
+from flight.nmpc import NMPCController
+from flight.reference import reference_from_samples
+from pipeline.errors import ConfigError
+from pipeline.io import write_json_atomic, write_text_atomic
+
+PLANTS = ("jsbsim", "point-mass")
+TRACKING_SCHEMA_VERSION = 1
+
+
+def _nmpc(*, envelope, lags, options, wind_mps, terrain):
+    return NMPCController(envelope, lags, options, wind_mps=wind_mps, terrain=terrain)
+
+
+def _l1(*, envelope, lags, options, wind_mps, terrain):
+    return L1Controller(envelope, options)
+
+
+CONTROLLERS = {"nmpc": _nmpc, "l1": _l1}
+
+
+@dataclass(frozen=True)
+class FlightOutcome:
+    """One flight of a scenario: its log, tracking summary and the settings it was flown with."""
+
+    scenario: str
+    aircraft: str
+    controller: str
+    plant: str
+    seed: int
+    wind_speed_mps: float
+    wind_from_rad: float
+    turbulence: str
+    path_samples_m: np.ndarray
+    log: FlightLog
+    tracking: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        samples = np.array(self.path_samples_m, dtype=float, copy=True)
+        samples.setflags(write=False)
+        object.__setattr__(self, "path_samples_m", samples)
+
+    def settings(self) -> dict:
+        return {
+            "scenario": self.scenario, "aircraft": self.aircraft, "controller": self.controller, "plant": self.plant,
+            "seed": self.seed, "wind_speed_mps": self.wind_speed_mps,
+            "wind_from_deg": math.degrees(self.wind_from_rad) % 360.0, "turbulence": self.turbulence,
+        }
+
+
+def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, terrain, source: str | None = None):
+    """A controller from the registry or a ``"package.module:Name"`` string; ConfigError if unknown or bad options."""
+    if name in CONTROLLERS:
+        factory = CONTROLLERS[name]
+    elif ":" in name:
+        module_name, _, attr = name.partition(":")
+        try:
+            factory = getattr(importlib.import_module(module_name), attr)
+        except (ImportError, AttributeError) as error:
+            raise ConfigError(f"cannot load controller {name!r}: {error}", file=source, key="controller.name") from None
+    else:
+        known = ", ".join(sorted(CONTROLLERS))
+        raise ConfigError(f"unknown controller {name!r}; expected one of {known} or package.module:Name",
+                          file=source, key="controller.name")
+    try:
+        return factory(envelope=envelope, lags=lags, options=dict(options), wind_mps=wind_mps, terrain=terrain)
+    except ValueError as error:
+        raise ConfigError(str(error), file=source, key="controller.options") from None
+
+
+def flight_limits(scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:
+    """Goal radius and time-out: the scenario's, or automatic when 0 (see the scenario schema)."""
+    radius = scenario.flight.goal_radius_m or max(3.0 * cruise_speed_mps / rate_hz, 0.02 * path_length_m)
+    max_time = scenario.flight.max_time_s or 2.0 * path_length_m / cruise_speed_mps + 60.0
+    return float(radius), float(max_time)
+
+
+def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, controller: str | None = None,
+                 wind: tuple[float, float] | None = None, turbulence: str | None = None, seed: int,
+                 plant: str = "jsbsim", callback=None) -> FlightOutcome:
+    """Fly ``path_samples_m`` (n, 3) over ``scenario``'s terrain.
+
+    ``wind`` is ``(speed_mps, from_rad)`` (meteorological: where it blows FROM, clockwise from
+    north); ``aircraft``, ``controller``, ``wind`` and ``turbulence`` override the scenario's.
+    """
+    aircraft_name = aircraft or scenario.aircraft.name
+    try:
+        airframe = load_airframe(aircraft_name)
+    except UnknownAirframeError as error:
+        raise ConfigError(str(error), file=scenario.source, key="aircraft.name") from None
+    envelope, lags = airframe.envelope, lags_of(airframe)
+    speed_mps, from_rad = wind if wind is not None else (scenario.wind.speed_mps, scenario.wind.from_rad)
+    turbulence = turbulence or scenario.wind.turbulence
+    if turbulence not in TURBULENCE_LEVELS:
+        raise ConfigError(f"turbulence must be one of {', '.join(TURBULENCE_LEVELS)}, got {turbulence!r}",
+                          file=scenario.source, key="wind.turbulence")
+    if plant not in PLANTS:
+        raise ConfigError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
+    east, north = Wind(float(speed_mps), float(from_rad)).east_north_mps
+    wind_mps = (east, north, 0.0)
+    controller_name = controller or scenario.controller.name
+    options = scenario.controller.options if controller_name == scenario.controller.name else {}
+    terrain = scenario.terrain
+    control = make_controller(controller_name, envelope=envelope, lags=lags, options=options, wind_mps=wind_mps,
+                              terrain=terrain, source=scenario.source)
+    reference = reference_from_samples(path_samples_m)
+    rate_hz = scenario.controller.rate_hz
+    goal_radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, rate_hz, reference.length_m)
+    if plant == "jsbsim":
+        from aircraft.jsbsim_plant import JSBSimPlant  # heavy import only when flying JSBSim
+
+        sim = JSBSimPlant(airframe, terrain, wind=Wind(float(speed_mps), float(from_rad)), turbulence=turbulence)
+    else:
+        sim = PointMassPlant.from_airframe(airframe, wind_mps=wind_mps, terrain=terrain)
+    try:
+        log = fly(sim, control, reference, initial=initial_condition(reference, envelope.cruise_speed_mps, wind_mps),
+                  seed=int(seed), controller_rate_hz=rate_hz, goal_radius_m=goal_radius_m, max_time_s=max_time_s,
+                  terrain=terrain, callback=callback)
+    finally:
+        sim.close()
+    outcome = FlightOutcome(
+        scenario=scenario.name, aircraft=aircraft_name, controller=controller_name, plant=plant, seed=int(seed),
+        wind_speed_mps=float(speed_mps), wind_from_rad=float(from_rad), turbulence=turbulence,
+        path_samples_m=np.asarray(path_samples_m, dtype=float), log=log, tracking={},
+    )
+    object.__setattr__(outcome, "tracking", {**tracking_summary(log), **outcome.settings(),
+                                             "schema_version": TRACKING_SCHEMA_VERSION})
+    return outcome
+
+
+def write_flight_csv(path: str | Path, log: FlightLog) -> Path:
+    """``flight.csv``: header, then one row per logged step (columns: :data:`flight.log.FLIGHT_COLUMNS`)."""
+    return write_text_atomic(path, flight_csv_text(log))
+
+
+def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terrain=None, plot: bool = True) -> dict:
+    """Write ``flight.csv``, ``tracking.json`` and (with ``terrain``) ``flight.png``; returns their paths."""
+    directory = Path(directory)
+    files = {
+        "flight.csv": write_flight_csv(directory / "flight.csv", outcome.log),
+        "tracking.json": write_json_atomic(directory / "tracking.json", _json_safe(dict(outcome.tracking))),
+    }
+    if plot and terrain is not None:
+        from pipeline.plot_flight import write_flight_png
+
+        files["flight.png"] = write_flight_png(directory / "flight.png", outcome, terrain)
+    return files
+
+
+def _json_safe(value):
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
