@@ -1,0 +1,74 @@
+"""`flightworthy fly`: files and columns written, bad input rejected with exit code 2."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from flight.log import FLIGHT_COLUMNS
+from pipeline.cli import main
+from pipeline.commands.fly import parse_wind
+
+REQUIRED = ("t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "roll_rad", "pitch_rad", "yaw_rad",
+            "airspeed_mps", "terrain_m", "cross_track_m")
+
+
+def _path_json(tmp_path):
+    # A gentle curve across uav_hills, above its hills, for the UAV.
+    t = np.linspace(0.0, 1.0, 100)
+    samples = np.column_stack([150.0 + 1300.0 * t, 200.0 + 500.0 * t + 300.0 * t**2, 180.0 + 20.0 * t])
+    payload = {"waypoints_m": samples[[0, 50, 99]].tolist(), "samples_m": samples.tolist(),
+               "fitness": {"total": 0.0, "length": 0.0, "curvature": 0.0, "climb": 0.0, "collision": 0.0},
+               "planner": "test", "seed": 0, "evaluations": 0}
+    file = tmp_path / "path.json"
+    file.write_text(json.dumps(payload))
+    return file
+
+
+@pytest.mark.parametrize("controller", ["nmpc", "l1"])
+def test_fly_writes_flight_csv_and_tracking_json(tmp_path, controller):
+    out = tmp_path / "out"
+    code = main(["fly", "uav_hills", "--path", str(_path_json(tmp_path)), "--plant", "point-mass",
+                 "--controller", controller, "--wind", "3@200", "--out", str(out)])
+    assert code == 0
+    with open(out / "flight.csv", newline="") as handle:
+        rows = list(csv.reader(handle))
+    header = rows[0]
+    assert set(REQUIRED) <= set(header) and tuple(header) == FLIGHT_COLUMNS
+    table = np.array(rows[1:], dtype=float)
+    assert len(table) > 100 and np.all(np.isfinite(table))
+    tracking = json.loads((out / "tracking.json").read_text())
+    assert tracking["termination"] == "goal_reached"
+    assert tracking["controller"] == controller
+    assert tracking["wind_speed_mps"] == 3.0 and tracking["wind_from_deg"] == pytest.approx(200.0)
+    for key in ("cross_track_rms_m", "cross_track_max_m", "lateral_cross_track_rms_m", "vertical_cross_track_rms_m",
+                "solve_time_median_s", "solve_time_p95_s", "solve_time_max_s", "fallbacks", "real_time_factor"):
+        assert key in tracking
+    assert tracking["cross_track_rms_m"] < 5.0
+    assert (out / "flight.png").stat().st_size > 10_000
+
+
+def _exit_code(argv) -> int:
+    try:
+        return main(argv)
+    except SystemExit as exit_:  # argparse rejects a malformed --wind itself
+        return int(exit_.code)
+
+
+@pytest.mark.parametrize("argv_tail, message", [
+    (["--wind", "8-270"], "SPEED_MPS@FROM_DEG"),
+    (["--controller", "pid"], "unknown controller"),
+    (["--aircraft", "b747"], "unknown airframe"),
+])
+def test_fly_rejects_bad_input_with_exit_code_2(tmp_path, capsys, argv_tail, message):
+    argv = ["fly", "uav_hills", "--path", str(_path_json(tmp_path)), "--plant", "point-mass", "--out", str(tmp_path / "o")]
+    assert _exit_code(argv + argv_tail) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_parse_wind_converts_degrees_from_north():
+    speed, from_rad = parse_wind("8@90")
+    assert speed == 8.0 and from_rad == pytest.approx(np.pi / 2)
