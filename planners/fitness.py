@@ -8,7 +8,12 @@ is ambiguous in three places; this module reads it as follows (README, "The pape
   total that starts at 0 and grows at each interior sample by ``1000 (kappa - kappa_max)^3`` when
   ``kappa > kappa_max`` and by ``50 (kappa / kappa_max)^2`` otherwise. ``F_curvature`` is the sum of
   the squares of the running totals, ``sum_{t=2}^{n-1} p(t)^2``: the literal reading of
-  ``p(t+1) = p(t) + ...`` followed by ``sum p(t)^2``.
+  ``p(t+1) = p(t) + ...`` followed by ``sum p(t)^2``. This is the default
+  (``curvature_reading="running_total_squared"``). It makes any climb over a ridge cost thousands,
+  an order of magnitude above the paper's reported best fitness (~160), so two other readings are
+  selectable for the reproduction: ``"accumulated"`` (``F_curvature`` = the final running total,
+  i.e. the plain sum of the increments) and ``"per_sample_squared"`` (no accumulation, the sum of
+  the squared per-sample increments). README "The paper's fitness" gives the evidence.
 * **Climb.** Per segment between consecutive samples, ``theta = atan(|dz| / h)``; the penalty is
   ``(theta - theta_max)^2`` above the limit, ``1000`` for a vertical segment (``h = 0``, ``dz != 0``),
   and 0 otherwise; ``F_climb`` is the plain sum over the ``n - 1`` segments.
@@ -57,16 +62,28 @@ class FitnessTerms:
         }
 
 
-def curvature_penalty(kappa: np.ndarray, kappa_max: float) -> np.ndarray:
-    """Paper's graded curvature cost from curvatures at the samples ``(..., n) -> (...)``."""
+CURVATURE_READINGS = ("running_total_squared", "accumulated", "per_sample_squared")
+
+
+def curvature_penalty(kappa: np.ndarray, kappa_max: float, reading: str = "running_total_squared") -> np.ndarray:
+    """Paper's graded curvature cost from curvatures at the samples ``(..., n) -> (...)``.
+
+    ``reading`` is one of :data:`CURVATURE_READINGS` (module docstring).
+    """
     interior = kappa[..., 1:-1]
     excess = interior - kappa_max
     ratio = interior / kappa_max
     with np.errstate(invalid="ignore"):
         # products, not ** 3: np.power is ~50x slower on negative bases
         increments = np.where(interior > kappa_max, 1000.0 * excess * excess * excess, 50.0 * ratio * ratio)
-    running = np.cumsum(increments, axis=-1)
-    return np.sum(running**2, axis=-1)
+    if reading == "running_total_squared":
+        running = np.cumsum(increments, axis=-1)
+        return np.sum(running * running, axis=-1)
+    if reading == "accumulated":
+        return np.sum(increments, axis=-1)
+    if reading == "per_sample_squared":
+        return np.sum(increments * increments, axis=-1)
+    raise ValueError(f"unknown curvature reading {reading!r}; expected one of {CURVATURE_READINGS}")
 
 
 def climb_penalty(points_m: np.ndarray, theta_max_rad: float) -> np.ndarray:
@@ -101,6 +118,11 @@ class PaperFitness:
     basis: SplineBasis = SplineBasis()
     kappa_max: float = PAPER_KAPPA_MAX
     theta_max_rad: float = PAPER_THETA_MAX_RAD
+    curvature_reading: str = "running_total_squared"
+
+    def __post_init__(self) -> None:
+        if self.curvature_reading not in CURVATURE_READINGS:
+            raise ValueError(f"unknown curvature reading {self.curvature_reading!r}; expected one of {CURVATURE_READINGS}")
 
     @property
     def dimension(self) -> int:
@@ -118,7 +140,7 @@ class PaperFitness:
         kappa = curvature(samples.d1_m, samples.d2_m)
         return FitnessTerms(
             length=length,
-            curvature=curvature_penalty(kappa, self.kappa_max),
+            curvature=curvature_penalty(kappa, self.kappa_max, self.curvature_reading),
             climb=climb_penalty(samples.points_m, self.theta_max_rad),
             collision=collision_penalty(samples.points_m, self.terrain, length),
         )

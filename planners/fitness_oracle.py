@@ -25,6 +25,7 @@ def oracle_terms(
     samples: int = 100,
     kappa_max: float = PAPER_KAPPA_MAX,
     theta_max_rad: float = PAPER_THETA_MAX_RAD,
+    curvature_reading: str = "running_total_squared",
 ) -> dict[str, float]:
     """Fitness terms of one decision vector ``x`` (3k,), as a dict with ``total`` included."""
     waypoints = [list(start_m)] + [list(x[3 * j : 3 * j + 3]) for j in range(inner_waypoints)] + [list(goal_m)]
@@ -44,10 +45,16 @@ def oracle_terms(
     for t in range(1, samples - 1):
         kappa = _curvature(velocities[t], accelerations[t])
         if kappa > kappa_max:
-            running += 1000.0 * (kappa - kappa_max) ** 3
+            increment = 1000.0 * (kappa - kappa_max) ** 3
         else:
-            running += 50.0 * (kappa / kappa_max) ** 2
-        curvature_cost += running**2
+            increment = 50.0 * (kappa / kappa_max) ** 2
+        running += increment
+        if curvature_reading == "running_total_squared":
+            curvature_cost += running**2
+        elif curvature_reading == "accumulated":
+            curvature_cost = running
+        else:  # "per_sample_squared"
+            curvature_cost += increment**2
 
     climb_cost = 0.0
     for i in range(samples - 1):
