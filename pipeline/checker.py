@@ -25,6 +25,10 @@ curvature bias of about ``(omega h)^2 / 10`` (``omega`` turn rate, ``h`` half-wi
 last longer than the window, and anything shorter than the default 1 s sustained-duration rule
 would be reported as transient anyway.
 
+Tolerance. A flown sample counts only when it exceeds an angle or curvature limit by more than
+``tolerance`` (:data:`FLOWN_TOLERANCE` = 2 % in reports; planned paths: 0): a controller that
+saturates its command at the limit rides along it within tracking precision.
+
 Intervals. Contiguous violating samples form one :class:`Violation` from the time of its first to
 the time of its last violating sample; it is ``sustained`` when that span is at least
 ``min_duration_s`` (default 1 s), else a transient exceedance. ``margin`` is signed so that it is
@@ -44,6 +48,10 @@ from planners.geometry import clearance, cumulative_arc_length, curvature, veloc
 
 DEFAULT_WINDOW_S = 2.0
 DEFAULT_MIN_DURATION_S = 1.0
+# A flown trajectory may exceed the curvature / climb / descent limits by this fraction: a
+# controller that saturates its command at a limit flies along it, not beyond it (measured: the
+# aerosonde held a 5.40 deg descent limit at 5.43 deg). The envelope's own margins lie beyond.
+FLOWN_TOLERANCE = 0.02
 KINDS = ("curvature", "climb", "descent", "clearance")
 UNITS = {"curvature": "1/m", "climb": "rad", "descent": "rad", "clearance": "m"}
 SOURCES = ("planned", "flown")
@@ -99,6 +107,7 @@ class CheckResult:
     source: str
     limits: Limits
     min_duration_s: float
+    tolerance: float  # fraction of the curvature / climb / descent limits allowed before a sample counts
     derivative_method: str  # "exact", "savgol-velocity" or "savgol-position"
     window_s: float | None  # time span of the smoothing window (None for exact derivatives)
     t_s: np.ndarray
@@ -167,6 +176,7 @@ class CheckResult:
             "sustained_violations": len(self.sustained),
             "transient_exceedances": len(self.transient),
             "terrain_strike_t_s": self.first_terrain_strike_t_s,
+            "tolerance": self.tolerance,
             "derivative_method": self.derivative_method,
             "window_s": self.window_s,
         }
@@ -183,18 +193,24 @@ def check(
     source: str = "planned",
     min_duration_s: float = DEFAULT_MIN_DURATION_S,
     window_s: float = DEFAULT_WINDOW_S,
+    tolerance: float = 0.0,
 ) -> CheckResult:
     """Check ``trajectory`` against ``limits`` over ``terrain`` (any object with ``height(x, y)``).
 
-    If ``terrain`` is None the trajectory's own ``terrain_m`` column is used. Returns a
+    If ``terrain`` is None the trajectory's own ``terrain_m`` column is used. ``tolerance`` is a
+    fraction of the curvature, climb and descent limits that a sample may exceed them by before
+    it counts (a flight that rides a saturated command at its limit is not in violation; the
+    reports use :data:`FLOWN_TOLERANCE` for flown checks, 0 for planned ones); ``limit`` and
+    ``margin`` stay relative to the nominal limit. Clearance has no tolerance. Returns a
     :class:`CheckResult` whose violations are ordered by start time, then kind.
     """
     if source not in SOURCES:
         raise ValueError(f"source must be one of {SOURCES}, got {source!r}")
     if len(trajectory) < 2:
         raise ValueError("a trajectory needs at least two samples to be checked")
-    if min_duration_s < 0 or window_s <= 0:
-        raise ValueError("min_duration_s must be >= 0 and window_s > 0")
+    if min_duration_s < 0 or window_s <= 0 or tolerance < 0:
+        raise ValueError("min_duration_s and tolerance must be >= 0 and window_s > 0")
+    over = 1.0 + tolerance
     t = trajectory.t_s
     position = trajectory.position_m
     if trajectory.velocity_mps is not None and trajectory.acceleration_mps2 is not None:
@@ -217,9 +233,9 @@ def check(
     else:
         raise ValueError("no terrain given and the trajectory has no terrain_m column")
     series = {
-        "curvature": (kappa, kappa > limits.max_curvature_per_m, limits.max_curvature_per_m),
-        "climb": (gamma, gamma > limits.max_climb_rad, limits.max_climb_rad),
-        "descent": (-gamma, -gamma > limits.max_descent_rad, limits.max_descent_rad),
+        "curvature": (kappa, kappa > over * limits.max_curvature_per_m, limits.max_curvature_per_m),
+        "climb": (gamma, gamma > over * limits.max_climb_rad, limits.max_climb_rad),
+        "descent": (-gamma, -gamma > over * limits.max_descent_rad, limits.max_descent_rad),
         "clearance": (clear, clear < limits.min_clearance_m, limits.min_clearance_m),
     }
     violations = []
@@ -231,6 +247,7 @@ def check(
         source=source,
         limits=limits,
         min_duration_s=float(min_duration_s),
+        tolerance=float(tolerance),
         derivative_method=method,
         window_s=used_window,
         t_s=t,

@@ -16,6 +16,7 @@ angles in degrees.
 from __future__ import annotations
 
 import base64
+import dataclasses
 import datetime
 import html
 import math
@@ -29,7 +30,7 @@ from typing import Mapping
 
 import numpy as np
 
-from pipeline.checker import DEFAULT_MIN_DURATION_S, CheckResult, Violation, check
+from pipeline.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE, CheckResult, Violation, check
 from pipeline.errors import ConfigError
 from pipeline.io import write_json_atomic, write_text_atomic
 from pipeline.limits import Limits
@@ -273,7 +274,8 @@ def _checks_table(report: dict) -> str:
         ("min clearance (m)", "min_clearance_m", _fmt), ("max curvature (1/m)", "max_curvature_per_m", _fmt),
         ("max climb (deg)", "max_climb_rad", _deg), ("max descent (deg)", "max_descent_rad", _deg),
         ("sustained violations", "sustained_violations", _fmt), ("transient exceedances", "transient_exceedances", _fmt),
-        ("terrain strike at (s)", "terrain_strike_t_s", _fmt), ("derivatives", "derivative_method", _fmt),
+        ("terrain strike at (s)", "terrain_strike_t_s", _fmt),
+        ("tolerance (fraction of limit)", "tolerance", _fmt), ("derivatives", "derivative_method", _fmt),
         ("smoothing window (s)", "window_s", _fmt),
     ]
     head = "<tr><th class='l'></th>" + "".join(f"<th>{s}</th>" for s in checks) + "</tr>"
@@ -399,6 +401,7 @@ def make_check_report(
     planner: Mapping | None = None,
     speed_mps: float | None = None,
     min_duration_s: float = DEFAULT_MIN_DURATION_S,
+    flown_tolerance: float = FLOWN_TOLERANCE,
     figures: bool = True,
 ) -> CheckedReport:
     """Check the planned and/or flown trajectory, decide and draw: the whole report, not yet written.
@@ -407,7 +410,8 @@ def make_check_report(
     trajectory the verdict is judged on the plan (see :mod:`pipeline.verdict`).
     """
     planned_check = check(planned, limits, terrain, source="planned", min_duration_s=min_duration_s) if planned else None
-    flown_check = check(flown, limits, terrain, source="flown", min_duration_s=min_duration_s) if flown else None
+    flown_check = (check(flown, limits, terrain, source="flown", min_duration_s=min_duration_s, tolerance=flown_tolerance)
+                   if flown else None)
     verdict = decide(planned=planned_check, flown=flown_check, termination=termination)
     if tracking is None:
         tracking = tracking_from_trajectory(flown)
@@ -489,24 +493,34 @@ def write_plan_report(out_dir: str | Path, scenario, plan, *, limits: Limits | N
     )
 
 
-def write_flight_report(out_dir: str | Path, scenario, plan, flight_log, *, limits: Limits | None = None,
+def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: Limits | None = None,
                         speed_mps: float | None = None, seed: int | None = None, figures: bool = True) -> dict:
-    """``flightworthy fly --report``: check the plan and the flight (a :class:`flight.log.FlightLog`), write the report.
+    """``flightworthy fly --report``: check the plan and the flight, write the report; returns it.
 
-    The tracking summary is :func:`flight.log.tracking_summary`; the termination is the log's.
+    ``flight`` is a :class:`pipeline.flying.FlightOutcome` (its log, tracking summary, seed and
+    aircraft: when the flight used another airframe than the scenario's, the limits and the
+    cruise speed are that airframe's) or a bare :class:`flight.log.FlightLog`. ``plan`` as in
+    :func:`planned_from`, or None to check the flight alone.
     """
     from flight.log import tracking_summary
     from pipeline.trajectory import trajectory_from_flight_log
 
-    limits = limits or _plan_limits(plan) or _scenario_limits(scenario)
+    log = getattr(flight, "log", flight)
+    aircraft = getattr(flight, "aircraft", None)
+    if aircraft and aircraft != scenario.aircraft.name:
+        scenario = scenario.replace(aircraft=dataclasses.replace(scenario.aircraft, name=aircraft))
+    limits = limits or _scenario_limits(scenario)  # the flown airframe's limits, not the planner's
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan) if plan is not None else {}
-    termination = getattr(flight_log.termination, "value", flight_log.termination)
+    if seed is None:
+        seed = getattr(flight, "seed", None)
+    tracking = dict(getattr(flight, "tracking", None) or tracking_summary(log))
+    termination = getattr(log.termination, "value", log.termination)
     return write_check_report(
         out_dir, terrain=scenario.terrain, limits=limits,
         planned=planned_from(plan, speed_mps) if plan is not None else None,
-        flown=trajectory_from_flight_log(flight_log), scenario=scenario, termination=termination,
-        tracking=tracking_summary(flight_log), seed=seed if seed is not None else info.get("seed"),
+        flown=trajectory_from_flight_log(log), scenario=scenario, termination=termination,
+        tracking=tracking, seed=seed if seed is not None else info.get("seed"),
         planner=info, speed_mps=speed_mps, figures=figures,
     )
 

@@ -97,7 +97,7 @@ def describe(violation: Violation) -> str:
 
 def _user_units(violation: Violation) -> tuple[str, str, str]:
     if violation.kind in ("climb", "descent"):
-        return f"{math.degrees(violation.worst):.1f}", f"{math.degrees(violation.limit):.1f}", "deg"
+        return f"{math.degrees(violation.worst):.2f}", f"{math.degrees(violation.limit):.2f}", "deg"
     if violation.kind == "curvature":
         worst = "inf" if math.isinf(violation.worst) else f"{violation.worst:.4g}"
         return worst, f"{violation.limit:.4g}", "1/m"

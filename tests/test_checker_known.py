@@ -272,3 +272,19 @@ def test_check_is_invariant_under_translation_and_rotation_about_z():
     assert np.allclose(a.curvature_per_m, b.curvature_per_m, rtol=1e-9, atol=1e-12)
     assert np.allclose(a.climb_rad, b.climb_rad, atol=1e-12)
     assert [(v.kind, v.i_start, v.i_end) for v in a.violations] == [(v.kind, v.i_start, v.i_end) for v in b.violations]
+
+
+def test_tolerance_lets_a_flight_ride_its_limit():
+    # A descent held at 1 % beyond its limit (a saturated command): a violation without tolerance,
+    # none with 2 %; 3 % beyond is a violation either way. The limit and margin stay nominal.
+    limit = math.radians(5.4)
+    for excess, flagged_with_tolerance in ((1.01, False), (1.03, True)):
+        speed_h = 25.0
+        vz = -speed_h * math.tan(excess * limit)
+        trajectory = helix(1e6, speed_h, vz, 10.0)  # practically straight
+        strict = check(trajectory, limits(descent_deg=5.4), PlaneTerrain())
+        tolerant = check(trajectory, limits(descent_deg=5.4), PlaneTerrain(), tolerance=0.02)
+        assert [v.kind for v in strict.violations] == ["descent"]
+        assert bool(tolerant.violations) == flagged_with_tolerance
+        for v in tolerant.violations:
+            assert v.limit == pytest.approx(limit) and v.margin == pytest.approx(limit - v.worst)

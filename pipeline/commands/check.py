@@ -27,6 +27,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (created if missing)")
     parser.add_argument("--min-duration-s", type=float, default=1.0,
                         help="shorter violations are transient exceedances, not sustained violations (default 1 s)")
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help="fraction a flown sample may exceed a curvature/climb/descent limit by (default 0.02)")
     parser.add_argument("--speed-mps", type=float, default=None,
                         help="speed the planned path is timed at (default: the airframe's cruise speed)")
     parser.add_argument("--termination", default=None,
@@ -41,8 +43,11 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.scenario import load_scenario
     from pipeline.trajectory import read_flight_csv
 
-    if args.min_duration_s < 0 or (args.speed_mps is not None and not args.speed_mps > 0):
-        raise ConfigError("--min-duration-s must be >= 0 and --speed-mps > 0")
+    from pipeline.checker import FLOWN_TOLERANCE
+
+    tolerance = FLOWN_TOLERANCE if args.tolerance is None else args.tolerance
+    if args.min_duration_s < 0 or tolerance < 0 or (args.speed_mps is not None and not args.speed_mps > 0):
+        raise ConfigError("--min-duration-s and --tolerance must be >= 0 and --speed-mps > 0")
     flown = read_flight_csv(args.flight_csv)
     scenario = load_scenario(args.scenario)
     limits = scenario_limits(scenario)
@@ -59,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     made = make_check_report(
         terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=(planner or {}).get("seed"), planner=planner,
-        speed_mps=speed_mps, min_duration_s=args.min_duration_s, figures=not args.no_figures,
+        speed_mps=speed_mps, min_duration_s=args.min_duration_s, flown_tolerance=tolerance, figures=not args.no_figures,
     )
     paths = made.write(args.out)
     print(f"{made.verdict.verdict}: {scenario.name}")
