@@ -331,7 +331,10 @@ def render_html(report: dict, figures: Mapping[str, bytes] | None = None) -> str
     if any(report["checks"].values()):
         parts.append("<h2>Checks</h2>" + _checks_table(report))
     if report.get("limits"):
-        parts.append("<h2>Limits</h2>" + _limits_table(report["limits"]))
+        parts.append("<h2>Limits judged by</h2>" + _limits_table(report["limits"]))
+        planning = report.get("planning_limits")
+        if planning and planning != report["limits"]:
+            parts.append("<p class='muted'>the planner used other limits:</p>" + _limits_table(planning))
     for caption, png in (figures or {}).items():
         data = base64.b64encode(png).decode("ascii")
         parts.append(f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
@@ -418,6 +421,7 @@ def make_check_report(
     report = build_report(
         verdict=verdict, limits=limits, planned=planned_check, flown=flown_check, scenario=scenario,
         tracking=tracking, termination=termination, seed=seed, planner=planner, speed_mps=speed_mps,
+        extra={"flown_tolerance": flown_tolerance, "planning_limits": _planning_limits(scenario)},
     )
     images = None
     if figures:
@@ -482,9 +486,10 @@ def write_plan_report(out_dir: str | Path, scenario, plan, *, limits: Limits | N
                       speed_mps: float | None = None, figures: bool = True) -> dict:
     """``flightworthy plan --report``: check the planned path (at cruise speed) and write the report.
 
-    ``plan`` as in :func:`planned_from`. Without a flight, the verdict is judged on the plan.
+    ``plan`` as in :func:`planned_from`. Without a flight, the verdict is judged on the plan,
+    against :func:`judging_limits` (the airframe's).
     """
-    limits = limits or _plan_limits(plan) or _scenario_limits(scenario)
+    limits = limits or judging_limits(scenario)
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan)
     return write_check_report(
@@ -509,7 +514,7 @@ def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: 
     aircraft = getattr(flight, "aircraft", None)
     if aircraft and aircraft != scenario.aircraft.name:
         scenario = scenario.replace(aircraft=dataclasses.replace(scenario.aircraft, name=aircraft))
-    limits = limits or _scenario_limits(scenario)  # the flown airframe's limits, not the planner's
+    limits = limits or judging_limits(scenario)  # the flown airframe's limits
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan) if plan is not None else {}
     if seed is None:
@@ -525,16 +530,40 @@ def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: 
     )
 
 
-def _plan_limits(plan) -> Limits | None:
-    # A PlanOutcome carries the Limits object it was planned with; a path.json only a dict of them.
-    limits = getattr(plan, "limits", None)
-    return limits if isinstance(limits, Limits) else None
+def judging_limits(scenario) -> Limits:
+    """The limits a report judges flyability by: always the airframe's.
+
+    In aircraft mode these are the scenario's limits (overrides included), the same object the
+    planner used. In paper mode the planner's limits are the paper's (kappa_max = 0.5 per scenario
+    unit, theta_max = pi/3, no clearance), which say nothing about an aircraft; the report then
+    judges by the scenario airframe's envelope (the paper-mode overrides are in the planner's
+    units and are not applied) and records the planner's limits beside them.
+    """
+    from pipeline.limits import resolve_limits, scenario_limits
+
+    if scenario.limits.mode == "aircraft":
+        return scenario_limits(scenario)
+    from aircraft.airframe import load_airframe
+
+    try:
+        envelope = load_airframe(scenario.aircraft.name).envelope
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+    return resolve_limits(dataclasses.replace(scenario.limits, mode="aircraft", max_curvature_per_m=None,
+                                              max_climb_rad=None, max_descent_rad=None, min_clearance_m=None),
+                          envelope, file=scenario.source)
 
 
-def _scenario_limits(scenario) -> Limits:
+def _planning_limits(scenario) -> dict | None:
+    """The limits the planner used (the scenario's), for the record beside the judging limits."""
+    if scenario is None or not hasattr(scenario, "limits"):
+        return None
     from pipeline.limits import scenario_limits
 
-    return scenario_limits(scenario)
+    try:
+        return limits_record(scenario_limits(scenario))
+    except ConfigError:
+        return None
 
 
 def cruise_speed_mps(scenario) -> float:

@@ -150,9 +150,12 @@ def test_plan_report_on_the_paper_scenario(tmp_path):
     path = fitness.path(inner.ravel())
     report = write_plan_report(tmp_path, scenario, path, speed_mps=20.0, figures=False)
     assert report["basis"] == "planned" and report["scenario"] == "paper"
-    assert report["limits"]["mode"] == "paper" and report["planned_speed_mps"] == 20.0
+    # judged by the airframe (c172p: ~550 m turn radius), not by the paper's planning limits
+    assert report["limits"]["mode"] == "aircraft" and report["planning_limits"]["mode"] == "paper"
+    assert report["limits"]["max_curvature_per_m"] < 0.01 and report["planned_speed_mps"] == 20.0
+    assert report["verdict"] == "NOT_FLYABLE"  # a 100 m map is far too small for a light aircraft
     assert report["checks"]["planned"]["derivative_method"] == "exact"
     assert report["checks"]["flown"] is None
     assert report["provenance"]["settings"]["name"] == "paper"
-    assert exit_code(report) in (0, 1)
+    assert exit_code(report) == 1
     assert "<h1" in render_html(report)

@@ -37,9 +37,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.limits import scenario_limits
     from pipeline.planning import read_path_json
-    from pipeline.report import cruise_speed_mps, exit_code, make_check_report, planned_from, planner_summary
+    from pipeline.report import cruise_speed_mps, exit_code, judging_limits, make_check_report, planned_from, planner_summary
     from pipeline.scenario import load_scenario
     from pipeline.trajectory import read_flight_csv
 
@@ -50,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--min-duration-s and --tolerance must be >= 0 and --speed-mps > 0")
     flown = read_flight_csv(args.flight_csv)
     scenario = load_scenario(args.scenario)
-    limits = scenario_limits(scenario)
+    limits = judging_limits(scenario)
     speed_mps = args.speed_mps if args.speed_mps is not None else cruise_speed_mps(scenario)
     planned, planner = None, None
     if args.path is not None:
