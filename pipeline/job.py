@@ -244,10 +244,10 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     from pipeline.batch_config import job_scenario  # noqa: PLC0415
     from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
     from pipeline.limits import scenario_limits  # noqa: PLC0415
-    from pipeline.planning import plan, write_path_json  # noqa: PLC0415
-    from pipeline.report import cruise_speed_mps, make_check_report  # noqa: PLC0415
+    from pipeline.planning import plan, read_path_json, write_path_json  # noqa: PLC0415
+    from pipeline.report import cruise_speed_mps, make_check_report, planned_from, planner_summary  # noqa: PLC0415
     from pipeline.scenario import load_scenario  # noqa: PLC0415
-    from pipeline.trajectory import planned_trajectory, read_flight_csv, read_path_json  # noqa: PLC0415
+    from pipeline.trajectory import read_flight_csv  # noqa: PLC0415
 
     scenario = job_scenario(load_scenario(spec.scenario_ref), spec)
     limits = scenario_limits(scenario)
@@ -256,14 +256,13 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     t0 = time.perf_counter()
     outcome = plan(scenario, planner=spec.planner, seed=spec.seed, limits=limits)
     write_path_json(job_dir, outcome)
-    path_data = read_path_json(job_dir / "path.json")
-    fitness = dict(path_data["fitness"])
-    log.info("planned with %s: fitness %.6g after %d evaluations (%.2f s)", spec.planner, fitness["total"], path_data["evaluations"], time.perf_counter() - t0)
-    planned = planned_trajectory(path_data["waypoints_m"], path_data["samples_m"], speed_mps)
+    planned_path = read_path_json(job_dir / "path.json")
+    log.info("planned with %s: fitness %.6g after %d evaluations (%.2f s)", spec.planner, planned_path.fitness["total"], planned_path.evaluations, time.perf_counter() - t0)
+    planned = planned_from(planned_path, speed_mps)
 
     t0 = time.perf_counter()
     flight = fly_scenario(
-        scenario, path_data["samples_m"], aircraft=spec.aircraft, controller=spec.controller,
+        scenario, planned_path.samples_m, aircraft=spec.aircraft, controller=spec.controller,
         wind=(spec.wind.speed_mps, math.radians(spec.wind.from_deg)), turbulence=spec.wind.turbulence, seed=spec.seed,
     )
     write_flight_outputs(job_dir, flight, terrain=scenario.terrain, plot=False)  # report.html has the figures
@@ -273,13 +272,12 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     log.info("flew with %s on %s: %s after %.1f s of flight (%.2f s)", spec.controller, spec.aircraft, termination, flown.duration_s, time.perf_counter() - t0)
 
     t0 = time.perf_counter()
-    planner_info = {"name": spec.planner, "seed": spec.seed, "evaluations": path_data["evaluations"], "fitness": fitness}
     made = make_check_report(
         terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
-        termination=termination, tracking=tracking, seed=spec.seed, planner=planner_info, speed_mps=speed_mps,
+        termination=termination, tracking=tracking, seed=spec.seed, planner=planner_summary(planned_path), speed_mps=speed_mps,
     )
     log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
-    return JobResult(report=made.report, html=made.html, metrics=_metrics(made, fitness["total"], planned.length_m, tracking, termination))
+    return JobResult(report=made.report, html=made.html, metrics=_metrics(made, planned_path.fitness["total"], planned.length_m, tracking, termination))
 
 
 def _count_sustained(check_result, source: str) -> list[tuple[str, int]]:

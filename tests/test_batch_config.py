@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from pipeline.batch_config import expand_jobs, load_batch, scenario_batch
+from pipeline.batch_config import default_suite, expand_jobs, load_batch, scenario_batch
 from pipeline.cli import main
 from pipeline.errors import ConfigError
 from pipeline.seeds import derive_seed
@@ -121,3 +121,10 @@ def test_usage_errors_exit_2(tmp_path, capsys):
     with pytest.raises(SystemExit) as caught:
         main(["batch", "--out", str(tmp_path), "--executor", "cloud"])
     assert caught.value.code == 2
+def test_the_builtin_suite_expands(tmp_path):
+    suite = default_suite()
+    jobs = expand_jobs(suite)
+    scenarios = {j.scenario for j in jobs}
+    assert len(scenarios) >= 6
+    assert {j.planner for j in jobs} == {"ipso", "cpso", "abc", "afsa"}
+    assert len(jobs) == len(scenarios) * 4 * suite.seeds
