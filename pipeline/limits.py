@@ -102,6 +102,7 @@ def make_fitness(scenario, limits: Limits, basis=None):
         return PaperFitness(
             scenario.terrain, scenario.start_m, scenario.goal_m, basis,
             kappa_max=limits.max_curvature_per_m, theta_max_rad=limits.max_climb_rad,
+            curvature_reading=scenario.fitness.curvature_reading,
         )
     return AircraftFitness(
         scenario.terrain, scenario.start_m, scenario.goal_m, basis,

@@ -25,6 +25,7 @@ import numpy as np
 
 from pipeline.errors import ConfigError
 from planners import dem as dem_io
+from planners.fitness import CURVATURE_READINGS
 from planners.terrain import GaussianPeaksTerrain, GridTerrain, random_peaks
 
 PLANNER_NAMES = ("ipso", "cpso", "abc", "afsa")
@@ -100,6 +101,13 @@ class PlannerConfig:
 
 
 @dataclass(frozen=True)
+class FitnessConfig:
+    """Settings of the paper-mode fitness: which reading of the curvature accumulation (planners.fitness)."""
+
+    curvature_reading: str = "running_total_squared"
+
+
+@dataclass(frozen=True)
 class LimitsConfig:
     """``None`` = not overridden (the mode's own value applies)."""
 
@@ -169,6 +177,7 @@ class Scenario:
     goal_m: tuple[float, float, float]
     planner: PlannerConfig = PlannerConfig()
     limits: LimitsConfig = LimitsConfig()
+    fitness: FitnessConfig = FitnessConfig()
     aircraft: AircraftConfig = AircraftConfig()
     controller: ControllerConfig = ControllerConfig()
     wind: WindConfig = WindConfig()
@@ -304,6 +313,9 @@ LIMITS_SPEC = {
     "max_descent_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_descent_rad", inward=_degrees_in, outward=_degrees_out),
     "min_clearance_m": Field("number", default=None, low=0.0),
 }
+FITNESS_SPEC = {
+    "curvature_reading": Field("string", default="running_total_squared", choices=CURVATURE_READINGS),
+}
 AIRCRAFT_SPEC = {"name": Field("string", default="c172p", choices=AIRCRAFT_NAMES)}
 CONTROLLER_SPEC = {
     "name": Field("string", default="nmpc", choices=CONTROLLER_NAMES),
@@ -324,6 +336,7 @@ FLIGHT_SPEC = {
 SECTIONS: dict[str, tuple[type, dict[str, Field]]] = {
     "planner": (PlannerConfig, PLANNER_SPEC),
     "limits": (LimitsConfig, LIMITS_SPEC),
+    "fitness": (FitnessConfig, FITNESS_SPEC),
     "aircraft": (AircraftConfig, AIRCRAFT_SPEC),
     "controller": (ControllerConfig, CONTROLLER_SPEC),
     "wind": (WindConfig, WIND_SPEC),

@@ -41,3 +41,32 @@ def test_unknown_reading_is_rejected():
     terrain = GaussianPeaksTerrain((100.0, 100.0), np.empty((0, 5)))
     with pytest.raises(ValueError, match="curvature reading"):
         PaperFitness(terrain, (0.0, 0.0, 1.0), (1.0, 1.0, 1.0), curvature_reading="squares")
+
+
+def _scenario_file(tmp_path, fitness_table: str):
+    path = tmp_path / "s.toml"
+    path.write_text(
+        'name = "s"\n[terrain]\nkind = "gaussian"\nsize_m = [100.0, 100.0]\nceiling_m = 150.0\n'
+        "peaks = [ { x_m = 50.0, y_m = 50.0, h_m = 40.0, sx_m = 10.0, sy_m = 10.0 } ]\n"
+        "[start]\nposition_m = [5.0, 5.0, 10.0]\n[goal]\nposition_m = [95.0, 95.0, 10.0]\n" + fitness_table
+    )
+    return path
+
+
+def test_the_scenario_selects_the_reading_for_the_paper_fitness(tmp_path):
+    from pipeline.limits import PAPER_LIMITS, make_fitness
+    from pipeline.scenario import load_scenario
+
+    scenario = load_scenario(_scenario_file(tmp_path, '[fitness]\ncurvature_reading = "accumulated"\n'))
+    assert make_fitness(scenario, PAPER_LIMITS).curvature_reading == "accumulated"
+    default = load_scenario(_scenario_file(tmp_path, ""))
+    assert make_fitness(default, PAPER_LIMITS).curvature_reading == "running_total_squared"
+
+
+def test_a_bad_reading_in_the_scenario_exits_2_naming_the_key(tmp_path, capsys):
+    from pipeline.cli import main
+
+    path = _scenario_file(tmp_path, '[fitness]\ncurvature_reading = "squares"\n')
+    assert main(["terrain", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "curvature_reading" in err and "s.toml" in err
