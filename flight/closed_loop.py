@@ -115,7 +115,7 @@ def _flight_log(rows, control_rows, termination, controller, plant, reference, s
 def _log_row(rows, state, command, stats, reference, s_m, window, terrain) -> float:
     p, v = state.position_m, state.velocity_mps
     projection = reference.project(p, s_m, window)
-    ref_p = reference.at(projection.s_m).position_m
+    ref_p = projection.point_m
     terrain_m = float(terrain.height(p[0], p[1])) if terrain is not None else state.terrain_m
     rows.append((
         state.t_s, p[0], p[1], p[2], v[0], v[1], v[2], state.roll_rad, state.pitch_rad, state.yaw_rad,

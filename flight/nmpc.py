@@ -70,7 +70,8 @@ class NMPCOptions:
     w_terrain_slack_per_m: float = 10.0
     real_time_iteration: bool = False  # one SQP iteration per control step
     max_iter: int = 10
-    tolerance: float = 1e-4  # residuals are scaled to ~1, so 1e-4 is far below what matters
+    tolerance_primal: float = 1e-4  # constraint violation (m, rad, m/s)
+    tolerance_dual: float = 1e-2  # Lagrangian gradient; residuals are scaled to ~1, so 1e-2 is tight
     inject_failure_steps: tuple[int, ...] = ()  # control steps solved with max_iter = 0 (tests)
 
 
@@ -163,7 +164,7 @@ class _Problem:
         qp_opts = {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False}
         base = {"qpsol": "qrqp", "qpsol_options": qp_opts, "hess_lag": hess, "print_header": False,
                 "print_iteration": False, "print_status": False, "print_time": False,
-                "tol_pr": o.tolerance, "tol_du": o.tolerance, "error_on_fail": False}
+                "tol_pr": o.tolerance_primal, "tol_du": o.tolerance_dual, "error_on_fail": False}
         max_iter = 1 if o.real_time_iteration else o.max_iter
         if o.real_time_iteration:
             base["max_iter_ls"] = 0
@@ -182,11 +183,13 @@ class _Problem:
         self.lbw = np.concatenate([lbx.ravel(order="F"), np.tile(lbu, N), np.zeros(n_s)])
         self.ubw = np.concatenate([ubx.ravel(order="F"), np.tile(ubu, N), np.full(n_s, np.inf)])
         self.lbu, self.ubu = lbu, ubu
-        self.lbg = np.zeros(self.n_g)
-        self.ubg = np.zeros(self.n_g)
+        lbg = np.zeros(self.n_g)
+        ubg = np.zeros(self.n_g)
         if n_s:  # terrain rows are inequalities (>= 0); they are every (nx + 1)-th row after x0
             rows = nx + np.arange(N) * (nx + 1) + nx
-            self.ubg[rows] = np.inf
+            ubg[rows] = np.inf
+        # Constant bounds converted to CasADi once, not at every call.
+        self.bounds = {"lbx": ca.DM(self.lbw), "ubx": ca.DM(self.ubw), "lbg": ca.DM(lbg), "ubg": ca.DM(ubg)}
 
     def split(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         X = w[: self.n_x_vars].reshape((N_STATES, self.N + 1), order="F")
@@ -234,24 +237,25 @@ class NMPCController:
         w0 = self._warm_start(x0, state.t_s, params)
         solver = pb.failing_solver if self._steps in o.inject_failure_steps else pb.solver
         self._steps += 1
-        args = {"x0": w0, "p": params, "lbx": pb.lbw, "ubx": pb.ubw, "lbg": pb.lbg, "ubg": pb.ubg}
+        args = {"x0": w0, "p": params, **pb.bounds}
         if self._lam_x is not None:
             args["lam_x0"], args["lam_g0"] = self._lam_x, self._lam_g
         tic = time.perf_counter()
         try:
             sol = solver(**args)
-            stats = solver.stats()
-            w = np.asarray(sol["x"]).ravel()
+            w = sol["x"].full().ravel()
         except RuntimeError as error:  # a solver that throws is a failed solve too
             stats, w, sol = {"return_status": f"exception: {error}", "iter_count": 0, "success": False}, None, None
         solve_time_s = time.perf_counter() - tic
+        if sol is not None:
+            stats = solver.stats()
         status = self._classify(stats, w)
         iterations = int(stats.get("iter_count", 0))
         detail = str(stats.get("return_status", ""))
         if status != STATUS_FAILED:
             self._w = w
-            self._lam_x = np.asarray(sol["lam_x"]).ravel()
-            self._lam_g = np.asarray(sol["lam_g"]).ravel()
+            self._lam_x = sol["lam_x"]  # CasADi DMs, passed straight back next step
+            self._lam_g = sol["lam_g"]
             self._plan_X, self._plan_U = pb.split(w)
             self._plan_t_s = state.t_s
             u = np.clip(self._plan_U[:, 0], pb.lbu, pb.ubu)

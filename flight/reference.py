@@ -13,6 +13,7 @@ that comes back near itself (a loop, an S) never makes the projection jump back.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -46,6 +47,7 @@ class Projection:
     lateral_m: float  # horizontal, positive left of the path
     vertical_m: float  # positive above the path
     distance_m: float  # 3-D distance to the projected point
+    point_m: tuple[float, float, float]  # the projected point on the path
 
 
 @dataclass(frozen=True)
@@ -95,36 +97,46 @@ class Reference:
     def project(self, position_m, s_prev_m: float = 0.0, window_m: float | None = None) -> Projection:
         """Nearest point of the path at arc length in ``[s_prev, s_prev + window]`` (whole path if None)."""
         p = np.asarray(position_m, dtype=float)
-        ds = self.s_m[1] - self.s_m[0]
-        lo = int(np.clip(np.floor(s_prev_m / ds), 0, len(self.s_m) - 1))
-        hi = len(self.s_m) if window_m is None else min(len(self.s_m), lo + int(np.ceil(window_m / ds)) + 2)
-        chunk = self.position_m[lo:hi]
-        j = lo + int(np.argmin(np.einsum("ij,ij->i", chunk - p, chunk - p)))
-        s = self._refine(p, j)
-        s = max(s, float(s_prev_m)) if window_m is not None else s
-        return self._offsets(p, s)
+        table = self.position_m
+        n = len(table)
+        ds = float(self.s_m[1] - self.s_m[0])
+        lo = min(max(int(s_prev_m / ds), 0), n - 1)
+        hi = n if window_m is None else min(n, lo + int(window_m / ds) + 3)
+        d = table[lo:hi] - p
+        j = lo + int(np.argmin(np.einsum("ij,ij->i", d, d)))
+        s = self._refine(p, j, ds)
+        if window_m is not None:
+            s = max(s, float(s_prev_m))
+        return self._offsets(p, s, ds)
 
-    def _refine(self, p: np.ndarray, j: int) -> float:
+    def _refine(self, p: np.ndarray, j: int, ds: float) -> float:
         # Project onto the two segments next to the nearest table point; keep the closer foot.
-        best_s, best_d = float(self.s_m[j]), np.inf
+        table = self.position_m
+        best_s, best_d = j * ds, math.inf
         for a in (j - 1, j):
-            if a < 0 or a + 1 >= len(self.s_m):
+            if a < 0 or a + 1 >= len(table):
                 continue
-            seg = self.position_m[a + 1] - self.position_m[a]
-            t = float(np.clip(np.dot(p - self.position_m[a], seg) / np.dot(seg, seg), 0.0, 1.0))
-            d = float(np.linalg.norm(self.position_m[a] + t * seg - p))
+            seg = table[a + 1] - table[a]
+            rel = p - table[a]
+            t = min(max(float(seg @ rel) / float(seg @ seg), 0.0), 1.0)
+            foot = rel - t * seg
+            d = float(foot @ foot)
             if d < best_d:
-                best_s, best_d = float(self.s_m[a] + t * (self.s_m[a + 1] - self.s_m[a])), d
+                best_s, best_d = (a + t) * ds, d
         return best_s
 
-    def _offsets(self, p: np.ndarray, s: float) -> Projection:
-        ref = self.at(s)
-        e = p - ref.position_m
-        t = ref.tangent
-        left = np.array([-t[1], t[0], 0.0])
-        norm = np.hypot(t[0], t[1])
-        lateral = float(np.dot(e, left) / norm) if norm > 1e-9 else float(np.hypot(e[0], e[1]))
-        return Projection(s_m=float(s), lateral_m=lateral, vertical_m=float(e[2]), distance_m=float(np.linalg.norm(e)))
+    def _offsets(self, p: np.ndarray, s: float, ds: float) -> Projection:
+        # Scalar interpolation (this runs every control and log step: no vectorized machinery).
+        u = min(max(s, 0.0), self.length_m) / ds
+        i = min(int(u), len(self.s_m) - 2)
+        f = u - i
+        point = self.position_m[i] + f * (self.position_m[i + 1] - self.position_m[i])
+        t = self.tangent[i] + f * (self.tangent[i + 1] - self.tangent[i])
+        e = p - point
+        norm = math.hypot(t[0], t[1])
+        lateral = (t[0] * e[1] - t[1] * e[0]) / norm if norm > 1e-9 else math.hypot(e[0], e[1])
+        return Projection(s_m=float(s), lateral_m=float(lateral), vertical_m=float(e[2]),
+                          distance_m=math.sqrt(float(e @ e)), point_m=(float(point[0]), float(point[1]), float(point[2])))
 
 
 def reference_from_samples(samples_m, *, spacing_m: float = 0.5) -> Reference:

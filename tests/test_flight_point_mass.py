@@ -165,3 +165,21 @@ def test_injected_solver_failures_are_survived_through_both_fallbacks():
     assert np.all(steps["fallback"][20:25] == FALLBACK_SHIFTED_PLAN)
     assert steps["fallback"][139] == FALLBACK_GUIDANCE_LAW and steps["fallback"][140] == FALLBACK_NONE
     assert summary["cross_track_max_m"] < 20.0  # still on the path after 8 s without the optimizer
+
+
+def test_soft_terrain_clearance_lifts_the_aircraft_over_a_hill_the_path_grazes():
+    from planners.terrain import GaussianPeaksTerrain
+
+    hill = GaussianPeaksTerrain((3000.0, 1000.0), np.array([[1000.0, 500.0, 90.0, 400.0, 400.0]]))
+    samples = straight_line(2000.0, start_m=(0.0, 500.0, 100.0))  # 10 m above the hill top
+
+    def min_clearance(options):
+        controller = NMPCController(ENVELOPE, LAGS, options, terrain=hill)
+        reference = reference_from_samples(samples)
+        log = fly(PointMassPlant(LAGS, terrain=hill), controller, reference,
+                  initial=initial_condition(reference, 50.0), seed=0, controller_rate_hz=10.0, goal_radius_m=20.0,
+                  max_time_s=60.0, terrain=hill)
+        return tracking_summary(log)["min_clearance_m"]
+
+    assert min_clearance({}) == pytest.approx(10.0, abs=1.0)
+    assert min_clearance({"terrain_clearance_m": 40.0}) > 25.0
