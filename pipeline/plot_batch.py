@@ -63,6 +63,21 @@ def _planner_colours(planners: list[str]) -> dict[str, tuple]:
     return {name: cmap(i % 10) for i, name in enumerate(planners)}
 
 
+def _view_bounds(tracks: list[JobTracks], x_bounds, y_bounds) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The map, widened (with a 3 % margin) to show tracks that leave it."""
+    points = [p[:, :2] for t in tracks for p in (t.planned_m, t.flown_m) if p is not None]
+    if not points:
+        return x_bounds, y_bounds
+    xy = np.vstack(points)
+    (x0, x1), (y0, y1) = x_bounds, y_bounds
+    lo_x, hi_x = min(x0, xy[:, 0].min()), max(x1, xy[:, 0].max())
+    lo_y, hi_y = min(y0, xy[:, 1].min()), max(y1, xy[:, 1].max())
+    if (lo_x, hi_x, lo_y, hi_y) == (x0, x1, y0, y1):
+        return x_bounds, y_bounds
+    pad = 0.03 * max(hi_x - lo_x, hi_y - lo_y)
+    return (lo_x - pad, hi_x + pad), (lo_y - pad, hi_y + pad)
+
+
 def _along_track_km(points_m: np.ndarray) -> np.ndarray:
     steps = np.linalg.norm(np.diff(points_m[:, :2], axis=0), axis=1)
     return np.concatenate([[0.0], np.cumsum(steps)]) / 1000.0
@@ -96,7 +111,10 @@ def scenario_figure(scenario, tracks: list[JobTracks], path: Path) -> Path:
     start, goal = scenario.start_m, scenario.goal_m
     top.plot(start[0], start[1], "^", color="white", mec="k", ms=11, label="start")
     top.plot(goal[0], goal[1], "*", color="gold", mec="k", ms=15, label="goal")
-    top.set(xlim=(x0, x1), ylim=(y0, y1), xlabel="x east (m)", ylabel="y north (m)", title="top view")
+    (vx0, vx1), (vy0, vy1) = _view_bounds(tracks, (x0, x1), (y0, y1))
+    if (vx0, vx1, vy0, vy1) != (x0, x1, y0, y1):
+        top.add_patch(plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="k", lw=1.2, ls=":", label="map edge"))
+    top.set(xlim=(vx0, vx1), ylim=(vy0, vy1), xlabel="x east (m)", ylabel="y north (m)", title="top view")
     top.set_aspect("equal")
 
     for track in tracks:
@@ -106,8 +124,10 @@ def scenario_figure(scenario, tracks: list[JobTracks], path: Path) -> Path:
                 side.plot(_along_track_km(points), points[:, 2], style, color=colour, lw=width)
         reference = track.flown_m if track.flown_m is not None else track.planned_m
         if reference is not None:
-            side.fill_between(_along_track_km(reference), terrain.height(reference[:, 0], reference[:, 1]), color="#8c6d46", alpha=0.08, lw=0)
-    side.set(xlabel="horizontal distance along the track (km)", ylabel="altitude (m)", title="altitude profiles (terrain under each track shaded)")
+            ground = terrain.height(reference[:, 0], reference[:, 1])
+            side.fill_between(_along_track_km(reference), ground, color="#8c6d46", alpha=0.12, lw=0)
+            side.plot(_along_track_km(reference), ground, color=colour, lw=0.6, alpha=0.6)
+    side.set(xlabel="horizontal distance along the track (km)", ylabel="altitude (m)", title="altitude profiles (thin lines, shaded: terrain under each track)")
     side.grid(alpha=0.3)
 
     handles = [Line2D([], [], color=colours[p], lw=2, label=p) for p in planners]
