@@ -48,6 +48,7 @@ def timed_run(jobs, workers: int, out: Path) -> dict:
         "wall_s": wall_s,
         "jobs_per_minute": 60.0 * len(jobs) / wall_s,
         "mean_job_wall_s": sum(s.wall_s for s in result.summaries) / len(result.summaries),
+        "mean_job_cpu_s": sum(s.cpu_s for s in result.summaries) / len(result.summaries),
         "verdicts": [s.verdict for s in result.summaries],
     }
 

@@ -34,7 +34,7 @@ EXIT_INTERRUPTED = 130
 SUMMARY_COLUMNS = (
     "scenario", "planner", "controller", "aircraft", "wind", "repetition", "seed", "verdict", "fitness",
     "path_length_m", *VIOLATION_COLUMNS, "cross_track_rms_m", "cross_track_max_m", "min_clearance_m",
-    "termination", "wall_s", "report", "error",
+    "termination", "wall_s", "cpu_s", "report", "error",
 )
 
 JobFunction = Callable[[JobSpec, str], JobSummary]
@@ -158,7 +158,7 @@ def summary_row(summary: JobSummary) -> dict[str, str]:
         "verdict": m.verdict, "fitness": m.fitness, "path_length_m": m.path_length_m,
         **{column: summary.violation_count(column) for column in VIOLATION_COLUMNS},
         "cross_track_rms_m": m.cross_track_rms_m, "cross_track_max_m": m.cross_track_max_m,
-        "min_clearance_m": m.min_clearance_m, "termination": m.termination, "wall_s": round(summary.wall_s, 3),
+        "min_clearance_m": m.min_clearance_m, "termination": m.termination, "wall_s": round(summary.wall_s, 3), "cpu_s": round(summary.cpu_s, 3),
         "report": f"{summary.rel_dir}/report.html", "error": m.error,
     }
     return {key: _cell(value) for key, value in row.items()}

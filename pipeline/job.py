@@ -74,6 +74,7 @@ class JobSummary:
     rel_dir: str
     metrics: JobMetrics
     wall_s: float
+    cpu_s: float = 0.0  # CPU time of the job's process (the batch's cost; wall time includes waiting)
 
     @property
     def verdict(self) -> str:
@@ -122,6 +123,7 @@ def execute_job(spec: JobSpec, out_root: str | Path, body: JobBody) -> JobSummar
     """Run ``body`` for ``spec`` under the guard described in the module docstring."""
     start_wall = time.time()
     start = time.perf_counter()
+    start_cpu = time.process_time()
     job_dir = job_dir_of(spec, out_root)
     job_dir.mkdir(parents=True, exist_ok=True)
     _clear_stale(job_dir)
@@ -142,16 +144,17 @@ def execute_job(spec: JobSpec, out_root: str | Path, body: JobBody) -> JobSummar
         root.removeHandler(handler)
         root.setLevel(previous_level)
     wall_s = time.perf_counter() - start
-    handler.lines.append(f"{wall_s:9.3f}s INFO    flightworthy.job: verdict {result.metrics.verdict} in {wall_s:.3f} s")
-    return finish_job(spec, job_dir, result, log_lines=handler.lines, wall_s=wall_s)
+    cpu_s = time.process_time() - start_cpu
+    handler.lines.append(f"{wall_s:9.3f}s INFO    flightworthy.job: verdict {result.metrics.verdict} in {wall_s:.3f} s ({cpu_s:.3f} s CPU)")
+    return finish_job(spec, job_dir, result, log_lines=handler.lines, wall_s=wall_s, cpu_s=cpu_s)
 
 
-def finish_job(spec: JobSpec, job_dir: Path, result: JobResult, *, log_lines: list[str], wall_s: float) -> JobSummary:
+def finish_job(spec: JobSpec, job_dir: Path, result: JobResult, *, log_lines: list[str], wall_s: float, cpu_s: float = 0.0) -> JobSummary:
     """Write job.log and report.html, then report.json LAST (the completion marker)."""
     summary = JobSummary(
         scenario=spec.scenario, planner=spec.planner, controller=spec.controller, aircraft=spec.aircraft,
         wind=spec.wind.name, repetition=spec.repetition, seed=spec.seed, rel_dir=spec.rel_dir,
-        metrics=result.metrics, wall_s=wall_s,
+        metrics=result.metrics, wall_s=wall_s, cpu_s=cpu_s,
     )
     write_text_atomic(job_dir / JOB_LOG, "\n".join(log_lines) + "\n")
     write_text_atomic(job_dir / REPORT_HTML, result.html)
@@ -253,14 +256,15 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     limits = scenario_limits(scenario)
     speed_mps = cruise_speed_mps(scenario)
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     outcome = plan(scenario, planner=spec.planner, seed=spec.seed, limits=limits)
     write_path_json(job_dir, outcome)
     planned_path = read_path_json(job_dir / "path.json")
     log.info("planned with %s: fitness %.6g after %d evaluations (%.2f s)", spec.planner, planned_path.fitness["total"], planned_path.evaluations, time.perf_counter() - t0)
+    log.info("  planning took %.2f s CPU", time.process_time() - c0)
     planned = planned_from(planned_path, speed_mps)
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     flight = fly_scenario(
         scenario, planned_path.samples_m, aircraft=spec.aircraft, controller=spec.controller,
         wind=(spec.wind.speed_mps, math.radians(spec.wind.from_deg)), turbulence=spec.wind.turbulence, seed=spec.seed,
@@ -270,13 +274,15 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     tracking = json.loads((job_dir / "tracking.json").read_text(encoding="utf-8"))
     termination = tracking.get("termination")
     log.info("flew with %s on %s: %s after %.1f s of flight (%.2f s)", spec.controller, spec.aircraft, termination, flown.duration_s, time.perf_counter() - t0)
+    log.info("  flying took %.2f s CPU", time.process_time() - c0)
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     made = make_check_report(
         terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=spec.seed, planner=planner_summary(planned_path), speed_mps=speed_mps,
     )
     log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
+    log.info("  checking and drawing took %.2f s CPU", time.process_time() - c0)
     return JobResult(report=made.report, html=made.html, metrics=_metrics(made, planned_path.fitness["total"], planned.length_m, tracking, termination))
 
 

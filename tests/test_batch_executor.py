@@ -19,7 +19,7 @@ from pipeline.executors import SerialExecutor, make_executor
 from pipeline.job import read_complete_summary
 from pipeline.progress import Progress
 
-TIMING_KEYS = {"wall_s", "created_utc"}
+TIMING_KEYS = {"wall_s", "cpu_s", "created_utc"}
 
 
 def strip_timings(value):
@@ -79,8 +79,9 @@ def test_serial_and_process_give_identical_reports(tmp_path):
     csv_serial = (tmp_path / "serial" / "summary.csv").read_text().splitlines()
     csv_process = (tmp_path / "process" / "summary.csv").read_text().splitlines()
     assert len(csv_serial) == len(jobs) + 1
-    wall = csv_serial[0].split(",").index("wall_s")
-    drop = lambda lines: [",".join(c for i, c in enumerate(line.split(",")) if i != wall) for line in lines]  # noqa: E731
+    header = csv_serial[0].split(",")
+    timings = {header.index("wall_s"), header.index("cpu_s")}
+    drop = lambda lines: [",".join(c for i, c in enumerate(line.split(",")) if i not in timings) for line in lines]  # noqa: E731
     assert drop(csv_serial) == drop(csv_process)
 
 
