@@ -6,7 +6,8 @@
   on a common grid as a right-continuous step function: at ``e`` evaluations a run's value is the
   best it had after its last batch ending at or before ``e`` (its final best once it has ended).
   Each algorithm's curve starts after its initial population and ends at its longest run.
-* ``boxplot.png`` -- final best fitness per algorithm, every run drawn as a dot over the box;
+* ``boxplot.png`` -- final best fitness per algorithm, every run drawn over the box (dot:
+  collision-free best path, cross: the best path still hits the terrain);
   log scale when the values span more than a factor of 10 (a collision penalty is >= 1000).
 * ``paths.png`` -- the best run's path of each algorithm over the terrain: top view and 3-D.
 """
@@ -34,8 +35,12 @@ def display_name(label: str) -> str:
     return NAMES.get(label, label)
 
 
+# Colours of labels without a fixed one (ablation variants); no grey, which the legend uses.
+EXTRA_COLORS = ("tab:brown", "tab:pink", "tab:red", "tab:olive", "tab:cyan", "tab:orange", "tab:green", "tab:purple")
+
+
 def _color(label: str, index: int) -> str:
-    return COLORS.get(label, f"C{(index + 4) % 10}")
+    return COLORS.get(label, EXTRA_COLORS[index % len(EXTRA_COLORS)])
 
 
 def step_on_grid(history_evaluations: np.ndarray, history_best: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -100,7 +105,8 @@ def boxplot_figure(groups: Mapping[str, Sequence], *, title: str, seed: int = 0)
     """Final best fitness of every run per algorithm: box (quartiles, 1.5 IQR whiskers) plus dots."""
     labels = list(groups)
     data = [np.array([r.fitness for r in groups[label]]) for label in labels]
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.5 * len(labels) + 3), 5.2), layout="constrained")
+    safe = [np.array([r.collision_free for r in groups[label]]) for label in labels]
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.5 * len(labels) + 3) + 2.5, 5.2), layout="constrained")
     box = ax.boxplot(data, patch_artist=True, widths=0.55, showfliers=False, medianprops={"color": "black"})
     jitter = np.random.default_rng(seed)  # only for the dots' horizontal spread
     for index, (patch, values) in enumerate(zip(box["boxes"], data)):
@@ -108,15 +114,20 @@ def boxplot_figure(groups: Mapping[str, Sequence], *, title: str, seed: int = 0)
         patch.set_facecolor(color)
         patch.set_alpha(0.35)
         x = index + 1 + jitter.uniform(-0.18, 0.18, size=values.size)
-        ax.plot(x, values, linestyle="none", marker="o", markersize=3, color=color, alpha=0.8)
+        ok = safe[index]
+        ax.plot(x[ok], values[ok], linestyle="none", marker="o", markersize=3, color=color, alpha=0.8)
+        ax.plot(x[~ok], values[~ok], linestyle="none", marker="x", markersize=4, color=color, alpha=0.9)
         ax.plot([index + 1], [np.mean(values)], marker="D", color="black", markersize=5, linestyle="none", label="mean" if index == 0 else None)
     ax.set_xticks(range(1, len(labels) + 1), [f"{display_name(l)}\n(n={len(v)})" for l, v in zip(labels, data)])
     if _log_scale_wanted(np.concatenate(data)):
         ax.set_yscale("log")
+    # Neutral legend entries for the run markers (their colour is the algorithm's).
+    ax.plot([], [], linestyle="none", marker="o", markersize=4, color="gray", label="run, collision-free best path")
+    ax.plot([], [], linestyle="none", marker="x", markersize=5, color="gray", label="run whose best path hits the terrain")
     ax.set_ylabel("final best fitness (lower is better)")
     ax.set_title(title)
     ax.grid(True, axis="y", which="both", alpha=0.3)
-    ax.legend(loc="upper right", fontsize=9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9)  # outside: never over the runs
     return fig
 
 

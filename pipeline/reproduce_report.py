@@ -10,7 +10,7 @@ import csv
 import io
 from collections.abc import Mapping, Sequence
 
-from pipeline.init_study import METRICS, InitStudyResult
+from pipeline.init_study import BASELINE, METRICS, InitStudyResult
 from pipeline.plot_reproduce import display_name
 from pipeline.reproduce import CSV_COLUMNS, PAPER_TABLE4, RunRecord, fitness_samples, group_by_algorithm
 from pipeline.stats import Comparison, Summary, compare_to_reference, summarize
@@ -206,9 +206,23 @@ def init_study_markdown(result: InitStudyResult, *, settings_lines: Sequence[str
     for row in result.rows:
         cells = [f"{row.improvement_pct[m]:+.1f} %" for m in METRICS]
         lines.append(f"| {row.method} | " + " | ".join(cells) + " |")
+    baseline = next((row for row in result.rows if row.method == BASELINE), None)
+    discrepancies = [m for m in METRICS if m.startswith("cd_")]
+    if baseline is not None:
+        lines += [
+            "",
+            "## Uniformity as 1 / discrepancy: D_logistic / D (x times more uniform than the logistic map)",
+            "",
+            "| method | " + " | ".join(INIT_METRIC_TITLES[m] for m in discrepancies) + " |",
+            "|---|" + "---:|" * len(discrepancies),
+        ]
+        for row in result.rows:
+            cells = [f"{baseline.mean[m] / row.mean[m]:.2f}x" for m in discrepancies]
+            lines.append(f"| {row.method} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "Improvement = 100 (D_logistic - D) / D_logistic for a discrepancy, 100 (C - C_logistic) / C_logistic for a coverage, on the replicate means.",
+        "A reduction of discrepancy cannot exceed 100 %, so the paper's +107 % only fits a ratio reading such as 1/D (the table just above, minus 1).",
         "The paper (Table 1, metrics undefined) reports for its terrain-aware Halton against the logistic map: "
         + "; ".join(f"{INIT_METRIC_TITLES[m]} ~ {text}" for m, text in PAPER_TABLE1.items())
         + ".",

@@ -45,7 +45,10 @@ def test_ablation_variants_switch_off_one_mechanism_each():
 
 def test_cli_writes_every_file(tmp_path):
     out = tmp_path / "r"
-    code = main(["reproduce", "--runs", "3", "--budget", "equal", "--evaluations", str(SMALL_BUDGET), "--out", str(out)])
+    code = main([
+        "reproduce", "--runs", "3", "--budget", "equal", "--evaluations", str(SMALL_BUDGET),
+        "--init-study", "--compare", "--replicates", "5", "--out", str(out),
+    ])
     assert code == 0
     for name in ("runs.csv", "table.md", "table.csv", "stats.json", "convergence.png", "boxplot.png", "paths.png"):
         assert (out / name).stat().st_size > 0, name
@@ -56,19 +59,16 @@ def test_cli_writes_every_file(tmp_path):
     stats = json.loads((out / "stats.json").read_text())
     assert [t["other"] for t in stats["tests"]] == ["cpso", "abc", "afsa"]
     assert "160.41" in (out / "table.md").read_text()
-
-
-def test_cli_ablation_and_init_study(tmp_path):
-    out = tmp_path / "a"
-    code = main([
-        "reproduce", "--ablation", "--init-study", "--replicates", "5", "--runs", "2",
-        "--budget", "equal", "--evaluations", "120", "--out", str(out),
-    ])
-    assert code == 0
-    table = (out / "table.csv").read_text().splitlines()
-    assert [line.split(",")[0] for line in table[1:]] == list(reproduce.ABLATION_VARIANTS)
     assert "permuted-halton-terrain" in (out / "init_study.md").read_text()
     assert len((out / "init_study.csv").read_text().splitlines()) == 6
+
+
+def test_ablation_runs_every_variant_on_ipso_seeds():
+    specs = reproduce.make_specs(reproduce.ablation_arms(), 1, 3, 120)
+    records = reproduce.run_all(specs, "paper")
+    assert [r.algorithm for r in records] == list(reproduce.ABLATION_VARIANTS)
+    assert len({r.seed for r in records}) == 1
+    assert all(r.evaluations <= 120 for r in records)
 
 
 @pytest.mark.parametrize(
@@ -80,6 +80,7 @@ def test_cli_ablation_and_init_study(tmp_path):
         ["--workers", "0"],
         ["--root-seed", "-1"],
         ["--scenario", "no-such-scenario"],
+        ["--ablation", "--compare"],
     ],
 )
 def test_bad_arguments_exit_2(tmp_path, args, capsys):

@@ -145,6 +145,10 @@ def _run_experiment(args, scenario, experiment: str) -> None:
         + ", ".join(f"{plots.display_name(n)} {sum(r.evaluations for r in g) / len(g):.0f}" for n, g in reproduce.group_by_algorithm(records).items()),
         f"wall time {elapsed_s:.1f} s with {args.workers} worker(s)",
     ]
+    if experiment == "compare":
+        settings_lines.append(
+            "paper mean / std: the paper's Table 4 (its own terrain, MATLAB, its iteration counts), shown for reference"
+        )
     table = report.summaries(records)
     tests = report.comparisons(records, reference)
     out: Path = args.out
