@@ -90,6 +90,25 @@ class ProgressLine:
             self.stream.flush()
 
 
+def _code_version() -> str:
+    """``git describe`` of the source tree when it is a checkout (provenance of the numbers), else the package version."""
+    import subprocess
+    from importlib import metadata
+
+    try:
+        described = subprocess.run(
+            ["git", "describe", "--always", "--dirty"], cwd=Path(__file__).resolve().parent, capture_output=True, text=True, timeout=5
+        )
+        if described.returncode == 0 and described.stdout.strip():
+            return f"git {described.stdout.strip()}"
+    except (OSError, subprocess.SubprocessError):
+        pass
+    try:
+        return f"flightworthy {metadata.version('flightworthy')}"
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
 def run(args: argparse.Namespace) -> int:
     from pipeline.scenario import load_scenario
 
@@ -137,13 +156,14 @@ def _run_experiment(args, scenario, experiment: str) -> None:
         "arms": {arm.label: {"optimizer": arm.optimizer, "options": arm.settings()} for arm in arms},
         "workers": args.workers,
         "wall_time_s": round(elapsed_s, 2),
+        "code": _code_version(),
     }
     settings_lines = [
         f"{what}; scenario `{scenario.source}`; {args.runs} runs per algorithm; root seed {args.root_seed}",
         f"budget: {budget_text}",
         f"evaluations per run (mean): "
         + ", ".join(f"{plots.display_name(n)} {sum(r.evaluations for r in g) / len(g):.0f}" for n, g in reproduce.group_by_algorithm(records).items()),
-        f"wall time {elapsed_s:.1f} s with {args.workers} worker(s)",
+        f"wall time {elapsed_s:.1f} s with {args.workers} worker(s); code {settings['code']}",
     ]
     if experiment == "compare":
         settings_lines.append(
