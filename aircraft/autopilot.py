@@ -78,7 +78,7 @@ def _saturation(value: float, low: float, high: float) -> float:
 
 
 class Autopilot:
-    """One instance per flight; call :meth:`step` once per simulation step."""
+    """One instance per flight; call :meth:`step` (or :meth:`step_values`) once per simulation step."""
 
     def __init__(self, gains: AutopilotGains, envelope: Envelope, dt_s: float, trim: Controls):
         self.envelope, self.trim = envelope, trim
@@ -88,6 +88,7 @@ class Autopilot:
         self._pitch = _PID(gains.pitch, dt_s)
         self._speed = _PID(gains.speed, dt_s)
         self._last = trim
+        self._last_values = (trim.aileron, trim.elevator, trim.rudder, trim.throttle)
         self._alpha_trim_rad: float | None = None  # angle of attack at trim, the pitch feed-forward
 
     def clamp(self, command: Command) -> Command:
@@ -100,29 +101,69 @@ class Autopilot:
         )
 
     def step(self, command: Command, m: Measurements) -> Controls:
-        c, t, last = self.clamp(command), self.trim, self._last
-        aileron = t.aileron + self._roll.output(
-            c.bank_rad - m.roll_rad, m.p_radps, saturated_sign=_saturation(last.aileron, -1.0, 1.0)
-        )
-        turn_rate_radps = G_MPS2 * math.tan(m.roll_rad) / max(m.airspeed_mps, 1.0) * math.cos(m.roll_rad)
-        rudder = t.rudder - self._sideslip.output(
-            m.beta_rad, m.r_radps - turn_rate_radps, saturated_sign=-_saturation(last.rudder, -1.0, 1.0)
-        )
-        if self._alpha_trim_rad is None:
-            self._alpha_trim_rad = m.alpha_rad
-        pitch_cmd = c.flight_path_rad + self._alpha_trim_rad * math.cos(m.roll_rad) + self._flight_path.output(
-            c.flight_path_rad - m.flight_path_rad, 0.0, saturated_sign=-_saturation(last.elevator, -1.0, 1.0)
-        )
-        elevator = t.elevator - self._pitch.output(
-            pitch_cmd - m.pitch_rad, m.q_radps, saturated_sign=-_saturation(last.elevator, -1.0, 1.0)
-        )
-        throttle = t.throttle + self._speed.output(
-            c.airspeed_mps - m.airspeed_mps, 0.0, saturated_sign=_saturation(last.throttle, 0.0, 1.0)
-        )
-        self._last = Controls(
-            aileron=_clip(aileron, -1.0, 1.0),
-            elevator=_clip(elevator, -1.0, 1.0),
-            rudder=_clip(rudder, -1.0, 1.0),
-            throttle=_clip(throttle, 0.0, 1.0),
-        )
+        c = self.clamp(command)
+        aileron, elevator, rudder, throttle = self.step_values(
+            c.bank_rad, c.flight_path_rad, c.airspeed_mps, m.roll_rad, m.pitch_rad, m.flight_path_rad,
+            m.airspeed_mps, m.alpha_rad, m.beta_rad, m.p_radps, m.q_radps, m.r_radps)
+        self._last = Controls(aileron=aileron, elevator=elevator, rudder=rudder, throttle=throttle)
         return self._last
+
+    def step_values(self, bank_cmd_rad: float, flight_path_cmd_rad: float, airspeed_cmd_mps: float,
+                    roll_rad: float, pitch_rad: float, flight_path_rad: float, airspeed_mps: float,
+                    alpha_rad: float, beta_rad: float, p_radps: float, q_radps: float,
+                    r_radps: float) -> tuple[float, float, float, float]:
+        """:meth:`step` on plain floats for an already :meth:`clamp`-ed command (the plant's 120 Hz path).
+
+        Returns ``(aileron, elevator, rudder, throttle)``; the same arithmetic as :meth:`step`,
+        written out without per-step objects.
+        """
+        t = self.trim
+        last_aileron, last_elevator, last_rudder, last_throttle = self._last_values
+        roll, sideslip, flight_path, pitch, speed = self._roll, self._sideslip, self._flight_path, self._pitch, self._speed
+        copysign = math.copysign
+        # Each block is _PID.output inlined (same operations in the same order): the conditional
+        # integration, then kp * error + ki * integral - kd * rate.
+        error = bank_cmd_rad - roll_rad
+        sign = 1.0 if last_aileron >= 1.0 else (-1.0 if last_aileron <= -1.0 else 0.0)
+        g = roll.gains
+        if sign == 0.0 or copysign(1.0, error) != sign:
+            roll.integral = min(max(roll.integral + error * roll.dt_s, -g.integral_limit), g.integral_limit)
+        aileron = t.aileron + (g.kp * error + g.ki * roll.integral - g.kd * p_radps)
+
+        cos_roll = math.cos(roll_rad)
+        turn_rate_radps = G_MPS2 * math.tan(roll_rad) / max(airspeed_mps, 1.0) * cos_roll
+        error = beta_rad
+        sign = -(1.0 if last_rudder >= 1.0 else (-1.0 if last_rudder <= -1.0 else 0.0))
+        g = sideslip.gains
+        if sign == 0.0 or copysign(1.0, error) != sign:
+            sideslip.integral = min(max(sideslip.integral + error * sideslip.dt_s, -g.integral_limit), g.integral_limit)
+        rudder = t.rudder - (g.kp * error + g.ki * sideslip.integral - g.kd * (r_radps - turn_rate_radps))
+
+        if self._alpha_trim_rad is None:
+            self._alpha_trim_rad = alpha_rad
+        elevator_sign = -(1.0 if last_elevator >= 1.0 else (-1.0 if last_elevator <= -1.0 else 0.0))
+        error = flight_path_cmd_rad - flight_path_rad
+        g = flight_path.gains
+        if elevator_sign == 0.0 or copysign(1.0, error) != elevator_sign:
+            flight_path.integral = min(max(flight_path.integral + error * flight_path.dt_s, -g.integral_limit),
+                                       g.integral_limit)
+        pitch_cmd = flight_path_cmd_rad + self._alpha_trim_rad * cos_roll + (
+            g.kp * error + g.ki * flight_path.integral - g.kd * 0.0)
+
+        error = pitch_cmd - pitch_rad
+        g = pitch.gains
+        if elevator_sign == 0.0 or copysign(1.0, error) != elevator_sign:
+            pitch.integral = min(max(pitch.integral + error * pitch.dt_s, -g.integral_limit), g.integral_limit)
+        elevator = t.elevator - (g.kp * error + g.ki * pitch.integral - g.kd * q_radps)
+
+        error = airspeed_cmd_mps - airspeed_mps
+        sign = 1.0 if last_throttle >= 1.0 else (-1.0 if last_throttle <= 0.0 else 0.0)
+        g = speed.gains
+        if sign == 0.0 or copysign(1.0, error) != sign:
+            speed.integral = min(max(speed.integral + error * speed.dt_s, -g.integral_limit), g.integral_limit)
+        throttle = t.throttle + (g.kp * error + g.ki * speed.integral - g.kd * 0.0)
+
+        values = (min(max(aileron, -1.0), 1.0), min(max(elevator, -1.0), 1.0), min(max(rudder, -1.0), 1.0),
+                  min(max(throttle, 0.0), 1.0))
+        self._last_values = values
+        return values

@@ -217,3 +217,45 @@ def read_state(fdm, ref: GeodeticReference, terrain_m: float, position_m=None) -
         airspeed_mps=fdm["velocities/vt-fps"] * FT_M,
         terrain_m=terrain_m,
     )
+
+
+class FastIO:
+    """Pre-bound JSBSim property nodes for the plant's 120 Hz loop.
+
+    ``fdm[name]`` looks the property up by its string on every access; a bound node accessor
+    (``FGPropertyManager.get_node(name).get_double_value``) skips that lookup (about 3x cheaper
+    per property). Values and units are those of :func:`read_measurements` / :func:`read_state`.
+    Build it after the model is loaded (one per FGFDMExec).
+    """
+
+    _READ = ("position/lat-geod-deg", "position/long-gc-deg", "position/h-sl-ft", "velocities/v-east-fps",
+             "velocities/v-north-fps", "velocities/v-down-fps", "attitude/phi-rad", "attitude/theta-rad",
+             "attitude/psi-rad", "velocities/vt-fps", "aero/alpha-rad", "aero/beta-rad", "velocities/p-rad_sec",
+             "velocities/q-rad_sec", "velocities/r-rad_sec")
+    _WRITE = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm", "fcs/throttle-cmd-norm",
+              "position/terrain-elevation-asl-ft")
+
+    def __init__(self, fdm, ref: GeodeticReference):
+        manager = fdm.get_property_manager()
+        self._get = tuple(manager.get_node(name).get_double_value for name in self._READ)
+        (self.set_aileron, self.set_elevator, self.set_rudder, self.set_throttle,
+         self._set_terrain_ft) = (manager.get_node(name).set_double_value for name in self._WRITE)
+        north_m_per_rad, east_m_per_rad = ref.radii_m()
+        self._ref = ref
+        self._north_m_per_rad, self._east_m_per_rad = north_m_per_rad, east_m_per_rad
+
+    def set_terrain_m(self, terrain_m: float) -> None:
+        self._set_terrain_ft((terrain_m + self._ref.alt_m) / FT_M)
+
+    def read(self) -> tuple[float, ...]:
+        """``(x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed, flight_path, alpha, beta, p, q, r)`` in ENU/SI/rad."""
+        lat, lon, h_ft, ve, vn, vd, phi, theta, psi, vt, alpha, beta, p, q, r = (g() for g in self._get)
+        ref = self._ref
+        # The arithmetic of geodetic_to_enu, read_state and read_measurements, term by term.
+        x = math.radians(lon - ref.lon_deg) * self._east_m_per_rad
+        y = math.radians(lat - ref.lat_deg) * self._north_m_per_rad
+        z = h_ft * FT_M - ref.alt_m
+        v_up = -vd
+        return (x, y, z, ve * FT_M, vn * FT_M, -vd * FT_M, phi, theta,
+                math.remainder(math.pi / 2 - psi, 2 * math.pi), vt * FT_M,
+                math.atan2(v_up, math.hypot(ve, vn)), alpha, beta, p, q, r)

@@ -3,7 +3,14 @@
 Build it inside the process that flies it (an FGFDMExec is not picklable); :meth:`reset` creates
 a fresh FGFDMExec for every flight, so a failed trim never leaves a half-initialized model behind.
 Each step writes the terrain height under the aircraft into JSBSim (so AGL is right) and checks
-:func:`aircraft.plant.detect_termination`, because JSBSim has no crash detection of its own.
+the rules of :func:`aircraft.plant.detect_termination`, because JSBSim has no crash detection of
+its own.
+
+Speed (the closed loop runs it at 120 Hz): properties are read and written through pre-bound
+property nodes (:class:`aircraft.jsbsim_adapter.FastIO`), the autopilot runs on plain floats,
+the terrain under the aircraft comes from :class:`aircraft.plant.TerrainUnder` (exact near the
+ground, a local plane refreshed every ``terrain_refresh_m`` elsewhere), and :meth:`advance` runs
+many steps without building an :class:`~aircraft.types.AircraftState` for each.
 """
 
 from __future__ import annotations
@@ -13,7 +20,7 @@ import math
 from aircraft import jsbsim_adapter as js
 from aircraft.airframe import Airframe, load_airframe
 from aircraft.autopilot import Autopilot
-from aircraft.plant import TURBULENCE_LEVELS, HeightField, Wind, detect_termination
+from aircraft.plant import TURBULENCE_LEVELS, HeightField, TerrainUnder, Wind, termination_of
 from aircraft.types import AircraftState, Command, InitialCondition, Termination
 
 
@@ -35,6 +42,7 @@ class JSBSimPlant:
         turbulence: str = "none",
         turbulence_model: str = "milspec",
         reference: js.GeodeticReference = js.GeodeticReference(),
+        terrain_refresh_m: float = 5.0,
     ):
         if turbulence not in TURBULENCE_LEVELS:
             raise ValueError(f"turbulence must be one of {', '.join(TURBULENCE_LEVELS)}; got {turbulence!r}")
@@ -47,6 +55,7 @@ class JSBSimPlant:
         self.turbulence = turbulence
         self.turbulence_model = turbulence_model
         self.reference = reference
+        self.terrain_refresh_m = float(terrain_refresh_m)
         self.termination: Termination | None = None
         self._x_bounds = getattr(terrain, "x_bounds_m", None)
         self._y_bounds = getattr(terrain, "y_bounds_m", None)
@@ -54,16 +63,14 @@ class JSBSimPlant:
         self._autopilot: Autopilot | None = None
         self.state: AircraftState | None = None
 
-    def _terrain_m(self, x_m: float, y_m: float) -> float:
-        return float(self.terrain.height(x_m, y_m))
-
     def reset(self, initial: InitialCondition, *, seed: int) -> AircraftState:
         """A fresh JSBSim model trimmed at ``initial``; raises :class:`~aircraft.types.TrimError`."""
         self.close()
         af = self.airframe
         fdm = js.create_fdm(af.jsbsim_model, af.model_dir, self.dt_s)
         x, y, z = (float(v) for v in initial.position_m)
-        terrain_m = self._terrain_m(x, y)
+        self._under = TerrainUnder(self.terrain, refresh_m=self.terrain_refresh_m)
+        terrain_m = self._under.exact_height(x, y)
         js.set_initial_condition(fdm, initial, self.reference, terrain_m)
         if af.lean_mixture_above_m is not None and z + self.reference.alt_m > af.lean_mixture_above_m:
             js.set_mixture(fdm, af.lean_mixture)
@@ -80,26 +87,56 @@ class JSBSimPlant:
             js.set_wind(fdm, east, north)
         js.set_turbulence(fdm, self.turbulence, model=self.turbulence_model)
         self._autopilot = Autopilot(af.autopilot, af.envelope, self.dt_s, js.read_controls(fdm))
+        self._io = js.FastIO(fdm, self.reference)
+        self._values = self._io.read()
+        self._terrain_now_m = terrain_m
         self.termination = None
         self.state = js.read_state(fdm, self.reference, terrain_m)
         return self.state
 
     def step(self, command: Command) -> AircraftState:
+        """One ``dt_s`` with ``command``; the new state (``termination`` set on a terminal condition)."""
+        return self.advance(command, 1)
+
+    def advance(self, command: Command, n_steps: int) -> AircraftState:
+        """Up to ``n_steps`` steps holding ``command``, stopping at the first terminal condition; the last state.
+
+        The same as calling :meth:`step` ``n_steps`` times, without a state object per step.
+        """
         if self._fdm is None or self._autopilot is None:
             raise RuntimeError("JSBSimPlant.step before reset")
-        fdm = self._fdm
-        js.write_controls(fdm, self._autopilot.step(command, js.read_measurements(fdm)))
-        fdm.run()
-        position_m = js.read_position_m(fdm, self.reference)
-        x, y, _ = position_m
-        terrain_m = self._terrain_m(x, y) if math.isfinite(x) and math.isfinite(y) else math.nan
-        js.set_terrain_m(fdm, terrain_m, self.reference)  # AGL follows the map from the next step on
-        self.state = js.read_state(fdm, self.reference, terrain_m, position_m)
-        self.termination = detect_termination(
-            self.state, limits=self.airframe.limits, x_bounds_m=self._x_bounds, y_bounds_m=self._y_bounds
-        )
+        fdm, io, autopilot, under = self._fdm, self._io, self._autopilot, self._under
+        c = autopilot.clamp(command)
+        bank_cmd, gamma_cmd, speed_cmd = c.bank_rad, c.flight_path_rad, c.airspeed_mps
+        limits, x_bounds, y_bounds = self.airframe.limits, self._x_bounds, self._y_bounds
+        set_aileron, set_elevator, set_rudder, set_throttle = io.set_aileron, io.set_elevator, io.set_rudder, io.set_throttle
+        values, terrain_m, termination = self._values, self._terrain_now_m, None
+        for _ in range(max(1, int(n_steps))):
+            (_, _, _, _, _, _, roll, pitch, _, airspeed, gamma, alpha, beta, p, q, r) = values
+            aileron, elevator, rudder, throttle = autopilot.step_values(
+                bank_cmd, gamma_cmd, speed_cmd, roll, pitch, gamma, airspeed, alpha, beta, p, q, r)
+            set_aileron(aileron)
+            set_elevator(elevator)
+            set_rudder(rudder)
+            set_throttle(throttle)
+            fdm.run()
+            values = io.read()
+            x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed = values[:10]
+            terrain_m = under.height(x, y, z)
+            io.set_terrain_m(terrain_m)  # AGL follows the map from the next step on
+            termination = termination_of(
+                x, y, z, x + y + z + roll + pitch + yaw + airspeed + vx + vy + vz, terrain_m, airspeed, roll, pitch,
+                limits=limits, x_bounds_m=x_bounds, y_bounds_m=y_bounds)
+            if termination is not None:
+                break
+        self._values, self._terrain_now_m, self.termination = values, terrain_m, termination
+        x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed = values[:10]
+        self.state = AircraftState(t_s=fdm.get_sim_time(), position_m=(x, y, z), velocity_mps=(vx, vy, vz),
+                                   roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, airspeed_mps=airspeed,
+                                   terrain_m=terrain_m)
         return self.state
 
     def close(self) -> None:
         self._fdm = None
         self._autopilot = None
+        self._io = None

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.airframe import HardLimits
-from aircraft.plant import HeightField, detect_termination
+from aircraft.plant import HeightField, TerrainUnder, termination_of
 from aircraft.types import AircraftState, Command, InitialCondition, Termination
 
 GRAVITY_MPS2 = 9.80665
@@ -84,7 +84,9 @@ class PointMassPlant:
     It starts exactly trimmed (bank 0, commanded climb and airspeed reached) and ends flights
     with the JSBSim plant's own rules (:func:`aircraft.plant.detect_termination`: NaN, terrain
     strike, leaving the terrain's map, stall, loss of control), given the airframe's hard limits.
-    ``terrain`` is any object with ``height(x, y)`` (and optionally ``x_bounds_m``/``y_bounds_m``).
+    ``terrain`` is any object with ``height(x, y)`` (and optionally ``x_bounds_m``/``y_bounds_m``);
+    the height under the aircraft comes from :class:`aircraft.plant.TerrainUnder` (exact near the
+    ground, a local plane refreshed every ``terrain_refresh_m`` elsewhere), as in the JSBSim plant.
     """
 
     def __init__(
@@ -95,6 +97,7 @@ class PointMassPlant:
         wind_mps=(0.0, 0.0, 0.0),
         terrain: HeightField | None = None,
         dt_s: float = 1.0 / 120.0,
+        terrain_refresh_m: float = 5.0,
     ):
         self.lags = lags
         self.limits = limits or HardLimits(max_abs_bank_rad=math.radians(80.0), max_abs_pitch_rad=math.radians(60.0),
@@ -104,6 +107,9 @@ class PointMassPlant:
         self._x_bounds = getattr(terrain, "x_bounds_m", None)
         self._y_bounds = getattr(terrain, "y_bounds_m", None)
         self.dt_s = float(dt_s)
+        self.terrain_refresh_m = float(terrain_refresh_m)
+        self._under: TerrainUnder | None = None
+        self._terrain_now_m = 0.0
         self.termination: Termination | None = None
         self._state: list[float] | None = None
         self._t_s = 0.0
@@ -120,20 +126,42 @@ class PointMassPlant:
                        float(initial.flight_path_rad), float(initial.airspeed_mps), 0.0]
         self._t_s = 0.0
         self.termination = None
+        self._under = None if self.terrain is None else TerrainUnder(self.terrain, refresh_m=self.terrain_refresh_m)
+        self._terrain_now_m = 0.0 if self._under is None else self._under.exact_height(float(p[0]), float(p[1]))
         return self._observe()
 
     def step(self, command: Command) -> AircraftState:
         """Advance one ``dt_s`` holding ``command``."""
+        return self.advance(command, 1)
+
+    def advance(self, command: Command, n_steps: int) -> AircraftState:
+        """Up to ``n_steps`` steps holding ``command``, stopping at a terminal condition; the last state.
+
+        The same as :meth:`step` ``n_steps`` times, without a state object per step. Like
+        :meth:`step` it keeps stepping after a termination if asked (the first reason is kept).
+        """
         if self._state is None:
             raise RuntimeError("PointMassPlant.step called before reset")
         u = (command.bank_rad, command.flight_path_rad, command.airspeed_mps)
-        self._state = rk4_step(self._state, u, self.wind_mps, self.lags, self.dt_s)
-        self._t_s += self.dt_s
-        state = self._observe()
-        if self.termination is None:
-            self.termination = detect_termination(state, limits=self.limits, x_bounds_m=self._x_bounds,
-                                                  y_bounds_m=self._y_bounds)
-        return state
+        wind, lags, dt_s, under, limits = self.wind_mps, self.lags, self.dt_s, self._under, self.limits
+        state, t_s, terrain_m = self._state, self._t_s, self._terrain_now_m
+        for _ in range(max(1, int(n_steps))):
+            state = rk4_step(state, u, wind, lags, dt_s)
+            t_s += dt_s
+            x, y, z, chi, gamma, speed, bank = state
+            if under is not None:
+                terrain_m = under.height(x, y, z)
+            if self.termination is None:
+                horizontal = speed * math.cos(gamma)
+                vx, vy, vz = horizontal * math.cos(chi) + wind[0], horizontal * math.sin(chi) + wind[1], speed * math.sin(gamma) + wind[2]
+                yaw = math.atan2(math.sin(chi), math.cos(chi))
+                self.termination = termination_of(
+                    x, y, z, x + y + z + bank + gamma + yaw + speed + vx + vy + vz, terrain_m, speed, bank, gamma,
+                    limits=self.limits, x_bounds_m=self._x_bounds, y_bounds_m=self._y_bounds)
+                if self.termination is not None:
+                    break
+        self._state, self._t_s, self._terrain_now_m = state, t_s, terrain_m
+        return self._observe()
 
     def close(self) -> None:
         self._state = None
@@ -148,7 +176,7 @@ class PointMassPlant:
         horizontal = speed * math.cos(gamma)
         w = self.wind_mps
         velocity = (horizontal * math.cos(chi) + w[0], horizontal * math.sin(chi) + w[1], speed * math.sin(gamma) + w[2])
-        terrain_m = float(self.terrain.height(x, y)) if self.terrain is not None else 0.0
+        terrain_m = self._terrain_now_m
         return AircraftState(
             t_s=self._t_s, position_m=(x, y, z), velocity_mps=velocity, roll_rad=bank,
             pitch_rad=gamma, yaw_rad=math.atan2(math.sin(chi), math.cos(chi)), airspeed_mps=speed,

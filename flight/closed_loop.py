@@ -5,6 +5,10 @@ airspeed (:func:`initial_condition`). The flight ends when the aircraft is withi
 ``goal_radius_m`` of the goal (while projected near the path's end) or has passed the end of the
 path (``GOAL_REACHED``), when the plant
 reports a termination (terrain strike, stall, ...), or at ``max_time_s`` (``TIMEOUT``).
+
+Between two events (a control step, a log row) the plant is advanced in one call
+(:func:`aircraft.plant.advance`: the same steps, without a state object per 120 Hz step), and
+the terrain column of the log is evaluated once for all rows at the end (one vectorized call).
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from typing import Callable
 
 import numpy as np
 
+from aircraft.plant import advance
 from aircraft.types import Command, InitialCondition, Termination, TrimError
 from flight.controller import ControllerStats
 from flight.log import CONTROLLER_STEP_COLUMNS, FLIGHT_COLUMNS, FlightLog
@@ -85,19 +90,25 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
                 break
         if step >= max_steps:
             break
-        state = plant.step(command)
-        step += 1
+        # Advance to the next event: a control step, a log row or the time-out.
+        n_steps = min(steps_per_control - step % steps_per_control, steps_per_log - step % steps_per_log,
+                      max_steps - step)
+        state = advance(plant, command, n_steps)
+        step += n_steps
         if plant.termination is not None:
             termination = plant.termination
             s_m = _log_row(rows, state, command, stats, reference, s_m, window, terrain)
             break
     return _flight_log(rows, control_rows, termination, controller, plant, reference, steps_per_control,
-                       steps_per_log, tic, state.position_m, goal_radius_m)
+                       steps_per_log, tic, state.position_m, goal_radius_m, terrain)
 
 
 def _flight_log(rows, control_rows, termination, controller, plant, reference, steps_per_control, steps_per_log,
-                tic, final_position_m, goal_radius_m) -> FlightLog:
+                tic, final_position_m, goal_radius_m, terrain=None) -> FlightLog:
     columns = {name: np.array([row[i] for row in rows], dtype=float) for i, name in enumerate(FLIGHT_COLUMNS)}
+    if terrain is not None and len(rows):  # the terrain column: one vectorized query for every row
+        heights = terrain.height(columns["x_m"], columns["y_m"])
+        columns["terrain_m"] = np.broadcast_to(np.asarray(heights, dtype=float), columns["x_m"].shape)
     steps = {name: np.array([row[i] for row in control_rows], dtype=float)
              for i, name in enumerate(CONTROLLER_STEP_COLUMNS)}
     return FlightLog(
@@ -116,7 +127,7 @@ def _log_row(rows, state, command, stats, reference, s_m, window, terrain) -> fl
     p, v = state.position_m, state.velocity_mps
     projection = reference.project(p, s_m, window)
     ref_p = projection.point_m
-    terrain_m = float(terrain.height(p[0], p[1])) if terrain is not None else state.terrain_m
+    terrain_m = math.nan if terrain is not None else state.terrain_m  # with a terrain: filled in by _flight_log
     rows.append((
         state.t_s, p[0], p[1], p[2], v[0], v[1], v[2], state.roll_rad, state.pitch_rad, state.yaw_rad,
         state.airspeed_mps, terrain_m, projection.distance_m, projection.lateral_m, projection.vertical_m,
