@@ -8,12 +8,19 @@ from dataclasses import dataclass
 from pipeline.errors import ConfigError
 
 
+DEFAULT_PLANNING_MARGIN = 0.9
+
+
 @dataclass(frozen=True)
 class Limits:
     """Curvature, climb, descent and clearance limits in scenario units (m, rad).
 
     ``mode`` is ``"paper"`` (the IPSO paper's kappa_max = 0.5 and theta_max = pi/3 in scenario units,
     zero clearance) or ``"aircraft"`` (taken from an airframe's envelope, see :func:`resolve_limits`).
+
+    ``planning_margin`` (aircraft mode): the planner plans to this fraction of the curvature, climb
+    and descent limits and to the clearance divided by it; checkers judge by the limits themselves
+    (a path tracked at exactly its limit overshoots it slightly). Paper mode: 1 (the paper's fitness).
     """
 
     mode: str
@@ -21,6 +28,7 @@ class Limits:
     max_climb_rad: float
     max_descent_rad: float  # magnitude, positive
     min_clearance_m: float
+    planning_margin: float = DEFAULT_PLANNING_MARGIN
 
 
 PAPER_LIMITS = Limits(
@@ -29,6 +37,7 @@ PAPER_LIMITS = Limits(
     max_climb_rad=math.pi / 3,
     max_descent_rad=math.pi / 3,
     min_clearance_m=0.0,
+    planning_margin=1.0,
 )
 
 
@@ -44,7 +53,9 @@ def resolve_limits(limits_config, envelope=None, *, file: str | None = None) -> 
       descent, zero clearance), in scenario units;
     * ``mode = "aircraft"``: from the airframe's :class:`aircraft.types.Envelope` (``envelope``,
       required): ``1 / min_turn_radius_m``, ``max_climb_rad``, ``max_descent_rad``, ``min_clearance_m``;
-    * any field of the config that is not ``None`` overrides the mode's value.
+    * any field of the config that is not ``None`` overrides the mode's value;
+    * ``planning_margin``: :data:`DEFAULT_PLANNING_MARGIN` in aircraft mode unless set (in ``(0, 1]``);
+      the paper mode plans with the paper's fitness and has none (setting it there is an error).
     """
     mode = getattr(limits_config, "mode", "paper")
     if mode == "paper":
@@ -69,7 +80,20 @@ def resolve_limits(limits_config, envelope=None, *, file: str | None = None) -> 
             raise ConfigError(f"[limits] {key} must be positive, got {base[key]}", file=file, key=f"limits.{key}")
     if not (math.isfinite(base["min_clearance_m"]) and base["min_clearance_m"] >= 0):
         raise ConfigError(f"[limits] min_clearance_m must be >= 0, got {base['min_clearance_m']}", file=file, key="limits.min_clearance_m")
-    return Limits(mode=mode, **base)
+    return Limits(mode=mode, **base, planning_margin=_planning_margin(limits_config, mode, file))
+
+
+def _planning_margin(limits_config, mode: str, file: str | None) -> float:
+    margin = getattr(limits_config, "planning_margin", None)
+    if mode == "paper":
+        if margin is not None:
+            raise ConfigError("[limits] planning_margin applies to mode = 'aircraft' only (paper mode is the paper's fitness)",
+                              file=file, key="limits.planning_margin")
+        return 1.0
+    margin = DEFAULT_PLANNING_MARGIN if margin is None else float(margin)
+    if not (math.isfinite(margin) and 0 < margin <= 1):
+        raise ConfigError(f"[limits] planning_margin must be in (0, 1], got {margin}", file=file, key="limits.planning_margin")
+    return margin
 
 
 def scenario_limits(scenario) -> Limits:
@@ -90,7 +114,10 @@ def make_fitness(scenario, limits: Limits, basis=None):
 
     Paper mode uses the paper's formula with ``limits.max_curvature_per_m`` and
     ``limits.max_climb_rad`` as kappa_max and theta_max (its climb penalty is symmetric, and it has
-    no clearance). ``basis`` defaults to the scenario's ``[planner] waypoints`` and ``samples``.
+    no clearance). Aircraft mode: :class:`planners.fitness_aircraft.AircraftFitness` with the
+    limits, ``limits.planning_margin`` and the scenario's ``ceiling_m`` (the map's edge and the
+    ceiling bound the airspace). ``basis`` defaults to the scenario's ``[planner] waypoints`` and
+    ``samples``.
     """
     from planners.fitness import PaperFitness
     from planners.fitness_aircraft import AircraftFitness
@@ -110,4 +137,6 @@ def make_fitness(scenario, limits: Limits, basis=None):
         max_climb_rad=limits.max_climb_rad,
         max_descent_rad=limits.max_descent_rad,
         min_clearance_m=limits.min_clearance_m,
+        ceiling_m=float(scenario.ceiling_m),
+        planning_margin=limits.planning_margin,
     )

@@ -116,6 +116,7 @@ class LimitsConfig:
     max_climb_rad: float | None = None
     max_descent_rad: float | None = None
     min_clearance_m: float | None = None
+    planning_margin: float | None = None  # aircraft mode only; pipeline.limits.DEFAULT_PLANNING_MARGIN
 
 
 @dataclass(frozen=True)
@@ -312,6 +313,7 @@ LIMITS_SPEC = {
     "max_climb_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_climb_rad", inward=_degrees_in, outward=_degrees_out),
     "max_descent_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_descent_rad", inward=_degrees_in, outward=_degrees_out),
     "min_clearance_m": Field("number", default=None, low=0.0),
+    "planning_margin": Field("number", default=None, low=0.0, high=1.0, open_low=True),
 }
 FITNESS_SPEC = {
     "curvature_reading": Field("string", default="running_total_squared", choices=CURVATURE_READINGS),

@@ -3,35 +3,47 @@
 The paper's constants assume a 100-unit map: in metres its climb penalty ``(theta - theta_max)^2``
 is negligible beside a length of thousands, and its collision step has no slope. Here every term
 is dimensionless. With ``D = |goal - start|`` (3-D), the samples ``p_i`` of the spline, the
-arc-length weight ``w_i`` of each sample or segment (``sum w_i = L``, the path length) and
-``C = violation_weight`` (default 10)::
+arc-length weight ``w_i`` of each sample or segment (``sum w_i = L``, the path length),
+``C = violation_weight`` (default 10) and the planning margin ``m`` (``planning_margin``, default 1,
+in ``(0, 1]``)::
 
     F_length    = L / D                                         (1 for the straight line)
-    F_curvature = C [any r > 0] + C sum_i (r_i + r_i^2) w_i / D,   r_i = max(0, kappa_i / kappa_max - 1)
-    F_climb     = C [any r > 0] + C sum_j (r_j + r_j^2) w_j / D,   r_j = max(0, gamma_j / gamma_climb - 1)
-                                                                       or max(0, -gamma_j / gamma_descent - 1)
-    F_collision = C [any d > 0] + C sum_i (d_i + d_i^2) w_i / D,   d_i = max(0, floor_i - z_i) / h_ref
+    F_curvature = C [any r > 0] + C sum_i (r_i + r_i^2) w_i / D,   r_i = max(0, kappa_i / (m kappa_max) - 1)
+    F_climb     = C [any r > 0] + C sum_j (r_j + r_j^2) w_j / D,   r_j = max(0, gamma_j / (m gamma_climb) - 1)
+                                                                       or max(0, -gamma_j / (m gamma_descent) - 1)
+    F_collision = C [any d > 0] + C sum_i (d_i + d_i^2) w_i / D,   d_i = (max(0, floor_i - z_i)
+                                                                          + out_i + max(0, z_i - ceiling)) / h_ref
     F_total     = F_length + F_curvature + F_climb + F_collision
 
 * ``kappa_i = |v x a| / |v|^3`` at the interior samples (as the paper; ends excluded), weight = half
   the two adjacent segments;
 * ``gamma_j = atan2(dz, horizontal)`` per segment (signed: climbs and descents have their own
   limits), weight = the segment's length;
-* ``floor_i = terrain(x_i, y_i) + min_clearance`` at the samples between the (fixed) start and goal,
-  ``h_ref = max(min_clearance, 0.01 D)``: a penetration of one clearance (or 1 % of the trip when
-  the clearance is 0) counts as a relative violation of 1.
+* ``floor_i = terrain(x_i, y_i) + c`` at the samples between the (fixed) start and goal, with the
+  planned clearance ``c = min_clearance / m``, ``h_ref = max(c, 0.01 D)``: a penetration of one
+  clearance (or 1 % of the trip when the clearance is 0) counts as a relative violation of 1;
+* ``out_i`` = horizontal distance of sample ``i`` outside the map inset by ``c`` (the map's edge is a
+  wall kept at the same clearance as the ground; the inset is reduced to the start's and goal's own
+  distance from the edge when they are closer), ``ceiling`` = the airspace's upper bound (``inf``
+  when not given): leaving the map or the airspace is graded like a penetration of the ground.
+
+The planning margin plans to ``m`` times the turn, climb and descent limits and to ``1 / m`` times
+the clearance, while a checker judges the flown path by the limits themselves: a path tracked at
+exactly its limit overshoots it slightly (a controller riding a saturated command), so with
+``m < 1`` the flown path keeps the limit. ``m = 1`` is the plain fitness.
 
 Why this shape: the bracket ``C [any r > 0]`` makes any violated limit cost at least ``C = 10``
 start-goal distances, more than the length of any sensible path, so a feasible path always beats
 an infeasible one that is not ten times longer; the graded sum (linear + quadratic, weighted by
 the fraction of the trip in violation) gives the swarm a slope towards feasibility that grows with
 the size and the duration of the excess. Every quantity is a ratio of like units, so scaling the
-map, the path and the length limits (``kappa_max / s``, clearance ``* s``) by ``s`` leaves the cost
-unchanged, and the number of samples only refines the integrals.
+map, the path and the length limits (``kappa_max / s``, clearance ``* s``, ceiling ``* s``) by
+``s`` leaves the cost unchanged, and the number of samples only refines the integrals.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -53,7 +65,8 @@ class AircraftFitness:
     """Scale-free fitness with an aircraft's limits. See the module docstring for the formula.
 
     Limits are plain floats (``planners`` does not import ``pipeline``); build it with
-    ``pipeline.limits.make_fitness``. ``max_descent_rad`` is a positive magnitude.
+    ``pipeline.limits.make_fitness``. ``max_descent_rad`` is a positive magnitude. The limit fields
+    are the airframe's; the fitness plans to the ``planned_*`` properties (``planning_margin``).
     """
 
     terrain: object
@@ -65,12 +78,16 @@ class AircraftFitness:
     max_descent_rad: float
     min_clearance_m: float = 0.0
     violation_weight: float = 10.0
+    ceiling_m: float = math.inf
+    planning_margin: float = 1.0
 
     def __post_init__(self) -> None:
         if not (self.max_curvature_per_m > 0 and self.max_climb_rad > 0 and self.max_descent_rad > 0):
             raise ValueError("curvature, climb and descent limits must be positive")
         if self.min_clearance_m < 0:
             raise ValueError("min_clearance_m must be >= 0")
+        if not 0 < self.planning_margin <= 1:
+            raise ValueError(f"planning_margin must be in (0, 1], got {self.planning_margin}")
         if self.distance_m <= 0:
             raise ValueError("start and goal coincide: the scale-free fitness needs a start-goal distance")
 
@@ -83,8 +100,32 @@ class AircraftFitness:
         return float(np.linalg.norm(np.subtract(self.goal_m, self.start_m)))
 
     @property
+    def planned_clearance_m(self) -> float:
+        """The clearance the fitness plans to: ``min_clearance_m / planning_margin``."""
+        return self.min_clearance_m / self.planning_margin
+
+    @property
     def depth_scale_m(self) -> float:
-        return max(self.min_clearance_m, 0.01 * self.distance_m)
+        return max(self.planned_clearance_m, 0.01 * self.distance_m)
+
+    @property
+    def map_inset_m(self) -> float:
+        """How far inside the map's edge the path must stay: the planned clearance, or less when the
+        start or the goal is closer to the edge than that (the fixed ends must stay feasible)."""
+        (x0, x1), (y0, y1) = self.terrain.x_bounds_m, self.terrain.y_bounds_m
+        ends = np.array([self.start_m[:2], self.goal_m[:2]], dtype=float)
+        room = np.min(np.concatenate([ends[:, 0] - x0, x1 - ends[:, 0], ends[:, 1] - y0, y1 - ends[:, 1]]))
+        return float(max(0.0, min(self.planned_clearance_m, room)))
+
+    def outside_m(self, points_m: np.ndarray) -> np.ndarray:
+        """Distance of each point outside the inset map (horizontally) plus above the ceiling, metres."""
+        inset = self.map_inset_m
+        (x0, x1), (y0, y1) = self.terrain.x_bounds_m, self.terrain.y_bounds_m
+        x, y, z = points_m[..., 0], points_m[..., 1], points_m[..., 2]
+        dx = np.maximum(np.maximum(x0 + inset - x, x - (x1 - inset)), 0.0)
+        dy = np.maximum(np.maximum(y0 + inset - y, y - (y1 - inset)), 0.0)
+        above = np.maximum(z - self.ceiling_m, 0.0) if math.isfinite(self.ceiling_m) else np.zeros_like(z)
+        return np.hypot(dx, dy) + above
 
     def sample(self, X: np.ndarray) -> PathSamples:
         return self.basis.sample(X, self.start_m, self.goal_m)
@@ -100,16 +141,18 @@ class AircraftFitness:
         length = seg.sum(axis=-1)
         node_w = 0.5 * (seg[..., :-1] + seg[..., 1:])  # weight of each interior sample (P, n-2)
 
+        m = self.planning_margin
         kappa = curvature(samples.d1_m, samples.d2_m)[..., 1:-1]
         with np.errstate(invalid="ignore"):
-            r_kappa = np.maximum(kappa / self.max_curvature_per_m - 1.0, 0.0)
+            r_kappa = np.maximum(kappa / (m * self.max_curvature_per_m) - 1.0, 0.0)
 
         gamma = segment_climb_angles(points)
-        r_climb = np.maximum(gamma / self.max_climb_rad - 1.0, 0.0) + np.maximum(-gamma / self.max_descent_rad - 1.0, 0.0)
+        r_climb = (np.maximum(gamma / (m * self.max_climb_rad) - 1.0, 0.0)
+                   + np.maximum(-gamma / (m * self.max_descent_rad) - 1.0, 0.0))
 
         inner = points[..., 1:-1, :]
-        floor = self.terrain.height(inner[..., 0], inner[..., 1]) + self.min_clearance_m
-        depth = np.maximum(floor - inner[..., 2], 0.0) / self.depth_scale_m
+        floor = self.terrain.height(inner[..., 0], inner[..., 1]) + self.planned_clearance_m
+        depth = (np.maximum(floor - inner[..., 2], 0.0) + self.outside_m(inner)) / self.depth_scale_m
 
         return FitnessTerms(
             length=length / D,

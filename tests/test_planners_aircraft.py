@@ -121,3 +121,98 @@ def test_scenario_limits_in_aircraft_mode_use_the_airframe():
     limits = scenario_limits(scenario)
     assert limits.max_curvature_per_m == pytest.approx(1 / envelope.min_turn_radius_m)
     assert limits.min_clearance_m == envelope.min_clearance_m
+
+
+# --- the map's edge, the ceiling and the planning margin ------------------------------------------
+
+def _flat_fitness(**kwargs):
+    terrain = GaussianPeaksTerrain((1000.0, 1000.0), np.zeros((0, 5)))  # flat ground at 0
+    values = dict(max_curvature_per_m=1 / 10.0, max_climb_rad=1.2, max_descent_rad=1.2, min_clearance_m=20.0)
+    values.update(kwargs)
+    return AircraftFitness(terrain, (100.0, 100.0, 100.0), (100.0, 900.0, 100.0), BASIS, **values)
+
+
+def _line_x(x_m: float, z_m: float = 100.0) -> np.ndarray:
+    """Waypoints on the line x = x_m (start and goal at x = 100): a bulge towards x_m."""
+    return np.array([[x_m, 260.0, z_m, x_m, 420.0, z_m, x_m, 580.0, z_m, x_m, 740.0, z_m]], float)
+
+
+def test_leaving_the_map_is_a_collision_graded_by_the_distance_outside():
+    fitness = _flat_fitness()
+    assert fitness.map_inset_m == pytest.approx(20.0)  # the clearance: the start is 100 m from the edge
+    inside = fitness.terms(_line_x(60.0))
+    assert inside.collision[0] == 0.0
+    costs = [fitness.terms(_line_x(x)).collision[0] for x in (10.0, 0.0, -30.0, -100.0)]
+    assert costs[0] >= fitness.violation_weight  # within the inset band: outside the planned map
+    assert all(b > a for a, b in zip(costs, costs[1:]))
+    # the same distance outside counts as the same depth below the floor
+    points = np.array([[[-15.0, 500.0, 100.0], [500.0, 500.0, 5.0]]])
+    np.testing.assert_allclose(fitness.outside_m(points)[0, 0], 35.0)
+    assert fitness.outside_m(points)[0, 1] == 0.0
+
+
+def test_above_the_ceiling_is_a_collision_and_no_ceiling_means_none():
+    capped, open_sky = _flat_fitness(ceiling_m=300.0), _flat_fitness()
+    low, high, higher = _line_x(100.0, 250.0), _line_x(100.0, 450.0), _line_x(100.0, 600.0)
+    assert capped.terms(low).collision[0] == 0.0
+    assert capped.terms(high).collision[0] >= capped.violation_weight
+    assert capped.terms(higher).collision[0] > capped.terms(high).collision[0]
+    assert open_sky.terms(higher).collision[0] == 0.0
+
+
+def test_map_inset_shrinks_to_the_ends_distance_from_the_edge():
+    terrain = GaussianPeaksTerrain((1000.0, 1000.0), np.zeros((0, 5)))
+    fitness = AircraftFitness(terrain, (5.0, 100.0, 100.0), (900.0, 900.0, 100.0), BASIS, max_curvature_per_m=0.1,
+                              max_climb_rad=1.0, max_descent_rad=1.0, min_clearance_m=50.0)
+    assert fitness.map_inset_m == pytest.approx(5.0)
+
+
+def test_planning_margin_tightens_the_turn_climb_and_clearance_limits():
+    plain, margin = _flat_fitness(max_climb_rad=math.radians(10.0)), _flat_fitness(max_climb_rad=math.radians(10.0), planning_margin=0.8)
+    # a straight climb of ~9.5 deg: within the limit, beyond 80 % of it
+    ramp = np.array([[100.0, 100.0 + 160.0 * j, 100.0 + 160.0 * j * math.tan(math.radians(9.5))] for j in range(1, 5)]).reshape(1, -1)
+    fit = AircraftFitness(plain.terrain, (100.0, 100.0, 100.0), (100.0, 900.0, 100.0 + 800.0 * math.tan(math.radians(9.5))),
+                          BASIS, max_curvature_per_m=0.1, max_climb_rad=math.radians(10.0), max_descent_rad=1.0)
+    tight = dataclasses.replace(fit, planning_margin=0.8)
+    assert fit.terms(ramp).climb[0] == 0.0 and tight.terms(ramp).climb[0] >= tight.violation_weight
+    # clearance: planned at min_clearance / margin
+    assert margin.planned_clearance_m == pytest.approx(25.0) and plain.planned_clearance_m == 20.0
+    low_plain, low_margin = (dataclasses.replace(f, start_m=(100.0, 100.0, 22.0), goal_m=(100.0, 900.0, 22.0)) for f in (plain, margin))
+    level = _line_x(100.0, 22.0)  # 22 m over flat ground: beyond 20 m, below 20 / 0.8 = 25 m
+    assert low_plain.terms(level).collision[0] == 0.0 and low_margin.terms(level).collision[0] >= margin.violation_weight
+    with pytest.raises(ValueError, match="planning_margin"):
+        _flat_fitness(planning_margin=0.0)
+    with pytest.raises(ValueError, match="planning_margin"):
+        _flat_fitness(planning_margin=1.2)
+
+
+def test_limits_planning_margin_default_override_and_paper_mode():
+    from pipeline.limits import DEFAULT_PLANNING_MARGIN
+
+    assert resolve_limits(LimitsConfig(mode="aircraft"), ENVELOPE).planning_margin == DEFAULT_PLANNING_MARGIN
+    assert resolve_limits(LimitsConfig(mode="aircraft", planning_margin=0.75), ENVELOPE).planning_margin == 0.75
+    assert PAPER_LIMITS.planning_margin == 1.0
+    with pytest.raises(ConfigError, match="planning_margin"):
+        resolve_limits(LimitsConfig(planning_margin=0.9))  # paper mode has the paper's fitness
+
+
+def test_scenario_planning_margin_key_reaches_the_fitness(tmp_path):
+    from pipeline.limits import scenario_limits
+
+    text = (Path_of_builtin("uav_hills").read_text().replace('mode = "aircraft"', 'mode = "aircraft"\nplanning_margin = 0.8'))
+    file = tmp_path / "hills.toml"
+    file.write_text(text)
+    scenario = load_scenario(file)
+    fitness = make_fitness(scenario, scenario_limits(scenario))
+    assert fitness.planning_margin == 0.8 and fitness.ceiling_m == scenario.ceiling_m
+    file.write_text(text.replace("planning_margin = 0.8", "planning_margin = 1.5"))
+    with pytest.raises(ConfigError, match="planning_margin"):
+        load_scenario(file)
+
+
+def Path_of_builtin(name: str):
+    from pathlib import Path
+
+    import pipeline.scenarios
+
+    return Path(pipeline.scenarios.__file__).with_name(f"{name}.toml")
