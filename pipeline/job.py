@@ -248,7 +248,7 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
     from pipeline.limits import scenario_limits  # noqa: PLC0415
     from pipeline.planning import plan, read_path_json, write_path_json  # noqa: PLC0415
-    from pipeline.report import cruise_speed_mps, make_check_report, planned_from, planner_summary  # noqa: PLC0415
+    from pipeline.report import cruise_speed_mps, judging_limits, make_check_report, planned_from, planner_summary  # noqa: PLC0415
     from pipeline.scenario import load_scenario  # noqa: PLC0415
     from pipeline.trajectory import read_flight_csv  # noqa: PLC0415
 
@@ -270,20 +270,49 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
         wind=(spec.wind.speed_mps, math.radians(spec.wind.from_deg)), turbulence=spec.wind.turbulence, seed=spec.seed,
     )
     write_flight_outputs(job_dir, flight, terrain=scenario.terrain, plot=False)  # report.html has the figures
-    flown = read_flight_csv(job_dir / "flight.csv")
     tracking = json.loads((job_dir / "tracking.json").read_text(encoding="utf-8"))
     termination = tracking.get("termination")
-    log.info("flew with %s on %s: %s after %.1f s of flight (%.2f s)", spec.controller, spec.aircraft, termination, flown.duration_s, time.perf_counter() - t0)
+    # a flight that never started (e.g. trim_failed on a too steep first segment) logs no row
+    flown = read_flight_csv(job_dir / "flight.csv") if _has_rows(job_dir / "flight.csv") else None
+    log.info("flew with %s on %s: %s after %.1f s of flight (%.2f s)", spec.controller, spec.aircraft, termination, flown.duration_s if flown else 0.0, time.perf_counter() - t0)
     log.info("  flying took %.2f s CPU", time.process_time() - c0)
 
     t0, c0 = time.perf_counter(), time.process_time()
     made = make_check_report(
-        terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
+        terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=spec.seed, planner=planner_summary(planned_path), speed_mps=speed_mps,
     )
+    if flown is None:
+        made = _not_started(made, scenario, termination)
     log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
     log.info("  checking and drawing took %.2f s CPU", time.process_time() - c0)
     return JobResult(report=made.report, html=made.html, metrics=_metrics(made, planned_path.fitness["total"], planned.length_m, tracking, termination))
+
+
+def _has_rows(csv_path: Path) -> bool:
+    with csv_path.open(encoding="utf-8") as handle:
+        return sum(1 for line in handle if line.strip()) > 1
+
+
+def _not_started(made, scenario, termination):
+    """A flight that did not start is NOT_FLYABLE whatever the plan's check says.
+
+    The verdict rule judges a job without a flown trajectory on its plan alone; here the flight was
+    attempted and ended at once, so the plan's reasons stay and the failed start is added.
+    """
+    import dataclasses  # noqa: PLC0415
+
+    from pipeline.report import render_html  # noqa: PLC0415
+    from pipeline.report_plots import report_figures  # noqa: PLC0415
+    from pipeline.verdict import NOT_FLYABLE, Verdict  # noqa: PLC0415
+
+    planned_reasons = [r for r in made.verdict.reasons if r.startswith("planned:")]
+    reasons = (*planned_reasons, f"the flight did not start (termination: {termination})")
+    verdict = Verdict(NOT_FLYABLE, reasons, "planned", made.verdict.diagnosis or "the aircraft could not start on the planned path")
+    report = {**made.report, "verdict": verdict.verdict, "reasons": list(reasons), "basis": verdict.basis, "diagnosis": verdict.diagnosis}
+    images = report_figures(scenario.terrain, planned=made.planned, flown=None, cross_track=None,
+                            start_m=scenario.start_m, goal_m=scenario.goal_m, ceiling_m=scenario.ceiling_m)
+    return dataclasses.replace(made, report=report, html=render_html(report, images), verdict=verdict)
 
 
 def _count_sustained(check_result, source: str) -> list[tuple[str, int]]:
@@ -311,8 +340,8 @@ def _metrics(made, fitness: float, path_length_m: float, tracking: dict, termina
         fitness=_float_or_none(fitness),
         path_length_m=_float_or_none(path_length_m),
         violations=violations,
-        cross_track_rms_m=_float_or_none(tracking.get("cross_track_rms_m")),
-        cross_track_max_m=_float_or_none(tracking.get("cross_track_max_m")),
+        cross_track_rms_m=_float_or_none(tracking.get("cross_track_rms_m")) if made.flown is not None else None,
+        cross_track_max_m=_float_or_none(tracking.get("cross_track_max_m")) if made.flown is not None else None,
         min_clearance_m=_float_or_none(made.flown.min_clearance_m) if made.flown is not None else None,
         termination=None if termination is None else str(termination),
     )
