@@ -128,3 +128,21 @@ def test_the_builtin_suite_expands(tmp_path):
     assert len(scenarios) >= 6
     assert {j.planner for j in jobs} == {"ipso", "cpso", "abc", "afsa"}
     assert len(jobs) == len(scenarios) * 4 * suite.seeds
+
+
+def test_command_inputs_batch_file_scenarios_or_folder(tmp_path):
+    from pipeline.commands.batch import config_from_inputs
+
+    batch = write_batch(tmp_path, '[batch]\nscenarios = ["tiny.toml"]\nplanners = ["abc"]\n')
+    assert config_from_inputs([str(batch)]).planners == ("abc",)
+    scenarios = tmp_path / "scenarios"
+    scenarios.mkdir()
+    (scenarios / "b.toml").write_text(SCENARIO.replace('"tiny"', '"b"'))
+    (scenarios / "a.toml").write_text(SCENARIO.replace('"tiny"', '"a"'))
+    folder = config_from_inputs([str(scenarios)])
+    assert [j.scenario for j in expand_jobs(folder)] == ["a", "b"]
+    listed = config_from_inputs([str(scenarios / "b.toml"), "open_plains"])
+    assert [j.scenario for j in expand_jobs(listed)] == ["b", "open_plains"]
+    with pytest.raises(ConfigError, match="only argument"):
+        config_from_inputs([str(batch), "open_plains"])
+    assert config_from_inputs([]).source.endswith("default.toml")
