@@ -71,6 +71,8 @@ ABLATION_VARIANTS: dict[str, dict[str, object]] = {
     "no-halton": {"halton_init": False},  # uniform random initialization, no terrain lift
     "no-adaptive": {"adaptive_parameters": False},  # omega, c1, c2 frozen at their mid-run values
     "no-spiral": {"spiral": False},  # classic attraction terms, no spiral S
+    # within the spiral mechanism: (pbest - x) instead of the written (pbest - 2x + x_l)
+    "no-prev-position": {"previous_position_term": False},
     "no-laplace": {"laplace": False},  # x <- x + v
     "no-elite": {"elite_reinit": False},  # no elite retention / stagnation response
 }
