@@ -249,7 +249,9 @@ class FastIO:
 
     def read(self) -> tuple[float, ...]:
         """``(x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed, flight_path, alpha, beta, p, q, r)`` in ENU/SI/rad."""
-        lat, lon, h_ft, ve, vn, vd, phi, theta, psi, vt, alpha, beta, p, q, r = (g() for g in self._get)
+        g = self._get
+        lat, lon, h_ft, ve, vn, vd, phi, theta = g[0](), g[1](), g[2](), g[3](), g[4](), g[5](), g[6](), g[7]()
+        psi, vt, alpha, beta, p, q, r = g[8](), g[9](), g[10](), g[11](), g[12](), g[13](), g[14]()
         ref = self._ref
         # The arithmetic of geodetic_to_enu, read_state and read_measurements, term by term.
         x = math.radians(lon - ref.lon_deg) * self._east_m_per_rad

@@ -3,8 +3,11 @@
 Paths: a fixed S-curve with a gentle climb per airframe (two 60 deg turns at 1.25 x the minimum
 radius, half the maximum climb angle), and the IPSO plan (seed 2) of each built-in flight scenario
 (``c172p_valley``, ``uav_hills``). Each path is flown by the NMPC and by L1 at 10 Hz in calm air,
-and the S-curves also in moderate turbulence. Speed rows fly the c172p S-curve on the point-mass
-plant (no JSBSim cost), at 10 Hz and with real-time iteration at 5 Hz.
+and the S-curves also in moderate turbulence. Speed rows fly the calm S-curves in JSBSim with the
+NMPC in real-time iteration at 5 Hz (the main table has the NMPC and L1 at 10 Hz), and the c172p
+S-curve on the point-mass plant (no JSBSim cost), at 10 Hz and with real-time iteration at 5 Hz.
+Real-time factors are simulated time over wall time and over process CPU time (the machine may be
+shared); solve times are wall-clock as logged.
 
 Reports cross-track RMS and max, solve time median/p95/max, real-time factor (wall and CPU),
 and the NMPC's RMS reduction against L1. Writes ``bench/results/tracking.json``.
@@ -102,6 +105,16 @@ def main(argv=None) -> int:
         reduction = 1.0 - pair["nmpc"]["cross_track_rms_m"] / max(pair["l1"]["cross_track_rms_m"], 1e-12)
         rows[-2]["rms_reduction_vs_l1"] = reduction
         print(f"{'':28s} {'':8s} NMPC RMS {100 * reduction:.0f} % below L1")
+    print("\nclosed-loop speed in JSBSim, NMPC real-time iteration at 5 Hz (calm S-curves):")
+    for name, z in (("c172p", 600.0), ("aerosonde", 200.0)):
+        airframe = load_airframe(name)
+        t = fly_once(airframe, s_curve(airframe.envelope, z), FLAT, "nmpc", rate_hz=5.0,
+                     options={"real_time_iteration": True})
+        rows.append({"path": f"{name} S-curve", "plant": "jsbsim", "turbulence": "none", "rate_hz": 5.0,
+                     "label": "nmpc RTI 5 Hz", **t})
+        print(f"  {name:10s} RMS {t['cross_track_rms_m']:.3f} m, solve median {1e3 * t['solve_time_median_s']:.2f} ms, "
+              f"p95 {1e3 * t['solve_time_p95_s']:.2f} ms, {t['real_time_factor']:.0f}x real time (wall), "
+              f"{t['cpu_real_time_factor']:.0f}x (CPU)", flush=True)
     print("\nclosed-loop speed without JSBSim (c172p S-curve on the point-mass plant):")
     c172p = load_airframe("c172p")
     for label, rate, options in (("nmpc 10 Hz", 10.0, None), ("nmpc RTI 5 Hz", 5.0, {"real_time_iteration": True}),

@@ -169,7 +169,10 @@ class _Problem:
         if o.real_time_iteration:
             base["max_iter_ls"] = 0
         self.solver = ca.nlpsol("nmpc", "sqpmethod", nlp, {**base, "max_iter": max_iter})
-        self.failing_solver = ca.nlpsol("nmpc_fail", "sqpmethod", nlp, {**base, "max_iter": 0})
+        # The max_iter = 0 solver only serves injected failures (tests): built on first use, since
+        # building an sqpmethod costs about a quarter of a second.
+        self._failing_args = (nlp, {**base, "max_iter": 0})
+        self._failing_solver = None
         self.F = F
 
         bank_bound = envelope.max_bank_rad - o.bank_margin_rad
@@ -190,6 +193,13 @@ class _Problem:
             ubg[rows] = np.inf
         # Constant bounds converted to CasADi once, not at every call.
         self.bounds = {"lbx": ca.DM(self.lbw), "ubx": ca.DM(self.ubw), "lbg": ca.DM(lbg), "ubg": ca.DM(ubg)}
+
+    @property
+    def failing_solver(self):
+        if self._failing_solver is None:
+            nlp, opts = self._failing_args
+            self._failing_solver = ca.nlpsol("nmpc_fail", "sqpmethod", nlp, opts)
+        return self._failing_solver
 
     def split(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         X = w[: self.n_x_vars].reshape((N_STATES, self.N + 1), order="F")
