@@ -18,7 +18,7 @@ from pathlib import Path
 
 from pipeline.batch_config import JobSpec
 from pipeline.io import write_json_atomic, write_text_atomic
-from pipeline.job import VIOLATION_COLUMNS, JobSummary, job_dir_of
+from pipeline.job import VIOLATION_COLUMNS, JobSummary
 
 logger = logging.getLogger(__name__)
 
@@ -204,6 +204,3 @@ def write_index(out: Path, jobs: Sequence[JobSpec], summaries: Sequence[JobSumma
     )
     return write_text_atomic(out / "index.html", _page("flightworthy batch", body))
 
-
-def job_report_link(out: Path, spec: JobSpec) -> Path:
-    return job_dir_of(spec, out) / "report.html"

@@ -39,10 +39,6 @@ def report_set(out: Path) -> dict[str, dict]:
     }
 
 
-def quiet() -> Progress:
-    return Progress(1, stream=io.StringIO(), tty=False)
-
-
 def run(jobs, out, **kwargs):
     kwargs.setdefault("progress", Progress(len(jobs), stream=io.StringIO(), tty=False))
     return run_batch(jobs, out, job_function=toy_job, scenario_reports=False, **kwargs)
