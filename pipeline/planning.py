@@ -134,6 +134,7 @@ def limits_dict(limits: Limits) -> dict[str, Any]:
         "max_climb_rad": limits.max_climb_rad,
         "max_descent_rad": limits.max_descent_rad,
         "min_clearance_m": limits.min_clearance_m,
+        "planning_margin": limits.planning_margin,
     }
 
 

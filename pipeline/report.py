@@ -93,6 +93,7 @@ def limits_record(limits: Limits) -> dict:
         "max_climb_rad": limits.max_climb_rad,
         "max_descent_rad": limits.max_descent_rad,
         "min_clearance_m": limits.min_clearance_m,
+        "planning_margin": limits.planning_margin,
     }
 
 
