@@ -111,32 +111,40 @@ class Reference:
 
     def _refine(self, p: np.ndarray, j: int, ds: float) -> float:
         # Project onto the two segments next to the nearest table point; keep the closer foot.
+        # Plain floats: this runs at every control and log step, where numpy on 3-vectors costs more.
         table = self.position_m
+        n = len(table)
+        px, py, pz = float(p[0]), float(p[1]), float(p[2])
+        rows = table[max(j - 1, 0):min(j + 2, n)].tolist()
+        first = max(j - 1, 0)
         best_s, best_d = j * ds, math.inf
         for a in (j - 1, j):
-            if a < 0 or a + 1 >= len(table):
+            if a < 0 or a + 1 >= n:
                 continue
-            seg = table[a + 1] - table[a]
-            rel = p - table[a]
-            t = min(max(float(seg @ rel) / float(seg @ seg), 0.0), 1.0)
-            foot = rel - t * seg
-            d = float(foot @ foot)
+            (ax, ay, az), (bx, by, bz) = rows[a - first], rows[a + 1 - first]
+            sx, sy, sz = bx - ax, by - ay, bz - az
+            rx, ry, rz = px - ax, py - ay, pz - az
+            t = min(max((sx * rx + sy * ry + sz * rz) / (sx * sx + sy * sy + sz * sz), 0.0), 1.0)
+            fx, fy, fz = rx - t * sx, ry - t * sy, rz - t * sz
+            d = fx * fx + fy * fy + fz * fz
             if d < best_d:
                 best_s, best_d = (a + t) * ds, d
         return best_s
 
     def _offsets(self, p: np.ndarray, s: float, ds: float) -> Projection:
-        # Scalar interpolation (this runs every control and log step: no vectorized machinery).
+        # Scalar interpolation on plain floats (this runs every control and log step).
         u = min(max(s, 0.0), self.length_m) / ds
         i = min(int(u), len(self.s_m) - 2)
         f = u - i
-        point = self.position_m[i] + f * (self.position_m[i + 1] - self.position_m[i])
-        t = self.tangent[i] + f * (self.tangent[i + 1] - self.tangent[i])
-        e = p - point
-        norm = math.hypot(t[0], t[1])
-        lateral = (t[0] * e[1] - t[1] * e[0]) / norm if norm > 1e-9 else math.hypot(e[0], e[1])
-        return Projection(s_m=float(s), lateral_m=float(lateral), vertical_m=float(e[2]),
-                          distance_m=math.sqrt(float(e @ e)), point_m=(float(point[0]), float(point[1]), float(point[2])))
+        (ax, ay, az), (bx, by, bz) = self.position_m[i:i + 2].tolist()
+        (tax, tay, _), (tbx, tby, _) = self.tangent[i:i + 2].tolist()
+        point = (ax + f * (bx - ax), ay + f * (by - ay), az + f * (bz - az))
+        tx, ty = tax + f * (tbx - tax), tay + f * (tby - tay)
+        ex, ey, ez = float(p[0]) - point[0], float(p[1]) - point[1], float(p[2]) - point[2]
+        norm = math.hypot(tx, ty)
+        lateral = (tx * ey - ty * ex) / norm if norm > 1e-9 else math.hypot(ex, ey)
+        return Projection(s_m=float(s), lateral_m=float(lateral), vertical_m=float(ez),
+                          distance_m=math.sqrt(ex * ex + ey * ey + ez * ez), point_m=point)
 
 
 def reference_from_samples(samples_m, *, spacing_m: float = 0.5) -> Reference:
