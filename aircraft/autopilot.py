@@ -65,12 +65,17 @@ class _PID:
         """PI on ``error`` minus kd * ``rate``; integrate unless it would push further into saturation."""
         g = self.gains
         if saturated_sign == 0.0 or math.copysign(1.0, error) != saturated_sign:
-            self.integral = min(max(self.integral + error * self.dt_s, -g.integral_limit), g.integral_limit)
+            self.integral = _clamp(self.integral + error * self.dt_s, -g.integral_limit, g.integral_limit)
         return g.kp * error + g.ki * self.integral - g.kd * rate
 
 
 def _clip(value: float, low: float, high: float) -> float:
     return min(max(value, low), high)
+
+
+def _clamp(value: float, low: float, high: float) -> float:
+    """``min(max(value, low), high)`` (NaN stays NaN) without two builtin calls."""
+    return low if value < low else (high if value > high else value)
 
 
 def _saturation(value: float, low: float, high: float) -> float:
@@ -127,7 +132,7 @@ class Autopilot:
         sign = 1.0 if last_aileron >= 1.0 else (-1.0 if last_aileron <= -1.0 else 0.0)
         g = roll.gains
         if sign == 0.0 or copysign(1.0, error) != sign:
-            roll.integral = min(max(roll.integral + error * roll.dt_s, -g.integral_limit), g.integral_limit)
+            roll.integral = _clamp(roll.integral + error * roll.dt_s, -g.integral_limit, g.integral_limit)
         aileron = t.aileron + (g.kp * error + g.ki * roll.integral - g.kd * p_radps)
 
         cos_roll = math.cos(roll_rad)
@@ -136,7 +141,7 @@ class Autopilot:
         sign = -(1.0 if last_rudder >= 1.0 else (-1.0 if last_rudder <= -1.0 else 0.0))
         g = sideslip.gains
         if sign == 0.0 or copysign(1.0, error) != sign:
-            sideslip.integral = min(max(sideslip.integral + error * sideslip.dt_s, -g.integral_limit), g.integral_limit)
+            sideslip.integral = _clamp(sideslip.integral + error * sideslip.dt_s, -g.integral_limit, g.integral_limit)
         rudder = t.rudder - (g.kp * error + g.ki * sideslip.integral - g.kd * (r_radps - turn_rate_radps))
 
         if self._alpha_trim_rad is None:
@@ -145,25 +150,26 @@ class Autopilot:
         error = flight_path_cmd_rad - flight_path_rad
         g = flight_path.gains
         if elevator_sign == 0.0 or copysign(1.0, error) != elevator_sign:
-            flight_path.integral = min(max(flight_path.integral + error * flight_path.dt_s, -g.integral_limit),
-                                       g.integral_limit)
+            flight_path.integral = _clamp(flight_path.integral + error * flight_path.dt_s, -g.integral_limit, g.integral_limit)
         pitch_cmd = flight_path_cmd_rad + self._alpha_trim_rad * cos_roll + (
             g.kp * error + g.ki * flight_path.integral - g.kd * 0.0)
 
         error = pitch_cmd - pitch_rad
         g = pitch.gains
         if elevator_sign == 0.0 or copysign(1.0, error) != elevator_sign:
-            pitch.integral = min(max(pitch.integral + error * pitch.dt_s, -g.integral_limit), g.integral_limit)
+            pitch.integral = _clamp(pitch.integral + error * pitch.dt_s, -g.integral_limit, g.integral_limit)
         elevator = t.elevator - (g.kp * error + g.ki * pitch.integral - g.kd * q_radps)
 
         error = airspeed_cmd_mps - airspeed_mps
         sign = 1.0 if last_throttle >= 1.0 else (-1.0 if last_throttle <= 0.0 else 0.0)
         g = speed.gains
         if sign == 0.0 or copysign(1.0, error) != sign:
-            speed.integral = min(max(speed.integral + error * speed.dt_s, -g.integral_limit), g.integral_limit)
+            speed.integral = _clamp(speed.integral + error * speed.dt_s, -g.integral_limit, g.integral_limit)
         throttle = t.throttle + (g.kp * error + g.ki * speed.integral - g.kd * 0.0)
 
-        values = (min(max(aileron, -1.0), 1.0), min(max(elevator, -1.0), 1.0), min(max(rudder, -1.0), 1.0),
-                  min(max(throttle, 0.0), 1.0))
+        values = (-1.0 if aileron < -1.0 else (1.0 if aileron > 1.0 else aileron),
+                  -1.0 if elevator < -1.0 else (1.0 if elevator > 1.0 else elevator),
+                  -1.0 if rudder < -1.0 else (1.0 if rudder > 1.0 else rudder),
+                  0.0 if throttle < 0.0 else (1.0 if throttle > 1.0 else throttle))
         self._last_values = values
         return values

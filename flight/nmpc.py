@@ -164,7 +164,8 @@ class _Problem:
         qp_opts = {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False}
         base = {"qpsol": "qrqp", "qpsol_options": qp_opts, "hess_lag": hess, "print_header": False,
                 "print_iteration": False, "print_status": False, "print_time": False,
-                "tol_pr": o.tolerance_primal, "tol_du": o.tolerance_dual, "error_on_fail": False}
+                "tol_pr": o.tolerance_primal, "tol_du": o.tolerance_dual, "error_on_fail": False,
+                "calc_lam_p": False}  # parameter sensitivities are never used: skip their extra Jacobian
         max_iter = 1 if o.real_time_iteration else o.max_iter
         if o.real_time_iteration:
             base["max_iter_ls"] = 0
