@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import io
 import json
+import os
 import platform
 import sys
 import tempfile
@@ -61,20 +62,23 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     jobs = bench_jobs(args.scenarios, args.planners, args.seeds)
     runs = []
+    load_before = f"{os.getloadavg()[0]:.2f}"
     with tempfile.TemporaryDirectory(prefix="bench_batch_") as tmp:
         for workers in (1, 2):
             runs.append(timed_run(jobs, workers, Path(tmp) / f"w{workers}"))
     speedup = runs[0]["wall_s"] / runs[1]["wall_s"]
     same = runs[0]["verdicts"] == runs[1]["verdicts"]
     print(f"batch throughput: {len(jobs)} jobs ({', '.join(args.scenarios)} x {', '.join(args.planners)} x {args.seeds} seeds), process executor, {default_workers()} cores")
-    print(f"{'workers':>8} {'wall (s)':>10} {'jobs/min':>10} {'mean job (s)':>13}")
+    print(f"{'workers':>8} {'wall (s)':>10} {'jobs/min':>10} {'mean job wall (s)':>18} {'mean job CPU (s)':>17}")
     for run in runs:
-        print(f"{run['workers']:>8} {run['wall_s']:>10.1f} {run['jobs_per_minute']:>10.1f} {run['mean_job_wall_s']:>13.2f}")
+        print(f"{run['workers']:>8} {run['wall_s']:>10.1f} {run['jobs_per_minute']:>10.1f} {run['mean_job_wall_s']:>18.2f} {run['mean_job_cpu_s']:>17.2f}")
+    print(f"load average before / after: {load_before} / {os.getloadavg()[0]:.2f} (other work on the machine lowers the speed-up)")
     print(f"speed-up 2 vs 1 workers: {speedup:.2f}x (target >= 1.8x on 2 cores); same verdicts: {same}")
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     payload = {
         "benchmark": "batch", "jobs": len(jobs), "scenarios": args.scenarios, "planners": args.planners, "seeds": args.seeds,
         "cores": default_workers(), "python": platform.python_version(), "runs": runs, "speedup": speedup, "same_verdicts": same,
+        "load_average_before": float(load_before), "load_average_after": os.getloadavg()[0],
     }
     RESULTS.write_text(json.dumps(payload, indent=2) + "\n")
     print(RESULTS)
