@@ -525,7 +525,8 @@ def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: 
     return write_check_report(
         out_dir, terrain=scenario.terrain, limits=limits,
         planned=planned_from(plan, speed_mps) if plan is not None else None,
-        flown=trajectory_from_flight_log(log), scenario=scenario, termination=termination,
+        flown=trajectory_from_flight_log(log) if len(log.columns["t_s"]) else None,
+        scenario=scenario, termination=termination,
         tracking=tracking, seed=seed if seed is not None else info.get("seed"),
         planner=info, speed_mps=speed_mps, figures=figures,
     )

@@ -10,7 +10,9 @@ Rule (README, "Flyability"):
   reason.
 
 When nothing was flown (``flightworthy plan --report``) the planned path is judged by the same
-rule without the goal condition and ``basis`` says ``"planned"``. The ``diagnosis`` separates "the
+rule without the goal condition and ``basis`` says ``"planned"``; a flight that was attempted but
+ended before its first sample (a termination but no flown trajectory, e.g. ``trim_failed`` on a
+too steep first segment) is ``NOT_FLYABLE``. The ``diagnosis`` separates "the
 planner asked for something the aircraft cannot do" (sustained planned violations) from "the
 plan was feasible but the flight failed to follow it" (DESIGN §1).
 """
@@ -53,6 +55,10 @@ def decide(
     planned_problems = _problems(planned) if planned is not None else []
     if flown is None:
         reasons = [f"planned: {text}" for text in planned_problems]
+        if termination is not None:  # a flight was attempted and ended before its first logged sample
+            reasons.append(f"the flight did not start (termination: {termination})")
+            diagnosis = _diagnosis(planned_problems, None) if planned_problems else "the aircraft could not start on the planned path"
+            return Verdict(NOT_FLYABLE, tuple(reasons), "planned", diagnosis)
         verdict = NOT_FLYABLE if reasons else FLYABLE
         note = "judged on the planned path only (not flown)"
         return Verdict(verdict, tuple(reasons) or (note,), "planned", _diagnosis(planned_problems, None))

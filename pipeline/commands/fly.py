@@ -36,6 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="turbulence level (default: the scenario's [wind] turbulence)")
     parser.add_argument("--plant", choices=("jsbsim", "point-mass"), default="jsbsim", help="simulator (default jsbsim)")
     parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (created if missing)")
+    parser.add_argument("--report", action="store_true",
+                        help="also check the plan and the flight: report.json, report.html (exit 1 if not flyable)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -45,11 +47,12 @@ def run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     if args.path is not None:
-        samples = read_path_json(args.path).samples_m
+        planned = read_path_json(args.path)
+        samples = planned.samples_m
     else:
-        outcome = plan(scenario, planner=args.planner, seed=args.seed)
-        write_path_json(args.out, outcome)
-        samples = outcome.result.best_path.samples_m
+        planned = plan(scenario, planner=args.planner, seed=args.seed)
+        write_path_json(args.out, planned)
+        samples = planned.result.best_path.samples_m
     flight = fly_scenario(scenario, samples, aircraft=args.aircraft, controller=args.controller, wind=args.wind,
                           turbulence=args.turbulence, seed=args.seed, plant=args.plant)
     files = write_flight_outputs(args.out, flight, terrain=scenario.terrain)
@@ -60,4 +63,11 @@ def run(args: argparse.Namespace) -> int:
           f"{t['real_time_factor']:.0f}x real time")
     for file in files.values():
         print(file)
-    return 0
+    if not args.report:
+        return 0
+    from pipeline.report import exit_code, write_flight_report
+
+    report = write_flight_report(args.out, scenario, planned, flight)
+    print(f"verdict {report['verdict']}" + "".join(f"; {reason}" for reason in report.get("reasons", [])))
+    print(args.out / "report.html")
+    return exit_code(report)

@@ -33,6 +33,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(the scenario's [planner] evaluations); default: the scenario's [planner] budget",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument("--report", action="store_true",
+                        help="also check the planned path against the airframe's limits: report.json, report.html "
+                        "(exit 1 if it is not flyable)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,4 +67,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"{outcome.planner}: fitness {terms['total']:.6g} after {result.evaluations} evaluations ({result.wall_time_s:.2f} s, {result.status})")
     print(json_file)
     print(png_file)
-    return 0
+    if not args.report:
+        return 0
+    from pipeline.report import exit_code, write_plan_report
+
+    report = write_plan_report(args.out, scenario, outcome)
+    print(f"verdict {report['verdict']}" + "".join(f"; {reason}" for reason in report.get("reasons", [])))
+    print(args.out / "report.html")
+    return exit_code(report)
