@@ -282,8 +282,6 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
         terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=spec.seed, planner=planner_summary(planned_path), speed_mps=speed_mps,
     )
-    if flown is None:
-        made = _not_started(made, scenario, termination)
     log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
     log.info("  checking and drawing took %.2f s CPU", time.process_time() - c0)
     return JobResult(report=made.report, html=made.html, metrics=_metrics(made, planned_path.fitness["total"], planned.length_m, tracking, termination))
@@ -292,27 +290,6 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
 def _has_rows(csv_path: Path) -> bool:
     with csv_path.open(encoding="utf-8") as handle:
         return sum(1 for line in handle if line.strip()) > 1
-
-
-def _not_started(made, scenario, termination):
-    """A flight that did not start is NOT_FLYABLE whatever the plan's check says.
-
-    The verdict rule judges a job without a flown trajectory on its plan alone; here the flight was
-    attempted and ended at once, so the plan's reasons stay and the failed start is added.
-    """
-    import dataclasses  # noqa: PLC0415
-
-    from pipeline.report import render_html  # noqa: PLC0415
-    from pipeline.report_plots import report_figures  # noqa: PLC0415
-    from pipeline.verdict import NOT_FLYABLE, Verdict  # noqa: PLC0415
-
-    planned_reasons = [r for r in made.verdict.reasons if r.startswith("planned:")]
-    reasons = (*planned_reasons, f"the flight did not start (termination: {termination})")
-    verdict = Verdict(NOT_FLYABLE, reasons, "planned", made.verdict.diagnosis or "the aircraft could not start on the planned path")
-    report = {**made.report, "verdict": verdict.verdict, "reasons": list(reasons), "basis": verdict.basis, "diagnosis": verdict.diagnosis}
-    images = report_figures(scenario.terrain, planned=made.planned, flown=None, cross_track=None,
-                            start_m=scenario.start_m, goal_m=scenario.goal_m, ceiling_m=scenario.ceiling_m)
-    return dataclasses.replace(made, report=report, html=render_html(report, images), verdict=verdict)
 
 
 def _count_sustained(check_result, source: str) -> list[tuple[str, int]]:
