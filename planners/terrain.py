@@ -51,12 +51,18 @@ class GaussianPeaksTerrain:
     size_m: tuple[float, float]
     peaks: np.ndarray
     max_height_m: float = field(init=False)
+    # The exponent's coefficients per peak (peaks, 5), derived from ``peaks`` once.
+    _coefficients: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         peaks = _readonly(np.reshape(self.peaks, (-1, 5)))
         if np.any(peaks[:, 3:5] <= 0):
             raise ValueError("peak slopes sx_m and sy_m must be positive")
         object.__setattr__(self, "peaks", peaks)
+        xc, yc, _, sx, sy = peaks.T
+        ax, ay = 1.0 / sx**2, 1.0 / sy**2
+        coefficients = np.stack([-ax, 2 * xc * ax, -ay, 2 * yc * ay, -(xc**2) * ax - (yc**2) * ay], axis=1)
+        object.__setattr__(self, "_coefficients", _readonly(coefficients))
         object.__setattr__(self, "size_m", (float(self.size_m[0]), float(self.size_m[1])))
         object.__setattr__(self, "max_height_m", self._grid_max())
 
@@ -71,17 +77,21 @@ class GaussianPeaksTerrain:
     def height(self, x_m, y_m) -> np.ndarray:
         """Terrain height at ``(x_m, y_m)``; inputs broadcast, output has their shape."""
         x, y = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
-        xc, yc, h, sx, sy = self.peaks.T
-        ax, ay = 1.0 / sx**2, 1.0 / sy**2
+        shape = x.shape
         # The exponent -((x - xc)/sx)^2 - ((y - yc)/sy)^2 expanded in powers of x and y is one
-        # matrix product (N, 5) @ (5, peaks): the population fitness calls this on (P, n) points,
+        # matrix product (peaks, 5) @ (5, N): the population fitness calls this on (P, n) points,
         # where elementwise temporaries of shape (P, n, peaks) cost more than the exp itself.
-        features = np.stack([x * x, x, y * y, y, np.ones_like(x)], axis=-1)
-        coefficients = np.stack([-ax, 2 * xc * ax, -ay, 2 * yc * ay, -(xc**2) * ax - (yc**2) * ay])
-        exponent = features @ coefficients
+        # Features are written row by row into one (5, N) array (contiguous rows, no np.stack).
+        features = np.empty((5, x.size))
+        features[1].reshape(shape)[...] = x
+        features[3].reshape(shape)[...] = y
+        np.multiply(features[1], features[1], out=features[0])
+        np.multiply(features[3], features[3], out=features[2])
+        features[4] = 1.0
+        exponent = self._coefficients @ features
         np.minimum(exponent, 0.0, out=exponent)  # rounding must never lift a peak above h
         np.exp(exponent, out=exponent)
-        return exponent @ h
+        return (self.peaks[:, 2] @ exponent).reshape(shape)
 
     def _grid_max(self) -> float:
         # The maximum of a sum of peaks is not at a centre when peaks overlap: sample a fine grid
