@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planners.geometry import arc_length, curvature
+from planners.geometry import curvature_components
 from planners.path import Path, PathSamples, SplineBasis
 
 PAPER_KAPPA_MAX = 0.5
@@ -70,15 +70,24 @@ def curvature_penalty(kappa: np.ndarray, kappa_max: float, reading: str = "runni
 
     ``reading`` is one of :data:`CURVATURE_READINGS` (module docstring).
     """
-    interior = kappa[..., 1:-1]
-    excess = interior - kappa_max
+    return _interior_curvature_cost(np.asarray(kappa, dtype=float)[..., 1:-1], kappa_max, reading)
+
+
+def _interior_curvature_cost(interior: np.ndarray, kappa_max: float, reading: str) -> np.ndarray:
+    # Every sample gets the gentle increment first; the (few) samples above the limit are then
+    # overwritten with the steep one: no np.where evaluating both branches everywhere.
     ratio = interior / kappa_max
     with np.errstate(invalid="ignore"):
-        # products, not ** 3: np.power is ~50x slower on negative bases
-        increments = np.where(interior > kappa_max, 1000.0 * excess * excess * excess, 50.0 * ratio * ratio)
+        increments = 50.0 * ratio * ratio
+        steep = interior > kappa_max
+        if steep.any():
+            # products, not ** 3: np.power is ~50x slower on negative bases
+            excess = interior[steep] - kappa_max
+            increments[steep] = 1000.0 * excess * excess * excess
     if reading == "running_total_squared":
-        running = np.cumsum(increments, axis=-1)
-        return np.sum(running * running, axis=-1)
+        running = np.cumsum(increments, axis=-1, out=increments)
+        running *= running
+        return np.sum(running, axis=-1)
     if reading == "accumulated":
         return np.sum(increments, axis=-1)
     if reading == "per_sample_squared":
@@ -88,13 +97,28 @@ def curvature_penalty(kappa: np.ndarray, kappa_max: float, reading: str = "runni
 
 def climb_penalty(points_m: np.ndarray, theta_max_rad: float) -> np.ndarray:
     """Paper's climb-angle cost summed over the segments ``(..., n, 3) -> (...)``."""
-    delta = np.diff(points_m, axis=-2)
-    dz = np.abs(delta[..., 2])
-    horizontal = np.hypot(delta[..., 0], delta[..., 1])
-    theta = np.arctan2(dz, horizontal)  # == atan(|dz| / h) for h > 0
-    over = np.where((theta > theta_max_rad) & (horizontal > 0), (theta - theta_max_rad) ** 2, 0.0)
-    vertical = (horizontal == 0) & (dz != 0) & (theta_max_rad < np.pi / 2)
-    return np.sum(np.where(vertical, VERTICAL_SEGMENT_PENALTY, over), axis=-1)
+    delta = np.diff(np.asarray(points_m, dtype=float), axis=-2)
+    dx, dy = delta[..., 0], delta[..., 1]
+    return _climb_cost(np.sqrt(dx * dx + dy * dy), np.abs(delta[..., 2]), theta_max_rad)
+
+
+def _climb_cost(horizontal: np.ndarray, dz: np.ndarray, theta_max_rad: float) -> np.ndarray:
+    """Climb cost from each segment's horizontal extent and ``|dz|`` (same shapes ``(..., n-1)``)."""
+    if not theta_max_rad < np.pi / 2:
+        # atan(|dz| / h) <= pi/2 <= theta_max: no segment is over the limit, none counts as vertical
+        return np.zeros(np.shape(horizontal)[:-1])
+    # theta > theta_max <=> |dz| > h tan(theta_max): the cheap test picks the (few) candidate
+    # segments, with a relative margin so that rounding cannot drop one; the exact test on the
+    # angle then decides as before, so only the candidates pay for arctan2.
+    candidate = dz > horizontal * (np.tan(theta_max_rad) * (1.0 - 1e-9))
+    penalty = np.zeros(np.shape(horizontal))
+    if candidate.any():
+        h, v = horizontal[candidate], dz[candidate]
+        theta = np.arctan2(v, h)  # == atan(|dz| / h) for h > 0
+        over = np.where((theta > theta_max_rad) & (h > 0), (theta - theta_max_rad) ** 2, 0.0)
+        vertical = (h == 0) & (v != 0)
+        penalty[candidate] = np.where(vertical, VERTICAL_SEGMENT_PENALTY, over)
+    return np.sum(penalty, axis=-1)
 
 
 def collision_penalty(points_m: np.ndarray, terrain, length: np.ndarray) -> np.ndarray:
@@ -135,14 +159,26 @@ class PaperFitness:
         return self.basis.path(x, self.start_m, self.goal_m)
 
     def terms(self, X: np.ndarray) -> FitnessTerms:
-        samples = self.sample(X)
-        length = arc_length(samples.points_m)
-        kappa = curvature(samples.d1_m, samples.d2_m)
+        # Coordinate by coordinate on (P, n) arrays (one matrix product for samples and both
+        # derivatives); the segment deltas serve both the length and the climb term. Same
+        # quantities as planners.geometry.arc_length / curvature and the public penalties above.
+        (x, y, z), (vx, vy, vz), (ax, ay, az) = self.basis.sample_components(X, self.start_m, self.goal_m)
+        dx, dy, dz = x[:, 1:] - x[:, :-1], y[:, 1:] - y[:, :-1], z[:, 1:] - z[:, :-1]
+        dx *= dx
+        dy *= dy
+        horizontal2 = np.add(dx, dy, out=dx)
+        segment = np.sqrt(horizontal2 + dz * dz)
+        length = np.sum(segment, axis=-1)
+        horizontal = np.sqrt(horizontal2, out=horizontal2)
+        np.abs(dz, out=dz)
+        inner = slice(1, -1)  # the curvature cost uses the interior samples only
+        kappa = curvature_components(vx[:, inner], vy[:, inner], vz[:, inner], ax[:, inner], ay[:, inner], az[:, inner])
+        hit = np.any(z < self.terrain.height(x, y), axis=-1)
         return FitnessTerms(
             length=length,
-            curvature=curvature_penalty(kappa, self.kappa_max, self.curvature_reading),
-            climb=climb_penalty(samples.points_m, self.theta_max_rad),
-            collision=collision_penalty(samples.points_m, self.terrain, length),
+            curvature=_interior_curvature_cost(kappa, self.kappa_max, self.curvature_reading),
+            climb=_climb_cost(horizontal, dz, self.theta_max_rad),
+            collision=np.where(hit, 1000.0 * (1.0 + length / 1000.0), 0.0),
         )
 
     def __call__(self, X: np.ndarray) -> np.ndarray:

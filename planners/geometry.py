@@ -40,13 +40,24 @@ def curvature(velocity: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
     curvature is a property of the curve. A point with zero speed has infinite curvature (a cusp).
     """
     v, a = np.asarray(velocity, dtype=float), np.asarray(acceleration, dtype=float)
-    cx = v[..., 1] * a[..., 2] - v[..., 2] * a[..., 1]
-    cy = v[..., 2] * a[..., 0] - v[..., 0] * a[..., 2]
-    cz = v[..., 0] * a[..., 1] - v[..., 1] * a[..., 0]
-    cross = np.sqrt(cx * cx + cy * cy + cz * cz)  # |v x a|, written out (np.cross is slow)
-    speed = _norm3(v)
+    return curvature_components(v[..., 0], v[..., 1], v[..., 2], a[..., 0], a[..., 1], a[..., 2])
+
+
+def curvature_components(vx, vy, vz, ax, ay, az) -> np.ndarray:
+    """:func:`curvature` from the derivatives' coordinates given as separate arrays of one shape."""
+    cx = vy * az - vz * ay
+    cy = vz * ax - vx * az
+    cz = vx * ay - vy * ax
+    # |v x a|^2 written out (np.cross is slow), accumulated in place
+    cx *= cx
+    cy *= cy
+    cz *= cz
+    cx += cy
+    cx += cz
+    speed2 = vx * vx + vy * vy + vz * vz
+    speed = np.sqrt(speed2)
     with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = cross / speed**3
+        kappa = np.sqrt(cx) / (speed2 * speed)
     return np.where(speed > 0, kappa, np.inf)
 
 

@@ -61,6 +61,9 @@ class SplineBasis:
     B0: np.ndarray = field(init=False, repr=False)
     B1: np.ndarray = field(init=False, repr=False)
     B2: np.ndarray = field(init=False, repr=False)
+    # [B0; B1; B2] stacked (3n, k+2): samples and both derivatives in one matrix product.
+    _stacked: np.ndarray = field(init=False, repr=False, compare=False)
+    _stacked_T: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.inner_waypoints < 0:
@@ -73,6 +76,9 @@ class SplineBasis:
         spline = CubicSpline(knots, np.eye(len(knots)), bc_type="not-a-knot")
         for name, order in (("B0", 0), ("B1", 1), ("B2", 2)):
             object.__setattr__(self, name, _readonly(spline(u, order)))
+        stacked = np.concatenate([self.B0, self.B1, self.B2], axis=0)
+        object.__setattr__(self, "_stacked", _readonly(stacked))
+        object.__setattr__(self, "_stacked_T", _readonly(np.ascontiguousarray(stacked.T)))
 
     @property
     def dimension(self) -> int:
@@ -88,13 +94,27 @@ class SplineBasis:
         return np.concatenate([ends, inner, goal], axis=1)
 
     def sample(self, X: np.ndarray, start_m, goal_m) -> PathSamples:
-        """Sample a population of paths in three matrix products."""
+        """Sample a population of paths (samples and derivatives in one matrix product)."""
         controls = self.control_points(X, start_m, goal_m)
-        return PathSamples(
-            points_m=np.matmul(self.B0, controls),
-            d1_m=np.matmul(self.B1, controls),
-            d2_m=np.matmul(self.B2, controls),
-        )
+        n = self.samples
+        stacked = np.matmul(self._stacked, controls)  # (P, 3n, 3)
+        return PathSamples(points_m=stacked[:, :n], d1_m=stacked[:, n : 2 * n], d2_m=stacked[:, 2 * n :])
+
+    def sample_components(self, X: np.ndarray, start_m, goal_m) -> np.ndarray:
+        """Samples and derivatives coordinate by coordinate: ``(3 orders, 3 coords, P, n)``.
+
+        ``[0]`` are the points, ``[1]`` and ``[2]`` the first and second derivatives; ``[o, c]`` is
+        the ``(P, n)`` array of coordinate ``c`` (x, y, z). One matrix product ``(3P, k+2) @ (k+2, 3n)``;
+        the per-coordinate layout lets the fitness work on contiguous sample rows.
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        P, k, n = X.shape[0], self.inner_waypoints, self.samples
+        controls = np.empty((3, P, k + 2))
+        controls[:, :, 0] = np.asarray(start_m, dtype=float)[:, None]
+        controls[:, :, -1] = np.asarray(goal_m, dtype=float)[:, None]
+        controls[:, :, 1:-1] = X.reshape(P, k, 3).transpose(2, 0, 1)
+        values = controls.reshape(3 * P, k + 2) @ self._stacked_T  # (3P, 3n): [coord, p] x [order, i]
+        return values.reshape(3, P, 3, n).transpose(2, 0, 1, 3)
 
     def path(self, x: np.ndarray, start_m, goal_m) -> Path:
         """The :class:`Path` of one decision vector."""
