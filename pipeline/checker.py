@@ -44,6 +44,7 @@ from scipy.signal import savgol_filter
 
 from pipeline.limits import Limits
 from pipeline.trajectory import Trajectory
+from planners.arrays import readonly as _readonly
 from planners.geometry import clearance, cumulative_arc_length, curvature, velocity_climb_angles
 
 DEFAULT_WINDOW_S = 2.0
@@ -56,12 +57,6 @@ KINDS = ("curvature", "climb", "descent", "clearance")
 UNITS = {"curvature": "1/m", "climb": "rad", "descent": "rad", "clearance": "m"}
 SOURCES = ("planned", "flown")
 _DURATION_TOLERANCE_S = 1e-9
-
-
-def _readonly(array) -> np.ndarray:
-    out = np.array(array, dtype=float, copy=True)
-    out.setflags(write=False)
-    return out
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pipeline.seeds import derive_seed
+from planners.arrays import readonly as _readonly
 
 ALGORITHMS = ("ipso", "cpso", "abc", "afsa")
 REFERENCE = "ipso"
@@ -104,12 +105,6 @@ def make_specs(arms: Sequence[Arm], runs: int, root_seed: int, budget: int | Non
         for arm in arms
         for run in range(runs)
     ]
-
-
-def _readonly(values, dtype=float) -> np.ndarray:
-    array = np.array(values, dtype=dtype, copy=True)
-    array.setflags(write=False)
-    return array
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import ConfigError
+from planners.arrays import readonly
 from planners.geometry import cumulative_arc_length
 
 REQUIRED_COLUMNS = ("t_s", "x_m", "y_m", "z_m")
@@ -29,11 +30,7 @@ OPTIONAL_COLUMNS = ("terrain_m", "cross_track_m", "lateral_cross_track_m", "vert
 
 
 def _readonly(array) -> np.ndarray | None:
-    if array is None:
-        return None
-    out = np.array(array, dtype=float, copy=True)
-    out.setflags(write=False)
-    return out
+    return None if array is None else readonly(array)
 
 
 @dataclass(frozen=True)
