@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planners.geometry import curvature_components
+from planners.geometry import curvature_components, curvature_squared_components
 from planners.path import Path, PathSamples, SplineBasis
 
 PAPER_KAPPA_MAX = 0.5
@@ -84,6 +84,26 @@ def _interior_curvature_cost(interior: np.ndarray, kappa_max: float, reading: st
             # products, not ** 3: np.power is ~50x slower on negative bases
             excess = interior[steep] - kappa_max
             increments[steep] = 1000.0 * excess * excess * excess
+    return _accumulate(increments, reading)
+
+
+def _interior_curvature_cost_squared(kappa2: np.ndarray, kappa_max: float, reading: str) -> np.ndarray:
+    # The same cost from kappa^2 (kappa_max > 0): the gentle increment 50 (kappa / kappa_max)^2 needs
+    # no square root; only the candidates above the limit (with a margin against rounding) take
+    # one, and the exact test kappa > kappa_max then picks the steep increment as above.
+    increments = kappa2 * (50.0 / (kappa_max * kappa_max))
+    candidate = kappa2 > kappa_max * kappa_max * (1.0 - 1e-9)
+    if candidate.any():
+        kappa = np.sqrt(kappa2[candidate])
+        excess = kappa - kappa_max
+        with np.errstate(invalid="ignore"):
+            ratio = kappa / kappa_max
+            increments[candidate] = np.where(kappa > kappa_max, 1000.0 * excess * excess * excess, 50.0 * ratio * ratio)
+    return _accumulate(increments, reading)
+
+
+def _accumulate(increments: np.ndarray, reading: str) -> np.ndarray:
+    """The reading's total of the per-sample increments ``(..., m) -> (...)`` (overwrites ``increments``)."""
     if reading == "running_total_squared":
         running = np.cumsum(increments, axis=-1, out=increments)
         running *= running
@@ -172,11 +192,15 @@ class PaperFitness:
         horizontal = np.sqrt(horizontal2, out=horizontal2)
         np.abs(dz, out=dz)
         inner = slice(1, -1)  # the curvature cost uses the interior samples only
-        kappa = curvature_components(vx[:, inner], vy[:, inner], vz[:, inner], ax[:, inner], ay[:, inner], az[:, inner])
+        derivatives = (vx[:, inner], vy[:, inner], vz[:, inner], ax[:, inner], ay[:, inner], az[:, inner])
+        if self.kappa_max > 0:
+            curvature_cost = _interior_curvature_cost_squared(curvature_squared_components(*derivatives), self.kappa_max, self.curvature_reading)
+        else:
+            curvature_cost = _interior_curvature_cost(curvature_components(*derivatives), self.kappa_max, self.curvature_reading)
         hit = np.any(z < self.terrain.height(x, y), axis=-1)
         return FitnessTerms(
             length=length,
-            curvature=_interior_curvature_cost(kappa, self.kappa_max, self.curvature_reading),
+            curvature=curvature_cost,
             climb=_climb_cost(horizontal, dz, self.theta_max_rad),
             collision=np.where(hit, 1000.0 * (1.0 + length / 1000.0), 0.0),
         )

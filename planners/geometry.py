@@ -45,6 +45,24 @@ def curvature(velocity: np.ndarray, acceleration: np.ndarray) -> np.ndarray:
 
 def curvature_components(vx, vy, vz, ax, ay, az) -> np.ndarray:
     """:func:`curvature` from the derivatives' coordinates given as separate arrays of one shape."""
+    cross2, speed2 = _cross_and_speed_squared(vx, vy, vz, ax, ay, az)
+    speed = np.sqrt(speed2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa = np.sqrt(cross2) / (speed2 * speed)
+    return np.where(speed > 0, kappa, np.inf)
+
+
+def curvature_squared_components(vx, vy, vz, ax, ay, az) -> np.ndarray:
+    """The square of :func:`curvature_components`, ``|v x a|^2 / |v|^6`` (inf at zero speed), without square roots."""
+    cross2, speed2 = _cross_and_speed_squared(vx, vy, vz, ax, ay, az)
+    cube = speed2 * speed2
+    cube *= speed2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa2 = cross2 / cube
+    return np.where(cube > 0, kappa2, np.inf)  # also where |v|^6 underflows: a cusp
+
+
+def _cross_and_speed_squared(vx, vy, vz, ax, ay, az):
     cx = vy * az - vz * ay
     cy = vz * ax - vx * az
     cz = vx * ay - vy * ax
@@ -54,11 +72,7 @@ def curvature_components(vx, vy, vz, ax, ay, az) -> np.ndarray:
     cz *= cz
     cx += cy
     cx += cz
-    speed2 = vx * vx + vy * vy + vz * vz
-    speed = np.sqrt(speed2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        kappa = np.sqrt(cx) / (speed2 * speed)
-    return np.where(speed > 0, kappa, np.inf)
+    return cx, vx * vx + vy * vy + vz * vz
 
 
 def segment_climb_angles(points_m: np.ndarray) -> np.ndarray:
