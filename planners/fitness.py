@@ -148,6 +148,19 @@ def collision_penalty(points_m: np.ndarray, terrain, length: np.ndarray) -> np.n
     return np.where(hit, 1000.0 * (1.0 + length / 1000.0), 0.0)
 
 
+def _flat_differences(values: np.ndarray) -> np.ndarray:
+    """``values[:, j+1] - values[:, j]`` of a contiguous ``(P, n)`` array as a flat ``(P n,)`` array.
+
+    One contiguous subtraction over the flattened rows; entry ``n-1`` of each row (the next row's
+    first value minus this row's last) is junk that the callers drop with ``[:, :-1]``.
+    """
+    flat = values.reshape(-1)
+    out = np.empty(flat.size)
+    np.subtract(flat[1:], flat[:-1], out=out[:-1])
+    out[-1] = 0.0
+    return out
+
+
 @dataclass(frozen=True)
 class PaperFitness:
     """The paper's ``F_total`` for paths from ``start_m`` to ``goal_m`` over ``terrain``.
@@ -179,29 +192,33 @@ class PaperFitness:
         return self.basis.path(x, self.start_m, self.goal_m)
 
     def terms(self, X: np.ndarray) -> FitnessTerms:
-        # Coordinate by coordinate on (P, n) arrays (one matrix product for samples and both
-        # derivatives); the segment deltas serve both the length and the climb term. Same
-        # quantities as planners.geometry.arc_length / curvature and the public penalties above.
-        (x, y, z), (vx, vy, vz), (ax, ay, az) = self.basis.sample_components(X, self.start_m, self.goal_m)
-        dx, dy, dz = x[:, 1:] - x[:, :-1], y[:, 1:] - y[:, :-1], z[:, 1:] - z[:, :-1]
+        # Coordinate by coordinate on contiguous (P, n) arrays (elementwise numpy on contiguous
+        # memory is about twice as fast as on strided views); the segment deltas serve both the
+        # length and the climb term. Same quantities as planners.geometry.arc_length / curvature
+        # and the public penalties above.
+        (x, y, z), derivatives = self.basis.points_and_interior_derivatives(X, self.start_m, self.goal_m)
+        P, n = x.shape
+        dx, dy, dz = _flat_differences(x), _flat_differences(y), _flat_differences(z)
         dx *= dx
         dy *= dy
         horizontal2 = np.add(dx, dy, out=dx)
-        segment = np.sqrt(horizontal2 + dz * dz)
-        length = np.sum(segment, axis=-1)
-        horizontal = np.sqrt(horizontal2, out=horizontal2)
-        np.abs(dz, out=dz)
-        inner = slice(1, -1)  # the curvature cost uses the interior samples only
-        derivatives = (vx[:, inner], vy[:, inner], vz[:, inner], ax[:, inner], ay[:, inner], az[:, inner])
+        segment = dz * dz
+        segment += horizontal2
+        np.sqrt(segment, out=segment)
+        segments = segment.reshape(P, n)[:, :-1]  # the last column of each row is junk (next path)
+        length = np.sum(segments, axis=-1)
+        horizontal = np.sqrt(horizontal2, out=horizontal2).reshape(P, n)[:, :-1]
+        climb_dz = np.abs(dz, out=dz).reshape(P, n)[:, :-1]
+        (vx, vy, vz), (ax, ay, az) = derivatives
         if self.kappa_max > 0:
-            curvature_cost = _interior_curvature_cost_squared(curvature_squared_components(*derivatives), self.kappa_max, self.curvature_reading)
+            curvature_cost = _interior_curvature_cost_squared(curvature_squared_components(vx, vy, vz, ax, ay, az), self.kappa_max, self.curvature_reading)
         else:
-            curvature_cost = _interior_curvature_cost(curvature_components(*derivatives), self.kappa_max, self.curvature_reading)
+            curvature_cost = _interior_curvature_cost(curvature_components(vx, vy, vz, ax, ay, az), self.kappa_max, self.curvature_reading)
         hit = np.any(z < self.terrain.height(x, y), axis=-1)
         return FitnessTerms(
             length=length,
             curvature=curvature_cost,
-            climb=_climb_cost(horizontal, dz, self.theta_max_rad),
+            climb=_climb_cost(horizontal, climb_dz, self.theta_max_rad),
             collision=np.where(hit, 1000.0 * (1.0 + length / 1000.0), 0.0),
         )
 

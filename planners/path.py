@@ -63,7 +63,8 @@ class SplineBasis:
     B2: np.ndarray = field(init=False, repr=False)
     # [B0; B1; B2] stacked (3n, k+2): samples and both derivatives in one matrix product.
     _stacked: np.ndarray = field(init=False, repr=False, compare=False)
-    _stacked_T: np.ndarray = field(init=False, repr=False, compare=False)
+    _B0_T: np.ndarray = field(init=False, repr=False, compare=False)
+    _interior_derivatives_T: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.inner_waypoints < 0:
@@ -78,7 +79,11 @@ class SplineBasis:
             object.__setattr__(self, name, _readonly(spline(u, order)))
         stacked = np.concatenate([self.B0, self.B1, self.B2], axis=0)
         object.__setattr__(self, "_stacked", _readonly(stacked))
-        object.__setattr__(self, "_stacked_T", _readonly(np.ascontiguousarray(stacked.T)))
+        # Transposed bases for the coordinate-by-coordinate products: B0^T (k+2, n), and B1^T, B2^T
+        # at the interior samples only (2, k+2, n-2), where the fitness needs the derivatives.
+        object.__setattr__(self, "_B0_T", _readonly(np.ascontiguousarray(self.B0.T)))
+        interior = np.stack([self.B1[1:-1].T, self.B2[1:-1].T])
+        object.__setattr__(self, "_interior_derivatives_T", _readonly(interior))
 
     @property
     def dimension(self) -> int:
@@ -104,17 +109,34 @@ class SplineBasis:
         """Samples and derivatives coordinate by coordinate: ``(3 orders, 3 coords, P, n)``.
 
         ``[0]`` are the points, ``[1]`` and ``[2]`` the first and second derivatives; ``[o, c]`` is
-        the ``(P, n)`` array of coordinate ``c`` (x, y, z). One matrix product ``(3P, k+2) @ (k+2, 3n)``;
-        the per-coordinate layout lets the fitness work on contiguous sample rows.
+        the contiguous ``(P, n)`` array of coordinate ``c`` (x, y, z) of order ``o``.
         """
+        controls = self._controls_by_coordinate(X, start_m, goal_m)
+        P = controls.shape[0] // 3
+        bases = np.stack([self.B0.T, self.B1.T, self.B2.T])  # (3, k+2, n)
+        return np.matmul(controls, bases).reshape(3, 3, P, self.samples)
+
+    def points_and_interior_derivatives(self, X: np.ndarray, start_m, goal_m) -> tuple[np.ndarray, np.ndarray]:
+        """What the population fitness needs, each coordinate a contiguous ``(P, m)`` array.
+
+        Returns the points ``(3 coords, P, n)`` and the first and second derivatives at the interior
+        samples ``(2 orders, 3 coords, P, n-2)``; two matrix products ``(3P, k+2) @ (k+2, m)``.
+        """
+        controls = self._controls_by_coordinate(X, start_m, goal_m)
+        P, n = controls.shape[0] // 3, self.samples
+        points = (controls @ self._B0_T).reshape(3, P, n)
+        derivatives = np.matmul(controls, self._interior_derivatives_T).reshape(2, 3, P, n - 2)
+        return points, derivatives
+
+    def _controls_by_coordinate(self, X: np.ndarray, start_m, goal_m) -> np.ndarray:
+        """Waypoints of the population as ``(3P, k+2)``: rows ``[coord, path]``, start and goal added."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        P, k, n = X.shape[0], self.inner_waypoints, self.samples
+        P, k = X.shape[0], self.inner_waypoints
         controls = np.empty((3, P, k + 2))
         controls[:, :, 0] = np.asarray(start_m, dtype=float)[:, None]
         controls[:, :, -1] = np.asarray(goal_m, dtype=float)[:, None]
         controls[:, :, 1:-1] = X.reshape(P, k, 3).transpose(2, 0, 1)
-        values = controls.reshape(3 * P, k + 2) @ self._stacked_T  # (3P, 3n): [coord, p] x [order, i]
-        return values.reshape(3, P, 3, n).transpose(2, 0, 1, 3)
+        return controls.reshape(3 * P, k + 2)
 
     def path(self, x: np.ndarray, start_m, goal_m) -> Path:
         """The :class:`Path` of one decision vector."""
