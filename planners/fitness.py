@@ -92,13 +92,14 @@ def _interior_curvature_cost_squared(kappa2: np.ndarray, kappa_max: float, readi
     # no square root; only the candidates above the limit (with a margin against rounding) take
     # one, and the exact test kappa > kappa_max then picks the steep increment as above.
     increments = kappa2 * (50.0 / (kappa_max * kappa_max))
-    candidate = kappa2 > kappa_max * kappa_max * (1.0 - 1e-9)
-    if candidate.any():
-        kappa = np.sqrt(kappa2[candidate])
+    flat = increments.reshape(-1)
+    candidate = np.flatnonzero(kappa2 > kappa_max * kappa_max * (1.0 - 1e-9))
+    if candidate.size:
+        kappa = np.sqrt(kappa2.reshape(-1)[candidate])
         excess = kappa - kappa_max
         with np.errstate(invalid="ignore"):
             ratio = kappa / kappa_max
-            increments[candidate] = np.where(kappa > kappa_max, 1000.0 * excess * excess * excess, 50.0 * ratio * ratio)
+            flat[candidate] = np.where(kappa > kappa_max, 1000.0 * excess * excess * excess, 50.0 * ratio * ratio)
     return _accumulate(increments, reading)
 
 
@@ -124,21 +125,23 @@ def climb_penalty(points_m: np.ndarray, theta_max_rad: float) -> np.ndarray:
 
 def _climb_cost(horizontal: np.ndarray, dz: np.ndarray, theta_max_rad: float) -> np.ndarray:
     """Climb cost from each segment's horizontal extent and ``|dz|`` (same shapes ``(..., n-1)``)."""
+    shape = np.shape(horizontal)
     if not theta_max_rad < np.pi / 2:
         # atan(|dz| / h) <= pi/2 <= theta_max: no segment is over the limit, none counts as vertical
-        return np.zeros(np.shape(horizontal)[:-1])
+        return np.zeros(shape[:-1])
+    horizontal, dz = np.ravel(horizontal), np.ravel(dz)
     # theta > theta_max <=> |dz| > h tan(theta_max): the cheap test picks the (few) candidate
     # segments, with a relative margin so that rounding cannot drop one; the exact test on the
     # angle then decides as before, so only the candidates pay for arctan2.
-    candidate = dz > horizontal * (np.tan(theta_max_rad) * (1.0 - 1e-9))
-    penalty = np.zeros(np.shape(horizontal))
-    if candidate.any():
+    candidate = np.flatnonzero(dz > horizontal * (np.tan(theta_max_rad) * (1.0 - 1e-9)))
+    penalty = np.zeros(horizontal.size)
+    if candidate.size:
         h, v = horizontal[candidate], dz[candidate]
         theta = np.arctan2(v, h)  # == atan(|dz| / h) for h > 0
         over = np.where((theta > theta_max_rad) & (h > 0), (theta - theta_max_rad) ** 2, 0.0)
         vertical = (h == 0) & (v != 0)
         penalty[candidate] = np.where(vertical, VERTICAL_SEGMENT_PENALTY, over)
-    return np.sum(penalty, axis=-1)
+    return np.sum(penalty.reshape(shape), axis=-1)
 
 
 def collision_penalty(points_m: np.ndarray, terrain, length: np.ndarray) -> np.ndarray:
@@ -149,15 +152,16 @@ def collision_penalty(points_m: np.ndarray, terrain, length: np.ndarray) -> np.n
 
 
 def _flat_differences(values: np.ndarray) -> np.ndarray:
-    """``values[:, j+1] - values[:, j]`` of a contiguous ``(P, n)`` array as a flat ``(P n,)`` array.
+    """``values[:, j+1] - values[:, j]`` of a contiguous ``(P, n)`` array, as a ``(P, n)`` array whose last column is 0.
 
-    One contiguous subtraction over the flattened rows; entry ``n-1`` of each row (the next row's
-    first value minus this row's last) is junk that the callers drop with ``[:, :-1]``.
+    One contiguous subtraction over the flattened rows; the last column (which would be the next
+    row's first value minus this row's last) is set to 0: a segment of no extent, which adds
+    exactly nothing to the length, the climb cost and any sum.
     """
     flat = values.reshape(-1)
-    out = np.empty(flat.size)
-    np.subtract(flat[1:], flat[:-1], out=out[:-1])
-    out[-1] = 0.0
+    out = np.empty(values.shape)
+    np.subtract(flat[1:], flat[:-1], out=out.reshape(-1)[:-1])
+    out[:, -1] = 0.0
     return out
 
 
@@ -197,18 +201,15 @@ class PaperFitness:
         # length and the climb term. Same quantities as planners.geometry.arc_length / curvature
         # and the public penalties above.
         (x, y, z), derivatives = self.basis.points_and_interior_derivatives(X, self.start_m, self.goal_m)
-        P, n = x.shape
         dx, dy, dz = _flat_differences(x), _flat_differences(y), _flat_differences(z)
         dx *= dx
         dy *= dy
         horizontal2 = np.add(dx, dy, out=dx)
         segment = dz * dz
         segment += horizontal2
-        np.sqrt(segment, out=segment)
-        segments = segment.reshape(P, n)[:, :-1]  # the last column of each row is junk (next path)
-        length = np.sum(segments, axis=-1)
-        horizontal = np.sqrt(horizontal2, out=horizontal2).reshape(P, n)[:, :-1]
-        climb_dz = np.abs(dz, out=dz).reshape(P, n)[:, :-1]
+        length = np.sum(np.sqrt(segment, out=segment), axis=-1)
+        horizontal = np.sqrt(horizontal2, out=horizontal2)
+        climb_dz = np.abs(dz, out=dz)
         (vx, vy, vz), (ax, ay, az) = derivatives
         if self.kappa_max > 0:
             curvature_cost = _interior_curvature_cost_squared(curvature_squared_components(vx, vy, vz, ax, ay, az), self.kappa_max, self.curvature_reading)
