@@ -143,6 +143,11 @@ def logistic_variate(scale: float, shape, rng: np.random.Generator) -> np.ndarra
     return scale * np.log(1.0 / u - 1.0)
 
 
+def _row_norms(X: np.ndarray) -> np.ndarray:
+    """Euclidean norm of each row as a column ``(P, 1)``; what ``np.linalg.norm(X, axis=1, keepdims=True)`` computes, without its dispatch."""
+    return np.sqrt(np.add.reduce(X * X, axis=1, keepdims=True))
+
+
 # --- elite retention (§2.5) ----------------------------------------------------------------------
 
 
@@ -258,8 +263,8 @@ class IPSO:
             return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X)
         to_best = g - X
         direction = rng.standard_normal(X.shape)
-        direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-300)
-        D = direction * np.linalg.norm(to_best, axis=1, keepdims=True)
+        direction /= np.maximum(_row_norms(direction), 1e-300)
+        D = direction * _row_norms(to_best)
         rand3 = rng.random((X.shape[0], 1))
         angle = theta(t, t_max)
         radius = r_theta(t, t_max, a=s.spiral_a, b=s.spiral_b)
