@@ -89,7 +89,8 @@ class GaussianPeaksTerrain:
         np.multiply(features[3], features[3], out=features[2])
         features[4] = 1.0
         exponent = self._coefficients @ features
-        np.minimum(exponent, 0.0, out=exponent)  # rounding must never lift a peak above h
+        if exponent.max(initial=-np.inf) > 0.0:  # a read-only scan is cheaper than clamping everywhere
+            np.minimum(exponent, 0.0, out=exponent)  # rounding must never lift a peak above h
         np.exp(exponent, out=exponent)
         return (self.peaks[:, 2] @ exponent).reshape(shape)
 
