@@ -38,6 +38,8 @@ from typing import Any, Callable, Mapping, Protocol
 
 import numpy as np
 
+from planners.arrays import readonly as _readonly
+
 from planners.path import Path
 
 
@@ -49,10 +51,6 @@ class SettingsError(ValueError):
         super().__init__(message)
 
 
-def _readonly(values, dtype=float) -> np.ndarray:
-    array = np.array(values, dtype=dtype, copy=True)
-    array.setflags(write=False)
-    return array
 
 
 @dataclass(frozen=True)

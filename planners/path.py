@@ -18,13 +18,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from planners.arrays import readonly as _readonly
 from planners.geometry import arc_length
 
 
-def _readonly(array) -> np.ndarray:
-    array = np.array(array, dtype=float, copy=True)
-    array.setflags(write=False)
-    return array
 
 
 @dataclass(frozen=True)

@@ -18,11 +18,9 @@ from typing import Protocol
 
 import numpy as np
 
+from planners.arrays import readonly as _readonly
 
-def _readonly(array: np.ndarray) -> np.ndarray:
-    array = np.array(array, dtype=float, copy=True)
-    array.setflags(write=False)
-    return array
+
 
 
 class Terrain(Protocol):
