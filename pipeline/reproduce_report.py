@@ -178,6 +178,12 @@ def init_study_csv(result: InitStudyResult) -> str:
     return buffer.getvalue()
 
 
+def _method_table(rows, metrics: Sequence[str], cell) -> list[str]:
+    """Markdown lines of a table with one row per method and one column per metric."""
+    lines = ["| method | " + " | ".join(INIT_METRIC_TITLES[m] for m in metrics) + " |", "|---|" + "---:|" * len(metrics)]
+    return lines + [f"| {row.method} | " + " | ".join(cell(row, m) for m in metrics) + " |" for row in rows]
+
+
 def init_study_markdown(result: InitStudyResult, *, settings_lines: Sequence[str]) -> str:
     """``init_study.md``: mean +- std per method and metric, then the improvements vs logistic."""
     lines = ["# Initialization study (the paper's Table 1 claim)", ""]
@@ -188,24 +194,16 @@ def init_study_markdown(result: InitStudyResult, *, settings_lines: Sequence[str
         "",
         "## Metrics (mean ± sample std over the replicates)",
         "",
-        "| method | " + " | ".join(INIT_METRIC_TITLES[m] for m in METRICS) + " |",
-        "|---|" + "---:|" * len(METRICS),
+        *_method_table(result.rows, METRICS, lambda row, m: f"{row.mean[m]:.4f} ± {row.std[m]:.4f}"),
     ]
-    for row in result.rows:
-        cells = [f"{row.mean[m]:.4f} ± {row.std[m]:.4f}" for m in METRICS]
-        lines.append(f"| {row.method} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "CD = centered L2 discrepancy (lower = more uniform); coverage = share of grid cells holding at least one waypoint (higher = better).",
         "",
         "## Improvement against the logistic chaotic map (positive = better)",
         "",
-        "| method | " + " | ".join(INIT_METRIC_TITLES[m] for m in METRICS) + " |",
-        "|---|" + "---:|" * len(METRICS),
+        *_method_table(result.rows, METRICS, lambda row, m: f"{row.improvement_pct[m]:+.1f} %"),
     ]
-    for row in result.rows:
-        cells = [f"{row.improvement_pct[m]:+.1f} %" for m in METRICS]
-        lines.append(f"| {row.method} | " + " | ".join(cells) + " |")
     baseline = next((row for row in result.rows if row.method == BASELINE), None)
     discrepancies = [m for m in METRICS if m.startswith("cd_")]
     if baseline is not None:
@@ -213,12 +211,8 @@ def init_study_markdown(result: InitStudyResult, *, settings_lines: Sequence[str
             "",
             "## Uniformity as 1 / discrepancy: D_logistic / D (x times more uniform than the logistic map)",
             "",
-            "| method | " + " | ".join(INIT_METRIC_TITLES[m] for m in discrepancies) + " |",
-            "|---|" + "---:|" * len(discrepancies),
+            *_method_table(result.rows, discrepancies, lambda row, m: f"{baseline.mean[m] / row.mean[m]:.2f}x"),
         ]
-        for row in result.rows:
-            cells = [f"{baseline.mean[m] / row.mean[m]:.2f}x" for m in discrepancies]
-            lines.append(f"| {row.method} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "Improvement = 100 (D_logistic - D) / D_logistic for a discrepancy, 100 (C - C_logistic) / C_logistic for a coverage, on the replicate means.",
