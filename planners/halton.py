@@ -25,6 +25,8 @@ waypoints flattened ``[x1, y1, z1, x2, y2, z2, ...]`` (see :mod:`planners.path`)
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from planners.optimizer import Bounds
@@ -32,13 +34,19 @@ from planners.optimizer import Bounds
 
 def first_primes(count: int) -> np.ndarray:
     """The first ``count`` primes (2, 3, 5, ...)."""
+    return np.array(_first_primes(count), dtype=np.int64)
+
+
+@functools.lru_cache(maxsize=None)
+def _first_primes(count: int) -> tuple[int, ...]:
+    # cached: every (re-)initialization of a swarm asks for the same few bases
     primes: list[int] = []
     candidate = 2
     while len(primes) < count:
         if all(candidate % p for p in primes if p * p <= candidate):
             primes.append(candidate)
         candidate += 1
-    return np.array(primes, dtype=np.int64)
+    return tuple(primes)
 
 
 def digits(n: int, base: int) -> list[int]:
@@ -55,19 +63,46 @@ def digits(n: int, base: int) -> list[int]:
 def radical_inverse_permuted(indices: np.ndarray, base: int, permutation: np.ndarray) -> np.ndarray:
     """``sum_{k=0}^{K(n)} sigma(a_k) / base^(k+1)`` for each ``n`` in ``indices`` (all ``>= 1``)."""
     n = np.asarray(indices, dtype=np.int64)
+    table = np.asarray(permutation, dtype=np.int64).reshape(1, -1)
+    return _radical_inverses(n.reshape(-1, 1), np.array([base], dtype=np.int64), table).reshape(n.shape)
+
+
+def _radical_inverses(n: np.ndarray, bases: np.ndarray, permutations: np.ndarray) -> np.ndarray:
+    """Permuted radical inverses of the column ``n`` (N, 1) in every base at once: ``(N, len(bases))``.
+
+    ``permutations[d, :bases[d]]`` is ``sigma_d``. All coordinates are expanded together, one digit
+    place per pass (``K + 1 <= log2(max n) + 1`` passes), instead of one Python loop per dimension.
+    The places are added in the same order with the same scales ``1/b, (1/b)/b, ...`` as a
+    per-base loop, and a digit beyond ``K(n)`` adds exactly 0.0, so the values are bitwise those
+    of the one-base expansion.
+    """
     if np.any(n < 1):
         raise ValueError("Halton indices must be >= 1")
-    permutation = np.asarray(permutation, dtype=np.int64)
-    result = np.zeros(n.shape, dtype=float)
-    remaining = n.copy()
-    scale = 1.0 / base
-    while np.any(remaining > 0):
+    D, width = bases.size, permutations.shape[1]
+    # Flat lookup table with one extra 0 at the end: a digit beyond K(n) is sent there.
+    table = np.append(permutations.reshape(-1).astype(float), 0.0)
+    beyond = table.size - 1
+    row_offset = np.arange(D) * width
+    result = np.zeros((n.shape[0], D))
+    remaining = np.broadcast_to(n, result.shape).copy()
+    scale = 1.0 / bases
+    for _ in range(_digit_count(int(n.max(initial=0)), int(bases.min(initial=2)))):
         alive = remaining > 0  # the digit a_k exists (k <= K(n))
-        digit = remaining % base
-        result += np.where(alive, permutation[digit] * scale, 0.0)
-        remaining //= base
-        scale /= base
+        remaining, digit = np.divmod(remaining, bases)
+        digit += row_offset
+        digit[~alive] = beyond
+        result += table[digit] * scale
+        scale /= bases
     return result
+
+
+def _digit_count(n: int, base: int) -> int:
+    """Number of base-``base`` digits of ``n`` (0 for ``n = 0``), in integer arithmetic."""
+    count = 0
+    while n:
+        n //= base
+        count += 1
+    return count
 
 
 def permuted_halton(count: int, dimension: int, rng: np.random.Generator, *, start: int = 1) -> np.ndarray:
@@ -77,10 +112,14 @@ def permuted_halton(count: int, dimension: int, rng: np.random.Generator, *, sta
     order; the points are ``n = start .. start + count - 1``.
     """
     bases = first_primes(dimension)
-    permutations = [rng.permutation(int(b)) for b in bases]
-    indices = np.arange(start, start + count, dtype=np.int64)
-    columns = [radical_inverse_permuted(indices, int(b), perm) for b, perm in zip(bases, permutations)]
-    return np.stack(columns, axis=1) if columns else np.zeros((count, 0))
+    if dimension == 0:
+        return np.zeros((count, 0))
+    # sigma_d padded into one (dimension, largest base) table for a single fancy-index lookup
+    permutations = np.zeros((dimension, int(bases[-1])), dtype=np.int64)
+    for d, b in enumerate(bases):
+        permutations[d, : int(b)] = rng.permutation(int(b))
+    indices = np.arange(start, start + count, dtype=np.int64).reshape(-1, 1)
+    return _radical_inverses(indices, bases, permutations)
 
 
 def terrain_safe_heights(
