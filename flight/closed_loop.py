@@ -74,9 +74,13 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
     stats: ControllerStats | None = None
     termination = Termination.TIMEOUT
     step = 0
+    clock = time.perf_counter
+    plant_s = controller_s = 0.0
     while True:
         if step % steps_per_control == 0:
+            t0 = clock()
             command, stats = controller.step(state)
+            controller_s += clock() - t0
             control_rows.append((state.t_s, stats.status, stats.iterations, stats.solve_time_s, stats.fallback))
             if callback is not None:
                 callback(state, command, stats)
@@ -93,18 +97,20 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
         # Advance to the next event: a control step, a log row or the time-out.
         n_steps = min(steps_per_control - step % steps_per_control, steps_per_log - step % steps_per_log,
                       max_steps - step)
+        t0 = clock()
         state = advance(plant, command, n_steps)
+        plant_s += clock() - t0
         step += n_steps
         if plant.termination is not None:
             termination = plant.termination
             s_m = _log_row(rows, state, command, stats, reference, s_m, window, terrain)
             break
     return _flight_log(rows, control_rows, termination, controller, plant, reference, steps_per_control,
-                       steps_per_log, tic, state.position_m, goal_radius_m, terrain)
+                       steps_per_log, tic, state.position_m, goal_radius_m, terrain, (plant_s, controller_s))
 
 
 def _flight_log(rows, control_rows, termination, controller, plant, reference, steps_per_control, steps_per_log,
-                tic, final_position_m, goal_radius_m, terrain=None) -> FlightLog:
+                tic, final_position_m, goal_radius_m, terrain=None, busy_s=(0.0, 0.0)) -> FlightLog:
     columns = {name: np.array([row[i] for row in rows], dtype=float) for i, name in enumerate(FLIGHT_COLUMNS)}
     if terrain is not None and len(rows):  # the terrain column: one vectorized query for every row
         heights = terrain.height(columns["x_m"], columns["y_m"])
@@ -119,7 +125,7 @@ def _flight_log(rows, control_rows, termination, controller, plant, reference, s
         cpu_time_s=time.process_time() - tic[1],
         path_length_m=reference.length_m,
         goal_distance_m=float(np.linalg.norm(np.asarray(final_position_m) - reference.goal_m)),
-        goal_radius_m=float(goal_radius_m),
+        goal_radius_m=float(goal_radius_m), plant_wall_s=float(busy_s[0]), controller_wall_s=float(busy_s[1]),
     )
 
 

@@ -51,6 +51,8 @@ class FlightLog:
     path_length_m: float
     goal_distance_m: float  # distance to the goal at the end
     goal_radius_m: float
+    plant_wall_s: float = 0.0  # wall time spent stepping the plant (JSBSim and the autopilot)
+    controller_wall_s: float = 0.0  # wall time spent in controller steps (solver included)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "columns", _readonly_columns(self.columns, FLIGHT_COLUMNS))
@@ -108,11 +110,27 @@ def tracking_summary(log: FlightLog) -> dict:
         "real_time_factor": log.real_time_factor,
         "cpu_time_s": log.cpu_time_s,
         "cpu_real_time_factor": log.duration_s / log.cpu_time_s if log.cpu_time_s > 0 else 0.0,
+        **_time_shares(log, float(np.sum(solve))),
         "controller_rate_hz": log.controller_rate_hz,
         "plant_rate_hz": 1.0 / log.plant_dt_s,
         "log_rate_hz": log.log_rate_hz,
         "solver_status_codes": {"-1": "no solver", "0": "solved", "1": "iteration limit", "2": "failed"},
         "fallback_codes": {"0": "none", "1": "shifted previous plan", "2": "guidance law"},
+    }
+
+
+def _time_shares(log: FlightLog, solve_s: float) -> dict:
+    """Where the wall time went: plant, controller (of which solver), the rest (loop and log)."""
+    wall = log.wall_time_s if log.wall_time_s > 0 else float("inf")
+    return {
+        "plant_wall_s": log.plant_wall_s,
+        "controller_wall_s": log.controller_wall_s,
+        "plant_wall_share": log.plant_wall_s / wall,
+        "controller_wall_share": log.controller_wall_s / wall,
+        "solver_wall_share": solve_s / wall,
+        "loop_wall_share": max(wall - log.plant_wall_s - log.controller_wall_s, 0.0) / wall,
+        # The real-time factor the loop could reach with a free controller and free logging.
+        "plant_only_real_time_factor": log.duration_s / log.plant_wall_s if log.plant_wall_s > 0 else 0.0,
     }
 
 

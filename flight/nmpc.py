@@ -56,6 +56,7 @@ class NMPCOptions:
 
     horizon_steps: int = 30
     dt_s: float = 0.2
+    rk4_substeps: int = 1  # RK4 steps per shooting interval (longer intervals stay accurate)
     bank_margin_rad: float = math.radians(5.0)
     w_lateral_per_m: float = 1.0
     w_vertical_per_m: float = 1.0
@@ -86,7 +87,7 @@ def nmpc_options(options: dict | None = None) -> NMPCOptions:
         raise ValueError(f"unknown NMPC option(s) {unknown}; expected some of {sorted(types)}")
     out = {}
     for key, value in options.items():
-        if key in ("horizon_steps", "max_iter"):
+        if key in ("horizon_steps", "max_iter", "rk4_substeps"):
             out[key] = int(value)
         elif key == "real_time_iteration":
             out[key] = bool(value)
@@ -96,6 +97,9 @@ def nmpc_options(options: dict | None = None) -> NMPCOptions:
             out[key] = None if value is None else float(value)
         else:
             out[key] = float(value)
+    for key in ("horizon_steps", "rk4_substeps"):
+        if key in out and out[key] < 1:
+            raise ValueError(f"NMPC option {key} must be an integer >= 1, got {out[key]}")
     return NMPCOptions(**out)
 
 
@@ -105,6 +109,14 @@ def _unit_ground_velocity(x, wind):
                     speed * ca.cos(gamma) * ca.sin(chi) + wind[1],
                     speed * ca.sin(gamma) + wind[2])
     return vg / ca.sqrt(ca.sumsqr(vg) + 1e-6)
+
+
+def _interval(state, command, wind, lags: InnerLoopLags, o: NMPCOptions, m=math) -> list:
+    """The model over one shooting interval: ``rk4_substeps`` RK4 steps of ``dt_s / rk4_substeps``."""
+    h = o.dt_s / o.rk4_substeps
+    for _ in range(o.rk4_substeps):
+        state = rk4_step(state, command, wind, lags, h, m)
+    return state
 
 
 class _Problem:
@@ -124,8 +136,8 @@ class _Problem:
         p = ca.vertcat(x0, wind, u_prev, v_ref, ca.vec(stage))
 
         xs, us = ca.SX.sym("xs", nx), ca.SX.sym("us", nu)
-        step = rk4_step([xs[i] for i in range(nx)], [us[i] for i in range(nu)],
-                        [wind[i] for i in range(3)], lags, o.dt_s, ca)
+        step = _interval([xs[i] for i in range(nx)], [us[i] for i in range(nu)], [wind[i] for i in range(3)],
+                         lags, o, ca)
         F = ca.Function("F", [xs, us, wind], [ca.vertcat(*step)])
 
         g = [X[:, 0] - x0]
@@ -224,6 +236,10 @@ class NMPCController:
             raise ValueError("terrain_clearance_m needs a terrain (an object with height(x, y))")
         self.l1_options = l1_options or L1Options()
         self.problem = _Problem(lags, envelope, self.options)
+        self._stage_index = np.arange(1, self.options.horizon_steps + 1, dtype=float)
+        self._node_index = np.arange(self.options.horizon_steps + 1)
+        self._wind_speed_mps = float(np.linalg.norm(self.wind_mps))
+        self._bank_bound_rad = envelope.max_bank_rad - self.options.bank_margin_rad
         self._reference: Reference | None = None
 
     # -- interface ---------------------------------------------------------------------------
@@ -317,21 +333,24 @@ class NMPCController:
         ref_now = self._reference.at(self._s_m)
         along = float(np.dot(state.velocity_mps, ref_now.tangent))
         cruise = self.envelope.cruise_speed_mps
-        along = min(max(along, 0.5 * cruise), 1.5 * cruise + float(np.linalg.norm(self.wind_mps)))
-        s = self._s_m + along * o.dt_s * np.arange(1, N + 1)
+        along = min(max(along, 0.5 * cruise), 1.5 * cruise + self._wind_speed_mps)
+        s = self._s_m + along * o.dt_s * self._stage_index
         ref = self._reference.at(s)
-        beyond = np.maximum(s - self._reference.length_m, 0.0)  # past the end: continue straight
-        position = ref.position_m + beyond[:, None] * ref.tangent
+        stage = np.empty((N, _STAGE_PARAMS))  # row k: stage k's parameters (the problem's layout)
+        # Past the end of the path the reference continues straight along the last tangent.
+        beyond = np.maximum(s - self._reference.length_m, 0.0)
+        np.multiply(beyond[:, None], ref.tangent, out=stage[:, 0:3])
+        stage[:, 0:3] += ref.position_m
+        stage[:, 3:6] = ref.tangent
         # Coordinated-turn bank for the path's horizontal curvature (positive bank turns right).
         phi_ff = -np.arctan(ref.horizontal_curvature_per_m * along * cruise / GRAVITY_MPS2)
-        bank_bound = self.envelope.max_bank_rad - o.bank_margin_rad
-        phi_ff = np.clip(phi_ff, -bank_bound, bank_bound)
+        np.minimum(np.maximum(phi_ff, -self._bank_bound_rad), self._bank_bound_rad, out=stage[:, 6])
+        stage[:, 7] = ref.flight_path_rad
         if self.terrain is not None and o.terrain_clearance_m is not None:
-            heights = np.asarray(self.terrain.height(position[:, 0], position[:, 1]), dtype=float).reshape(N)
+            stage[:, 8] = np.asarray(self.terrain.height(stage[:, 0], stage[:, 1]), dtype=float).reshape(N)
         else:
-            heights = np.zeros(N)
-        stage = np.column_stack([position, ref.tangent, phi_ff, ref.flight_path_rad, heights]).T
-        return np.concatenate([x0, self.wind_mps, self._u_prev, [cruise], stage.ravel(order="F")])
+            stage[:, 8] = 0.0
+        return np.concatenate([x0, self.wind_mps, self._u_prev, (cruise,), stage.ravel()])
 
     def _warm_start(self, x0: np.ndarray, t_s: float, params: np.ndarray) -> np.ndarray:
         pb, N = self.problem, self.problem.N
@@ -341,15 +360,18 @@ class NMPCController:
             X = np.empty((N_STATES, N + 1))
             X[:, 0] = x0
             for k in range(N):
-                X[:, k + 1] = rk4_step(list(X[:, k]), list(U[:, k]), list(self.wind_mps), self.lags, self.options.dt_s)
+                X[:, k + 1] = _interval(list(X[:, k]), list(U[:, k]), list(self.wind_mps), self.lags, self.options)
         else:
             Xp, Up = pb.split(self._w)
-            times = (t_s - self._plan_t_s) / self.options.dt_s + np.arange(N + 1)
-            grid = np.arange(N + 1)
-            X = np.vstack([np.interp(times, grid, Xp[i]) for i in range(N_STATES)])
+            # The previous plan shifted by the elapsed time: linear between its nodes, held at its end.
+            tau = (t_s - self._plan_t_s) / self.options.dt_s
+            whole = math.floor(tau)
+            lower = np.minimum(whole + self._node_index, N)
+            upper = np.minimum(lower + 1, N)
+            X = Xp[:, lower] + (tau - whole) * (Xp[:, upper] - Xp[:, lower])
+            X[:, lower == N] = Xp[:, N:N + 1]
             X[:, 0] = x0
-            idx = np.minimum(np.floor(times[:N] + 1e-9).astype(int), N - 1)
-            U = Up[:, idx]
+            U = Up[:, np.minimum(math.floor(tau + 1e-9) + self._node_index[:N], N - 1)]
         n_s = pb.n_w - pb.n_x_vars - pb.n_u_vars
         slack = np.zeros(n_s)
         if n_s:

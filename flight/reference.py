@@ -68,6 +68,12 @@ class Reference:
                      "flight_path_rad", "course_rad"):
             object.__setattr__(self, name, _readonly(getattr(self, name)))
         object.__setattr__(self, "length_m", float(self.s_m[-1]))
+        # All columns side by side, so that at() interpolates once instead of once per column.
+        stacked = np.column_stack([self.position_m, self.tangent, self.curvature_per_m,
+                                   self.horizontal_curvature_per_m, self.course_rad])
+        stacked.setflags(write=False)
+        object.__setattr__(self, "_stacked", stacked)
+        object.__setattr__(self, "_spacing_m", self.s_m[1] - self.s_m[0])
 
     @property
     def start_m(self) -> np.ndarray:
@@ -79,19 +85,38 @@ class Reference:
 
     def at(self, s_m) -> ReferencePoints:
         """The reference at arc lengths ``s_m`` (clamped to ``[0, length]``)."""
+        if isinstance(s_m, (float, int)):
+            return self._at_scalar(float(s_m))
         s = np.clip(np.asarray(s_m, dtype=float), 0.0, self.length_m)
-        ds = self.s_m[1] - self.s_m[0]
-        u = s / ds
-        i = np.minimum(np.floor(u).astype(int), len(self.s_m) - 2)
+        u = s / self._spacing_m
+        i = np.minimum(u.astype(int), len(self.s_m) - 2)  # u >= 0, so truncation is the floor
         f = (u - i)[..., None]
-        lerp = lambda table: table[i] + (table[i + 1] - table[i]) * (f if table.ndim == 2 else f[..., 0])
-        tangent = lerp(self.tangent)
+        lower = self._stacked[i]
+        row = lower + (self._stacked[i + 1] - lower) * f  # every table column in one interpolation
+        tangent = row[..., 3:6]
         tangent = tangent / np.linalg.norm(tangent, axis=-1, keepdims=True)
         return ReferencePoints(
-            s_m=s, position_m=lerp(self.position_m), tangent=tangent,
-            curvature_per_m=lerp(self.curvature_per_m),
-            horizontal_curvature_per_m=lerp(self.horizontal_curvature_per_m),
-            flight_path_rad=np.arcsin(np.clip(tangent[..., 2], -1.0, 1.0)), course_rad=lerp(self.course_rad),
+            s_m=s, position_m=row[..., 0:3], tangent=tangent, curvature_per_m=row[..., 6],
+            horizontal_curvature_per_m=row[..., 7],
+            flight_path_rad=np.arcsin(np.clip(tangent[..., 2], -1.0, 1.0)), course_rad=row[..., 8],
+        )
+
+    def _at_scalar(self, s_m: float) -> ReferencePoints:
+        # at() for one arc length on plain floats: numpy costs microseconds per call on 0-d arrays,
+        # and the controllers ask for one point at every control step.
+        s = min(max(s_m, 0.0), self.length_m)
+        u = s / self._spacing_m
+        i = min(int(u), len(self.s_m) - 2)
+        f = u - i
+        lower, upper = self._stacked[i:i + 2].tolist()
+        row = [a + (b - a) * f for a, b in zip(lower, upper)]
+        norm = math.sqrt(row[3] * row[3] + row[4] * row[4] + row[5] * row[5])
+        tangent = np.array(row[3:6]) / norm
+        return ReferencePoints(
+            s_m=np.float64(s), position_m=np.array(row[0:3]), tangent=tangent,
+            curvature_per_m=np.float64(row[6]), horizontal_curvature_per_m=np.float64(row[7]),
+            flight_path_rad=np.float64(math.asin(min(max(float(tangent[2]), -1.0), 1.0))),
+            course_rad=np.float64(row[8]),
         )
 
     def project(self, position_m, s_prev_m: float = 0.0, window_m: float | None = None) -> Projection:

@@ -1,0 +1,66 @@
+"""The faster code paths of the tracking loop agree with the general ones.
+
+* ``Reference.at`` on one arc length (a plain-float fast path) equals the vectorized evaluation;
+* an NMPC with longer shooting intervals split into RK4 sub-steps (``rk4_substeps``) still tracks;
+* the closed loop's time accounting (plant, controller, the rest) adds up.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from aircraft.point_mass import PointMassPlant, rk4_step
+from flight.closed_loop import fly, initial_condition
+from flight.log import tracking_summary
+from flight.nmpc import NMPCController, _interval, nmpc_options
+from flight.paths import circle_with_entry, s_curve_climb
+from flight.reference import reference_from_samples
+from test_flight_point_mass import ENVELOPE, LAGS
+
+FIELDS = ("s_m", "position_m", "tangent", "curvature_per_m", "horizontal_curvature_per_m", "flight_path_rad",
+          "course_rad")
+
+
+def test_scalar_reference_lookup_equals_the_vectorized_one():
+    reference = reference_from_samples(s_curve_climb(650.0))
+    arc_lengths = np.concatenate([[-5.0, 0.0, 0.2], np.linspace(1.0, reference.length_m, 37),
+                                  [reference.length_m + 3.0]])
+    vectorized = reference.at(arc_lengths)
+    for k, s in enumerate(arc_lengths):
+        scalar = reference.at(float(s))
+        for name in FIELDS:
+            assert np.allclose(getattr(scalar, name), getattr(vectorized, name)[k], rtol=0, atol=1e-12), (s, name)
+    assert np.isclose(np.linalg.norm(reference.at(123.4).tangent), 1.0)
+
+
+def test_substeps_split_an_interval_into_equal_rk4_steps():
+    options = nmpc_options({"dt_s": 0.6, "rk4_substeps": 3})
+    state, command, wind = [0.0, 0.0, 100.0, 0.5, 0.05, 45.0, 0.2], [-0.3, 0.02, 52.0], [3.0, -2.0, 0.5]
+    expected = state
+    for _ in range(3):
+        expected = rk4_step(expected, command, wind, LAGS, 0.2)
+    assert np.allclose(_interval(state, command, wind, LAGS, options), expected, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="rk4_substeps"):
+        nmpc_options({"rk4_substeps": 0})
+
+
+def test_nmpc_with_long_intervals_and_substeps_tracks_a_circle_in_real_time_iteration():
+    reference = reference_from_samples(circle_with_entry(1.1 * ENVELOPE.min_turn_radius_m, turns=0.75))
+    controller = NMPCController(ENVELOPE, LAGS, {"horizon_steps": 15, "dt_s": 0.4, "rk4_substeps": 2,
+                                                 "real_time_iteration": True})
+    log = fly(PointMassPlant(LAGS), controller, reference, initial=initial_condition(reference, 50.0), seed=0,
+              controller_rate_hz=5.0, goal_radius_m=20.0, max_time_s=400.0)
+    summary = tracking_summary(log)
+    assert summary["termination"] == "goal_reached"
+    assert summary["cross_track_rms_m"] < 0.5
+    assert summary["fallbacks"] == 0
+    # The time accounting: plant and controller are parts of the wall time, the shares add up to one.
+    assert 0.0 < log.plant_wall_s and 0.0 < log.controller_wall_s
+    assert log.plant_wall_s + log.controller_wall_s <= log.wall_time_s
+    shares = summary["plant_wall_share"] + summary["controller_wall_share"] + summary["loop_wall_share"]
+    assert math.isclose(shares, 1.0, rel_tol=1e-9)
+    assert 0.0 < summary["solver_wall_share"] <= summary["controller_wall_share"]
+    assert summary["plant_only_real_time_factor"] > summary["real_time_factor"]
