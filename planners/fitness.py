@@ -165,6 +165,14 @@ def _flat_differences(values: np.ndarray) -> np.ndarray:
     return out
 
 
+def _any_below_terrain(terrain, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Per path, whether any sample is strictly below the terrain (the terrain's faster exact test if it has one)."""
+    any_below = getattr(terrain, "any_below", None)
+    if any_below is not None:
+        return any_below(x, y, z)
+    return np.any(z < terrain.height(x, y), axis=-1)
+
+
 @dataclass(frozen=True)
 class PaperFitness:
     """The paper's ``F_total`` for paths from ``start_m`` to ``goal_m`` over ``terrain``.
@@ -215,7 +223,7 @@ class PaperFitness:
             curvature_cost = _interior_curvature_cost_squared(curvature_squared_components(vx, vy, vz, ax, ay, az), self.kappa_max, self.curvature_reading)
         else:
             curvature_cost = _interior_curvature_cost(curvature_components(vx, vy, vz, ax, ay, az), self.kappa_max, self.curvature_reading)
-        hit = np.any(z < self.terrain.height(x, y), axis=-1)
+        hit = _any_below_terrain(self.terrain, x, y, z)
         return FitnessTerms(
             length=length,
             curvature=curvature_cost,

@@ -51,6 +51,8 @@ class GaussianPeaksTerrain:
     max_height_m: float = field(init=False)
     # The exponent's coefficients per peak (peaks, 5), derived from ``peaks`` once.
     _coefficients: np.ndarray = field(init=False, repr=False, compare=False)
+    # Per-cell height bounds for any_below, built on first use (not pickled: rebuilt cheaply).
+    _cell_bounds: "_CellHeightBounds | None" = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
         peaks = _readonly(np.reshape(self.peaks, (-1, 5)))
@@ -92,6 +94,37 @@ class GaussianPeaksTerrain:
         np.exp(exponent, out=exponent)
         return (self.peaks[:, 2] @ exponent).reshape(shape)
 
+    def any_below(self, x_m, y_m, z_m) -> np.ndarray:
+        """Whether any point of each row is strictly below the terrain: ``(..., n) -> (...)``.
+
+        The same booleans as ``np.any(z_m < self.height(x_m, y_m), axis=-1)``, which is what the
+        path fitness's collision test needs, at a fraction of its cost: per-cell lower and upper
+        bounds of the height (with a margin far above the rounding of :meth:`height`) settle most
+        points with two table look-ups; :meth:`height` itself is evaluated only at the points that
+        no bound settles and only in rows without a certain hit.
+        """
+        x, y, z = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float), np.asarray(z_m, dtype=float))
+        shape = x.shape
+        rows = int(np.prod(shape[:-1], dtype=np.int64))
+        x, y, z = x.reshape(rows, -1), y.reshape(rows, -1), z.reshape(rows, -1)
+        if self._cell_bounds is None:
+            object.__setattr__(self, "_cell_bounds", _CellHeightBounds.of(self))
+        lower, upper = self._cell_bounds.lookup(x, y)
+        hit = np.any(z < lower, axis=-1)
+        unsure = z < upper
+        unsure &= z >= lower
+        unsure[hit] = False  # rows already hit need no exact height
+        index = np.flatnonzero(unsure)
+        if index.size:
+            below = z.reshape(-1)[index] < self.height(x.reshape(-1)[index], y.reshape(-1)[index])
+            hit[index[below] // x.shape[1]] = True
+        return hit.reshape(shape[:-1])
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_cell_bounds"] = None  # a cache of up to a few MB: rebuilt where it is used
+        return state
+
     def _grid_max(self) -> float:
         # The maximum of a sum of peaks is not at a centre when peaks overlap: sample a fine grid
         # and include the centres, then refine locally.
@@ -112,6 +145,82 @@ class GaussianPeaksTerrain:
         result = minimize(lambda p: -float(self.height(p[0], p[1])), x0=[x0, y0], method="Nelder-Mead")
         x, y = np.clip(result.x, [0.0, 0.0], self.size_m)
         return float(self.height(x, y))
+
+
+@dataclass(frozen=True)
+class _CellHeightBounds:
+    """Lower and upper bounds of a :class:`GaussianPeaksTerrain`'s height on a grid of cells.
+
+    The grid covers the map and half its size again on every side; a ring of cells around it
+    (and any NaN or infinite coordinate) has the bounds ``-inf, +inf``, i.e. "not settled". In a
+    cell ``[x0, x1] x [y0, y1]`` each peak's factor ``exp(-((x - xc)/sx)^2 - ((y - yc)/sy)^2)``
+    is the product of an x and a y factor, each largest at the point of the cell nearest to the
+    centre and smallest at the farthest one, so the bounds are two small matrix products.
+    """
+
+    origin_m: tuple[float, float]
+    inverse_cell_m: tuple[float, float]
+    cells: int  # per axis, ring included
+    lower_m: np.ndarray  # (cells * cells,) row-major over (y cell, x cell)
+    upper_m: np.ndarray
+
+    CELLS_PER_AXIS = 384  # inner cells; ~0.5 paper units on the paper's map, 2 x 1.2 MB tables
+    MARGIN = 0.5  # grid extent beyond the map on each side, in map sizes (spline overshoot)
+
+    @classmethod
+    def of(cls, terrain: "GaussianPeaksTerrain") -> "_CellHeightBounds":
+        inner = cls.CELLS_PER_AXIS
+        size_x, size_y = terrain.size_m
+        origin = (-cls.MARGIN * size_x, -cls.MARGIN * size_y)
+        cell = ((1 + 2 * cls.MARGIN) * size_x / inner, (1 + 2 * cls.MARGIN) * size_y / inner)
+        xc, yc, h, sx, sy = terrain.peaks.T
+        near_x, far_x = _cell_factors(origin[0], cell[0], inner, xc, sx)
+        near_y, far_y = _cell_factors(origin[1], cell[1], inner, yc, sy)
+        rising, falling = np.maximum(h, 0.0), np.minimum(h, 0.0)
+        upper = (near_y * rising) @ near_x.T + (far_y * falling) @ far_x.T
+        lower = (far_y * rising) @ far_x.T + (near_y * falling) @ near_x.T
+        # height() rounds its exponent (expanded in powers of x and y) relative to its largest
+        # term, ~ ((|x| + |xc|) / s)^2; 1e-10 of that dwarfs the rounding (~1e-15 of it)
+        reach = 2.0 * (1 + cls.MARGIN) * max(size_x, size_y) + np.abs(terrain.peaks[:, :2]).max(initial=0.0)
+        scale = 1.0 + (reach / np.minimum(sx, sy).min(initial=np.inf)) ** 2 if h.size else 1.0
+        margin_m = 1e-10 * scale * float(np.abs(h).sum())
+        cells = inner + 2
+        lower_m = np.full((cells, cells), -np.inf)
+        upper_m = np.full((cells, cells), np.inf)
+        lower_m[1:-1, 1:-1] = lower - margin_m
+        upper_m[1:-1, 1:-1] = upper + margin_m
+        return cls(origin, (1.0 / cell[0], 1.0 / cell[1]), cells, _readonly(lower_m.reshape(-1)), _readonly(upper_m.reshape(-1)))
+
+    def lookup(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The bounds of the cell of each point (``x``, ``y`` of one shape)."""
+        index = self._axis_index(y, 1)
+        index *= self.cells
+        index += self._axis_index(x, 0)
+        return self.lower_m[index], self.upper_m[index]
+
+    def _axis_index(self, values: np.ndarray, axis: int) -> np.ndarray:
+        # cell 1 starts at the origin; everything before it (NaN included, by fmax) falls in ring
+        # cell 0, everything past the last inner cell in ring cell cells - 1
+        position = values - self.origin_m[axis]
+        position *= self.inverse_cell_m[axis]
+        position += 1.0
+        np.fmax(position, 0.0, out=position)
+        np.fmin(position, self.cells - 1, out=position)
+        return position.astype(np.intp)
+
+
+def _cell_factors(origin_m: float, cell_m: float, inner: int, centre_m: np.ndarray, slope_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Largest and smallest ``exp(-((u - c)/s)^2)`` over each inner cell, ``(inner, peaks)`` each.
+
+    Cells are widened by a millionth of their size on each side, so that a point whose cell index
+    rounds to a neighbour is still covered.
+    """
+    pad_m = 1e-6 * cell_m
+    start = origin_m + cell_m * np.arange(inner)[:, None] - pad_m
+    end = origin_m + cell_m * np.arange(1, inner + 1)[:, None] + pad_m
+    nearest = np.maximum(np.maximum(start - centre_m, centre_m - end), 0.0)
+    farthest = np.maximum(np.abs(start - centre_m), np.abs(end - centre_m))
+    return np.exp(-((nearest / slope_m) ** 2)), np.exp(-((farthest / slope_m) ** 2))
 
 
 def random_peaks(

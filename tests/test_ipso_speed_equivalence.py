@@ -23,3 +23,30 @@ def test_vectorized_permuted_halton_is_bitwise_the_per_index_digit_sum():
     sigmas = [rng.permutation(int(b)) for b in first_primes(dimension)]
     expected = [[_reference_radical_inverse(n, int(b), s) for b, s in zip(first_primes(dimension), sigmas)] for n in range(start, start + count)]
     assert np.array_equal(P, np.array(expected))
+
+
+def _near_surface_points(terrain, rng, rows=60, n=90):
+    # points across and beyond the map (spline overshoot), many within 1e-12 .. 1 m of the ground
+    sx, sy = terrain.size_m
+    x = rng.uniform(-0.8 * sx, 1.8 * sx, (rows, n))
+    y = rng.uniform(-0.8 * sy, 1.8 * sy, (rows, n))
+    ground = terrain.height(x, y)
+    offset = rng.choice([-1.0, 1.0], (rows, n)) * 10.0 ** rng.uniform(-12, 0, (rows, n))
+    z = np.where(rng.random((rows, n)) < 0.7, ground + offset, rng.uniform(-20, 200, (rows, n)))
+    z[::3] += 1000.0  # some rows clear of everything
+    x[0, 3], y[1, 5], z[2, 7] = np.nan, np.inf, np.nan
+    return x, y, z
+
+
+def test_any_below_is_the_exact_height_comparison():
+    from planners.terrain import GaussianPeaksTerrain, random_peaks
+
+    rng = np.random.default_rng(4)
+    for size_m, heights_m in (((100.0, 100.0), (20.0, 80.0)), ((3000.0, 1000.0), (-50.0, 300.0))):
+        terrain = GaussianPeaksTerrain(size_m, random_peaks(15, heights_m, (0.05 * size_m[0], 0.15 * size_m[0]), size_m, rng))
+        with np.errstate(invalid="ignore"):  # the NaN and inf coordinates
+            x, y, z = _near_surface_points(terrain, rng)
+            expected = np.any(z < terrain.height(x, y), axis=-1)
+            assert 0 < expected.sum() < expected.size
+            assert np.array_equal(terrain.any_below(x, y, z), expected)
+            assert np.array_equal(terrain.any_below(x[0], y[0], z[0]), expected[0])
