@@ -103,14 +103,16 @@ class GaussianPeaksTerrain:
         points with two table look-ups; :meth:`height` itself is evaluated only at the points that
         no bound settles and only in rows without a certain hit.
         """
-        x, y, z = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float), np.asarray(z_m, dtype=float))
+        x, y, z = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float), np.asarray(z_m, dtype=float)
+        if not x.shape == y.shape == z.shape:
+            x, y, z = np.broadcast_arrays(x, y, z)
         shape = x.shape
         rows = int(np.prod(shape[:-1], dtype=np.int64))
         x, y, z = x.reshape(rows, -1), y.reshape(rows, -1), z.reshape(rows, -1)
         if self._cell_bounds is None:
             object.__setattr__(self, "_cell_bounds", _CellHeightBounds.of(self))
         lower, upper = self._cell_bounds.lookup(x, y)
-        hit = np.any(z < lower, axis=-1)
+        hit = (z < lower).any(axis=-1)
         unsure = z < upper
         unsure &= z >= lower
         unsure[hit] = False  # rows already hit need no exact height
@@ -164,7 +166,9 @@ class _CellHeightBounds:
     lower_m: np.ndarray  # (cells * cells,) row-major over (y cell, x cell)
     upper_m: np.ndarray
 
-    CELLS_PER_AXIS = 384  # inner cells; ~0.5 paper units on the paper's map, 2 x 1.2 MB tables
+    # Inner cells per axis: ~1 paper unit on the paper's map; two 0.3 MB tables stay in the L2
+    # cache (384 cells settle a few more points but the look-ups miss the cache: slower overall).
+    CELLS_PER_AXIS = 192
     MARGIN = 0.5  # grid extent beyond the map on each side, in map sizes (spline overshoot)
 
     @classmethod
@@ -192,7 +196,7 @@ class _CellHeightBounds:
         return cls(origin, (1.0 / cell[0], 1.0 / cell[1]), cells, _readonly(lower_m.reshape(-1)), _readonly(upper_m.reshape(-1)))
 
     def lookup(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The bounds of the cell of each point (``x``, ``y`` of one shape)."""
+        """The lower and upper bounds of the cell of each point (``x``, ``y`` of one shape)."""
         index = self._axis_index(y, 1)
         index *= self.cells
         index += self._axis_index(x, 0)
@@ -200,10 +204,10 @@ class _CellHeightBounds:
 
     def _axis_index(self, values: np.ndarray, axis: int) -> np.ndarray:
         # cell 1 starts at the origin; everything before it (NaN included, by fmax) falls in ring
-        # cell 0, everything past the last inner cell in ring cell cells - 1
-        position = values - self.origin_m[axis]
-        position *= self.inverse_cell_m[axis]
-        position += 1.0
+        # cell 0, everything past the last inner cell in ring cell cells - 1. (The rounding of
+        # the position is far inside the cells' padding.)
+        position = values * self.inverse_cell_m[axis]
+        position += 1.0 - self.origin_m[axis] * self.inverse_cell_m[axis]
         np.fmax(position, 0.0, out=position)
         np.fmin(position, self.cells - 1, out=position)
         return position.astype(np.intp)
