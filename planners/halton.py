@@ -63,36 +63,60 @@ def digits(n: int, base: int) -> list[int]:
 def radical_inverse_permuted(indices: np.ndarray, base: int, permutation: np.ndarray) -> np.ndarray:
     """``sum_{k=0}^{K(n)} sigma(a_k) / base^(k+1)`` for each ``n`` in ``indices`` (all ``>= 1``)."""
     n = np.asarray(indices, dtype=np.int64)
-    table = np.asarray(permutation, dtype=np.int64).reshape(1, -1)
-    return _radical_inverses(n.reshape(-1, 1), np.array([base], dtype=np.int64), table).reshape(n.shape)
+    permutation = np.asarray(permutation)
+    places, scales = _digit_places(n.reshape(-1, 1), np.array([base], dtype=np.int64), permutation.size)
+    return _sum_places(_flat_table(permutation.reshape(1, -1)), places, scales).reshape(n.shape)
 
 
-def _radical_inverses(n: np.ndarray, bases: np.ndarray, permutations: np.ndarray) -> np.ndarray:
-    """Permuted radical inverses of the column ``n`` (N, 1) in every base at once: ``(N, len(bases))``.
+def _digit_places(n: np.ndarray, bases: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Where the digits of the column ``n`` (N, 1) sit in a flat table of permutations, and their scales.
 
-    ``permutations[d, :bases[d]]`` is ``sigma_d``. All coordinates are expanded together, one digit
-    place per pass (``K + 1 <= log2(max n) + 1`` passes), instead of one Python loop per dimension.
-    The places are added in the same order with the same scales ``1/b, (1/b)/b, ...`` as a
-    per-base loop, and a digit beyond ``K(n)`` adds exactly 0.0, so the values are bitwise those
-    of the one-base expansion.
+    Returns ``places`` (K, N, D): the flat index ``d * width + a_k`` of digit ``a_k`` of ``n`` in
+    base ``bases[d]`` (``K`` = the most digits any ``n`` has in any base), or the index of the
+    table's trailing 0 for a place beyond ``K(n)``; and ``scales`` (K, D): ``1/b, (1/b)/b, ...``,
+    divided in that order as a per-base digit loop does.
     """
     if np.any(n < 1):
         raise ValueError("Halton indices must be >= 1")
-    D, width = bases.size, permutations.shape[1]
-    # Flat lookup table with one extra 0 at the end: a digit beyond K(n) is sent there.
-    table = np.append(permutations.reshape(-1).astype(float), 0.0)
-    beyond = table.size - 1
+    D = bases.size
+    beyond = D * width  # the trailing 0 of the flat table
     row_offset = np.arange(D) * width
-    result = np.zeros((n.shape[0], D))
-    remaining = np.broadcast_to(n, result.shape).copy()
+    remaining = np.broadcast_to(n, (n.shape[0], D)).copy()
+    places, scales = [], []
     scale = 1.0 / bases
     for _ in range(_digit_count(int(n.max(initial=0)), int(bases.min(initial=2)))):
         alive = remaining > 0  # the digit a_k exists (k <= K(n))
         remaining, digit = np.divmod(remaining, bases)
         digit += row_offset
         digit[~alive] = beyond
-        result += table[digit] * scale
-        scale /= bases
+        places.append(digit)
+        scales.append(scale)
+        scale = scale / bases
+    return np.array(places, dtype=np.intp).reshape(-1, n.shape[0], D), np.array(scales, dtype=float).reshape(-1, D)
+
+
+@functools.lru_cache(maxsize=32)
+def _halton_places(start: int, count: int, dimension: int) -> tuple[np.ndarray, np.ndarray]:
+    # The digits of the indices do not depend on the permutations: every (re-)initialization of a
+    # swarm of one size reuses them, and only the table look-ups remain per call.
+    n = np.arange(start, start + count, dtype=np.int64).reshape(-1, 1)
+    bases = first_primes(dimension)
+    places, scales = _digit_places(n, bases, int(bases[-1]))
+    places.setflags(write=False)
+    scales.setflags(write=False)
+    return places, scales
+
+
+def _flat_table(permutations: np.ndarray) -> np.ndarray:
+    """The ``(D, width)`` permutation rows as one flat float table with a trailing 0 (for absent digits)."""
+    return np.append(permutations.reshape(-1).astype(float), 0.0)
+
+
+def _sum_places(table: np.ndarray, places: np.ndarray, scales: np.ndarray) -> np.ndarray:
+    """``sum_k sigma(a_k) scale_k``, places added in order from ``k = 0`` (an absent digit adds exactly 0.0)."""
+    result = np.zeros(places.shape[1:])
+    for place, scale in zip(places, scales):
+        result += table[place] * scale
     return result
 
 
@@ -109,17 +133,21 @@ def permuted_halton(count: int, dimension: int, rng: np.random.Generator, *, sta
     """``count`` points of the randomly permuted Halton sequence in ``[0, 1)^dimension``.
 
     One permutation per dimension is drawn from ``rng`` (``rng.permutation(b_d)``), in dimension
-    order; the points are ``n = start .. start + count - 1``.
+    order; the points are ``n = start .. start + count - 1``. All dimensions are expanded together,
+    one digit place per pass, with the places and scales of a per-index, per-base digit loop, so
+    the values are bitwise those of the paper's finite sum evaluated term by term.
     """
-    bases = first_primes(dimension)
     if dimension == 0:
         return np.zeros((count, 0))
+    if count == 0:
+        return np.zeros((0, dimension))
+    bases = first_primes(dimension)
     # sigma_d padded into one (dimension, largest base) table for a single fancy-index lookup
     permutations = np.zeros((dimension, int(bases[-1])), dtype=np.int64)
     for d, b in enumerate(bases):
         permutations[d, : int(b)] = rng.permutation(int(b))
-    indices = np.arange(start, start + count, dtype=np.int64).reshape(-1, 1)
-    return _radical_inverses(indices, bases, permutations)
+    places, scales = _halton_places(int(start), int(count), int(dimension))
+    return _sum_places(_flat_table(permutations), places, scales)
 
 
 def terrain_safe_heights(
