@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planners.geometry import curvature_components, curvature_squared_components
+from planners.geometry import curvature_components
 from planners.path import Path, PathSamples, SplineBasis
 
 PAPER_KAPPA_MAX = 0.5
@@ -152,7 +152,7 @@ def collision_penalty(points_m: np.ndarray, terrain, length: np.ndarray) -> np.n
 
 
 def _flat_differences(values: np.ndarray) -> np.ndarray:
-    """``values[:, j+1] - values[:, j]`` of a contiguous ``(P, n)`` array, as a ``(P, n)`` array whose last column is 0.
+    """``values[..., j+1] - values[..., j]`` of a contiguous ``(..., n)`` array, as an array of its shape whose last column is 0.
 
     One contiguous subtraction over the flattened rows; the last column (which would be the next
     row's first value minus this row's last) is set to 0: a segment of no extent, which adds
@@ -161,8 +161,39 @@ def _flat_differences(values: np.ndarray) -> np.ndarray:
     flat = values.reshape(-1)
     out = np.empty(values.shape)
     np.subtract(flat[1:], flat[:-1], out=out.reshape(-1)[:-1])
-    out[:, -1] = 0.0
+    out[..., -1] = 0.0
     return out
+
+
+def _curvature_squared(v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """``geometry.curvature_squared_components(*v, *a)`` for ``v``, ``a`` of shape ``(3, ...)``, bitwise equal.
+
+    The same operations in the same order, in place in four buffers instead of ~20 temporaries,
+    and the ``np.where`` for cusps only when some ``|v|^6`` is not positive.
+    """
+    (vx, vy, vz), (ax, ay, az) = v, a
+    term = np.multiply(vz, ay)
+    cross2 = np.multiply(vy, az)
+    cross2 -= term  # cx
+    cy = np.multiply(vz, ax)
+    cy -= np.multiply(vx, az, out=term)
+    cz = np.multiply(vx, ay)
+    cz -= np.multiply(vy, ax, out=term)
+    cross2 *= cross2
+    cy *= cy
+    cz *= cz
+    cross2 += cy
+    cross2 += cz
+    speed2 = np.multiply(vx, vx, out=cy)
+    speed2 += np.multiply(vy, vy, out=term)
+    speed2 += np.multiply(vz, vz, out=term)
+    cube = np.multiply(speed2, speed2, out=cz)
+    cube *= speed2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kappa2 = np.divide(cross2, cube, out=cross2)
+    if not cube.min() > 0:  # False also for NaN: then the exact where as in geometry
+        kappa2 = np.where(cube > 0, kappa2, np.inf)
+    return kappa2
 
 
 def _any_below_terrain(terrain, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -208,22 +239,21 @@ class PaperFitness:
         # memory is about twice as fast as on strided views); the segment deltas serve both the
         # length and the climb term. Same quantities as planners.geometry.arc_length / curvature
         # and the public penalties above.
-        (x, y, z), derivatives = self.basis.points_and_interior_derivatives(X, self.start_m, self.goal_m)
-        dx, dy, dz = _flat_differences(x), _flat_differences(y), _flat_differences(z)
-        dx *= dx
-        dy *= dy
-        horizontal2 = np.add(dx, dy, out=dx)
+        points, (v, a) = self.basis.points_and_interior_derivatives(X, self.start_m, self.goal_m)
+        deltas = _flat_differences(points)  # all three coordinates in one subtraction
+        dz = deltas[2]
+        deltas[:2] *= deltas[:2]
+        horizontal2 = np.add(deltas[0], deltas[1], out=deltas[0])
         segment = dz * dz
         segment += horizontal2
         length = np.sum(np.sqrt(segment, out=segment), axis=-1)
         horizontal = np.sqrt(horizontal2, out=horizontal2)
         climb_dz = np.abs(dz, out=dz)
-        (vx, vy, vz), (ax, ay, az) = derivatives
         if self.kappa_max > 0:
-            curvature_cost = _interior_curvature_cost_squared(curvature_squared_components(vx, vy, vz, ax, ay, az), self.kappa_max, self.curvature_reading)
+            curvature_cost = _interior_curvature_cost_squared(_curvature_squared(v, a), self.kappa_max, self.curvature_reading)
         else:
-            curvature_cost = _interior_curvature_cost(curvature_components(vx, vy, vz, ax, ay, az), self.kappa_max, self.curvature_reading)
-        hit = _any_below_terrain(self.terrain, x, y, z)
+            curvature_cost = _interior_curvature_cost(curvature_components(*v, *a), self.kappa_max, self.curvature_reading)
+        hit = _any_below_terrain(self.terrain, *points)
         return FitnessTerms(
             length=length,
             curvature=curvature_cost,

@@ -50,3 +50,19 @@ def test_any_below_is_the_exact_height_comparison():
             assert 0 < expected.sum() < expected.size
             assert np.array_equal(terrain.any_below(x, y, z), expected)
             assert np.array_equal(terrain.any_below(x[0], y[0], z[0]), expected[0])
+
+
+def test_fitness_curvature_squared_is_bitwise_the_geometry_function():
+    from planners.fitness import _curvature_squared
+    from planners.geometry import curvature_squared_components
+
+    rng = np.random.default_rng(11)
+    v, a = rng.normal(size=(3, 7, 40)) * 10.0 ** rng.uniform(-3, 3, (3, 7, 40)), rng.normal(size=(3, 7, 40))
+    expected = curvature_squared_components(*v, *a)
+    assert np.array_equal(_curvature_squared(v.copy(), a.copy()), expected)
+    v[:, 2, 5] = 0.0  # a cusp: infinite curvature
+    v[1, 4, 9] = np.nan
+    with np.errstate(invalid="ignore"):
+        expected = curvature_squared_components(*v, *a)
+        assert np.isinf(expected[2, 5]) and np.isnan(expected[4, 9])
+        assert np.array_equal(_curvature_squared(v, a), expected, equal_nan=True)
