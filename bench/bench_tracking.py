@@ -4,7 +4,8 @@ Paths: a fixed S-curve with a gentle climb per airframe (two 60 deg turns at 1.2
 radius, half the maximum climb angle), and the IPSO plan (seed 2) of each built-in flight scenario
 (``c172p_valley``, ``uav_hills``). Each path is flown by the NMPC and by L1 at 10 Hz in calm air,
 and the S-curves also in moderate turbulence. Speed rows fly the calm S-curves in JSBSim with the
-NMPC in real-time iteration at 5 Hz (the main table has the NMPC and L1 at 10 Hz), and the c172p
+NMPC in real-time iteration at 5 Hz (the default 30 x 0.2 s horizon and a 15 x 0.4 s one) and
+L1 at 10 Hz, and say where the time goes (plant, controller, solver, the rest); then the c172p
 S-curve on the point-mass plant (no JSBSim cost), at 10 Hz and with real-time iteration at 5 Hz.
 Real-time factors are simulated time over wall time and over process CPU time (the machine may be
 shared); solve times are wall-clock as logged.
@@ -41,6 +42,16 @@ from planners.terrain import GaussianPeaksTerrain
 
 RESULTS = Path(__file__).resolve().parent / "results" / "tracking.json"
 FLAT = GaussianPeaksTerrain((8000.0, 8000.0), np.array([[4000.0, 4000.0, 0.0, 500.0, 500.0]]))
+
+
+# Speed rows: the default NMPC (N = 30 intervals of 0.2 s) and a faster one with the same 6 s horizon
+# in 15 intervals of 0.4 s (2 RK4 sub-steps each), both in real-time iteration at 5 Hz, and L1.
+SPEED_CONFIGURATIONS = (
+    ("nmpc RTI 5 Hz, 30 x 0.2 s", "nmpc", 5.0, {"real_time_iteration": True}),
+    ("nmpc RTI 5 Hz, 15 x 0.4 s", "nmpc", 5.0,
+     {"real_time_iteration": True, "horizon_steps": 15, "dt_s": 0.4, "rk4_substeps": 2}),
+    ("l1 10 Hz", "l1", 10.0, None),
+)
 
 
 def s_curve(envelope, start_z_m: float) -> np.ndarray:
@@ -105,16 +116,23 @@ def main(argv=None) -> int:
         reduction = 1.0 - pair["nmpc"]["cross_track_rms_m"] / max(pair["l1"]["cross_track_rms_m"], 1e-12)
         rows[-2]["rms_reduction_vs_l1"] = reduction
         print(f"{'':28s} {'':8s} NMPC RMS {100 * reduction:.0f} % below L1")
-    print("\nclosed-loop speed in JSBSim, NMPC real-time iteration at 5 Hz (calm S-curves):")
+    print("\nclosed-loop speed in JSBSim (calm S-curves): where the CPU time goes")
+    speed_header = (f"  {'airframe':10s} {'configuration':30s} {'RMS m':>6s} {'solve ms':>8s} {'cpuRTF':>6s} "
+                    f"{'plant':>6s} {'ctrl':>6s} {'solver':>6s} {'rest':>6s} {'plant-only RTF':>14s}")
+    print(speed_header)
     for name, z in (("c172p", 600.0), ("aerosonde", 200.0)):
         airframe = load_airframe(name)
-        t = fly_once(airframe, s_curve(airframe.envelope, z), FLAT, "nmpc", rate_hz=5.0,
-                     options={"real_time_iteration": True})
-        rows.append({"path": f"{name} S-curve", "plant": "jsbsim", "turbulence": "none", "rate_hz": 5.0,
-                     "label": "nmpc RTI 5 Hz", **t})
-        print(f"  {name:10s} RMS {t['cross_track_rms_m']:.3f} m, solve median {1e3 * t['solve_time_median_s']:.2f} ms, "
-              f"p95 {1e3 * t['solve_time_p95_s']:.2f} ms, {t['real_time_factor']:.0f}x real time (wall), "
-              f"{t['cpu_real_time_factor']:.0f}x (CPU)", flush=True)
+        for label, controller, rate, options in SPEED_CONFIGURATIONS:
+            t = fly_once(airframe, s_curve(airframe.envelope, z), FLAT, controller, rate_hz=rate, options=options)
+            rows.append({"path": f"{name} S-curve", "plant": "jsbsim", "turbulence": "none", "rate_hz": rate,
+                         "label": label, **t})
+            print(f"  {name:10s} {label:30s} {t['cross_track_rms_m']:6.3f} {1e3 * t['solve_time_median_s']:8.2f} "
+                  f"{t['cpu_real_time_factor']:6.0f} {100 * t['plant_cpu_share']:5.0f}% "
+                  f"{100 * t['controller_cpu_share']:5.0f}% {100 * t['solver_cpu_share']:5.0f}% "
+                  f"{100 * t['loop_cpu_share']:5.0f}% {t['plant_only_cpu_real_time_factor']:14.0f}", flush=True)
+    print("  (shares of the loop's CPU time: plant = JSBSim + autopilot at 120 Hz, ctrl = controller steps,\n"
+          "   solver = its CasADi solves, rest = logging and the loop; plant-only RTF = the ceiling with a free\n"
+          "   controller and free logging)")
     print("\nclosed-loop speed without JSBSim (c172p S-curve on the point-mass plant):")
     c172p = load_airframe("c172p")
     for label, rate, options in (("nmpc 10 Hz", 10.0, None), ("nmpc RTI 5 Hz", 5.0, {"real_time_iteration": True}),

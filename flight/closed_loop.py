@@ -74,7 +74,7 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
     stats: ControllerStats | None = None
     termination = Termination.TIMEOUT
     step = 0
-    clock = time.perf_counter
+    clock = time.process_time  # CPU time: the accounting survives a busy machine
     plant_s = controller_s = 0.0
     while True:
         if step % steps_per_control == 0:
@@ -125,7 +125,7 @@ def _flight_log(rows, control_rows, termination, controller, plant, reference, s
         cpu_time_s=time.process_time() - tic[1],
         path_length_m=reference.length_m,
         goal_distance_m=float(np.linalg.norm(np.asarray(final_position_m) - reference.goal_m)),
-        goal_radius_m=float(goal_radius_m), plant_wall_s=float(busy_s[0]), controller_wall_s=float(busy_s[1]),
+        goal_radius_m=float(goal_radius_m), plant_cpu_s=float(busy_s[0]), controller_cpu_s=float(busy_s[1]),
     )
 
 

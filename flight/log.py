@@ -51,8 +51,8 @@ class FlightLog:
     path_length_m: float
     goal_distance_m: float  # distance to the goal at the end
     goal_radius_m: float
-    plant_wall_s: float = 0.0  # wall time spent stepping the plant (JSBSim and the autopilot)
-    controller_wall_s: float = 0.0  # wall time spent in controller steps (solver included)
+    plant_cpu_s: float = 0.0  # CPU time spent stepping the plant (JSBSim and the autopilot)
+    controller_cpu_s: float = 0.0  # CPU time spent in controller steps (solver included)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "columns", _readonly_columns(self.columns, FLIGHT_COLUMNS))
@@ -120,17 +120,21 @@ def tracking_summary(log: FlightLog) -> dict:
 
 
 def _time_shares(log: FlightLog, solve_s: float) -> dict:
-    """Where the wall time went: plant, controller (of which solver), the rest (loop and log)."""
-    wall = log.wall_time_s if log.wall_time_s > 0 else float("inf")
+    """Where the CPU time went: plant, controller (of which the solver), the rest (loop and log).
+
+    The solver's share uses its wall-clock solve times (CPU and wall agree for a single-threaded
+    solve on an idle core; on a busy one the share is an upper bound).
+    """
+    cpu = log.cpu_time_s if log.cpu_time_s > 0 else float("inf")
     return {
-        "plant_wall_s": log.plant_wall_s,
-        "controller_wall_s": log.controller_wall_s,
-        "plant_wall_share": log.plant_wall_s / wall,
-        "controller_wall_share": log.controller_wall_s / wall,
-        "solver_wall_share": solve_s / wall,
-        "loop_wall_share": max(wall - log.plant_wall_s - log.controller_wall_s, 0.0) / wall,
+        "plant_cpu_s": log.plant_cpu_s,
+        "controller_cpu_s": log.controller_cpu_s,
+        "plant_cpu_share": log.plant_cpu_s / cpu,
+        "controller_cpu_share": log.controller_cpu_s / cpu,
+        "solver_cpu_share": min(solve_s / cpu, log.controller_cpu_s / cpu),
+        "loop_cpu_share": max(cpu - log.plant_cpu_s - log.controller_cpu_s, 0.0) / cpu,
         # The real-time factor the loop could reach with a free controller and free logging.
-        "plant_only_real_time_factor": log.duration_s / log.plant_wall_s if log.plant_wall_s > 0 else 0.0,
+        "plant_only_cpu_real_time_factor": log.duration_s / log.plant_cpu_s if log.plant_cpu_s > 0 else 0.0,
     }
 
 

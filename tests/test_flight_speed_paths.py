@@ -57,10 +57,10 @@ def test_nmpc_with_long_intervals_and_substeps_tracks_a_circle_in_real_time_iter
     assert summary["termination"] == "goal_reached"
     assert summary["cross_track_rms_m"] < 0.5
     assert summary["fallbacks"] == 0
-    # The time accounting: plant and controller are parts of the wall time, the shares add up to one.
-    assert 0.0 < log.plant_wall_s and 0.0 < log.controller_wall_s
-    assert log.plant_wall_s + log.controller_wall_s <= log.wall_time_s
-    shares = summary["plant_wall_share"] + summary["controller_wall_share"] + summary["loop_wall_share"]
+    # The time accounting: plant and controller are parts of the CPU time, the shares add up to one.
+    assert 0.0 < log.plant_cpu_s and 0.0 < log.controller_cpu_s
+    assert log.plant_cpu_s + log.controller_cpu_s <= log.cpu_time_s
+    shares = summary["plant_cpu_share"] + summary["controller_cpu_share"] + summary["loop_cpu_share"]
     assert math.isclose(shares, 1.0, rel_tol=1e-9)
-    assert 0.0 < summary["solver_wall_share"] <= summary["controller_wall_share"]
-    assert summary["plant_only_real_time_factor"] > summary["real_time_factor"]
+    assert 0.0 < summary["solver_cpu_share"] <= summary["controller_cpu_share"]
+    assert summary["plant_only_cpu_real_time_factor"] > summary["cpu_real_time_factor"]
