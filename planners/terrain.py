@@ -113,8 +113,9 @@ class GaussianPeaksTerrain:
             object.__setattr__(self, "_cell_bounds", _CellHeightBounds.of(self))
         lower, upper = self._cell_bounds.lookup(x, y)
         hit = (z < lower).any(axis=-1)
+        # In a row without a certain hit every point has z >= lower (a NaN z is below no upper
+        # bound), so the unsettled points of those rows are just the ones below the upper bound.
         unsure = z < upper
-        unsure &= z >= lower
         unsure[hit] = False  # rows already hit need no exact height
         index = np.flatnonzero(unsure)
         if index.size:
