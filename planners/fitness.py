@@ -93,7 +93,7 @@ def _interior_curvature_cost_squared(kappa2: np.ndarray, kappa_max: float, readi
     # one, and the exact test kappa > kappa_max then picks the steep increment as above.
     increments = kappa2 * (50.0 / (kappa_max * kappa_max))
     flat = increments.reshape(-1)
-    candidate = np.flatnonzero(kappa2 > kappa_max * kappa_max * (1.0 - 1e-9))
+    candidate = (kappa2 > kappa_max * kappa_max * (1.0 - 1e-9)).reshape(-1).nonzero()[0]
     if candidate.size:
         kappa = np.sqrt(kappa2.reshape(-1)[candidate])
         excess = kappa - kappa_max
@@ -103,16 +103,21 @@ def _interior_curvature_cost_squared(kappa2: np.ndarray, kappa_max: float, readi
     return _accumulate(increments, reading)
 
 
+def _row_sums(values: np.ndarray) -> np.ndarray:
+    """``np.sum(values, axis=-1)``: the same reduction, without np.sum's Python wrapper (called a few times per population)."""
+    return np.add.reduce(values, axis=-1)
+
+
 def _accumulate(increments: np.ndarray, reading: str) -> np.ndarray:
     """The reading's total of the per-sample increments ``(..., m) -> (...)`` (overwrites ``increments``)."""
     if reading == "running_total_squared":
         running = np.cumsum(increments, axis=-1, out=increments)
         running *= running
-        return np.sum(running, axis=-1)
+        return _row_sums(running)
     if reading == "accumulated":
-        return np.sum(increments, axis=-1)
+        return _row_sums(increments)
     if reading == "per_sample_squared":
-        return np.sum(increments * increments, axis=-1)
+        return _row_sums(increments * increments)
     raise ValueError(f"unknown curvature reading {reading!r}; expected one of {CURVATURE_READINGS}")
 
 
@@ -133,7 +138,7 @@ def _climb_cost(horizontal: np.ndarray, dz: np.ndarray, theta_max_rad: float) ->
     # theta > theta_max <=> |dz| > h tan(theta_max): the cheap test picks the (few) candidate
     # segments, with a relative margin so that rounding cannot drop one; the exact test on the
     # angle then decides as before, so only the candidates pay for arctan2.
-    candidate = np.flatnonzero(dz > horizontal * (np.tan(theta_max_rad) * (1.0 - 1e-9)))
+    candidate = (dz > horizontal * (np.tan(theta_max_rad) * (1.0 - 1e-9))).nonzero()[0]
     penalty = np.zeros(horizontal.size)
     if candidate.size:
         h, v = horizontal[candidate], dz[candidate]
@@ -141,7 +146,7 @@ def _climb_cost(horizontal: np.ndarray, dz: np.ndarray, theta_max_rad: float) ->
         over = np.where((theta > theta_max_rad) & (h > 0), (theta - theta_max_rad) ** 2, 0.0)
         vertical = (h == 0) & (v != 0)
         penalty[candidate] = np.where(vertical, VERTICAL_SEGMENT_PENALTY, over)
-    return np.sum(penalty.reshape(shape), axis=-1)
+    return _row_sums(penalty.reshape(shape))
 
 
 def collision_penalty(points_m: np.ndarray, terrain, length: np.ndarray) -> np.ndarray:
@@ -246,7 +251,7 @@ class PaperFitness:
         horizontal2 = np.add(deltas[0], deltas[1], out=deltas[0])
         segment = dz * dz
         segment += horizontal2
-        length = np.sum(np.sqrt(segment, out=segment), axis=-1)
+        length = _row_sums(np.sqrt(segment, out=segment))
         horizontal = np.sqrt(horizontal2, out=horizontal2)
         climb_dz = np.abs(dz, out=dz)
         if self.kappa_max > 0:

@@ -117,7 +117,7 @@ class GaussianPeaksTerrain:
         # bound), so the unsettled points of those rows are just the ones below the upper bound.
         unsure = z < upper
         unsure[hit] = False  # rows already hit need no exact height
-        index = np.flatnonzero(unsure)
+        index = unsure.reshape(-1).nonzero()[0]
         if index.size:
             below = z.reshape(-1)[index] < self.height(x.reshape(-1)[index], y.reshape(-1)[index])
             hit[index[below] // x.shape[1]] = True
