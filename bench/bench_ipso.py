@@ -1,5 +1,9 @@
-"""Wall time of one IPSO run (50 particles x 100 iterations, n = 100 samples, 20 peaks: the paper's
-built-in scenario) and its ratio to the same run with the scalar oracle fitness.
+"""Wall and CPU time of one IPSO run (50 particles x 100 iterations, n = 100 samples, 20 peaks: the
+paper's built-in scenario) and its ratio to the same run with the scalar oracle fitness.
+
+The wall time is the run's own clock (``OptimizeResult.wall_time_s``); the CPU time
+(``time.process_time`` around the run) leaves out the time the process waited for a core, which on
+a shared machine is most of the run-to-run noise.
 
 The oracle (``planners.fitness_oracle.oracle_population``, one path at a time in plain Python) is
 ~1000x slower, so it runs the same IPSO for ``--oracle-iterations`` iterations (default 5) and its
@@ -68,12 +72,16 @@ def main(argv=None) -> int:
     ipso.minimize(fitness, bounds, rng=np.random.default_rng(0))  # warm-up (imports, caches)
 
     runs = []
+    cpu_times = []
     for seed in range(args.repeats):
+        cpu_start = time.process_time()
         result = ipso.minimize(fitness, bounds, rng=np.random.default_rng(seed))
+        cpu_times.append(time.process_time() - cpu_start)
         runs.append((result.wall_time_s, result.evaluations))
     times = [t for t, _ in runs]
     evaluations = statistics.median(e for _, e in runs)
     fast_s = statistics.median(times)
+    cpu_s = statistics.median(cpu_times)  # CPU time of this process: what "on one core" costs, without waits for the core
     fast_per_eval_s = statistics.median(t / e for t, e in runs)
 
     # the fitness alone, one population of 50
@@ -91,12 +99,13 @@ def main(argv=None) -> int:
     rows = [
         ("IPSO run, vectorized fitness (median of %d)" % args.repeats, f"{fast_s * 1e3:.1f} ms", f"{evaluations:.0f} evaluations"),
         ("  fastest / slowest run", f"{min(times) * 1e3:.1f} / {max(times) * 1e3:.1f} ms", ""),
+        ("  CPU time (median; fastest / slowest)", f"{cpu_s * 1e3:.1f} ms", f"{min(cpu_times) * 1e3:.1f} / {max(cpu_times) * 1e3:.1f} ms"),
         ("  per evaluation", f"{fast_per_eval_s * 1e6:.2f} us", ""),
         ("  fitness of one population of 50", f"{fitness_50_s * 1e3:.2f} ms", f"{fitness_50_s / 50 * 1e6:.2f} us per path"),
         (f"IPSO with the scalar oracle ({oracle.evaluations} evaluations measured)", f"{oracle.wall_time_s:.2f} s", f"{oracle_per_eval_s * 1e3:.3f} ms per evaluation"),
         ("  extrapolated to the full run", f"{oracle_full_s:.1f} s", f"x {evaluations:.0f} evaluations"),
         ("speed-up vectorized / oracle (per evaluation)", f"{oracle_per_eval_s / fast_per_eval_s:.0f} x", "same run, same process"),
-        ("target: one IPSO run < 100 ms on one core", "met" if fast_s < 0.1 else "NOT met", ""),
+        ("target: one IPSO run < 100 ms on one core", "met" if fast_s < 0.1 else "NOT met", "wall median; CPU median " + ("met" if cpu_s < 0.1 else "NOT met")),
     ]
     width = max(len(r[0]) for r in rows)
     print(f"bench_ipso: scenario {scenario.name} (100 x 100, 20 peaks), 50 particles x 100 iterations, n = 100, k = 4")
@@ -108,6 +117,7 @@ def main(argv=None) -> int:
         "swarm_size": 50, "iterations": 100, "samples": 100, "waypoints": 4,
         "repeats": args.repeats,
         "run_s": {"median": fast_s, "min": min(times), "max": max(times), "all": times},
+        "run_cpu_s": {"median": cpu_s, "min": min(cpu_times), "max": max(cpu_times), "all": cpu_times},
         "evaluations": evaluations,
         "per_evaluation_s": fast_per_eval_s,
         "fitness_population_50_s": fitness_50_s,

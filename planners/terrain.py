@@ -76,7 +76,9 @@ class GaussianPeaksTerrain:
 
     def height(self, x_m, y_m) -> np.ndarray:
         """Terrain height at ``(x_m, y_m)``; inputs broadcast, output has their shape."""
-        x, y = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
+        x, y = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float)
+        if x.shape != y.shape:
+            x, y = np.broadcast_arrays(x, y)
         shape = x.shape
         # The exponent -((x - xc)/sx)^2 - ((y - yc)/sy)^2 expanded in powers of x and y is one
         # matrix product (peaks, 5) @ (5, N): the population fitness calls this on (P, n) points,
@@ -101,7 +103,9 @@ class GaussianPeaksTerrain:
         path fitness's collision test needs, at a fraction of its cost: per-cell lower and upper
         bounds of the height (with a margin far above the rounding of :meth:`height`) settle most
         points with two table look-ups; :meth:`height` itself is evaluated only at the points that
-        no bound settles and only in rows without a certain hit.
+        no bound settles and only in rows without a certain hit. (Its matrix products round the
+        last bit differently for different batch sizes, so a point within ~1e-14 relative of the
+        surface may be judged as a different batch would judge it; no coarser difference.)
         """
         x, y, z = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float), np.asarray(z_m, dtype=float)
         if not x.shape == y.shape == z.shape:
