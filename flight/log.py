@@ -8,6 +8,7 @@ which is what the solve-time and fallback figures of :func:`tracking_summary` ar
 from __future__ import annotations
 
 import io
+import math
 import types
 from dataclasses import dataclass
 from typing import Mapping
@@ -122,17 +123,21 @@ def tracking_summary(log: FlightLog) -> dict:
 def _time_shares(log: FlightLog, solve_s: float) -> dict:
     """Where the CPU time went: plant, controller (of which the solver), the rest (loop and log).
 
-    The solver's share uses its wall-clock solve times (CPU and wall agree for a single-threaded
-    solve on an idle core; on a busy one the share is an upper bound).
+    The solver's share divides its wall-clock solve times by the loop's CPU time (the two clocks
+    agree for a single-threaded solve on an idle core; on a busy one the share is an upper bound,
+    capped at the controller's share). All shares are 0 when no CPU time was measured.
     """
-    cpu = log.cpu_time_s if log.cpu_time_s > 0 else float("inf")
+    cpu = log.cpu_time_s
+    if not cpu > 0:
+        cpu, solve_s = math.inf, 0.0
+    rest = max(log.cpu_time_s - log.plant_cpu_s - log.controller_cpu_s, 0.0) if cpu < math.inf else 0.0
     return {
         "plant_cpu_s": log.plant_cpu_s,
         "controller_cpu_s": log.controller_cpu_s,
         "plant_cpu_share": log.plant_cpu_s / cpu,
         "controller_cpu_share": log.controller_cpu_s / cpu,
-        "solver_cpu_share": min(solve_s / cpu, log.controller_cpu_s / cpu),
-        "loop_cpu_share": max(cpu - log.plant_cpu_s - log.controller_cpu_s, 0.0) / cpu,
+        "solver_cpu_share": min(solve_s, log.controller_cpu_s) / cpu,
+        "loop_cpu_share": rest / cpu,
         # The real-time factor the loop could reach with a free controller and free logging.
         "plant_only_cpu_real_time_factor": log.duration_s / log.plant_cpu_s if log.plant_cpu_s > 0 else 0.0,
     }

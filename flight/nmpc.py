@@ -75,6 +75,13 @@ class NMPCOptions:
     tolerance_dual: float = 1e-2  # Lagrangian gradient; residuals are scaled to ~1, so 1e-2 is tight
     inject_failure_steps: tuple[int, ...] = ()  # control steps solved with max_iter = 0 (tests)
 
+    def __post_init__(self) -> None:
+        for key in ("horizon_steps", "rk4_substeps"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"NMPC option {key} must be an integer >= 1, got {getattr(self, key)}")
+        if not self.dt_s > 0:
+            raise ValueError(f"NMPC option dt_s must be > 0, got {self.dt_s}")
+
 
 def nmpc_options(options: dict | None = None) -> NMPCOptions:
     """Options from a mapping with :class:`NMPCOptions` keys (``bank_margin_deg`` accepted in degrees)."""
@@ -97,9 +104,6 @@ def nmpc_options(options: dict | None = None) -> NMPCOptions:
             out[key] = None if value is None else float(value)
         else:
             out[key] = float(value)
-    for key in ("horizon_steps", "rk4_substeps"):
-        if key in out and out[key] < 1:
-            raise ValueError(f"NMPC option {key} must be an integer >= 1, got {out[key]}")
     return NMPCOptions(**out)
 
 
@@ -364,7 +368,7 @@ class NMPCController:
         else:
             Xp, Up = pb.split(self._w)
             # The previous plan shifted by the elapsed time: linear between its nodes, held at its end.
-            tau = (t_s - self._plan_t_s) / self.options.dt_s
+            tau = max((t_s - self._plan_t_s) / self.options.dt_s, 0.0)  # never before the plan's start
             whole = math.floor(tau)
             lower = np.minimum(whole + self._node_index, N)
             upper = np.minimum(lower + 1, N)

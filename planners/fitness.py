@@ -196,7 +196,7 @@ def _curvature_squared(v: np.ndarray, a: np.ndarray) -> np.ndarray:
     cube *= speed2
     with np.errstate(divide="ignore", invalid="ignore"):
         kappa2 = np.divide(cross2, cube, out=cross2)
-    if not cube.min() > 0:  # False also for NaN: then the exact where as in geometry
+    if cube.size and not cube.min() > 0:  # False also for NaN: then the exact where as in geometry
         kappa2 = np.where(cube > 0, kappa2, np.inf)
     return kappa2
 

@@ -64,6 +64,8 @@ def radical_inverse_permuted(indices: np.ndarray, base: int, permutation: np.nda
     """``sum_{k=0}^{K(n)} sigma(a_k) / base^(k+1)`` for each ``n`` in ``indices`` (all ``>= 1``)."""
     n = np.asarray(indices, dtype=np.int64)
     permutation = np.asarray(permutation)
+    if n.size == 0:
+        return np.zeros(n.shape)
     places, scales = _digit_places(n.reshape(-1, 1), np.array([base], dtype=np.int64), permutation.size)
     return _sum_places(_flat_table(permutation.reshape(1, -1)), places, scales).reshape(n.shape)
 
@@ -137,6 +139,8 @@ def permuted_halton(count: int, dimension: int, rng: np.random.Generator, *, sta
     one digit place per pass, with the places and scales of a per-index, per-base digit loop, so
     the values are bitwise those of the paper's finite sum evaluated term by term.
     """
+    if count < 0 or dimension < 0:
+        raise ValueError(f"count and dimension must be >= 0, got {count} and {dimension}")
     if dimension == 0:
         return np.zeros((count, 0))
     if count == 0:

@@ -111,6 +111,8 @@ class GaussianPeaksTerrain:
         if not x.shape == y.shape == z.shape:
             x, y, z = np.broadcast_arrays(x, y, z)
         shape = x.shape
+        if x.size == 0:  # no points: no row has one below the terrain
+            return np.zeros(shape[:-1], dtype=bool)
         rows = int(np.prod(shape[:-1], dtype=np.int64))
         x, y, z = x.reshape(rows, -1), y.reshape(rows, -1), z.reshape(rows, -1)
         if self._cell_bounds is None:

@@ -36,15 +36,43 @@ def test_scalar_reference_lookup_equals_the_vectorized_one():
     assert np.isclose(np.linalg.norm(reference.at(123.4).tangent), 1.0)
 
 
-def test_substeps_split_an_interval_into_equal_rk4_steps():
-    options = nmpc_options({"dt_s": 0.6, "rk4_substeps": 3})
+def test_substeps_split_an_interval_into_equal_rk4_steps_in_python_and_in_the_casadi_problem():
+    options = nmpc_options({"horizon_steps": 4, "dt_s": 0.6, "rk4_substeps": 3})
     state, command, wind = [0.0, 0.0, 100.0, 0.5, 0.05, 45.0, 0.2], [-0.3, 0.02, 52.0], [3.0, -2.0, 0.5]
     expected = state
     for _ in range(3):
         expected = rk4_step(expected, command, wind, LAGS, 0.2)
     assert np.allclose(_interval(state, command, wind, LAGS, options), expected, rtol=0, atol=1e-12)
-    with pytest.raises(ValueError, match="rk4_substeps"):
-        nmpc_options({"rk4_substeps": 0})
+    # the prediction model the NLP is built from is the same interval
+    problem = NMPCController(ENVELOPE, LAGS, options).problem
+    casadi_next = np.asarray(problem.F(state, command, wind)).ravel()
+    assert np.allclose(casadi_next, expected, rtol=0, atol=1e-9)
+    assert not np.allclose(casadi_next, rk4_step(state, command, wind, LAGS, 0.6), rtol=0, atol=1e-6)
+    for bad in ({"rk4_substeps": 0}, {"horizon_steps": 0}, {"dt_s": 0.0}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            nmpc_options(bad)
+
+
+def test_warm_start_is_the_previous_plan_shifted_by_the_elapsed_time():
+    reference = reference_from_samples(s_curve_climb(650.0))
+    controller = NMPCController(ENVELOPE, LAGS, {"horizon_steps": 8})
+    state0 = PointMassPlant(LAGS).reset(initial_condition(reference, 50.0), seed=0)
+    controller.reset(reference, state0)
+    controller.step(state0)  # a first plan
+    problem, N = controller.problem, controller.problem.N
+    Xp, Up = problem.split(controller._w)
+    x0 = np.arange(7.0)
+    params = controller._parameters(x0, state0)
+    dt = controller.options.dt_s
+    grid = np.arange(N + 1)
+    for elapsed_s in (0.0, 0.37 * dt, 2.5 * dt, N * dt, (N + 3.2) * dt, -0.5 * dt):
+        X, U = problem.split(controller._warm_start(x0, state0.t_s + elapsed_s, params))
+        times = max(elapsed_s / dt, 0.0) + grid  # np.interp holds the plan's end (and its start)
+        expected = np.vstack([np.interp(times, grid, Xp[i]) for i in range(7)])
+        expected[:, 0] = x0
+        assert np.allclose(X, expected, rtol=0, atol=1e-9), elapsed_s
+        shift = np.minimum(np.floor(times[:N] + 1e-9).astype(int), N - 1)
+        assert np.array_equal(U, Up[:, shift]), elapsed_s
 
 
 def test_nmpc_with_long_intervals_and_substeps_tracks_a_circle_in_real_time_iteration():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from planners.halton import digits, first_primes, permuted_halton
 
@@ -26,12 +27,13 @@ def test_vectorized_permuted_halton_is_bitwise_the_per_index_digit_sum():
 
 
 def _near_surface_points(terrain, rng, rows=60, n=90):
-    # points across and beyond the map (spline overshoot), many within 1e-12 .. 1 m of the ground
+    # points across and beyond the map (spline overshoot), many within 1e-8 .. 1 m of the ground
+    # (closer than ~1e-11 m, height() itself rounds differently for different batch sizes)
     sx, sy = terrain.size_m
     x = rng.uniform(-0.8 * sx, 1.8 * sx, (rows, n))
     y = rng.uniform(-0.8 * sy, 1.8 * sy, (rows, n))
     ground = terrain.height(x, y)
-    offset = rng.choice([-1.0, 1.0], (rows, n)) * 10.0 ** rng.uniform(-12, 0, (rows, n))
+    offset = rng.choice([-1.0, 1.0], (rows, n)) * 10.0 ** rng.uniform(-8, 0, (rows, n))
     z = np.where(rng.random((rows, n)) < 0.7, ground + offset, rng.uniform(-20, 200, (rows, n)))
     z[::3] += 1000.0  # some rows clear of everything
     x[0, 3], y[1, 5], z[2, 7] = np.nan, np.inf, np.nan
@@ -50,6 +52,22 @@ def test_any_below_is_the_exact_height_comparison():
             assert 0 < expected.sum() < expected.size
             assert np.array_equal(terrain.any_below(x, y, z), expected)
             assert np.array_equal(terrain.any_below(x[0], y[0], z[0]), expected[0])
+        assert terrain.any_below(np.zeros((0, 5)), np.zeros((0, 5)), np.zeros((0, 5))).shape == (0,)
+        assert terrain.any_below(np.zeros((3, 0)), np.zeros((3, 0)), np.zeros((3, 0))).tolist() == [False] * 3
+
+
+def test_empty_inputs_give_empty_results():
+    from planners.fitness import PaperFitness
+    from planners.halton import radical_inverse_permuted
+    from planners.terrain import GaussianPeaksTerrain
+
+    terrain = GaussianPeaksTerrain((100.0, 100.0), np.array([[50.0, 50.0, 30.0, 10.0, 10.0]]))
+    fitness = PaperFitness(terrain, (5.0, 5.0, 10.0), (95.0, 95.0, 10.0))
+    assert fitness(np.zeros((0, fitness.dimension))).shape == (0,)
+    assert radical_inverse_permuted(np.array([], dtype=np.int64), 3, np.array([0, 2, 1])).shape == (0,)
+    assert permuted_halton(0, 4, np.random.default_rng(0)).shape == (0, 4)
+    with pytest.raises(ValueError, match="count"):
+        permuted_halton(-1, 4, np.random.default_rng(0))
 
 
 def test_fitness_curvature_squared_is_bitwise_the_geometry_function():
