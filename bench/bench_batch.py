@@ -38,12 +38,31 @@ def bench_jobs(scenarios: list[str], planners: list[str], seeds: int, root_seed:
     return expand_jobs(config)
 
 
+def cpu_ticks() -> list[int] | None:
+    """The machine's CPU time counters (Linux ``/proc/stat``: user, nice, system, idle, iowait, irq, softirq, steal)."""
+    try:
+        with open("/proc/stat") as stat:
+            return [int(v) for v in stat.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return None
+
+
+def steal_share(before: list[int] | None, after: list[int] | None) -> float | None:
+    """Share of the machine's CPU time that the hypervisor gave to other guests (steal) between two readings."""
+    if before is None or after is None or len(before) < 8 or len(after) < 8:
+        return None
+    delta = [b - a for a, b in zip(before, after)]
+    return delta[7] / sum(delta) if sum(delta) > 0 else None
+
+
 def timed_run(jobs, workers: int, out: Path) -> dict:
+    ticks = cpu_ticks()
     start = time.perf_counter()
     result = run_batch(jobs, out, executor="process", workers=workers,
                        progress=Progress(len(jobs), stream=io.StringIO(), tty=False), scenario_reports=False)
     wall_s = time.perf_counter() - start
     return {
+        "steal_share": steal_share(ticks, cpu_ticks()),
         "workers": workers,
         "jobs": len(jobs),
         "wall_s": wall_s,
@@ -69,10 +88,13 @@ def main(argv=None) -> int:
     speedup = runs[0]["wall_s"] / runs[1]["wall_s"]
     same = runs[0]["verdicts"] == runs[1]["verdicts"]
     print(f"batch throughput: {len(jobs)} jobs ({', '.join(args.scenarios)} x {', '.join(args.planners)} x {args.seeds} seeds), process executor, {default_workers()} cores")
-    print(f"{'workers':>8} {'wall (s)':>10} {'jobs/min':>10} {'mean job wall (s)':>18} {'mean job CPU (s)':>17}")
+    print(f"{'workers':>8} {'wall (s)':>10} {'jobs/min':>10} {'mean job wall (s)':>18} {'mean job CPU (s)':>17} {'CPU steal':>10}")
     for run in runs:
-        print(f"{run['workers']:>8} {run['wall_s']:>10.1f} {run['jobs_per_minute']:>10.1f} {run['mean_job_wall_s']:>18.2f} {run['mean_job_cpu_s']:>17.2f}")
+        steal = "n/a" if run["steal_share"] is None else f"{100 * run['steal_share']:.0f} %"
+        print(f"{run['workers']:>8} {run['wall_s']:>10.1f} {run['jobs_per_minute']:>10.1f} {run['mean_job_wall_s']:>18.2f} "
+              f"{run['mean_job_cpu_s']:>17.2f} {steal:>10}")
     print(f"load average before / after: {load_before} / {os.getloadavg()[0]:.2f} (other work on the machine lowers the speed-up)")
+    print("CPU steal: time the hypervisor gave to other guests; with 2 workers on 2 cores it comes straight off the speed-up")
     print(f"speed-up 2 vs 1 workers: {speedup:.2f}x (target >= 1.8x on 2 cores); same verdicts: {same}")
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     payload = {
