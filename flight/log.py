@@ -8,7 +8,6 @@ which is what the solve-time and fallback figures of :func:`tracking_summary` ar
 from __future__ import annotations
 
 import io
-import math
 import types
 from dataclasses import dataclass
 from typing import Mapping
@@ -128,16 +127,14 @@ def _time_shares(log: FlightLog, solve_s: float) -> dict:
     capped at the controller's share). All shares are 0 when no CPU time was measured.
     """
     cpu = log.cpu_time_s
-    if not cpu > 0:
-        cpu, solve_s = math.inf, 0.0
-    rest = max(log.cpu_time_s - log.plant_cpu_s - log.controller_cpu_s, 0.0) if cpu < math.inf else 0.0
+    share = (lambda seconds: seconds / cpu) if cpu > 0 else (lambda seconds: 0.0)
     return {
         "plant_cpu_s": log.plant_cpu_s,
         "controller_cpu_s": log.controller_cpu_s,
-        "plant_cpu_share": log.plant_cpu_s / cpu,
-        "controller_cpu_share": log.controller_cpu_s / cpu,
-        "solver_cpu_share": min(solve_s, log.controller_cpu_s) / cpu,
-        "loop_cpu_share": rest / cpu,
+        "plant_cpu_share": share(log.plant_cpu_s),
+        "controller_cpu_share": share(log.controller_cpu_s),
+        "solver_cpu_share": share(min(solve_s, log.controller_cpu_s)),
+        "loop_cpu_share": share(max(cpu - log.plant_cpu_s - log.controller_cpu_s, 0.0)),
         # The real-time factor the loop could reach with a free controller and free logging.
         "plant_only_cpu_real_time_factor": log.duration_s / log.plant_cpu_s if log.plant_cpu_s > 0 else 0.0,
     }

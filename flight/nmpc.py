@@ -243,7 +243,7 @@ class NMPCController:
         self._stage_index = np.arange(1, self.options.horizon_steps + 1, dtype=float)
         self._node_index = np.arange(self.options.horizon_steps + 1)
         self._wind_speed_mps = float(np.linalg.norm(self.wind_mps))
-        self._bank_bound_rad = envelope.max_bank_rad - self.options.bank_margin_rad
+        self._bank_bound_rad = float(self.problem.ubu[0])  # the bank command's bound (envelope minus margin)
         self._reference: Reference | None = None
 
     # -- interface ---------------------------------------------------------------------------
@@ -367,13 +367,13 @@ class NMPCController:
                 X[:, k + 1] = _interval(list(X[:, k]), list(U[:, k]), list(self.wind_mps), self.lags, self.options)
         else:
             Xp, Up = pb.split(self._w)
-            # The previous plan shifted by the elapsed time: linear between its nodes, held at its end.
+            # The previous plan shifted by the elapsed time: linear between its nodes, held at its end
+            # (there both indices are N, so the difference is 0).
             tau = max((t_s - self._plan_t_s) / self.options.dt_s, 0.0)  # never before the plan's start
             whole = math.floor(tau)
             lower = np.minimum(whole + self._node_index, N)
             upper = np.minimum(lower + 1, N)
             X = Xp[:, lower] + (tau - whole) * (Xp[:, upper] - Xp[:, lower])
-            X[:, lower == N] = Xp[:, N:N + 1]
             X[:, 0] = x0
             U = Up[:, np.minimum(math.floor(tau + 1e-9) + self._node_index[:N], N - 1)]
         n_s = pb.n_w - pb.n_x_vars - pb.n_u_vars
