@@ -111,7 +111,7 @@ def _row_sums(values: np.ndarray) -> np.ndarray:
 def _accumulate(increments: np.ndarray, reading: str) -> np.ndarray:
     """The reading's total of the per-sample increments ``(..., m) -> (...)`` (overwrites ``increments``)."""
     if reading == "running_total_squared":
-        running = np.cumsum(increments, axis=-1, out=increments)
+        running = increments.cumsum(axis=-1, out=increments)  # the method: np.cumsum's wrapper costs ~2 us a call
         running *= running
         return _row_sums(running)
     if reading == "accumulated":
@@ -124,28 +124,30 @@ def _accumulate(increments: np.ndarray, reading: str) -> np.ndarray:
 def climb_penalty(points_m: np.ndarray, theta_max_rad: float) -> np.ndarray:
     """Paper's climb-angle cost summed over the segments ``(..., n, 3) -> (...)``."""
     delta = np.diff(np.asarray(points_m, dtype=float), axis=-2)
-    dx, dy = delta[..., 0], delta[..., 1]
-    return _climb_cost(np.sqrt(dx * dx + dy * dy), np.abs(delta[..., 2]), theta_max_rad)
+    dx, dy, dz = delta[..., 0], delta[..., 1], delta[..., 2]
+    return _climb_cost(dx * dx + dy * dy, dz, dz * dz, theta_max_rad)
 
 
-def _climb_cost(horizontal: np.ndarray, dz: np.ndarray, theta_max_rad: float) -> np.ndarray:
-    """Climb cost from each segment's horizontal extent and ``|dz|`` (same shapes ``(..., n-1)``)."""
-    shape = np.shape(horizontal)
+def _climb_cost(horizontal2: np.ndarray, dz: np.ndarray, dz2: np.ndarray, theta_max_rad: float) -> np.ndarray:
+    """Climb cost from each segment's squared horizontal extent, rise and squared rise (same shapes ``(..., n-1)``)."""
+    shape = np.shape(horizontal2)
     if not theta_max_rad < np.pi / 2:
         # atan(|dz| / h) <= pi/2 <= theta_max: no segment is over the limit, none counts as vertical
         return np.zeros(shape[:-1])
-    horizontal, dz = np.ravel(horizontal), np.ravel(dz)
-    # theta > theta_max <=> |dz| > h tan(theta_max): the cheap test picks the (few) candidate
-    # segments, with a relative margin so that rounding cannot drop one; the exact test on the
-    # angle then decides as before, so only the candidates pay for arctan2.
-    candidate = (dz > horizontal * (np.tan(theta_max_rad) * (1.0 - 1e-9))).nonzero()[0]
-    penalty = np.zeros(horizontal.size)
-    if candidate.size:
-        h, v = horizontal[candidate], dz[candidate]
-        theta = np.arctan2(v, h)  # == atan(|dz| / h) for h > 0
-        over = np.where((theta > theta_max_rad) & (h > 0), (theta - theta_max_rad) ** 2, 0.0)
-        vertical = (h == 0) & (v != 0)
-        penalty[candidate] = np.where(vertical, VERTICAL_SEGMENT_PENALTY, over)
+    # theta > theta_max <=> dz^2 > h^2 tan^2(theta_max): the cheap test on the squares picks the
+    # (few) candidate segments, with a relative margin so that rounding cannot drop one; the exact
+    # test on the angle then decides, so only the candidates pay for h, |dz| and arctan2. (A rise
+    # squared underflows to 0 only below 1e-154 m, less than the rounding of any map coordinate.)
+    threshold = (np.tan(theta_max_rad) * (1.0 - 1e-9)) ** 2
+    candidate = (np.ravel(dz2) > np.ravel(horizontal2) * threshold).nonzero()[0]
+    if not candidate.size:
+        return np.zeros(shape[:-1])
+    h, v = np.sqrt(np.ravel(horizontal2)[candidate]), np.abs(np.ravel(dz)[candidate])
+    theta = np.arctan2(v, h)  # == atan(|dz| / h) for h > 0
+    over = np.where((theta > theta_max_rad) & (h > 0), (theta - theta_max_rad) ** 2, 0.0)
+    vertical = (h == 0) & (v != 0)
+    penalty = np.zeros(int(np.size(horizontal2)))
+    penalty[candidate] = np.where(vertical, VERTICAL_SEGMENT_PENALTY, over)
     return _row_sums(penalty.reshape(shape))
 
 
@@ -249,11 +251,8 @@ class PaperFitness:
         dz = deltas[2]
         deltas[:2] *= deltas[:2]
         horizontal2 = np.add(deltas[0], deltas[1], out=deltas[0])
-        segment = dz * dz
-        segment += horizontal2
-        length = _row_sums(np.sqrt(segment, out=segment))
-        horizontal = np.sqrt(horizontal2, out=horizontal2)
-        climb_dz = np.abs(dz, out=dz)
+        dz2 = dz * dz
+        length = _row_sums(np.sqrt(np.add(dz2, horizontal2)))
         if self.kappa_max > 0:
             curvature_cost = _interior_curvature_cost_squared(_curvature_squared(v, a), self.kappa_max, self.curvature_reading)
         else:
@@ -262,7 +261,7 @@ class PaperFitness:
         return FitnessTerms(
             length=length,
             curvature=curvature_cost,
-            climb=_climb_cost(horizontal, climb_dz, self.theta_max_rad),
+            climb=_climb_cost(horizontal2, dz, dz2, self.theta_max_rad),
             collision=np.where(hit, 1000.0 * (1.0 + length / 1000.0), 0.0),
         )
 

@@ -78,6 +78,7 @@ from planners.optimizer import (
     Bounds,
     OptimizeResult,
     RunLoop,
+    clip_in_place,
     clip_to_bounds,
     require,
     settings_from_mapping,
@@ -139,8 +140,24 @@ def delta(t, t_max, *, delta_min=0.5, delta_max=1.0):
 def logistic_variate(scale: float, shape, rng: np.random.Generator) -> np.ndarray:
     """The paper's "Laplace" variate ``L = scale * ln(1/u - 1)``, ``u ~ U(0, 1)`` (a logistic variate)."""
     u = rng.random(shape)
-    u = np.clip(u, 1e-12, 1.0 - 1e-12)  # u = 0 would give +inf
-    return scale * np.log(1.0 / u - 1.0)
+    np.maximum(u, 1e-12, out=u)  # u = 0 would give +inf
+    np.minimum(u, 1.0 - 1e-12, out=u)
+    variate = np.divide(1.0, u, out=u)
+    variate -= 1.0
+    np.log(variate, out=variate)
+    variate *= scale
+    return variate
+
+
+def _add_pulls(velocity, k1, r1, cognitive, k2, r2, social):
+    """``velocity + k1 r1 cognitive + k2 r2 social``, summed in that order, in place (all four arrays are scratch)."""
+    r1 *= k1
+    cognitive *= r1
+    velocity += cognitive
+    r2 *= k2
+    social *= r2
+    velocity += social
+    return velocity
 
 
 def _row_norms(X: np.ndarray) -> np.ndarray:
@@ -255,31 +272,49 @@ class IPSO:
         return terrain_aware_halton(count, bounds, terrain, rng, alpha=s.halton_alpha, min_margin_m=clearance_m)
 
     def _velocity(self, X, V, X_last, pbest, g, t, t_max, rng):
+        # The paper's sums, term by term in the order written, in place in a few buffers (each
+        # temporary of these small arrays costs about as much as its arithmetic).
         s = self.settings
         w, k1, k2 = self.parameters(t, t_max)
         r1 = rng.random(X.shape)
         r2 = rng.random(X.shape)
+        new_v = np.multiply(V, w)
         if not s.spiral:
-            return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X)
+            return _add_pulls(new_v, k1, r1, np.subtract(pbest, X), k2, r2, np.subtract(g, X))
         to_best = g - X
         direction = rng.standard_normal(X.shape)
         direction /= np.maximum(_row_norms(direction), 1e-300)
-        D = direction * _row_norms(to_best)
+        D = np.multiply(direction, _row_norms(to_best), out=direction)
         rand3 = rng.random((X.shape[0], 1))
         angle = theta(t, t_max)
         radius = r_theta(t, t_max, a=s.spiral_a, b=s.spiral_b)
-        S = c3(t, t_max, c3_initial=s.c3_initial) * rand3 * radius * (math.cos(angle) * to_best + math.sin(angle) * D)
+        spiral = np.multiply(to_best, math.cos(angle))
+        spiral += np.multiply(D, math.sin(angle), out=D)
+        spiral *= c3(t, t_max, c3_initial=s.c3_initial) * rand3 * radius
         if s.previous_position_term:
-            return w * V + k1 * r1 * (pbest - 2.0 * X + X_last) + k2 * r2 * (g - 2.0 * X + X_last) + S
-        return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X) + S
+            two_x = 2.0 * X
+            cognitive = np.subtract(pbest, two_x)
+            cognitive += X_last
+            social = np.subtract(g, two_x, out=two_x)
+            social += X_last
+        else:
+            cognitive, social = np.subtract(pbest, X), np.subtract(g, X, out=to_best)
+        new_v = _add_pulls(new_v, k1, r1, cognitive, k2, r2, social)
+        new_v += spiral
+        return new_v
 
     def _move(self, X, V, t, t_max, unit, rng):
         s = self.settings
         if not s.laplace:
             return X + V
         scale = float(b_t(t, t_max))
-        L = logistic_variate(scale, X.shape, rng)
-        return X + scale * V + L * delta(t, t_max, delta_min=s.delta_min, delta_max=s.delta_max) * unit
+        step = logistic_variate(scale, X.shape, rng)
+        step *= delta(t, t_max, delta_min=s.delta_min, delta_max=s.delta_max)
+        step *= unit
+        moved = np.multiply(V, scale)
+        moved += X
+        moved += step
+        return moved
 
     def _diversify(self, X, f, t, t_max, bounds, fitness, rng):
         """New positions for the non-elite particles (§2.5) and the elite mask."""
@@ -318,7 +353,7 @@ class IPSO:
         while not loop.exhausted and (budget is not None or t < t_max):
             t += 1
             t_sched = min(t, t_max)
-            V = np.clip(self._velocity(X, V, X_last, pbest, g, t_sched, t_max, rng), -v_max, v_max)
+            V = clip_in_place(self._velocity(X, V, X_last, pbest, g, t_sched, t_max, rng), -v_max, v_max)
             X_last = X
             X, V = clip_to_bounds(self._move(X, V, t_sched, t_max, bounds.unit, rng), V, bounds)
             f = loop.evaluate(X)

@@ -88,7 +88,7 @@ class Bounds:
         return self.upper - self.lower
 
     def clip(self, X: np.ndarray) -> np.ndarray:
-        return np.clip(X, self.lower, self.upper)
+        return np.minimum(np.maximum(X, self.lower), self.upper)  # np.clip's values, without its wrappers
 
     def contains(self, X: np.ndarray) -> bool:
         X = np.atleast_2d(X)
@@ -178,16 +178,22 @@ class BudgetedFitness:
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        costs = np.full(X.shape[0], np.inf)
         count = int(min(X.shape[0], self.remaining))
         if count <= 0:
-            return costs
-        values = np.asarray(self.fitness(X[:count]), dtype=float).reshape(count)
-        costs[:count] = np.where(np.isnan(values), np.inf, values)
+            return np.full(X.shape[0], np.inf)
+        values = np.array(self.fitness(X[:count]), dtype=float).reshape(count)  # our own copy
+        nan = np.isnan(values)
+        if nan.any():
+            values[nan] = np.inf
+        if count == X.shape[0]:
+            costs = values
+        else:
+            costs = np.full(X.shape[0], np.inf)
+            costs[:count] = values
         self.evaluations += count
-        best = int(np.argmin(costs[:count]))
-        if costs[best] < self.best_fitness or self.best_x is None:
-            self.best_fitness = float(costs[best])
+        best = int(values.argmin())
+        if values[best] < self.best_fitness or self.best_x is None:
+            self.best_fitness = float(values[best])
             self.best_x = X[best].copy()
         self._history_evaluations.append(self.evaluations)
         self._history_best.append(self.best_fitness)
@@ -258,6 +264,16 @@ class RunLoop:
             status=self.status,
             message=message,
         )
+
+
+def clip_in_place(X: np.ndarray, lower, upper) -> np.ndarray:
+    """``np.clip(X, lower, upper)`` written into ``X`` (a float array) and returned.
+
+    The same values (NaN stays NaN); two ufunc calls instead of np.clip's dispatch through
+    three Python wrappers, which costs more than clipping a swarm.
+    """
+    np.maximum(X, lower, out=X)
+    return np.minimum(X, upper, out=X)
 
 
 def velocity_limit(bounds: Bounds, paper_clamp: float = 10.0) -> float:

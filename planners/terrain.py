@@ -13,6 +13,8 @@ planner's bounds keep waypoints inside the map, but spline samples may overshoot
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -113,7 +115,7 @@ class GaussianPeaksTerrain:
         shape = x.shape
         if x.size == 0:  # no points: no row has one below the terrain
             return np.zeros(shape[:-1], dtype=bool)
-        rows = int(np.prod(shape[:-1], dtype=np.int64))
+        rows = math.prod(shape[:-1])  # not np.prod: its wrapper costs more than the whole look-up of a small batch
         x, y, z = x.reshape(rows, -1), y.reshape(rows, -1), z.reshape(rows, -1)
         if self._cell_bounds is None:
             object.__setattr__(self, "_cell_bounds", _CellHeightBounds.of(self))

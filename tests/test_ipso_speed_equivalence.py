@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -84,3 +86,55 @@ def test_fitness_curvature_squared_is_bitwise_the_geometry_function():
         expected = curvature_squared_components(*v, *a)
         assert np.isinf(expected[2, 5]) and not np.isfinite(expected[4, 9])
         assert np.array_equal(_curvature_squared(v, a), expected, equal_nan=True)
+
+
+def _velocity_as_written(ipso, X, V, X_last, pbest, g, t, t_max, rng):
+    # §2.3's update exactly as the paper writes it, one expression (the reference for the in-place code)
+    from planners.ipso import _row_norms, c3, r_theta, theta
+
+    s = ipso.settings
+    w, k1, k2 = ipso.parameters(t, t_max)
+    r1, r2 = rng.random(X.shape), rng.random(X.shape)
+    if not s.spiral:
+        return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X)
+    to_best = g - X
+    direction = rng.standard_normal(X.shape)
+    direction = direction / np.maximum(_row_norms(direction), 1e-300)
+    D = direction * _row_norms(to_best)
+    rand3 = rng.random((X.shape[0], 1))
+    angle = theta(t, t_max)
+    S = c3(t, t_max, c3_initial=s.c3_initial) * rand3 * r_theta(t, t_max, a=s.spiral_a, b=s.spiral_b) * (
+        math.cos(angle) * to_best + math.sin(angle) * D)
+    if s.previous_position_term:
+        return w * V + k1 * r1 * (pbest - 2.0 * X + X_last) + k2 * r2 * (g - 2.0 * X + X_last) + S
+    return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X) + S
+
+
+@pytest.mark.parametrize("switches", [{}, {"previous_position_term": False}, {"spiral": False}])
+def test_in_place_velocity_and_move_are_bitwise_the_written_formulas(switches):
+    from planners.ipso import IPSO, IPSOSettings, b_t, delta
+
+    ipso = IPSO(IPSOSettings(**switches))
+    data = np.random.default_rng(5)
+    X, V, X_last, pbest = (data.normal(0.0, 30.0, (50, 12)) for _ in range(4))
+    g = data.normal(0.0, 30.0, 12)
+    for t in (1, 37, 100):
+        originals = [a.copy() for a in (X, V, X_last, pbest, g)]
+        fast = ipso._velocity(X, V, X_last, pbest, g, t, 100, np.random.default_rng(t))
+        assert all(np.array_equal(a, b) for a, b in zip(originals, (X, V, X_last, pbest, g)))  # inputs untouched
+        assert np.array_equal(fast, _velocity_as_written(ipso, X, V, X_last, pbest, g, t, 100, np.random.default_rng(t)))
+        scale = float(b_t(t, 100))
+        u = np.clip(np.random.default_rng(t).random(X.shape), 1e-12, 1.0 - 1e-12)
+        written = X + scale * V + scale * np.log(1.0 / u - 1.0) * delta(t, 100) * 0.7
+        assert np.array_equal(ipso._move(X, V, t, 100, 0.7, np.random.default_rng(t)), written)
+
+
+def test_clips_are_np_clip():
+    from planners.optimizer import Bounds, clip_in_place
+
+    X = np.random.default_rng(2).normal(0.0, 2.0, (40, 6))
+    X[3, 2], X[5, 0] = np.nan, np.inf
+    bounds = Bounds(np.full(6, -1.0), np.full(6, 1.5))
+    with np.errstate(invalid="ignore"):
+        assert np.array_equal(bounds.clip(X), np.clip(X, -1.0, 1.5), equal_nan=True)
+        assert np.array_equal(clip_in_place(X.copy(), -0.5, 0.5), np.clip(X, -0.5, 0.5), equal_nan=True)
