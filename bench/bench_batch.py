@@ -26,6 +26,8 @@ from pipeline.batch_config import BatchConfig, expand_jobs, resolve_scenario_ref
 from pipeline.executors import default_workers  # noqa: E402
 from pipeline.progress import Progress  # noqa: E402
 
+from bench.machine import cpu_ticks, steal_share, steal_text  # noqa: E402
+
 RESULTS = Path(__file__).resolve().parent / "results" / "batch.json"
 
 
@@ -36,23 +38,6 @@ def bench_jobs(scenarios: list[str], planners: list[str], seeds: int, root_seed:
         planners=tuple(planners), seeds=seeds, controllers=None, aircraft=None, winds=None,
     )
     return expand_jobs(config)
-
-
-def cpu_ticks() -> list[int] | None:
-    """The machine's CPU time counters (Linux ``/proc/stat``: user, nice, system, idle, iowait, irq, softirq, steal)."""
-    try:
-        with open("/proc/stat") as stat:
-            return [int(v) for v in stat.readline().split()[1:9]]
-    except (OSError, ValueError):
-        return None
-
-
-def steal_share(before: list[int] | None, after: list[int] | None) -> float | None:
-    """Share of the machine's CPU time that the hypervisor gave to other guests (steal) between two readings."""
-    if before is None or after is None or len(before) < 8 or len(after) < 8:
-        return None
-    delta = [b - a for a, b in zip(before, after)]
-    return delta[7] / sum(delta) if sum(delta) > 0 else None
 
 
 def timed_run(jobs, workers: int, out: Path) -> dict:
@@ -90,7 +75,7 @@ def main(argv=None) -> int:
     print(f"batch throughput: {len(jobs)} jobs ({', '.join(args.scenarios)} x {', '.join(args.planners)} x {args.seeds} seeds), process executor, {default_workers()} cores")
     print(f"{'workers':>8} {'wall (s)':>10} {'jobs/min':>10} {'mean job wall (s)':>18} {'mean job CPU (s)':>17} {'CPU steal':>10}")
     for run in runs:
-        steal = "n/a" if run["steal_share"] is None else f"{100 * run['steal_share']:.0f} %"
+        steal = steal_text(run["steal_share"])
         print(f"{run['workers']:>8} {run['wall_s']:>10.1f} {run['jobs_per_minute']:>10.1f} {run['mean_job_wall_s']:>18.2f} "
               f"{run['mean_job_cpu_s']:>17.2f} {steal:>10}")
     print(f"load average before / after: {load_before} / {os.getloadavg()[0]:.2f} (other work on the machine lowers the speed-up)")

@@ -35,6 +35,7 @@ import numpy as np  # noqa: E402
 if __package__ in (None, ""):  # run as a script: make the repository importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from bench.machine import cpu_ticks, steal_share, steal_text  # noqa: E402
 from pipeline.io import write_json_atomic  # noqa: E402
 from pipeline.planning import build_problem  # noqa: E402
 from pipeline.scenario import load_scenario  # noqa: E402
@@ -73,11 +74,13 @@ def main(argv=None) -> int:
 
     runs = []
     cpu_times = []
+    ticks = cpu_ticks()
     for seed in range(args.repeats):
         cpu_start = time.process_time()
         result = ipso.minimize(fitness, bounds, rng=np.random.default_rng(seed))
         cpu_times.append(time.process_time() - cpu_start)
         runs.append((result.wall_time_s, result.evaluations))
+    steal = steal_share(ticks, cpu_ticks())
     times = [t for t, _ in runs]
     evaluations = statistics.median(e for _, e in runs)
     fast_s = statistics.median(times)
@@ -100,12 +103,14 @@ def main(argv=None) -> int:
         ("IPSO run, vectorized fitness (median of %d)" % args.repeats, f"{fast_s * 1e3:.1f} ms", f"{evaluations:.0f} evaluations"),
         ("  fastest / slowest run", f"{min(times) * 1e3:.1f} / {max(times) * 1e3:.1f} ms", ""),
         ("  CPU time (median; fastest / slowest)", f"{cpu_s * 1e3:.1f} ms", f"{min(cpu_times) * 1e3:.1f} / {max(cpu_times) * 1e3:.1f} ms"),
+        ("  machine: CPU steal during the runs", steal_text(steal), "other guests of the hypervisor; a busy host slows every run"),
         ("  per evaluation", f"{fast_per_eval_s * 1e6:.2f} us", ""),
         ("  fitness of one population of 50", f"{fitness_50_s * 1e3:.2f} ms", f"{fitness_50_s / 50 * 1e6:.2f} us per path"),
         (f"IPSO with the scalar oracle ({oracle.evaluations} evaluations measured)", f"{oracle.wall_time_s:.2f} s", f"{oracle_per_eval_s * 1e3:.3f} ms per evaluation"),
         ("  extrapolated to the full run", f"{oracle_full_s:.1f} s", f"x {evaluations:.0f} evaluations"),
         ("speed-up vectorized / oracle (per evaluation)", f"{oracle_per_eval_s / fast_per_eval_s:.0f} x", "same run, same process"),
-        ("target: one IPSO run < 100 ms on one core", "met" if fast_s < 0.1 else "NOT met", "wall median; CPU median " + ("met" if cpu_s < 0.1 else "NOT met")),
+        ("target: one IPSO run < 100 ms on one core", "met" if fast_s < 0.1 else "NOT met",
+         "wall median; CPU median " + ("met" if cpu_s < 0.1 else "NOT met") + "; fastest run " + ("met" if min(times) < 0.1 else "NOT met")),
     ]
     width = max(len(r[0]) for r in rows)
     print(f"bench_ipso: scenario {scenario.name} (100 x 100, 20 peaks), 50 particles x 100 iterations, n = 100, k = 4")
@@ -118,6 +123,7 @@ def main(argv=None) -> int:
         "repeats": args.repeats,
         "run_s": {"median": fast_s, "min": min(times), "max": max(times), "all": times},
         "run_cpu_s": {"median": cpu_s, "min": min(cpu_times), "max": max(cpu_times), "all": cpu_times},
+        "steal_share": steal,
         "evaluations": evaluations,
         "per_evaluation_s": fast_per_eval_s,
         "fitness_population_50_s": fitness_50_s,
