@@ -208,20 +208,53 @@ class _Problem:
         if n_s:  # terrain rows are inequalities (>= 0); they are every (nx + 1)-th row after x0
             rows = nx + np.arange(N) * (nx + 1) + nx
             ubg[rows] = np.inf
-        # Constant bounds converted to CasADi once, not at every call.
-        self.bounds = {"lbx": ca.DM(self.lbw), "ubx": ca.DM(self.ubw), "lbg": ca.DM(lbg), "ubg": ca.DM(ubg)}
+        self.lbg, self.ubg = lbg, ubg
+        self.solver = _BufferedSolver(self.solver, self)
 
     @property
-    def failing_solver(self):
+    def failing_solver(self) -> "_BufferedSolver":
         if self._failing_solver is None:
             nlp, opts = self._failing_args
-            self._failing_solver = ca.nlpsol("nmpc_fail", "sqpmethod", nlp, opts)
+            self._failing_solver = _BufferedSolver(ca.nlpsol("nmpc_fail", "sqpmethod", nlp, opts), self)
         return self._failing_solver
 
     def split(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         X = w[: self.n_x_vars].reshape((N_STATES, self.N + 1), order="F")
         U = w[self.n_x_vars: self.n_x_vars + self.n_u_vars].reshape((N_COMMANDS, self.N), order="F")
         return X, U
+
+
+class _BufferedSolver:
+    """An ``nlpsol`` called through CasADi's function buffer, on persistent numpy arrays.
+
+    ``solver(**args)`` converts every numpy input to a DM and every output back, about 50 µs per
+    vector of this problem's size, a tenth of a real-time-iteration solve; the buffer reads the
+    inputs from and writes the outputs into these arrays in place. The same solver, the same
+    numbers.
+    """
+
+    def __init__(self, solver, problem: "_Problem"):
+        self.solver = solver
+        self._buffer, self._evaluate = solver.buffer()
+        self.inputs = {name: np.zeros(solver.nnz_in(i)) for i, name in enumerate(solver.name_in())}
+        self.outputs = {name: np.zeros(solver.nnz_out(i)) for i, name in enumerate(solver.name_out())}
+        for name, bound in (("lbx", problem.lbw), ("ubx", problem.ubw), ("lbg", problem.lbg), ("ubg", problem.ubg)):
+            self.inputs[name][:] = bound
+        for i, name in enumerate(solver.name_in()):
+            self._buffer.set_arg(i, memoryview(self.inputs[name]))
+        for i, name in enumerate(solver.name_out()):
+            self._buffer.set_res(i, memoryview(self.outputs[name]))
+
+    def solve(self, w0: np.ndarray, p: np.ndarray, lam_x0: np.ndarray | None, lam_g0: np.ndarray | None) -> dict:
+        """Solve from ``w0`` with parameters ``p`` (multipliers 0 when None); copies of x, lam_x, lam_g and the stats."""
+        inputs, outputs = self.inputs, self.outputs
+        inputs["x0"][:] = w0
+        inputs["p"][:] = p
+        inputs["lam_x0"][:] = 0.0 if lam_x0 is None else lam_x0
+        inputs["lam_g0"][:] = 0.0 if lam_g0 is None else lam_g0
+        self._evaluate()
+        return {"x": outputs["x"].copy(), "lam_x": outputs["lam_x"].copy(), "lam_g": outputs["lam_g"].copy(),
+                "stats": self._buffer.stats()}
 
 
 class NMPCController:
@@ -268,24 +301,19 @@ class NMPCController:
         w0 = self._warm_start(x0, state.t_s, params)
         solver = pb.failing_solver if self._steps in o.inject_failure_steps else pb.solver
         self._steps += 1
-        args = {"x0": w0, "p": params, **pb.bounds}
-        if self._lam_x is not None:
-            args["lam_x0"], args["lam_g0"] = self._lam_x, self._lam_g
         tic = time.perf_counter()
         try:
-            sol = solver(**args)
-            w = sol["x"].full().ravel()
+            sol = solver.solve(w0, params, self._lam_x, self._lam_g)
+            w, stats = sol["x"], sol["stats"]
         except RuntimeError as error:  # a solver that throws is a failed solve too
             stats, w, sol = {"return_status": f"exception: {error}", "iter_count": 0, "success": False}, None, None
         solve_time_s = time.perf_counter() - tic
-        if sol is not None:
-            stats = solver.stats()
         status = self._classify(stats, w)
         iterations = int(stats.get("iter_count", 0))
         detail = str(stats.get("return_status", ""))
         if status != STATUS_FAILED:
             self._w = w
-            self._lam_x = sol["lam_x"]  # CasADi DMs, passed straight back next step
+            self._lam_x = sol["lam_x"]  # the next solve's multiplier warm start
             self._lam_g = sol["lam_g"]
             self._plan_X, self._plan_U = pb.split(w)
             self._plan_t_s = state.t_s

@@ -2,7 +2,8 @@
 
 * ``Reference.at`` on one arc length (a plain-float fast path) equals the vectorized evaluation;
 * an NMPC with longer shooting intervals split into RK4 sub-steps (``rk4_substeps``) still tracks;
-* the closed loop's time accounting (plant, controller, the rest) adds up.
+* the closed loop's time accounting (plant, controller, the rest) adds up;
+* the NMPC's solver called through CasADi's function buffer returns what the plain call returns.
 """
 
 from __future__ import annotations
@@ -73,6 +74,29 @@ def test_warm_start_is_the_previous_plan_shifted_by_the_elapsed_time():
         assert np.allclose(X, expected, rtol=0, atol=1e-9), elapsed_s
         shift = np.minimum(np.floor(times[:N] + 1e-9).astype(int), N - 1)
         assert np.array_equal(U, Up[:, shift]), elapsed_s
+
+
+def test_buffered_solver_returns_what_the_plain_casadi_call_returns():
+    reference = reference_from_samples(s_curve_climb(650.0))
+    controller = NMPCController(ENVELOPE, LAGS, {"horizon_steps": 8})
+    state0 = PointMassPlant(LAGS).reset(initial_condition(reference, 50.0), seed=0)
+    controller.reset(reference, state0)
+    controller.step(state0)  # a first plan, and multipliers to warm-start from
+    problem = controller.problem
+    x0 = controller._measured_state(state0)
+    params = controller._parameters(x0, state0)
+    w0 = controller._warm_start(x0, state0.t_s + 0.1, params)
+    for lam_x, lam_g in ((None, None), (controller._lam_x, controller._lam_g)):
+        buffered = problem.solver.solve(w0, params, lam_x, lam_g)
+        args = {"x0": w0, "p": params, "lbx": problem.lbw, "ubx": problem.ubw, "lbg": problem.lbg, "ubg": problem.ubg}
+        if lam_x is not None:
+            args.update(lam_x0=lam_x, lam_g0=lam_g)
+        plain = problem.solver.solver(**args)
+        for name in ("x", "lam_x", "lam_g"):
+            assert np.array_equal(buffered[name], plain[name].full().ravel()), name
+        assert buffered["stats"]["return_status"] == problem.solver.solver.stats()["return_status"]
+        assert buffered["stats"]["iter_count"] >= 1
+    assert buffered["x"] is not problem.solver.outputs["x"]  # a copy: the next solve must not change it
 
 
 def test_nmpc_with_long_intervals_and_substeps_tracks_a_circle_in_real_time_iteration():
