@@ -31,6 +31,7 @@ Fallback when a solve fails: the previous plan shifted to now while it lasts, th
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass, fields
@@ -234,11 +235,20 @@ class _BufferedSolver:
     """
 
     def __init__(self, solver, problem: "_Problem"):
+        self._setup(solver, {"lbx": problem.lbw, "ubx": problem.ubw, "lbg": problem.lbg, "ubg": problem.ubg})
+
+    def __deepcopy__(self, memo) -> "_BufferedSolver":
+        # the buffer itself cannot be copied: a copy gets its own, on its own arrays
+        twin = _BufferedSolver.__new__(_BufferedSolver)
+        twin._setup(copy.deepcopy(self.solver, memo), {name: self.inputs[name] for name in ("lbx", "ubx", "lbg", "ubg")})
+        return twin
+
+    def _setup(self, solver, bounds: dict) -> None:
         self.solver = solver
         self._buffer, self._evaluate = solver.buffer()
         self.inputs = {name: np.zeros(solver.nnz_in(i)) for i, name in enumerate(solver.name_in())}
         self.outputs = {name: np.zeros(solver.nnz_out(i)) for i, name in enumerate(solver.name_out())}
-        for name, bound in (("lbx", problem.lbw), ("ubx", problem.ubw), ("lbg", problem.lbg), ("ubg", problem.ubg)):
+        for name, bound in bounds.items():
             self.inputs[name][:] = bound
         for i, name in enumerate(solver.name_in()):
             self._buffer.set_arg(i, memoryview(self.inputs[name]))

@@ -134,12 +134,16 @@ def _climb_cost(horizontal2: np.ndarray, dz: np.ndarray, dz2: np.ndarray, theta_
     if not theta_max_rad < np.pi / 2:
         # atan(|dz| / h) <= pi/2 <= theta_max: no segment is over the limit, none counts as vertical
         return np.zeros(shape[:-1])
-    # theta > theta_max <=> dz^2 > h^2 tan^2(theta_max): the cheap test on the squares picks the
-    # (few) candidate segments, with a relative margin so that rounding cannot drop one; the exact
-    # test on the angle then decides, so only the candidates pay for h, |dz| and arctan2. (A rise
-    # squared underflows to 0 only below 1e-154 m, less than the rounding of any map coordinate.)
-    threshold = (np.tan(theta_max_rad) * (1.0 - 1e-9)) ** 2
-    candidate = (np.ravel(dz2) > np.ravel(horizontal2) * threshold).nonzero()[0]
+    # theta > theta_max >= 0 <=> dz^2 > h^2 tan^2(theta_max): the cheap test on the squares picks
+    # the (few) candidate segments, with a relative margin so that rounding cannot drop one; the
+    # exact test on the angle then decides, so only the candidates pay for h, |dz| and arctan2.
+    # (A rise below ~1e-154 m squares to a subnormal or 0: a vertical segment of such a rise, with
+    # coordinates that small, is missed.) A negative limit makes every segment a candidate.
+    if theta_max_rad < 0:
+        candidate = np.arange(int(np.size(horizontal2)))
+    else:
+        threshold = (np.tan(theta_max_rad) * (1.0 - 1e-9)) ** 2
+        candidate = (np.ravel(dz2) > np.ravel(horizontal2) * threshold).nonzero()[0]
     if not candidate.size:
         return np.zeros(shape[:-1])
     h, v = np.sqrt(np.ravel(horizontal2)[candidate]), np.abs(np.ravel(dz)[candidate])

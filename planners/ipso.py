@@ -150,7 +150,7 @@ def logistic_variate(scale: float, shape, rng: np.random.Generator) -> np.ndarra
 
 
 def _add_pulls(velocity, k1, r1, cognitive, k2, r2, social):
-    """``velocity + k1 r1 cognitive + k2 r2 social``, summed in that order, in place (all four arrays are scratch)."""
+    """``velocity + k1 r1 cognitive + k2 r2 social``, summed in that order, in place (writes into all five arrays)."""
     r1 *= k1
     cognitive *= r1
     velocity += cognitive

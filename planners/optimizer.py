@@ -88,7 +88,7 @@ class Bounds:
         return self.upper - self.lower
 
     def clip(self, X: np.ndarray) -> np.ndarray:
-        return np.minimum(np.maximum(X, self.lower), self.upper)  # np.clip's values, without its wrappers
+        return np.minimum(np.maximum(X, self.lower), self.upper)  # np.clip's values (but a zero's sign), without its wrappers
 
     def contains(self, X: np.ndarray) -> bool:
         X = np.atleast_2d(X)
@@ -269,8 +269,9 @@ class RunLoop:
 def clip_in_place(X: np.ndarray, lower, upper) -> np.ndarray:
     """``np.clip(X, lower, upper)`` written into ``X`` (a float array) and returned.
 
-    The same values (NaN stays NaN); two ufunc calls instead of np.clip's dispatch through
-    three Python wrappers, which costs more than clipping a swarm.
+    The same values (NaN stays NaN; only the sign of a zero at a zero bound may differ); two
+    ufunc calls instead of np.clip's dispatch through three Python wrappers, which costs more
+    than clipping a swarm.
     """
     np.maximum(X, lower, out=X)
     return np.minimum(X, upper, out=X)

@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 
 import numpy as np
@@ -97,6 +98,10 @@ def test_buffered_solver_returns_what_the_plain_casadi_call_returns():
         assert buffered["stats"]["return_status"] == problem.solver.solver.stats()["return_status"]
         assert buffered["stats"]["iter_count"] >= 1
     assert buffered["x"] is not problem.solver.outputs["x"]  # a copy: the next solve must not change it
+    twin = copy.deepcopy(controller)  # a copy has its own buffer and arrays, and solves alike
+    assert twin.problem.solver.inputs["x0"] is not problem.solver.inputs["x0"]
+    again = twin.problem.solver.solve(w0, params, lam_x, lam_g)
+    assert np.array_equal(again["x"], buffered["x"])
 
 
 def test_nmpc_with_long_intervals_and_substeps_tracks_a_circle_in_real_time_iteration():

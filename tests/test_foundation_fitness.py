@@ -121,6 +121,27 @@ def test_climb_penalty_per_segment_with_vertical_segments():
     assert climb_penalty(points, math.pi / 2) == 0.0
 
 
+def _climb_penalty_per_segment(points, theta_max_rad):
+    # the paper's rule one segment at a time (module docstring of planners.fitness)
+    total = 0.0
+    for a, b in zip(points[:-1], points[1:]):
+        h, dz = math.hypot(b[0] - a[0], b[1] - a[1]), abs(b[2] - a[2])
+        if h == 0.0:
+            total += 1000.0 if dz != 0.0 and theta_max_rad < math.pi / 2 else 0.0
+        elif math.atan(dz / h) > theta_max_rad:
+            total += (math.atan(dz / h) - theta_max_rad) ** 2
+    return total
+
+
+@pytest.mark.parametrize("theta_max_rad", [-0.3, 0.0, 0.1, math.pi / 3, 1.5])
+def test_climb_penalty_is_the_per_segment_rule_for_any_limit(theta_max_rad):
+    rng = np.random.default_rng(11)
+    points = np.cumsum(rng.normal(0.0, 1.0, (40, 3)) * [1.0, 1.0, 2.0], axis=0)
+    points[5] = points[4]  # a segment of no extent
+    points[9, :2] = points[8, :2]  # a vertical one
+    assert climb_penalty(points, theta_max_rad) == pytest.approx(_climb_penalty_per_segment(points, theta_max_rad), rel=1e-12)
+
+
 def test_vertical_path_through_the_spline_hits_the_floating_point_edge_of_the_1000_case():
     # A path straight up: every segment is vertical in exact arithmetic. The spline's samples are
     # B @ controls, so x and y are 50 only up to rounding: segments whose horizontal extent is
