@@ -17,7 +17,11 @@ def cpu_ticks() -> list[int] | None:
 
 
 def steal_share(before: list[int] | None, after: list[int] | None) -> float | None:
-    """Share of the machine's CPU time that the hypervisor gave to other guests (steal) between two readings."""
+    """Share of the machine's CPU time that the hypervisor gave to other guests (steal) between two readings.
+
+    Over all cores, idle time included: for a one-core benchmark on an otherwise idle machine
+    the steal on its own core is up to ``cores`` times larger.
+    """
     if before is None or after is None or len(before) < 8 or len(after) < 8:
         return None
     delta = [b - a for a, b in zip(before, after)]
@@ -25,4 +29,5 @@ def steal_share(before: list[int] | None, after: list[int] | None) -> float | No
 
 
 def steal_text(share: float | None) -> str:
+    """The share as a table cell: a whole percentage, or n/a off Linux."""
     return "n/a" if share is None else f"{100 * share:.0f} %"
