@@ -27,6 +27,7 @@ from planners.optimizer import (
     Bounds,
     OptimizeResult,
     RunLoop,
+    clip_in_place,
     clip_to_bounds,
     require,
     settings_from_mapping,
@@ -78,7 +79,7 @@ class CPSO:
             r1 = rng.random(X.shape)
             r2 = rng.random(X.shape)
             V = s.inertia * V + s.c1 * r1 * (pbest - X) + s.c2 * r2 * (g - X)
-            V = np.clip(V, -v_max, v_max)
+            V = clip_in_place(V, -v_max, v_max)  # V is this iteration's fresh sum
             X, V = clip_to_bounds(X + V, V, bounds)
             f = loop.evaluate(X)
             better = f < pbest_f

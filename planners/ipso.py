@@ -140,8 +140,7 @@ def delta(t, t_max, *, delta_min=0.5, delta_max=1.0):
 def logistic_variate(scale: float, shape, rng: np.random.Generator) -> np.ndarray:
     """The paper's "Laplace" variate ``L = scale * ln(1/u - 1)``, ``u ~ U(0, 1)`` (a logistic variate)."""
     u = rng.random(shape)
-    np.maximum(u, 1e-12, out=u)  # u = 0 would give +inf
-    np.minimum(u, 1.0 - 1e-12, out=u)
+    clip_in_place(u, 1e-12, 1.0 - 1e-12)  # u = 0 would give +inf
     variate = np.divide(1.0, u, out=u)
     variate -= 1.0
     np.log(variate, out=variate)

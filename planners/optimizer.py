@@ -39,7 +39,6 @@ from typing import Any, Callable, Mapping, Protocol
 import numpy as np
 
 from planners.arrays import readonly as _readonly
-
 from planners.path import Path
 
 
@@ -49,8 +48,6 @@ class SettingsError(ValueError):
     def __init__(self, message: str, *, key: str | None = None):
         self.key = key
         super().__init__(message)
-
-
 
 
 @dataclass(frozen=True)

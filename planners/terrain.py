@@ -14,15 +14,12 @@ planner's bounds keep waypoints inside the map, but spline samples may overshoot
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
 from planners.arrays import readonly as _readonly
-
-
 
 
 class Terrain(Protocol):
