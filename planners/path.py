@@ -102,17 +102,6 @@ class SplineBasis:
         stacked = np.matmul(self._stacked, controls)  # (P, 3n, 3)
         return PathSamples(points_m=stacked[:, :n], d1_m=stacked[:, n : 2 * n], d2_m=stacked[:, 2 * n :])
 
-    def sample_components(self, X: np.ndarray, start_m, goal_m) -> np.ndarray:
-        """Samples and derivatives coordinate by coordinate: ``(3 orders, 3 coords, P, n)``.
-
-        ``[0]`` are the points, ``[1]`` and ``[2]`` the first and second derivatives; ``[o, c]`` is
-        the contiguous ``(P, n)`` array of coordinate ``c`` (x, y, z) of order ``o``.
-        """
-        controls = self._controls_by_coordinate(X, start_m, goal_m)
-        P = controls.shape[0] // 3
-        bases = np.stack([self.B0.T, self.B1.T, self.B2.T])  # (3, k+2, n)
-        return np.matmul(controls, bases).reshape(3, 3, P, self.samples)
-
     def points_and_interior_derivatives(self, X: np.ndarray, start_m, goal_m) -> tuple[np.ndarray, np.ndarray]:
         """What the population fitness needs, each coordinate a contiguous ``(P, m)`` array.
 
