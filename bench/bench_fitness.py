@@ -22,7 +22,7 @@ if __package__ in (None, ""):  # allow `python bench/bench_fitness.py`
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pipeline.io import write_json_atomic  # noqa: E402
-from pipeline.scenario import load_scenario  # noqa: E402
+from pipeline.config.scenario import load_scenario  # noqa: E402
 from planners.fitness import PaperFitness  # noqa: E402
 from planners.fitness_oracle import oracle_population  # noqa: E402
 from planners.path import SplineBasis  # noqa: E402

@@ -38,7 +38,7 @@ if __package__ in (None, ""):  # run as a script: make the repository importable
 from bench.machine import cpu_ticks, steal_share, steal_text  # noqa: E402
 from pipeline.io import write_json_atomic  # noqa: E402
 from pipeline.planning import build_problem  # noqa: E402
-from pipeline.scenario import load_scenario  # noqa: E402
+from pipeline.config.scenario import load_scenario  # noqa: E402
 from planners.fitness_oracle import oracle_population  # noqa: E402
 from planners.ipso import IPSO, IPSOSettings  # noqa: E402
 

@@ -168,7 +168,7 @@ def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terra
         "tracking.json": write_json_atomic(directory / "tracking.json", _json_safe(dict(outcome.tracking))),
     }
     if plot and terrain is not None:
-        from pipeline.plot_flight import write_flight_png
+        from pipeline.plots.flight import write_flight_png
 
         files["flight.png"] = write_flight_png(directory / "flight.png", outcome, terrain)
     return files

@@ -3,7 +3,7 @@
 * :func:`decision_bounds` -- every inner waypoint inside the map, ``z`` in ``[0, ceiling_m]``;
   ``unit`` = (larger horizontal map extent) / 100, the size of one unit of the paper's 100-unit map,
   which scales the optimizers' length constants (velocity clamp, Laplace step, AFSA visual/step).
-* :func:`build_problem` -- fitness (paper or aircraft mode, :func:`pipeline.limits.make_fitness`),
+* :func:`build_problem` -- fitness (paper or aircraft mode, :func:`pipeline.flyability.limits.make_fitness`),
   bounds, limits and spline basis of a scenario.
 * :func:`plan` -- one optimizer run with ``rng = np.random.default_rng(seed)``; the same scenario,
   planner, seed and budget always give the same path.
@@ -22,7 +22,7 @@ import numpy as np
 
 from pipeline.errors import ConfigError
 from pipeline.io import write_json_atomic
-from pipeline.limits import Limits, make_fitness, scenario_limits
+from pipeline.flyability.limits import Limits, make_fitness, scenario_limits
 from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer
 from planners.path import SplineBasis
 

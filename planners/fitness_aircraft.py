@@ -65,7 +65,7 @@ class AircraftFitness:
     """Scale-free fitness with an aircraft's limits. See the module docstring for the formula.
 
     Limits are plain floats (``planners`` does not import ``pipeline``); build it with
-    ``pipeline.limits.make_fitness``. ``max_descent_rad`` is a positive magnitude. The limit fields
+    ``pipeline.flyability.limits.make_fitness``. ``max_descent_rad`` is a positive magnitude. The limit fields
     are the airframe's; the fitness plans to the ``planned_*`` properties (``planning_margin``).
     """
 

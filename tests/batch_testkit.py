@@ -1,6 +1,6 @@
 """Tiny real job kinds for the batch infrastructure tests (executor seam, crashes, resume).
 
-They run through the same guard as the real job (:func:`pipeline.job.execute_job`); only the body
+They run through the same guard as the real job (:func:`pipeline.batch.job.execute_job`); only the body
 differs, so what the tests check is the batch machinery: the toy body draws numbers from the job's
 seed, and the planner name picks a behaviour: ``good`` (FLYABLE), ``bad`` (NOT_FLYABLE), ``raise``
 (an exception), ``die`` (the worker process SIGKILLs itself), ``slow`` (sleeps, for kill tests).
@@ -23,8 +23,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.batch_config import JobSpec, WindCase, settings_key  # noqa: E402
-from pipeline.job import JobMetrics, JobResult, execute_job  # noqa: E402
+from pipeline.config.batch_file import JobSpec, WindCase, settings_key  # noqa: E402
+from pipeline.batch.job import JobMetrics, JobResult, execute_job  # noqa: E402
 
 SLOW_S = float(os.environ.get("FW_TESTKIT_SLOW_S", "0.2"))
 
@@ -80,7 +80,7 @@ def toy_job(spec: JobSpec, out_root: str) -> object:
 
 
 def main(argv=None) -> int:
-    from pipeline.batch import run_batch  # noqa: PLC0415
+    from pipeline.batch.runner import run_batch  # noqa: PLC0415
 
     parser = argparse.ArgumentParser()
     parser.add_argument("out")

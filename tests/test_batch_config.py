@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from pipeline.batch_config import default_suite, expand_jobs, load_batch, scenario_batch
-from pipeline.cli import main
+from pipeline.config.batch_file import default_suite, expand_jobs, load_batch, scenario_batch
+from pipeline.cli.main import main
 from pipeline.errors import ConfigError
 from pipeline.seeds import derive_seed
 
@@ -131,7 +131,7 @@ def test_the_builtin_suite_expands(tmp_path):
 
 
 def test_command_inputs_batch_file_scenarios_or_folder(tmp_path):
-    from pipeline.commands.batch import config_from_inputs
+    from pipeline.cli.batch import config_from_inputs
 
     batch = write_batch(tmp_path, '[batch]\nscenarios = ["tiny.toml"]\nplanners = ["abc"]\n')
     assert config_from_inputs([str(batch)]).planners == ("abc",)

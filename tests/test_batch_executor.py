@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 
 from batch_testkit import environment_variable, toy_job, toy_jobs
-from pipeline.batch import EXIT_ERROR, EXIT_NOT_FLYABLE, EXIT_OK, exit_code, run_batch
+from pipeline.batch.runner import EXIT_ERROR, EXIT_NOT_FLYABLE, EXIT_OK, exit_code, run_batch
 from pipeline.executors import SerialExecutor, make_executor
-from pipeline.job import read_complete_summary
+from pipeline.batch.job import read_complete_summary
 from pipeline.progress import Progress
 
 TIMING_KEYS = {"wall_s", "cpu_s", "created_utc"}

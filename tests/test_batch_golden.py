@@ -18,9 +18,9 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.batch import run_batch
-from pipeline.batch_config import expand_jobs, load_batch
-from pipeline.cli import main
+from pipeline.batch.runner import run_batch
+from pipeline.config.batch_file import expand_jobs, load_batch
+from pipeline.cli.main import main
 from pipeline.progress import Progress
 
 GOLDEN_DIR = Path(__file__).with_name("golden")

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.cli import main
+from pipeline.cli.main import main
 from pipeline.errors import ConfigError
-from pipeline.trajectory import read_flight_csv
+from pipeline.flyability.trajectory import read_flight_csv
 
 HEADER = ("t_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,airspeed_mps,"
           "terrain_m,cross_track_m")
@@ -107,8 +107,8 @@ def test_cli_checks_a_log_against_its_plan(tmp_path, capsys):
     import json
 
     from pipeline.planning import plan, write_path_json
-    from pipeline.report import planned_from
-    from pipeline.scenario import load_scenario
+    from pipeline.flyability.report import planned_from
+    from pipeline.config.scenario import load_scenario
 
     scenario = load_scenario("paper")
     outcome = plan(scenario, seed=5, budget=300)

@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.checker import check, runs
-from pipeline.limits import Limits
-from pipeline.trajectory import Trajectory, trajectory_from_path
+from pipeline.flyability.checker import check, runs
+from pipeline.flyability.limits import Limits
+from pipeline.flyability.trajectory import Trajectory, trajectory_from_path
 
 LOG_DT_S = 0.05  # flight logs are written at 20 Hz
 

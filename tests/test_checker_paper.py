@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pipeline.checker import check
-from pipeline.limits import PAPER_LIMITS
-from pipeline.report import planned_from
-from pipeline.scenario import load_scenario
-from pipeline.trajectory import planned_trajectory, trajectory_from_path
+from pipeline.flyability.checker import check
+from pipeline.flyability.limits import PAPER_LIMITS
+from pipeline.flyability.report import planned_from
+from pipeline.config.scenario import load_scenario
+from pipeline.flyability.trajectory import planned_trajectory, trajectory_from_path
 from planners.fitness import PaperFitness
 from planners.geometry import curvature
 from planners.path import SplineBasis

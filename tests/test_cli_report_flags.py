@@ -4,12 +4,12 @@ import json
 
 import numpy as np
 
-from pipeline.checker import check
-from pipeline.cli import main
-from pipeline.limits import PAPER_LIMITS
-from pipeline.scenario import load_scenario
-from pipeline.trajectory import trajectory_from_path
-from pipeline.verdict import NOT_FLYABLE, decide
+from pipeline.flyability.checker import check
+from pipeline.cli.main import main
+from pipeline.flyability.limits import PAPER_LIMITS
+from pipeline.config.scenario import load_scenario
+from pipeline.flyability.trajectory import trajectory_from_path
+from pipeline.flyability.verdict import NOT_FLYABLE, decide
 
 
 def _report(folder):

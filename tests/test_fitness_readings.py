@@ -54,8 +54,8 @@ def _scenario_file(tmp_path, fitness_table: str):
 
 
 def test_the_scenario_selects_the_reading_for_the_paper_fitness(tmp_path):
-    from pipeline.limits import PAPER_LIMITS, make_fitness
-    from pipeline.scenario import load_scenario
+    from pipeline.flyability.limits import PAPER_LIMITS, make_fitness
+    from pipeline.config.scenario import load_scenario
 
     scenario = load_scenario(_scenario_file(tmp_path, '[fitness]\ncurvature_reading = "accumulated"\n'))
     assert make_fitness(scenario, PAPER_LIMITS).curvature_reading == "accumulated"
@@ -64,7 +64,7 @@ def test_the_scenario_selects_the_reading_for_the_paper_fitness(tmp_path):
 
 
 def test_a_bad_reading_in_the_scenario_exits_2_naming_the_key(tmp_path, capsys):
-    from pipeline.cli import main
+    from pipeline.cli.main import main
 
     path = _scenario_file(tmp_path, '[fitness]\ncurvature_reading = "squares"\n')
     assert main(["terrain", str(path), "--out", str(tmp_path / "out")]) == 2

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from flight.log import FLIGHT_COLUMNS
-from pipeline.cli import main
-from pipeline.commands.fly import parse_wind
+from pipeline.cli.main import main
+from pipeline.cli.fly import parse_wind
 
 REQUIRED = ("t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "roll_rad", "pitch_rad", "yaw_rad",
             "airspeed_mps", "terrain_m", "cross_track_m")

@@ -3,7 +3,7 @@ calm air is FLYABLE, and the paper-mode path flown by the same UAV is NOT_FLYABL
 the aircraft cannot avoid.
 
 Real chain, no mocks: ``pipeline.planning.plan`` (IPSO as written, the scenario's budget),
-``pipeline.flying.fly_scenario`` (JSBSim aerosonde, NMPC, calm air), ``pipeline.report`` (checker
+``pipeline.flying.fly_scenario`` (JSBSim aerosonde, NMPC, calm air), ``pipeline.flyability.report`` (checker
 and verdict, judged by the airframe's limits). One fixed seed; uav_hills is a 1.9 km trip.
 """
 
@@ -16,9 +16,9 @@ import pytest
 
 from pipeline.flying import fly_scenario
 from pipeline.planning import plan
-from pipeline.report import judging_limits, write_flight_report
-from pipeline.scenario import load_scenario
-from pipeline.verdict import FLYABLE
+from pipeline.flyability.report import judging_limits, write_flight_report
+from pipeline.config.scenario import load_scenario
+from pipeline.flyability.verdict import FLYABLE
 
 SEED = 1
 

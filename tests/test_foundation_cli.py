@@ -8,7 +8,7 @@ from pathlib import Path
 import matplotlib.image
 import pytest
 
-from pipeline.cli import main
+from pipeline.cli.main import main
 
 DATA = Path(__file__).parent / "data"
 

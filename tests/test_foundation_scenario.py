@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from pipeline.errors import ConfigError
-from pipeline.scenario import (
+from pipeline.config.scenario import (
     SECTIONS,
     LimitsConfig,
     PlannerConfig,

@@ -10,8 +10,8 @@ import pytest
 
 from aircraft.types import Envelope
 from pipeline.errors import ConfigError
-from pipeline.limits import PAPER_LIMITS, Limits, make_fitness, resolve_limits
-from pipeline.scenario import LimitsConfig, load_scenario
+from pipeline.flyability.limits import PAPER_LIMITS, Limits, make_fitness, resolve_limits
+from pipeline.config.scenario import LimitsConfig, load_scenario
 from planners.fitness import PaperFitness
 from planners.fitness_aircraft import AircraftFitness
 from planners.path import SplineBasis
@@ -113,7 +113,7 @@ def test_make_fitness_by_mode():
 
 def test_scenario_limits_in_aircraft_mode_use_the_airframe():
     from aircraft.airframe import load_airframe
-    from pipeline.limits import scenario_limits
+    from pipeline.flyability.limits import scenario_limits
 
     scenario = load_scenario("paper")
     scenario = scenario.replace(limits=dataclasses.replace(scenario.limits, mode="aircraft"))
@@ -187,7 +187,7 @@ def test_planning_margin_tightens_the_turn_climb_and_clearance_limits():
 
 
 def test_limits_planning_margin_default_override_and_paper_mode():
-    from pipeline.limits import DEFAULT_PLANNING_MARGIN
+    from pipeline.flyability.limits import DEFAULT_PLANNING_MARGIN
 
     assert resolve_limits(LimitsConfig(mode="aircraft"), ENVELOPE).planning_margin == DEFAULT_PLANNING_MARGIN
     assert resolve_limits(LimitsConfig(mode="aircraft", planning_margin=0.75), ENVELOPE).planning_margin == 0.75
@@ -197,7 +197,7 @@ def test_limits_planning_margin_default_override_and_paper_mode():
 
 
 def test_scenario_planning_margin_key_reaches_the_fitness(tmp_path):
-    from pipeline.limits import scenario_limits
+    from pipeline.flyability.limits import scenario_limits
 
     text = (Path_of_builtin("uav_hills").read_text().replace('mode = "aircraft"', 'mode = "aircraft"\nplanning_margin = 0.8'))
     file = tmp_path / "hills.toml"
@@ -213,6 +213,6 @@ def test_scenario_planning_margin_key_reaches_the_fitness(tmp_path):
 def Path_of_builtin(name: str):
     from pathlib import Path
 
-    import pipeline.scenarios
+    import pipeline.config.scenarios
 
-    return Path(pipeline.scenarios.__file__).with_name(f"{name}.toml")
+    return Path(pipeline.config.scenarios.__file__).with_name(f"{name}.toml")

@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from pipeline.cli import main
+from pipeline.cli.main import main
 from pipeline.errors import ConfigError
 from pipeline.planning import decision_bounds, plan, read_path_json
-from pipeline.scenario import load_scenario
+from pipeline.config.scenario import load_scenario
 
 
 def _run(tmp_path, name, *extra):

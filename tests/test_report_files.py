@@ -9,12 +9,12 @@ import re
 import numpy as np
 import pytest
 
-from pipeline.checker import check
-from pipeline.limits import Limits
-from pipeline.report import error_report, exit_code, make_check_report, render_html, write_plan_report, write_report
-from pipeline.scenario import load_scenario
-from pipeline.trajectory import Trajectory
-from pipeline.verdict import ERROR, FLYABLE, NOT_FLYABLE, decide
+from pipeline.flyability.checker import check
+from pipeline.flyability.limits import Limits
+from pipeline.flyability.report import error_report, exit_code, make_check_report, render_html, write_plan_report, write_report
+from pipeline.config.scenario import load_scenario
+from pipeline.flyability.trajectory import Trajectory
+from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE, decide
 from planners.fitness import PaperFitness
 from planners.path import SplineBasis
 

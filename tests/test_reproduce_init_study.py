@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pipeline.init_study import (
+from pipeline.reproduce.init_study import (
     InitProblem,
     centered_discrepancy,
     generate,

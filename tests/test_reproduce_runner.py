@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from pipeline import reproduce
-from pipeline.cli import main
+from pipeline.reproduce import runner as reproduce
+from pipeline.cli.main import main
 
 SMALL_BUDGET = 200
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from pipeline.stats import cliffs_delta, compare_to_reference, effect_magnitude, holm, summarize
+from pipeline.reproduce.stats import cliffs_delta, compare_to_reference, effect_magnitude, holm, summarize
 
 
 def test_holm_matches_hand_worked_example():

@@ -13,7 +13,7 @@ mean what they mean in the planner's fitness:
   is a ``clearance`` violation; if it goes below zero the interval is a terrain strike
   (``terrain_strike_t_s`` is the first sample below ground).
 
-Derivatives. Planned paths carry exact spline derivatives (:func:`pipeline.trajectory.trajectory_from_path`).
+Derivatives. Planned paths carry exact spline derivatives (:func:`pipeline.flyability.trajectory.trajectory_from_path`).
 Flown logs are differentiated with a Savitzky-Golay filter (a local least-squares polynomial,
 Savitzky & Golay 1964, doi:10.1021/ac60214a047) over a window of fixed *time* span on uniformly
 resampled data: when velocity is logged, velocity is smoothed (order 2) and differentiated once;
@@ -42,8 +42,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import savgol_filter
 
-from pipeline.limits import Limits
-from pipeline.trajectory import Trajectory
+from pipeline.flyability.limits import Limits
+from pipeline.flyability.trajectory import Trajectory
 from planners.arrays import readonly as _readonly
 from planners.geometry import clearance, cumulative_arc_length, curvature, velocity_climb_angles
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pipeline.batch_config import JobSpec
+from pipeline.config.batch_file import JobSpec
 from pipeline.io import write_json_atomic, write_text_atomic
 
 logger = logging.getLogger(__name__)
@@ -178,7 +178,7 @@ def _json_safe(value):
 def error_result(spec: JobSpec, message: str, details: str = "", *, stage: str = "job") -> JobResult:
     """An ERROR report for a job that failed (an exception, or a worker that died)."""
     try:
-        from pipeline.report import error_report, render_html  # noqa: PLC0415
+        from pipeline.flyability.report import error_report, render_html  # noqa: PLC0415
 
         report = error_report(message, stage=stage, seed=spec.seed, traceback_text=details or None)
         page = render_html(report)
@@ -244,13 +244,13 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     flight.csv, tracking.json): the report is about exactly what is on disk.
     """
     # heavy imports (JSBSim, CasADi, matplotlib) only where a job runs
-    from pipeline.batch_config import job_scenario  # noqa: PLC0415
+    from pipeline.config.batch_file import job_scenario  # noqa: PLC0415
     from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
-    from pipeline.limits import scenario_limits  # noqa: PLC0415
+    from pipeline.flyability.limits import scenario_limits  # noqa: PLC0415
     from pipeline.planning import plan, read_path_json, write_path_json  # noqa: PLC0415
-    from pipeline.report import cruise_speed_mps, judging_limits, make_check_report, planned_from, planner_summary  # noqa: PLC0415
-    from pipeline.scenario import load_scenario  # noqa: PLC0415
-    from pipeline.trajectory import read_flight_csv  # noqa: PLC0415
+    from pipeline.flyability.report import cruise_speed_mps, judging_limits, make_check_report, planned_from, planner_summary  # noqa: PLC0415
+    from pipeline.config.scenario import load_scenario  # noqa: PLC0415
+    from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
 
     scenario = job_scenario(load_scenario(spec.scenario_ref), spec)
     limits = scenario_limits(scenario)

@@ -1,7 +1,7 @@
 """The batch's HTML and JSON: ``OUT/index.html`` and ``OUT/<scenario>/report.{html,json}``.
 
 A scenario report gathers every job of the scenario: the overlay figure of
-:mod:`pipeline.plot_batch`, a job table linking each job's own report, and the flyable rate per
+:mod:`pipeline.plots.batch`, a job table linking each job's own report, and the flyable rate per
 planner and per controller with the dominant violation kind (the column of summary.csv that the
 most jobs of the group have, or the termination reason of flights that did not reach the goal).
 Pages are self-contained: the figure is embedded as base64.
@@ -16,9 +16,9 @@ from collections import Counter, defaultdict
 from collections.abc import Sequence
 from pathlib import Path
 
-from pipeline.batch_config import JobSpec
+from pipeline.config.batch_file import JobSpec
 from pipeline.io import write_json_atomic, write_text_atomic
-from pipeline.job import VIOLATION_COLUMNS, JobSummary
+from pipeline.batch.job import VIOLATION_COLUMNS, JobSummary
 
 logger = logging.getLogger(__name__)
 
@@ -152,8 +152,8 @@ def scenario_report_dict(name: str, ref: str, summaries: Sequence[JobSummary]) -
 
 
 def write_scenario_report(out: Path, name: str, ref: str, summaries: Sequence[JobSummary]) -> Path:
-    from pipeline.plot_batch import JobTracks, read_flown, read_planned, scenario_figure  # noqa: PLC0415
-    from pipeline.scenario import load_scenario  # noqa: PLC0415
+    from pipeline.plots.batch import JobTracks, read_flown, read_planned, scenario_figure  # noqa: PLC0415
+    from pipeline.config.scenario import load_scenario  # noqa: PLC0415
 
     folder = out / name
     data = scenario_report_dict(name, ref, summaries)

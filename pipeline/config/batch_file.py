@@ -13,7 +13,7 @@ A batch file is TOML with one ``[batch]`` table::
     winds = [ { name = "calm", speed_mps = 0.0, from_deg = 0.0, turbulence = "none" } ]  # optional
 
 Everything is validated here, before any job starts: the batch file's keys and types, and every
-scenario (loaded with :func:`pipeline.scenario.load_scenario`). Expansion gives a deterministic
+scenario (loaded with :func:`pipeline.config.scenario.load_scenario`). Expansion gives a deterministic
 list of :class:`JobSpec`; each job's seed comes from :func:`pipeline.seeds.derive_seed` over the
 root seed and the job's own labels (DESIGN §5), so adding a scenario or a planner never changes the
 seeds of the other jobs.
@@ -184,7 +184,7 @@ def scenario_batch(refs: list[str], *, source: str = "command line", root_seed: 
 
 
 def default_suite() -> BatchConfig:
-    """The built-in suite (``pipeline/suites/default.toml``): what ``flightworthy batch`` runs by default."""
+    """The built-in suite (``pipeline/config/suites/default.toml``): what ``flightworthy batch`` runs by default."""
     return load_batch(DEFAULT_SUITE)
 
 
@@ -296,7 +296,7 @@ def job_scenario(scenario, spec: JobSpec):
     Planner and controller options are specific to one implementation: they are kept only when
     the name is unchanged. The same function resolves settings for the resume key and for the run.
     """
-    from pipeline.scenario import WindConfig  # noqa: PLC0415 (keeps batch_config importable alone)
+    from pipeline.config.scenario import WindConfig  # noqa: PLC0415 (keeps batch_config importable alone)
 
     planner = scenario.planner
     if planner.name != spec.planner:
@@ -330,7 +330,7 @@ def make_job(scenario, *, scenario_ref: str, planner: str, controller: str, airc
 
 def load_scenarios(config: BatchConfig) -> list:
     """Load (and so validate) every scenario of the batch; names must be unique."""
-    from pipeline.scenario import load_scenario  # noqa: PLC0415
+    from pipeline.config.scenario import load_scenario  # noqa: PLC0415
 
     scenarios = [load_scenario(ref) for ref in config.scenarios]
     seen: dict[str, str] = {}

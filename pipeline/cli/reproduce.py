@@ -39,7 +39,7 @@ _seed = _int_at_least(0, "a non-negative integer seed")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from pipeline.reproduce import EQUAL_EVALUATIONS
+    from pipeline.reproduce.runner import EQUAL_EVALUATIONS
 
     parser.add_argument("--out", required=True, type=Path, help="output folder")
     parser.add_argument("--runs", type=_positive_int, default=60, help="independent runs per algorithm (default 60, as the paper)")
@@ -109,7 +109,7 @@ def _code_version() -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.scenario import load_scenario
+    from pipeline.config.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)  # ConfigError -> exit 2 (before any work)
     out: Path = args.out
@@ -130,8 +130,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_experiment(args, scenario, experiment: str) -> None:
-    from pipeline import plot_reproduce as plots
-    from pipeline import reproduce, reproduce_report as report
+    from pipeline.plots import reproduce as plots
+    from pipeline.reproduce import runner as reproduce
+    from pipeline.reproduce import tables as report
     from pipeline.io import write_json_atomic, write_text_atomic
 
     arms = reproduce.ablation_arms() if experiment == "ablation" else reproduce.comparison_arms()
@@ -196,8 +197,8 @@ def _run_experiment(args, scenario, experiment: str) -> None:
 
 
 def _run_init_study(args, scenario) -> None:
-    from pipeline import init_study
-    from pipeline import reproduce_report as report
+    from pipeline.reproduce import init_study
+    from pipeline.reproduce import tables as report
     from pipeline.io import write_text_atomic
     from pipeline.planning import decision_bounds
     from planners.ipso import IPSOSettings

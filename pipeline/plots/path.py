@@ -1,4 +1,4 @@
-"""``path.png``: a planned path over the terrain, top view and 3-D, reusing :mod:`pipeline.plot_terrain`."""
+"""``path.png``: a planned path over the terrain, top view and 3-D, reusing :mod:`pipeline.plots.terrain`."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pipeline.io import write_bytes_atomic  # noqa: E402
-from pipeline.plot_terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
+from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
 
 PATH_STYLE = {"color": "tab:blue", "linewidth": 2.2, "label": "planned path"}
 WAYPOINT_STYLE = {"marker": "s", "color": "white", "markeredgecolor": "tab:blue", "markersize": 6, "linestyle": "none", "label": "inner waypoints"}

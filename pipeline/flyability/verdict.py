@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from pipeline.checker import CheckResult, Violation
+from pipeline.flyability.checker import CheckResult, Violation
 
 FLYABLE = "FLYABLE"
 NOT_FLYABLE = "NOT_FLYABLE"

@@ -1,8 +1,8 @@
 """Figures of the flyability report: where the path and the flight went, and where they broke a limit.
 
-Every function takes :class:`~pipeline.checker.CheckResult` objects (``planned``, ``flown``; either
+Every function takes :class:`~pipeline.flyability.checker.CheckResult` objects (``planned``, ``flown``; either
 may be None) and returns a matplotlib figure; :func:`report_figures` makes all of them as PNG bytes
-for :func:`pipeline.report.write_report`. The terrain drawing is :mod:`pipeline.plot_terrain`'s.
+for :func:`pipeline.flyability.report.write_report`. The terrain drawing is :mod:`pipeline.plots.terrain`'s.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from pipeline.checker import CheckResult  # noqa: E402
-from pipeline.plot_terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
+from pipeline.flyability.checker import CheckResult  # noqa: E402
+from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
 
 PLANNED_STYLE = {"color": "tab:blue", "linestyle": "--", "linewidth": 1.8, "label": "planned path"}
 FLOWN_STYLE = {"color": "black", "linestyle": "-", "linewidth": 1.4, "label": "flown trajectory"}

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pipeline.io import write_bytes_atomic  # noqa: E402
-from pipeline.plot_terrain import draw_top_view, figure_png_bytes  # noqa: E402
+from pipeline.plots.terrain import draw_top_view, figure_png_bytes  # noqa: E402
 from planners.geometry import cumulative_arc_length  # noqa: E402
 
 

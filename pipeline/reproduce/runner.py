@@ -162,7 +162,7 @@ _PROBLEMS: dict[str, tuple[object, object]] = {}  # per-process cache: scenario 
 def _problem(scenario_ref: str):
     if scenario_ref not in _PROBLEMS:
         from pipeline.planning import build_problem
-        from pipeline.scenario import load_scenario
+        from pipeline.config.scenario import load_scenario
 
         scenario = load_scenario(scenario_ref)
         _PROBLEMS[scenario_ref] = build_problem(scenario)

@@ -47,7 +47,7 @@ LIMIT_KEYS = ("max_curvature_per_m", "max_climb_rad", "max_descent_rad", "min_cl
 
 
 def resolve_limits(limits_config, envelope=None, *, file: str | None = None) -> Limits:
-    """The :class:`Limits` of a scenario's ``[limits]`` section (a ``pipeline.scenario.LimitsConfig``).
+    """The :class:`Limits` of a scenario's ``[limits]`` section (a ``pipeline.config.scenario.LimitsConfig``).
 
     * ``mode = "paper"``: :data:`PAPER_LIMITS` (kappa_max = 0.5, theta_max = pi/3 for climb and
       descent, zero clearance), in scenario units;

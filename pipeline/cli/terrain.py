@@ -12,10 +12,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.scenario import load_scenario
+    from pipeline.config.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)  # validate before the (slower) plotting import
-    from pipeline.plot_terrain import write_terrain_png
+    from pipeline.plots.terrain import write_terrain_png
 
     title = f"{scenario.name}: {scenario.description}" if scenario.description else scenario.name
     path = write_terrain_png(

@@ -43,7 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.flying import fly_scenario, write_flight_outputs
     from pipeline.planning import plan, read_path_json, write_path_json
-    from pipeline.scenario import load_scenario
+    from pipeline.config.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     if args.path is not None:
@@ -65,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
         print(file)
     if not args.report:
         return 0
-    from pipeline.report import exit_code, write_flight_report
+    from pipeline.flyability.report import exit_code, write_flight_report
 
     report = write_flight_report(args.out, scenario, planned, flight)
     print(f"verdict {report['verdict']}" + "".join(f"; {reason}" for reason in report.get("reasons", [])))

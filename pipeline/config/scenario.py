@@ -116,7 +116,7 @@ class LimitsConfig:
     max_climb_rad: float | None = None
     max_descent_rad: float | None = None
     min_clearance_m: float | None = None
-    planning_margin: float | None = None  # aircraft mode only; pipeline.limits.DEFAULT_PLANNING_MARGIN
+    planning_margin: float | None = None  # aircraft mode only; pipeline.flyability.limits.DEFAULT_PLANNING_MARGIN
 
 
 @dataclass(frozen=True)
@@ -575,11 +575,11 @@ def _check_endpoint(section: str, position, terrain, ceiling_m: float, ctx: _Con
 
 
 def _scenario_dir() -> Path:
-    return Path(str(resources.files("pipeline.scenarios")))
+    return Path(str(resources.files("pipeline.config.scenarios")))
 
 
 def builtin_names() -> list[str]:
-    """Names of the built-in scenarios (files ``pipeline/scenarios/*.toml``)."""
+    """Names of the built-in scenarios (files ``pipeline/config/scenarios/*.toml``)."""
     return sorted(p.stem for p in _scenario_dir().glob("*.toml"))
 
 

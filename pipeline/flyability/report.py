@@ -30,12 +30,12 @@ from typing import Mapping
 
 import numpy as np
 
-from pipeline.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE, CheckResult, Violation, check
+from pipeline.flyability.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE, CheckResult, Violation, check
 from pipeline.errors import ConfigError
 from pipeline.io import write_json_atomic, write_text_atomic
-from pipeline.limits import Limits
-from pipeline.trajectory import Trajectory
-from pipeline.verdict import ERROR, FLYABLE, Verdict, decide
+from pipeline.flyability.limits import Limits
+from pipeline.flyability.trajectory import Trajectory
+from pipeline.flyability.verdict import ERROR, FLYABLE, Verdict, decide
 
 SCHEMA_VERSION = 1
 VERSIONED_PACKAGES = ("flightworthy", "numpy", "scipy", "matplotlib", "jsbsim", "casadi")
@@ -411,7 +411,7 @@ def make_check_report(
     """Check the planned and/or flown trajectory, decide and draw: the whole report, not yet written.
 
     ``termination`` is the flight's termination value (``"goal_reached"``, ...); without a flown
-    trajectory the verdict is judged on the plan (see :mod:`pipeline.verdict`).
+    trajectory the verdict is judged on the plan (see :mod:`pipeline.flyability.verdict`).
     """
     planned_check = check(planned, limits, terrain, source="planned", min_duration_s=min_duration_s) if planned else None
     flown_check = (check(flown, limits, terrain, source="flown", min_duration_s=min_duration_s, tolerance=flown_tolerance)
@@ -426,7 +426,7 @@ def make_check_report(
     )
     images = None
     if figures:
-        from pipeline.report_plots import report_figures
+        from pipeline.plots.report import report_figures
 
         cross = None
         if flown is not None:
@@ -455,7 +455,7 @@ def planned_from(plan, speed_mps: float) -> Trajectory:
     :class:`planners.path.Path` (exact derivatives ``d1_m``, ``d2_m``), or anything with
     ``waypoints_m`` and ``samples_m`` (``pipeline.planning.PlannedPath``, a read ``path.json``).
     """
-    from pipeline.trajectory import planned_trajectory, trajectory_from_path
+    from pipeline.flyability.trajectory import planned_trajectory, trajectory_from_path
 
     result = getattr(plan, "result", None)
     path = getattr(result, "best_path", None) if result is not None else plan
@@ -509,7 +509,7 @@ def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: 
     :func:`planned_from`, or None to check the flight alone.
     """
     from flight.log import tracking_summary
-    from pipeline.trajectory import trajectory_from_flight_log
+    from pipeline.flyability.trajectory import trajectory_from_flight_log
 
     log = getattr(flight, "log", flight)
     aircraft = getattr(flight, "aircraft", None)
@@ -541,7 +541,7 @@ def judging_limits(scenario) -> Limits:
     judges by the scenario airframe's envelope (the paper-mode overrides are in the planner's
     units and are not applied) and records the planner's limits beside them.
     """
-    from pipeline.limits import resolve_limits, scenario_limits
+    from pipeline.flyability.limits import resolve_limits, scenario_limits
 
     if scenario.limits.mode == "aircraft":
         return scenario_limits(scenario)
@@ -560,7 +560,7 @@ def _planning_limits(scenario) -> dict | None:
     """The limits the planner used (the scenario's), for the record beside the judging limits."""
     if scenario is None or not hasattr(scenario, "limits"):
         return None
-    from pipeline.limits import scenario_limits
+    from pipeline.flyability.limits import scenario_limits
 
     try:
         return limits_record(scenario_limits(scenario))
@@ -583,5 +583,5 @@ def is_flyable(report: Mapping) -> bool:
 
 
 def exit_code(report: Mapping) -> int:
-    """CLI exit code of a verdict: 0 FLYABLE, 1 NOT_FLYABLE, 3 ERROR (pipeline.cli's convention)."""
+    """CLI exit code of a verdict: 0 FLYABLE, 1 NOT_FLYABLE, 3 ERROR (pipeline.cli.main's convention)."""
     return {FLYABLE: 0, ERROR: 3}.get(report.get("verdict"), 1)

@@ -1,7 +1,7 @@
 """Tables of the reproduction experiment and the initialization study: CSV, Markdown and JSON text.
 
 Pure formatting: records and study results in, strings and JSON-ready dicts out. The command
-(:mod:`pipeline.commands.reproduce`) writes them atomically.
+(:mod:`pipeline.cli.reproduce`) writes them atomically.
 """
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ import csv
 import io
 from collections.abc import Mapping, Sequence
 
-from pipeline.init_study import BASELINE, METRICS, InitStudyResult
-from pipeline.plot_reproduce import display_name
-from pipeline.reproduce import CSV_COLUMNS, PAPER_TABLE4, RunRecord, fitness_samples, group_by_algorithm
-from pipeline.stats import Comparison, Summary, compare_to_reference, summarize
+from pipeline.reproduce.init_study import BASELINE, METRICS, InitStudyResult
+from pipeline.plots.reproduce import display_name
+from pipeline.reproduce.runner import CSV_COLUMNS, PAPER_TABLE4, RunRecord, fitness_samples, group_by_algorithm
+from pipeline.reproduce.stats import Comparison, Summary, compare_to_reference, summarize
 
 TABLE_COLUMNS = (
     "algorithm", "runs", "mean", "std", "median", "q1", "q3", "iqr", "best", "worst",

@@ -1,4 +1,4 @@
-"""The ``flightworthy`` command line: one sub-command per module of :mod:`pipeline.commands`.
+"""The ``flightworthy`` command line: one sub-command per module of :mod:`pipeline.cli`.
 
 Each command module has a docstring (its first line is the help text), ``add_arguments(parser)``
 and ``run(args) -> int``. Modules are imported only when their command runs, so ``--help`` and
@@ -17,14 +17,14 @@ from pipeline.errors import ConfigError
 
 # name -> (module, help). Help lives here so that --help imports nothing heavy.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "scenarios": ("pipeline.commands.scenarios", "list the built-in scenarios"),
-    "terrain": ("pipeline.commands.terrain", "draw a scenario's terrain with start and goal"),
-    "plan": ("pipeline.commands.plan", "plan a path with ipso, cpso, abc or afsa: path.json and path.png"),
-    "fly": ("pipeline.commands.fly", "fly a path in JSBSim with the NMPC or L1: flight.csv, tracking.json, flight.png"),
-    "check": ("pipeline.commands.check", "check a flight log (and its planned path) against the limits; write the flyability report"),
-    "envelope": ("pipeline.commands.envelope", "measure an airframe's envelope from JSBSim trims (envelope.json, envelope.png)"),
-    "batch": ("pipeline.commands.batch", "plan and fly many scenarios; flyability reports per job and scenario"),
-    "reproduce": ("pipeline.commands.reproduce", "reproduce the IPSO paper's experiment: 60 runs per algorithm, tables, statistics, plots; ablation; init study"),
+    "scenarios": ("pipeline.cli.scenarios", "list the built-in scenarios"),
+    "terrain": ("pipeline.cli.terrain", "draw a scenario's terrain with start and goal"),
+    "plan": ("pipeline.cli.plan", "plan a path with ipso, cpso, abc or afsa: path.json and path.png"),
+    "fly": ("pipeline.cli.fly", "fly a path in JSBSim with the NMPC or L1: flight.csv, tracking.json, flight.png"),
+    "check": ("pipeline.cli.check", "check a flight log (and its planned path) against the limits; write the flyability report"),
+    "envelope": ("pipeline.cli.envelope", "measure an airframe's envelope from JSBSim trims (envelope.json, envelope.png)"),
+    "batch": ("pipeline.cli.batch", "plan and fly many scenarios; flyability reports per job and scenario"),
+    "reproduce": ("pipeline.cli.reproduce", "reproduce the IPSO paper's experiment: 60 runs per algorithm, tables, statistics, plots; ablation; init study"),
 }
 
 EXIT_USAGE = 2

@@ -1,6 +1,6 @@
 """Time-stamped trajectories for the flyability checker: a flown ``flight.csv`` or a planned path.
 
-A :class:`Trajectory` is what :func:`pipeline.checker.check` judges. It comes from
+A :class:`Trajectory` is what :func:`pipeline.flyability.checker.check` judges. It comes from
 
 * :func:`read_flight_csv` -- a flight log with at least ``t_s, x_m, y_m, z_m`` (DESIGN §6 lists the
   full column set our own logs carry; a CSV from another simulator needs only these four, plus

@@ -1,7 +1,7 @@
 """Plan and fly many scenarios: flyability reports per job and per scenario, resumable.
 
 ``flightworthy batch [BATCH.toml | SCENARIO... | DIR] --out DIR``; with no argument it runs the
-built-in suite (``pipeline/suites/default.toml``). Exit codes: 0 every job FLYABLE, 1 some
+built-in suite (``pipeline/config/suites/default.toml``). Exit codes: 0 every job FLYABLE, 1 some
 NOT_FLYABLE, 2 usage or configuration error, 3 some job ERROR, 130 interrupted.
 """
 
@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from pipeline.batch_config import BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
+from pipeline.config.batch_file import BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
 from pipeline.errors import ConfigError
 from pipeline.executors import EXECUTOR_KINDS, default_workers
 
@@ -65,8 +65,8 @@ def apply_overrides(config: BatchConfig, args: argparse.Namespace) -> BatchConfi
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.batch import run_batch  # noqa: PLC0415
-    from pipeline.batch_config import expand_jobs  # noqa: PLC0415
+    from pipeline.batch.runner import run_batch  # noqa: PLC0415
+    from pipeline.config.batch_file import expand_jobs  # noqa: PLC0415
 
     workers = default_workers() if args.workers is None else args.workers
     if workers < 1:

@@ -38,11 +38,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.planning import read_path_json
-    from pipeline.report import cruise_speed_mps, exit_code, judging_limits, make_check_report, planned_from, planner_summary
-    from pipeline.scenario import load_scenario
-    from pipeline.trajectory import read_flight_csv
+    from pipeline.flyability.report import cruise_speed_mps, exit_code, judging_limits, make_check_report, planned_from, planner_summary
+    from pipeline.config.scenario import load_scenario
+    from pipeline.flyability.trajectory import read_flight_csv
 
-    from pipeline.checker import FLOWN_TOLERANCE
+    from pipeline.flyability.checker import FLOWN_TOLERANCE
 
     tolerance = FLOWN_TOLERANCE if args.tolerance is None else args.tolerance
     if args.min_duration_s < 0 or tolerance < 0 or (args.speed_mps is not None and not args.speed_mps > 0):

@@ -40,8 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.planning import plan, write_path_json
-    from pipeline.plot_path import write_path_png
-    from pipeline.scenario import load_scenario
+    from pipeline.plots.path import write_path_png
+    from pipeline.config.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     name = args.planner or scenario.planner.name
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     print(png_file)
     if not args.report:
         return 0
-    from pipeline.report import exit_code, write_plan_report
+    from pipeline.flyability.report import exit_code, write_plan_report
 
     report = write_plan_report(args.out, scenario, outcome)
     print(f"verdict {report['verdict']}" + "".join(f"; {reason}" for reason in report.get("reasons", [])))

@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from pipeline.io import write_bytes_atomic  # noqa: E402
-from pipeline.plot_terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
+from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
 
 COLORS = {"ipso": "tab:blue", "cpso": "tab:orange", "abc": "tab:green", "afsa": "tab:purple", "full": "tab:blue"}
 NAMES = {"ipso": "IPSO", "cpso": "CPSO", "abc": "ABC", "afsa": "AFSA"}

@@ -18,7 +18,7 @@ def map_size_text(size_m) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.scenario import builtin_names, load_scenario
+    from pipeline.config.scenario import builtin_names, load_scenario
 
     rows = []
     for name in builtin_names():

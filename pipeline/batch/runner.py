@@ -1,6 +1,6 @@
 """Batch orchestration: jobs → executor → summaries, resume, Ctrl-C, summary files and exit code.
 
-:func:`run_batch` takes the expanded jobs (see :mod:`pipeline.batch_config`), skips the complete
+:func:`run_batch` takes the expanded jobs (see :mod:`pipeline.config.batch_file`), skips the complete
 ones on ``resume``, runs the others through :func:`pipeline.executors.run_supervised` (one
 submission per job, so a worker death is pinned on its job), and writes ``OUT/summary.csv``,
 ``OUT/index.html`` and one report per scenario for every job that finished, also after Ctrl-C.
@@ -17,10 +17,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipeline.batch_config import JobSpec
+from pipeline.config.batch_file import JobSpec
 from pipeline.executors import WorkerDied, make_executor, run_supervised
 from pipeline.io import write_text_atomic
-from pipeline.job import VIOLATION_COLUMNS, JobSummary, error_result, finish_job, job_dir_of, read_complete_summary, run_job, write_died_report
+from pipeline.batch.job import VIOLATION_COLUMNS, JobSummary, error_result, finish_job, job_dir_of, read_complete_summary, run_job, write_died_report
 from pipeline.progress import Progress
 
 logger = logging.getLogger(__name__)
@@ -134,7 +134,7 @@ def run_batch(
 
 def write_batch_outputs(out: Path, jobs: Sequence[JobSpec], summaries: Sequence[JobSummary], *, interrupted: bool, scenario_reports: bool = True) -> None:
     """summary.csv, then the per-scenario reports, then index.html (which links to them)."""
-    from pipeline import batch_report  # noqa: PLC0415 (matplotlib)
+    from pipeline.batch import report as batch_report  # noqa: PLC0415 (matplotlib)
 
     write_text_atomic(out / "summary.csv", summary_csv(summaries))
     if scenario_reports:
