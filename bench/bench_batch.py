@@ -22,7 +22,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pipeline.batch.runner import run_batch  # noqa: E402
-from pipeline.config.batch_file import BatchConfig, expand_jobs, resolve_scenario_ref  # noqa: E402
+from pipeline.batch.jobs import expand_jobs  # noqa: E402
+from pipeline.config.batch_file import BatchConfig, resolve_scenario_ref  # noqa: E402
 from pipeline.executors import default_workers  # noqa: E402
 from pipeline.progress import Progress  # noqa: E402
 

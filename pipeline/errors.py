@@ -1,16 +1,55 @@
-"""Errors the CLI turns into exit codes."""
+"""The errors the CLI turns into exit codes, and the one definition of those codes.
+
+Exit codes (README, "Command line"): 0 every verdict FLYABLE (or the command succeeded), 1 some
+verdict NOT_FLYABLE, 2 usage or configuration error, 3 some job ERROR, 4 internal error (an
+unexpected exception: a bug, or a resource the machine ran out of), 130 interrupted. 1 means
+NOT_FLYABLE and nothing else. Imports no other ``pipeline`` module.
+"""
 
 from __future__ import annotations
+
+from collections.abc import Iterable
+
+EXIT_OK = 0
+EXIT_NOT_FLYABLE = 1
+EXIT_USAGE = 2
+EXIT_JOB_ERROR = 3
+EXIT_INTERNAL = 4
+EXIT_INTERRUPTED = 130
+
+EXIT_MEANINGS = {
+    EXIT_OK: "every verdict FLYABLE",
+    EXIT_NOT_FLYABLE: "some verdict NOT_FLYABLE",
+    EXIT_USAGE: "usage or configuration error",
+    EXIT_JOB_ERROR: "some job ERROR",
+    EXIT_INTERNAL: "internal error",
+    EXIT_INTERRUPTED: "interrupted",
+}
 
 
 class ConfigError(Exception):
     """A usage or configuration error: bad file, key or value. The CLI exits with code 2.
 
     The message names the file and the key, e.g. ``scenario.toml: [planner] unknown key 'swarm_sise'``.
+    ``problems`` holds every problem found (a file's errors are reported at once): one line each,
+    already prefixed with the file; ``str(error)`` joins them with newlines.
     """
 
-    def __init__(self, message: str, *, file: str | None = None, key: str | None = None):
+    def __init__(self, message: str, *, file: str | None = None, key: str | None = None,
+                 problems: Iterable[str] | None = None):
         self.file = file
         self.key = key
         prefix = f"{file}: " if file else ""
-        super().__init__(prefix + message)
+        lines = tuple(problems) if problems is not None else ()
+        self.problems = lines or (prefix + message,)
+        super().__init__("\n".join(self.problems))
+
+
+def exit_code_for_verdicts(verdicts: Iterable[str]) -> int:
+    """3 if any verdict is ERROR, else 1 if any is NOT_FLYABLE, else 0."""
+    seen = set(verdicts)
+    if "ERROR" in seen:
+        return EXIT_JOB_ERROR
+    if "NOT_FLYABLE" in seen:
+        return EXIT_NOT_FLYABLE
+    return EXIT_OK

@@ -12,7 +12,6 @@ A user controller named ``"package.module:Name"`` is constructed as
 
 from __future__ import annotations
 
-import importlib
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,26 +23,13 @@ from aircraft.airframe import UnknownAirframeError, load_airframe
 from aircraft.plant import TURBULENCE_LEVELS, Wind
 from aircraft.point_mass import PointMassPlant, lags_of
 from flight.closed_loop import fly, initial_condition
-from flight.l1 import L1Controller
 from flight.log import FlightLog, flight_csv_text, tracking_summary
-from flight.nmpc import NMPCController
 from flight.reference import reference_from_samples
 from pipeline.errors import ConfigError
-from pipeline.io import write_json_atomic, write_text_atomic
+from pipeline.io import json_safe, write_json_atomic, write_text_atomic
+from pipeline.registry import CONTROLLERS, PLANTS, PluginError, is_plugin, load_plugin, unknown_name
 
-PLANTS = ("jsbsim", "point-mass")
 TRACKING_SCHEMA_VERSION = 1
-
-
-def _nmpc(*, envelope, lags, options, wind_mps, terrain):
-    return NMPCController(envelope, lags, options, wind_mps=wind_mps, terrain=terrain)
-
-
-def _l1(*, envelope, lags, options, wind_mps, terrain):
-    return L1Controller(envelope, options)
-
-
-CONTROLLERS = {"nmpc": _nmpc, "l1": _l1}
 
 
 @dataclass(frozen=True)
@@ -79,15 +65,13 @@ def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, te
     """A controller from the registry or a ``"package.module:Name"`` string; ConfigError if unknown or bad options."""
     if name in CONTROLLERS:
         factory = CONTROLLERS[name]
-    elif ":" in name:
-        module_name, _, attr = name.partition(":")
+    elif is_plugin(name):
         try:
-            factory = getattr(importlib.import_module(module_name), attr)
-        except (ImportError, AttributeError) as error:
-            raise ConfigError(f"cannot load controller {name!r}: {error}", file=source, key="controller.name") from None
+            factory = load_plugin(name, kind="controller")
+        except PluginError as error:
+            raise ConfigError(f"[controller] name: {error}", file=source, key="controller.name") from None
     else:
-        known = ", ".join(sorted(CONTROLLERS))
-        raise ConfigError(f"unknown controller {name!r}; expected one of {known} or package.module:Name",
+        raise ConfigError(f"[controller] name: {unknown_name('controller', name, CONTROLLERS, plugins=True)}",
                           file=source, key="controller.name")
     try:
         return factory(envelope=envelope, lags=lags, options=dict(options), wind_mps=wind_mps, terrain=terrain)
@@ -165,7 +149,7 @@ def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terra
     directory = Path(directory)
     files = {
         "flight.csv": write_flight_csv(directory / "flight.csv", outcome.log),
-        "tracking.json": write_json_atomic(directory / "tracking.json", _json_safe(dict(outcome.tracking))),
+        "tracking.json": write_json_atomic(directory / "tracking.json", json_safe(dict(outcome.tracking))),
     }
     if plot and terrain is not None:
         from pipeline.plots.flight import write_flight_png
@@ -174,9 +158,3 @@ def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terra
     return files
 
 
-def _json_safe(value):
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

@@ -23,7 +23,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.config.batch_file import JobSpec, WindCase, settings_key  # noqa: E402
+from pipeline.batch.jobs import JobSpec, settings_key  # noqa: E402
+from pipeline.config.batch_file import WindCase  # noqa: E402
 from pipeline.batch.job import JobMetrics, JobResult, execute_job  # noqa: E402
 
 SLOW_S = float(os.environ.get("FW_TESTKIT_SLOW_S", "0.2"))

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from pipeline.config.batch_file import default_suite, expand_jobs, load_batch, scenario_batch
+from pipeline.batch.jobs import expand_jobs
+from pipeline.config.batch_file import default_suite, load_batch, scenario_batch
 from pipeline.cli.main import main
 from pipeline.errors import ConfigError
 from pipeline.seeds import derive_seed
@@ -87,7 +88,7 @@ def test_settings_key_follows_the_scenario_contents(tmp_path):
         ('[batch]\nscenarios = "tiny.toml"\n', "key 'scenarios' must be a list"),
         ('[batch]\nscenarios = ["tiny.toml"]\nseeds = 0\n', "key 'seeds' must be an integer >= 1"),
         ('[batch]\nscenarios = ["tiny.toml"]\nseeds = 1.5\n', "key 'seeds' must be an integer"),
-        ('[batch]\nscenarios = ["tiny.toml"]\nplanners = ["ipsoo"]\n', "unknown name 'ipsoo'"),
+        ('[batch]\nscenarios = ["tiny.toml"]\nplanners = ["ipsoo"]\n', "unknown planner 'ipsoo' (did you mean 'ipso'?)"),
         ('[batch]\nscenarios = ["tiny.toml"]\nwinds = [ { name = "x", speed_mps = 1.0, turbulance = "light" } ]\n', "unknown key 'turbulance'"),
         ('[batch]\nscenarios = ["tiny.toml"]\nwinds = [ { name = "x", turbulence = "hurricane" } ]\n', "turbulence must be one of"),
         ('[batch]\nscenarios = ["missing.toml"]\n', "missing.toml: scenario file not found"),

@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 from batch_testkit import environment_variable, toy_job, toy_jobs
-from pipeline.batch.runner import EXIT_ERROR, EXIT_NOT_FLYABLE, EXIT_OK, exit_code, run_batch
+from pipeline.batch.runner import exit_code, run_batch
+from pipeline.errors import EXIT_JOB_ERROR, EXIT_NOT_FLYABLE, EXIT_OK
 from pipeline.executors import SerialExecutor, make_executor
 from pipeline.batch.job import read_complete_summary
 from pipeline.progress import Progress
@@ -92,7 +93,7 @@ def test_a_raising_job_becomes_error_and_the_others_finish(tmp_path):
     assert report["verdict"] == "ERROR" and "toy failure" in report["error"]["message"]
     log = (failed / "job.log").read_text()
     assert "Traceback" in log and "ValueError: toy failure" in log
-    assert result.exit_code == EXIT_ERROR
+    assert result.exit_code == EXIT_JOB_ERROR
 
 
 def test_a_killed_worker_is_survived_and_blamed_on_its_job(tmp_path):
@@ -104,7 +105,7 @@ def test_a_killed_worker_is_survived_and_blamed_on_its_job(tmp_path):
     for job in jobs[2:4]:
         report = json.loads((tmp_path / job.rel_dir / "report.json").read_text())
         assert report["error"]["message"].startswith("worker process died")
-    assert result.exit_code == EXIT_ERROR
+    assert result.exit_code == EXIT_JOB_ERROR
 
 
 def test_resume_skips_complete_jobs_and_reruns_changed_and_failed_ones(tmp_path):
@@ -130,7 +131,7 @@ def test_exit_codes(tmp_path):
 
     assert exit_code(summaries("good")) == EXIT_OK
     assert exit_code(summaries("good", "bad")) == EXIT_NOT_FLYABLE
-    assert exit_code(summaries("good", "bad", "raise")) == EXIT_ERROR
+    assert exit_code(summaries("good", "bad", "raise")) == EXIT_JOB_ERROR
 
 
 def test_kill_9_of_the_whole_batch_then_resume_gives_the_identical_set(tmp_path):

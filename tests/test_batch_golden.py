@@ -19,7 +19,8 @@ from pathlib import Path
 import pytest
 
 from pipeline.batch.runner import run_batch
-from pipeline.config.batch_file import expand_jobs, load_batch
+from pipeline.batch.jobs import expand_jobs
+from pipeline.config.batch_file import load_batch
 from pipeline.cli.main import main
 from pipeline.progress import Progress
 

@@ -16,7 +16,8 @@ import pytest
 
 from pipeline.flying import fly_scenario
 from pipeline.planning import plan
-from pipeline.flyability.report import judging_limits, write_flight_report
+from pipeline.flyability.report import judging_limits
+from pipeline.reporting import write_flight_report
 from pipeline.config.scenario import load_scenario
 from pipeline.flyability.verdict import FLYABLE
 

@@ -11,7 +11,9 @@ import pytest
 
 from pipeline.flyability.checker import check
 from pipeline.flyability.limits import Limits
-from pipeline.flyability.report import error_report, exit_code, make_check_report, render_html, write_plan_report, write_report
+from pipeline.flyability.html import render_html
+from pipeline.flyability.report import error_report, exit_code
+from pipeline.reporting import make_check_report, write_plan_report, write_report
 from pipeline.config.scenario import load_scenario
 from pipeline.flyability.trajectory import Trajectory
 from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE, decide

@@ -24,16 +24,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from pipeline.config.batch_file import JobSpec
-from pipeline.io import write_json_atomic, write_text_atomic
+from pipeline.batch.jobs import JobSpec
+from pipeline.flyability.verdict import VERDICTS
+from pipeline.io import json_safe, write_json_atomic, write_text_atomic
 
 logger = logging.getLogger(__name__)
 
 REPORT_JSON = "report.json"
 REPORT_HTML = "report.html"
 JOB_LOG = "job.log"
-VERDICTS = ("FLYABLE", "NOT_FLYABLE", "ERROR")
-VIOLATION_COLUMNS = tuple(f"{source}_{kind}" for source in ("planned", "flown") for kind in ("curvature", "climb", "descent", "clearance"))
 
 
 @dataclass(frozen=True)
@@ -160,25 +159,15 @@ def finish_job(spec: JobSpec, job_dir: Path, result: JobResult, *, log_lines: li
     write_text_atomic(job_dir / REPORT_HTML, result.html)
     report = dict(result.report)
     report["batch"] = {"settings_key": spec.settings_key, "job": spec.to_dict(), "summary": summary.to_dict()}
-    write_json_atomic(job_dir / REPORT_JSON, _json_safe(report))
+    write_json_atomic(job_dir / REPORT_JSON, json_safe(report))
     return summary
-
-
-def _json_safe(value):
-    """Replace non-finite floats by None (report.json is written with allow_nan=False)."""
-    if isinstance(value, float):
-        return value if value == value and value not in (float("inf"), float("-inf")) else None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json_safe(v) for v in value]
-    return value
 
 
 def error_result(spec: JobSpec, message: str, details: str = "", *, stage: str = "job") -> JobResult:
     """An ERROR report for a job that failed (an exception, or a worker that died)."""
     try:
-        from pipeline.flyability.report import error_report, render_html  # noqa: PLC0415
+        from pipeline.flyability.html import render_html  # noqa: PLC0415
+        from pipeline.flyability.report import error_report  # noqa: PLC0415
 
         report = error_report(message, stage=stage, seed=spec.seed, traceback_text=details or None)
         page = render_html(report)
@@ -244,11 +233,12 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     flight.csv, tracking.json): the report is about exactly what is on disk.
     """
     # heavy imports (JSBSim, CasADi, matplotlib) only where a job runs
-    from pipeline.config.batch_file import job_scenario  # noqa: PLC0415
+    from pipeline.batch.jobs import job_scenario  # noqa: PLC0415
     from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
     from pipeline.flyability.limits import scenario_limits  # noqa: PLC0415
     from pipeline.planning import plan, read_path_json, write_path_json  # noqa: PLC0415
-    from pipeline.flyability.report import cruise_speed_mps, judging_limits, make_check_report, planned_from, planner_summary  # noqa: PLC0415
+    from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415
+    from pipeline.reporting import make_check_report  # noqa: PLC0415
     from pipeline.config.scenario import load_scenario  # noqa: PLC0415
     from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
 

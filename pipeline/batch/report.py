@@ -16,13 +16,13 @@ from collections import Counter, defaultdict
 from collections.abc import Sequence
 from pathlib import Path
 
-from pipeline.config.batch_file import JobSpec
+from pipeline.batch.jobs import JobSpec
 from pipeline.io import write_json_atomic, write_text_atomic
-from pipeline.batch.job import VIOLATION_COLUMNS, JobSummary
+from pipeline.batch.job import JobSummary
+from pipeline.flyability.kinds import VIOLATION_COLUMNS
 
 logger = logging.getLogger(__name__)
 
-VERDICT_COLOURS = {"FLYABLE": "#c7ecc9", "NOT_FLYABLE": "#f7c5c2", "ERROR": "#d9d9d9"}
 STYLE = """
 body { font-family: system-ui, sans-serif; margin: 1.5em; color: #222; }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }

@@ -17,19 +17,15 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipeline.config.batch_file import JobSpec
+from pipeline.batch.jobs import JobSpec
+from pipeline.errors import EXIT_INTERRUPTED, exit_code_for_verdicts
 from pipeline.executors import WorkerDied, make_executor, run_supervised
 from pipeline.io import write_text_atomic
-from pipeline.batch.job import VIOLATION_COLUMNS, JobSummary, error_result, finish_job, job_dir_of, read_complete_summary, run_job, write_died_report
+from pipeline.flyability.kinds import VIOLATION_COLUMNS
+from pipeline.batch.job import JobSummary, error_result, finish_job, job_dir_of, read_complete_summary, run_job, write_died_report
 from pipeline.progress import Progress
 
 logger = logging.getLogger(__name__)
-
-EXIT_OK = 0
-EXIT_NOT_FLYABLE = 1
-EXIT_USAGE = 2
-EXIT_ERROR = 3
-EXIT_INTERRUPTED = 130
 
 SUMMARY_COLUMNS = (
     "scenario", "planner", "controller", "aircraft", "wind", "repetition", "seed", "verdict", "fitness",
@@ -58,12 +54,7 @@ def exit_code(summaries: Sequence[JobSummary], *, interrupted: bool = False) -> 
     """3 if any job is ERROR, else 1 if any is NOT_FLYABLE, else 0 (130 when interrupted)."""
     if interrupted:
         return EXIT_INTERRUPTED
-    verdicts = {s.verdict for s in summaries}
-    if "ERROR" in verdicts:
-        return EXIT_ERROR
-    if "NOT_FLYABLE" in verdicts:
-        return EXIT_NOT_FLYABLE
-    return EXIT_OK
+    return exit_code_for_verdicts(s.verdict for s in summaries)
 
 
 def _submit(job_function: JobFunction, out_root: str):

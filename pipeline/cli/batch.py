@@ -66,7 +66,7 @@ def apply_overrides(config: BatchConfig, args: argparse.Namespace) -> BatchConfi
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.batch.runner import run_batch  # noqa: PLC0415
-    from pipeline.config.batch_file import expand_jobs  # noqa: PLC0415
+    from pipeline.batch.jobs import expand_jobs  # noqa: PLC0415
 
     workers = default_workers() if args.workers is None else args.workers
     if workers < 1:

@@ -38,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from pipeline.planning import read_path_json
-    from pipeline.flyability.report import cruise_speed_mps, exit_code, judging_limits, make_check_report, planned_from, planner_summary
+    from pipeline.flyability.report import cruise_speed_mps, exit_code, judging_limits, planned_from, planner_summary
+    from pipeline.reporting import make_check_report
     from pipeline.config.scenario import load_scenario
     from pipeline.flyability.trajectory import read_flight_csv
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import io
 import math
 from pathlib import Path
 
@@ -34,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
     from aircraft.envelope_sweep import measure_envelope, trim_throttle
     from aircraft.types import TrimError
     from pipeline.io import write_bytes_atomic, write_json_atomic
+    from pipeline.plots.envelope import envelope_png, identify_png
 
     try:
         airframe = load_airframe(args.aircraft)
@@ -75,69 +75,10 @@ def run(args: argparse.Namespace) -> int:
         }
     args.out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(args.out / "envelope.json", payload)
-    write_bytes_atomic(args.out / "envelope.png", _plot_envelope(airframe.name, sweep, speeds, level, gammas, climb))
+    write_bytes_atomic(args.out / "envelope.png", envelope_png(airframe.name, sweep, speeds, level, gammas, climb))
     print(args.out / "envelope.json")
     print(args.out / "envelope.png")
     if identified is not None:
-        write_bytes_atomic(args.out / "identify.png", _plot_identify(airframe.name, identified))
+        write_bytes_atomic(args.out / "identify.png", identify_png(airframe.name, identified))
         print(args.out / "identify.png")
     return 0
-
-
-def _png(fig) -> bytes:
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format="png", dpi=130)
-    return buffer.getvalue()
-
-
-def _plot_envelope(name, sweep, speeds, level, gammas, climb) -> bytes:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    m = sweep.measured
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
-    a.plot(speeds, level, "o-", color="tab:blue", label="level-flight trim")
-    failed = [t.airspeed_mps for t in sweep.trials if t.flight_path_rad == 0.0 and not t.trimmed]
-    a.plot(failed, np.zeros(len(failed)), "x", color="tab:red", label="no trim (bisection)")
-    a.axvline(m.stall_speed_mps, color="tab:red", ls="--", label=f"stall {m.stall_speed_mps:.1f} m/s")
-    a.axvline(m.max_speed_mps, color="tab:purple", ls="--", label=f"max {m.max_speed_mps:.1f} m/s")
-    a.axvline(m.cruise_speed_mps, color="tab:green", ls=":", label=f"cruise {m.cruise_speed_mps:.1f} m/s")
-    a.set(xlabel="true airspeed [m/s]", ylabel="trim throttle [-]", title="level flight", ylim=(-0.05, 1.05))
-    a.legend(fontsize=8)
-    b.plot(np.degrees(gammas), climb, "o-", color="tab:blue", label=f"trim at {m.cruise_speed_mps:.0f} m/s")
-    b.axvline(math.degrees(m.max_climb_rad), color="tab:red", ls="--", label=f"max climb {math.degrees(m.max_climb_rad):.2f}°")
-    b.axvline(-math.degrees(m.max_descent_rad), color="tab:purple", ls="--", label=f"steepest descent {-math.degrees(m.max_descent_rad):.2f}°")
-    b.set(xlabel="flight-path angle [deg]", ylabel="trim throttle [-]", title="climb and descent at cruise", ylim=(-0.05, 1.05))
-    b.legend(fontsize=8)
-    fig.suptitle(
-        f"{name}: envelope from JSBSim trims at {m.altitude_m:.0f} m "
-        f"(min turn radius {sweep.min_turn_radius_m:.0f} m at {math.degrees(sweep.bank_limit_rad):.0f}° bank)"
-    )
-    data = _png(fig)
-    plt.close(fig)
-    return data
-
-
-def _plot_identify(name, identified) -> bytes:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
-    for ax, s, unit, scale in zip(
-        axes, (identified.roll, identified.flight_path, identified.airspeed), ("deg", "deg", "m/s"), (180 / math.pi, 180 / math.pi, 1.0)
-    ):
-        ax.plot(s.t_s, s.response * scale, color="tab:blue", label="JSBSim + autopilot")
-        ax.plot(s.t_s, s.first_order(s.tau_s) * scale, "--", color="tab:orange", label=f"first order, τ = {s.tau_s:.2f} s")
-        ax.axhline(s.commanded * scale, color="grey", lw=0.8, ls=":", label="command")
-        ax.set(xlabel="time [s]", ylabel=f"{s.quantity.replace('_', ' ')} [{unit}]", title=f"{s.quantity.replace('_', ' ')} step (fit RMS {100 * s.fit_rms:.1f} % of step)")
-        ax.legend(fontsize=8)
-    fig.suptitle(f"{name}: autopilot step responses and identified time constants")
-    data = _png(fig)
-    plt.close(fig)
-    return data

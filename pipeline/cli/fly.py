@@ -65,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
         print(file)
     if not args.report:
         return 0
-    from pipeline.flyability.report import exit_code, write_flight_report
+    from pipeline.flyability.report import exit_code
+    from pipeline.reporting import write_flight_report
 
     report = write_flight_report(args.out, scenario, planned, flight)
     print(f"verdict {report['verdict']}" + "".join(f"; {reason}" for reason in report.get("reasons", [])))

@@ -69,7 +69,8 @@ def run(args: argparse.Namespace) -> int:
     print(png_file)
     if not args.report:
         return 0
-    from pipeline.flyability.report import exit_code, write_plan_report
+    from pipeline.flyability.report import exit_code
+    from pipeline.reporting import write_plan_report
 
     report = write_plan_report(args.out, scenario, outcome)
     print(f"verdict {report['verdict']}" + "".join(f"; {reason}" for reason in report.get("reasons", [])))

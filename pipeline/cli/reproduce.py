@@ -161,8 +161,8 @@ def _run_experiment(args, scenario, experiment: str) -> None:
     settings_lines = [
         f"{what}; scenario `{scenario.source}`; {args.runs} runs per algorithm; root seed {args.root_seed}",
         f"budget: {budget_text}",
-        f"evaluations per run (mean): "
-        + ", ".join(f"{plots.display_name(n)} {sum(r.evaluations for r in g) / len(g):.0f}" for n, g in reproduce.group_by_algorithm(records).items()),
+        "evaluations per run (mean): "
+        + ", ".join(f"{reproduce.display_name(n)} {sum(r.evaluations for r in g) / len(g):.0f}" for n, g in reproduce.group_by_algorithm(records).items()),
         f"wall time {elapsed_s:.1f} s with {args.workers} worker(s); code {settings['code']}",
     ]
     if experiment == "compare":

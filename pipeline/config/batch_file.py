@@ -22,8 +22,6 @@ seeds of the other jobs.
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import math
 import re
 import tomllib
@@ -32,13 +30,11 @@ from pathlib import Path
 from typing import Any
 
 from pipeline.errors import ConfigError
-from pipeline.seeds import derive_seed
 
 BATCH_KEYS = ("description", "root_seed", "scenarios", "planners", "seeds", "controllers", "aircraft", "winds")
 WIND_KEYS = ("name", "speed_mps", "from_deg", "turbulence")
 TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 DEFAULT_SUITE = Path(__file__).with_name("suites") / "default.toml"
-SETTINGS_SCHEMA = 1  # bump when the meaning of a job's settings changes: --resume then re-runs all
 
 _LABEL = re.compile(r"^[a-z0-9_]+$")
 _PLUGIN = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
@@ -73,43 +69,6 @@ class BatchConfig:
 
     def replace(self, **changes) -> "BatchConfig":
         return dataclasses.replace(self, **changes)
-
-
-@dataclass(frozen=True)
-class JobSpec:
-    """One job of a batch: a scenario with one planner, controller, aircraft, wind and repetition.
-
-    Small and picklable: it travels to worker processes and Dask workers, which reload the
-    scenario from ``scenario_ref``. ``settings_key`` is the hash of the fully resolved settings;
-    ``--resume`` skips a job only when its finished report carries the same key.
-    """
-
-    scenario: str  # the scenario's name (first folder level)
-    scenario_ref: str  # absolute file path or built-in name, as load_scenario takes it
-    planner: str
-    controller: str
-    aircraft: str
-    wind: WindCase
-    repetition: int
-    root_seed: int
-    seed: int
-    settings_key: str
-
-    @property
-    def rel_dir(self) -> str:
-        """The job's folder below the batch output folder."""
-        combo = "-".join(_folder_label(x) for x in (self.planner, self.controller, self.aircraft, self.wind.name))
-        return f"{self.scenario}/{combo}/seed-{self.repetition}"
-
-    def to_dict(self) -> dict[str, Any]:
-        data = dataclasses.asdict(self)
-        data["rel_dir"] = self.rel_dir
-        return data
-
-
-def _folder_label(name: str) -> str:
-    # plug-in planners are "package.module:Name": keep folder names portable
-    return re.sub(r"[^A-Za-z0-9_]+", "_", name)
 
 
 # ----------------------------------------------------------------------------------- loading
@@ -274,127 +233,3 @@ def _wind_case(entry, index, source) -> WindCase:
     if turbulence not in TURBULENCE_LEVELS:
         raise ConfigError(f"[batch] {key[6:]}.turbulence must be one of {', '.join(TURBULENCE_LEVELS)}, got {turbulence!r}", file=source, key=f"{key}.turbulence")
     return WindCase(name=name, speed_mps=numbers["speed_mps"], from_deg=numbers["from_deg"], turbulence=turbulence)
-
-
-# ---------------------------------------------------------------------------------- expansion
-
-
-def scenario_wind_case(scenario) -> WindCase:
-    """The scenario's own wind as a named case: ``calm`` or e.g. ``w8at270_moderate``."""
-    wind = scenario.wind
-    from_deg = round(math.degrees(wind.from_rad) % 360.0, 6)
-    if wind.speed_mps == 0.0 and wind.turbulence == "none":
-        name = "calm"
-    else:
-        name = _folder_label(f"w{wind.speed_mps:g}at{from_deg:g}_{wind.turbulence}").lower()
-    return WindCase(name=name, speed_mps=float(wind.speed_mps), from_deg=from_deg, turbulence=wind.turbulence)
-
-
-def job_scenario(scenario, spec: JobSpec):
-    """The scenario with the job's planner, controller, aircraft and wind applied.
-
-    Planner and controller options are specific to one implementation: they are kept only when
-    the name is unchanged. The same function resolves settings for the resume key and for the run.
-    """
-    from pipeline.config.scenario import WindConfig  # noqa: PLC0415 (keeps batch_config importable alone)
-
-    planner = scenario.planner
-    if planner.name != spec.planner:
-        planner = dataclasses.replace(planner, name=spec.planner, options={})
-    controller = scenario.controller
-    if controller.name != spec.controller:
-        controller = dataclasses.replace(controller, name=spec.controller, options={})
-    aircraft = dataclasses.replace(scenario.aircraft, name=spec.aircraft)
-    wind = WindConfig(speed_mps=spec.wind.speed_mps, from_rad=math.radians(spec.wind.from_deg), turbulence=spec.wind.turbulence)
-    return scenario.replace(planner=planner, controller=controller, aircraft=aircraft, wind=wind)
-
-
-def settings_key(resolved_scenario_dict: dict, spec_fields: dict) -> str:
-    """SHA-256 of the canonical JSON of a job's resolved settings."""
-    payload = {"schema": SETTINGS_SCHEMA, "scenario": resolved_scenario_dict, "job": spec_fields}
-    text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
-
-
-def make_job(scenario, *, scenario_ref: str, planner: str, controller: str, aircraft: str, wind: WindCase, repetition: int, root_seed: int) -> JobSpec:
-    """One job: derive its seed and the key of its resolved settings."""
-    seed = derive_seed(root_seed, scenario.name, planner, controller, aircraft, wind.name, repetition)
-    draft = JobSpec(
-        scenario=scenario.name, scenario_ref=scenario_ref, planner=planner, controller=controller,
-        aircraft=aircraft, wind=wind, repetition=repetition, root_seed=root_seed, seed=seed, settings_key="",
-    )
-    resolved = job_scenario(scenario, draft).to_dict()
-    fields = {"planner": planner, "controller": controller, "aircraft": aircraft, "wind": wind.to_dict(), "repetition": repetition, "seed": seed}
-    return dataclasses.replace(draft, settings_key=settings_key(resolved, fields))
-
-
-def load_scenarios(config: BatchConfig) -> list:
-    """Load (and so validate) every scenario of the batch; names must be unique."""
-    from pipeline.config.scenario import load_scenario  # noqa: PLC0415
-
-    scenarios = [load_scenario(ref) for ref in config.scenarios]
-    seen: dict[str, str] = {}
-    for ref, scenario in zip(config.scenarios, scenarios):
-        if scenario.name in seen:
-            raise ConfigError(f"[batch] scenarios: two scenarios are named '{scenario.name}' ({seen[scenario.name]} and {ref}); names must be unique (they name output folders)", file=config.source, key="batch.scenarios")
-        seen[scenario.name] = ref
-    return scenarios
-
-
-def expand_jobs(config: BatchConfig) -> list[JobSpec]:
-    """Validate every scenario and expand the matrix into jobs, in a fixed order.
-
-    Order: scenario (as listed), planner, controller, aircraft, wind, repetition.
-    """
-    scenarios = load_scenarios(config)
-    _check_names(config)
-    jobs = []
-    for ref, scenario in zip(config.scenarios, scenarios):
-        for planner in config.planners or (scenario.planner.name,):
-            for controller in config.controllers or (scenario.controller.name,):
-                for aircraft in config.aircraft or (scenario.aircraft.name,):
-                    for wind in config.winds or (scenario_wind_case(scenario),):
-                        for k in range(config.seeds):
-                            jobs.append(make_job(scenario, scenario_ref=ref, planner=planner, controller=controller, aircraft=aircraft, wind=wind, repetition=k, root_seed=config.root_seed))
-    return jobs
-
-
-def _check_names(config: BatchConfig) -> None:
-    """Reject planner, controller and aircraft names that no registry knows (plug-ins load at run time)."""
-    for key, names, known in (
-        ("planners", config.planners, known_planners()),
-        ("controllers", config.controllers, known_controllers()),
-        ("aircraft", config.aircraft, known_aircraft()),
-    ):
-        for name in names or ():
-            if ":" in name or known is None:
-                continue
-            if name not in known:
-                raise ConfigError(f"[batch] {key}: unknown name {name!r} (known: {', '.join(sorted(known))})", file=config.source, key=f"batch.{key}")
-
-
-def _registry_names(candidates: list[tuple[str, str]]) -> frozenset[str] | None:
-    """Names from the first importable registry among ``(module, attribute)``; None if none exists."""
-    import importlib  # noqa: PLC0415
-
-    for module_name, attribute in candidates:
-        try:
-            module = importlib.import_module(module_name)
-        except ImportError:
-            continue
-        registry = getattr(module, attribute, None)
-        if registry is not None:
-            return frozenset(registry() if callable(registry) else registry)
-    return None
-
-
-def known_planners() -> frozenset[str] | None:
-    return _registry_names([("planners.optimizer", "OPTIMIZERS")])
-
-
-def known_controllers() -> frozenset[str] | None:
-    return _registry_names([("flight.controller", "CONTROLLERS"), ("flight.registry", "CONTROLLERS"), ("flight", "CONTROLLERS")])
-
-
-def known_aircraft() -> frozenset[str] | None:
-    return _registry_names([("aircraft.airframe", "AIRFRAMES")])

@@ -37,11 +37,13 @@ negative by the amount the limit was exceeded, for every kind.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.signal import savgol_filter
 
+from pipeline.flyability.kinds import KIND_NAMES, KINDS, MAX, SOURCES, kind as kind_of
 from pipeline.flyability.limits import Limits
 from pipeline.flyability.trajectory import Trajectory
 from planners.arrays import readonly as _readonly
@@ -53,9 +55,6 @@ DEFAULT_MIN_DURATION_S = 1.0
 # controller that saturates its command at a limit flies along it, not beyond it (measured: the
 # aerosonde held a 5.40 deg descent limit at 5.43 deg). The envelope's own margins lie beyond.
 FLOWN_TOLERANCE = 0.02
-KINDS = ("curvature", "climb", "descent", "clearance")
-UNITS = {"curvature": "1/m", "climb": "rad", "descent": "rad", "clearance": "m"}
-SOURCES = ("planned", "flown")
 _DURATION_TOLERANCE_S = 1e-9
 
 
@@ -88,7 +87,7 @@ class Violation:
 
     @property
     def unit(self) -> str:
-        return UNITS[self.kind]
+        return kind_of(self.kind).unit
 
     @property
     def terrain_strike(self) -> bool:
@@ -227,18 +226,7 @@ def check(
         clear = position[:, 2] - ground
     else:
         raise ValueError("no terrain given and the trajectory has no terrain_m column")
-    series = {
-        "curvature": (kappa, kappa > over * limits.max_curvature_per_m, limits.max_curvature_per_m),
-        "climb": (gamma, gamma > over * limits.max_climb_rad, limits.max_climb_rad),
-        "descent": (-gamma, -gamma > over * limits.max_descent_rad, limits.max_descent_rad),
-        "clearance": (clear, clear < limits.min_clearance_m, limits.min_clearance_m),
-    }
-    violations = []
-    for kind, (values, mask, limit) in series.items():
-        for i0, i1 in runs(mask):
-            violations.append(_violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s))
-    violations.sort(key=lambda v: (v.t_start_s, KINDS.index(v.kind)))
-    return CheckResult(
+    result = CheckResult(
         source=source,
         limits=limits,
         min_duration_s=float(min_duration_s),
@@ -253,8 +241,15 @@ def check(
         climb_rad=gamma,
         clearance_m=clear,
         terrain_m=ground,
-        violations=tuple(violations),
     )
+    violations = []
+    for kind in KINDS:  # the one table of kinds: series, limit and direction
+        values, limit = kind.values(result), kind.limit_of(limits)
+        mask = values > (over if kind.tolerant else 1.0) * limit if kind.direction == MAX else values < limit
+        for i0, i1 in runs(mask):
+            violations.append(_violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s))
+    violations.sort(key=lambda v: (v.t_start_s, KIND_NAMES.index(v.kind)))
+    return dataclasses.replace(result, violations=tuple(violations))
 
 
 def runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -266,18 +261,19 @@ def runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 def _violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s) -> Violation:
     segment = values[i0 : i1 + 1]
-    if kind == "clearance":
-        worst = float(np.min(segment))
-        margin = worst - limit
-        below = np.flatnonzero(clear[i0 : i1 + 1] < 0.0)
-        strike = float(t[i0 + below[0]]) if below.size else None
-    else:
+    if kind.direction == MAX:
         worst = float(np.max(segment))
         margin = limit - worst
-        strike = None
+    else:
+        worst = float(np.min(segment))
+        margin = worst - limit
+    strike = None
+    if kind.name == "clearance":  # below ground: a terrain strike
+        below = np.flatnonzero(clear[i0 : i1 + 1] < 0.0)
+        strike = float(t[i0 + below[0]]) if below.size else None
     duration = float(t[i1] - t[i0])
     return Violation(
-        kind=kind,
+        kind=kind.name,
         source=source,
         t_start_s=float(t[i0]),
         t_end_s=float(t[i1]),

@@ -19,14 +19,19 @@ plan was feasible but the flight failed to follow it" (DESIGN §1).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from pipeline.flyability.checker import CheckResult, Violation
+from pipeline.flyability.kinds import kind as kind_of
 
 FLYABLE = "FLYABLE"
 NOT_FLYABLE = "NOT_FLYABLE"
 ERROR = "ERROR"
+VERDICTS = (FLYABLE, NOT_FLYABLE, ERROR)
+# page colours: a verdict banner (strong) and a table cell (pale); plot markers
+VERDICT_COLOURS = {FLYABLE: "#1a7f37", NOT_FLYABLE: "#c62828", ERROR: "#6a1b9a"}
+VERDICT_CELL_COLOURS = {FLYABLE: "#c7ecc9", NOT_FLYABLE: "#f7c5c2", ERROR: "#d9d9d9"}
+VERDICT_MARKERS = {FLYABLE: ("o", "#1a9641"), NOT_FLYABLE: ("X", "#d7191c"), ERROR: ("s", "#555555")}
 GOAL_REACHED = "goal_reached"
 
 
@@ -90,21 +95,13 @@ def _diagnosis(planned_problems: list[str], flown_reasons: list[str] | None) -> 
 
 def describe(violation: Violation) -> str:
     """One line about a violation, in user units (degrees for angles)."""
-    worst, limit, unit = _user_units(violation)
+    kind = kind_of(violation.kind)
+    unit = kind.display_unit
     span = f"{violation.t_start_s:.1f}-{violation.t_end_s:.1f} s"
-    kind = "terrain strike" if violation.terrain_strike else violation.kind
+    name = "terrain strike" if violation.terrain_strike else violation.kind
     strength = "sustained" if violation.sustained else "transient"
-    relation = "below" if violation.kind == "clearance" else "above"
-    text = f"{strength} {kind} violation at {span}: worst {worst} {unit} {relation} the limit {limit} {unit}"
+    text = (f"{strength} {name} violation at {span}: worst {kind.text(violation.worst)} {unit} "
+            f"{kind.relation} the limit {kind.text(violation.limit)} {unit}")
     if violation.terrain_strike:
         text += f" (below ground from t = {violation.terrain_strike_t_s:.2f} s)"
     return text
-
-
-def _user_units(violation: Violation) -> tuple[str, str, str]:
-    if violation.kind in ("climb", "descent"):
-        return f"{math.degrees(violation.worst):.2f}", f"{math.degrees(violation.limit):.2f}", "deg"
-    if violation.kind == "curvature":
-        worst = "inf" if math.isinf(violation.worst) else f"{violation.worst:.4g}"
-        return worst, f"{violation.limit:.4g}", "1/m"
-    return f"{violation.worst:.1f}", f"{violation.limit:.1f}", "m"

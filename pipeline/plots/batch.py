@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-VERDICT_MARKERS = {"FLYABLE": ("o", "#1a9641"), "NOT_FLYABLE": ("X", "#d7191c"), "ERROR": ("s", "#555555")}
+from pipeline.flyability.verdict import VERDICT_MARKERS  # noqa: E402
 
 
 @dataclass(frozen=True)

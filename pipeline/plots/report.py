@@ -2,7 +2,7 @@
 
 Every function takes :class:`~pipeline.flyability.checker.CheckResult` objects (``planned``, ``flown``; either
 may be None) and returns a matplotlib figure; :func:`report_figures` makes all of them as PNG bytes
-for :func:`pipeline.flyability.report.write_report`. The terrain drawing is :mod:`pipeline.plots.terrain`'s.
+for :func:`pipeline.reporting.write_report`. The terrain drawing is :mod:`pipeline.plots.terrain`'s.
 """
 
 from __future__ import annotations
@@ -18,12 +18,11 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from pipeline.flyability.checker import CheckResult  # noqa: E402
+from pipeline.flyability.kinds import KIND_NAMES, kind as kind_of  # noqa: E402
 from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
 
 PLANNED_STYLE = {"color": "tab:blue", "linestyle": "--", "linewidth": 1.8, "label": "planned path"}
 FLOWN_STYLE = {"color": "black", "linestyle": "-", "linewidth": 1.4, "label": "flown trajectory"}
-KIND_COLOURS = {"curvature": "tab:red", "climb": "tab:orange", "descent": "tab:purple", "clearance": "magenta"}
-KIND_MARKERS = {"curvature": "X", "climb": "^", "descent": "v", "clearance": "s"}
 SUSTAINED_SHADE = {"color": "tab:red", "alpha": 0.22}
 TRANSIENT_SHADE = {"color": "gold", "alpha": 0.35}
 
@@ -36,10 +35,10 @@ def _mark_violations(ax, check: CheckResult, *, three_d: bool = False) -> None:
     """Thick coloured segments over the violating samples, a marker at each interval's start."""
     for v in check.violations:
         seg = check.position_m[v.i_start : v.i_end + 1]
-        colour = KIND_COLOURS[v.kind]
+        colour = kind_of(v.kind).colour
         width = 5.0 if v.sustained else 3.0
         alpha = 0.75 if v.sustained else 0.5
-        marker = {"marker": KIND_MARKERS[v.kind], "color": colour, "markeredgecolor": "black", "markersize": 8}
+        marker = {"marker": kind_of(v.kind).marker, "color": colour, "markeredgecolor": "black", "markersize": 8}
         if three_d:
             ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color=colour, linewidth=width, alpha=alpha)
             ax.plot([seg[0, 0]], [seg[0, 1]], [seg[0, 2]], linestyle="none", **marker)
@@ -49,9 +48,9 @@ def _mark_violations(ax, check: CheckResult, *, three_d: bool = False) -> None:
 
 
 def _violation_legend_handles(checks) -> list:
-    kinds = sorted({v.kind for c, _ in checks for v in c.violations}, key=list(KIND_COLOURS).index)
+    kinds = sorted({v.kind for c, _ in checks for v in c.violations}, key=KIND_NAMES.index)
     return [
-        plt.Line2D([], [], color=KIND_COLOURS[k], marker=KIND_MARKERS[k], markeredgecolor="black",
+        plt.Line2D([], [], color=kind_of(k).colour, marker=kind_of(k).marker, markeredgecolor="black",
                    linewidth=4, alpha=0.8, label=f"{k} violation")
         for k in kinds
     ]
@@ -127,7 +126,7 @@ def altitude_profile_figure(*, planned=None, flown=None, title=""):
         for v in check.violations:
             if v.kind == "clearance":
                 seg = slice(v.i_start, v.i_end + 1)
-                ax.plot(check.along_track_m[seg], check.position_m[seg, 2], color=KIND_COLOURS["clearance"],
+                ax.plot(check.along_track_m[seg], check.position_m[seg, 2], color=kind_of("clearance").colour,
                         linewidth=5 if v.sustained else 3, alpha=0.7)
     handles, _ = ax.get_legend_handles_labels()
     ax.legend(handles=handles + _violation_legend_handles([(c, s) for c, s in checks if any(

@@ -26,15 +26,9 @@ import numpy as np  # noqa: E402
 
 from pipeline.io import write_bytes_atomic  # noqa: E402
 from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
+from pipeline.reproduce.runner import display_name  # noqa: E402
 
 COLORS = {"ipso": "tab:blue", "cpso": "tab:orange", "abc": "tab:green", "afsa": "tab:purple", "full": "tab:blue"}
-NAMES = {"ipso": "IPSO", "cpso": "CPSO", "abc": "ABC", "afsa": "AFSA"}
-
-
-def display_name(label: str) -> str:
-    return NAMES.get(label, label)
-
-
 # Colours of labels without a fixed one (ablation variants); no grey, which the legend uses.
 EXTRA_COLORS = ("tab:brown", "tab:pink", "tab:red", "tab:olive", "tab:cyan", "tab:orange", "tab:green", "tab:purple")
 

@@ -35,6 +35,7 @@ from planners.arrays import readonly as _readonly
 ALGORITHMS = ("ipso", "cpso", "abc", "afsa")
 REFERENCE = "ipso"
 ABLATION_REFERENCE = "full"
+DISPLAY_NAMES = {"ipso": "IPSO", "cpso": "CPSO", "abc": "ABC", "afsa": "AFSA"}
 EQUAL_EVALUATIONS = 5000  # IPSO's swarm 50 x T_max 100 (the paper's set-up), for every optimizer
 
 # The paper's Table 4 (60 runs each): mean best fitness and its standard deviation.
@@ -148,6 +149,11 @@ class RunRecord:
             "evaluations": self.evaluations,
             "wall_s": f"{self.wall_s:.4f}",
         }
+
+
+def display_name(label: str) -> str:
+    """An algorithm's name as the paper writes it (IPSO, CPSO, ...); other labels unchanged."""
+    return DISPLAY_NAMES.get(label, label)
 
 
 CSV_COLUMNS = ("algorithm", "run", "seed", "fitness", "length", "curvature", "climb", "collision", "collision_free", "evaluations", "wall_s")

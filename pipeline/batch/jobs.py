@@ -1,0 +1,155 @@
+"""The jobs of a batch: the matrix of a batch file expanded into :class:`JobSpec`, with seeds and keys.
+
+Expansion gives a deterministic list of jobs (scenario as listed, planner, controller, aircraft,
+wind, repetition). Each job's seed comes from :func:`pipeline.seeds.derive_seed` over the root
+seed and the job's own labels, so adding a scenario or a planner never changes the seeds of the
+other jobs. ``settings_key`` hashes the job's fully resolved settings: ``--resume`` re-runs a job
+whose settings changed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from pipeline import registry
+from pipeline.config.batch_file import BatchConfig, WindCase
+from pipeline.config.scenario import WindConfig, load_scenario
+from pipeline.errors import ConfigError
+from pipeline.seeds import derive_seed
+
+SETTINGS_SCHEMA = 1  # bump when the meaning of a job's settings changes: --resume then re-runs all
+
+
+@dataclass(frozen=True)
+class JobSpec:
+    """One job of a batch: a scenario with one planner, controller, aircraft, wind and repetition.
+
+    Small and picklable: it travels to worker processes and Dask workers, which reload the
+    scenario from ``scenario_ref``. ``settings_key`` is the hash of the fully resolved settings;
+    ``--resume`` skips a job only when its finished report carries the same key.
+    """
+
+    scenario: str  # the scenario's name (first folder level)
+    scenario_ref: str  # absolute file path or built-in name, as load_scenario takes it
+    planner: str
+    controller: str
+    aircraft: str
+    wind: WindCase
+    repetition: int
+    root_seed: int
+    seed: int
+    settings_key: str
+
+    @property
+    def rel_dir(self) -> str:
+        """The job's folder below the batch output folder."""
+        combo = "-".join(_folder_label(x) for x in (self.planner, self.controller, self.aircraft, self.wind.name))
+        return f"{self.scenario}/{combo}/seed-{self.repetition}"
+
+    def to_dict(self) -> dict[str, Any]:
+        data = dataclasses.asdict(self)
+        data["rel_dir"] = self.rel_dir
+        return data
+
+
+def _folder_label(name: str) -> str:
+    # plug-in planners are "package.module:Name": keep folder names portable
+    return re.sub(r"[^A-Za-z0-9_]+", "_", name)
+
+
+def scenario_wind_case(scenario) -> WindCase:
+    """The scenario's own wind as a named case: ``calm`` or e.g. ``w8at270_moderate``."""
+    wind = scenario.wind
+    from_deg = round(math.degrees(wind.from_rad) % 360.0, 6)
+    if wind.speed_mps == 0.0 and wind.turbulence == "none":
+        name = "calm"
+    else:
+        name = _folder_label(f"w{wind.speed_mps:g}at{from_deg:g}_{wind.turbulence}").lower()
+    return WindCase(name=name, speed_mps=float(wind.speed_mps), from_deg=from_deg, turbulence=wind.turbulence)
+
+
+def job_scenario(scenario, spec: JobSpec):
+    """The scenario with the job's planner, controller, aircraft and wind applied.
+
+    Planner and controller options are specific to one implementation: they are kept only when
+    the name is unchanged. The same function resolves settings for the resume key and for the run.
+    """
+    planner = scenario.planner
+    if planner.name != spec.planner:
+        planner = dataclasses.replace(planner, name=spec.planner, options={})
+    controller = scenario.controller
+    if controller.name != spec.controller:
+        controller = dataclasses.replace(controller, name=spec.controller, options={})
+    aircraft = dataclasses.replace(scenario.aircraft, name=spec.aircraft)
+    wind = WindConfig(speed_mps=spec.wind.speed_mps, from_rad=math.radians(spec.wind.from_deg), turbulence=spec.wind.turbulence)
+    return scenario.replace(planner=planner, controller=controller, aircraft=aircraft, wind=wind)
+
+
+def settings_key(resolved_scenario_dict: dict, spec_fields: dict) -> str:
+    """SHA-256 of the canonical JSON of a job's resolved settings."""
+    payload = {"schema": SETTINGS_SCHEMA, "scenario": resolved_scenario_dict, "job": spec_fields}
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def make_job(scenario, *, scenario_ref: str, planner: str, controller: str, aircraft: str, wind: WindCase, repetition: int, root_seed: int) -> JobSpec:
+    """One job: derive its seed and the key of its resolved settings."""
+    seed = derive_seed(root_seed, scenario.name, planner, controller, aircraft, wind.name, repetition)
+    draft = JobSpec(
+        scenario=scenario.name, scenario_ref=scenario_ref, planner=planner, controller=controller,
+        aircraft=aircraft, wind=wind, repetition=repetition, root_seed=root_seed, seed=seed, settings_key="",
+    )
+    resolved = job_scenario(scenario, draft).to_dict()
+    fields = {"planner": planner, "controller": controller, "aircraft": aircraft, "wind": wind.to_dict(), "repetition": repetition, "seed": seed}
+    return dataclasses.replace(draft, settings_key=settings_key(resolved, fields))
+
+
+def load_scenarios(config: BatchConfig) -> list:
+    """Load (and so validate) every scenario of the batch; names must be unique."""
+    scenarios = [load_scenario(ref) for ref in config.scenarios]
+    seen: dict[str, str] = {}
+    for ref, scenario in zip(config.scenarios, scenarios):
+        if scenario.name in seen:
+            raise ConfigError(f"[batch] scenarios: two scenarios are named '{scenario.name}' ({seen[scenario.name]} and {ref}); names must be unique (they name output folders)", file=config.source, key="batch.scenarios")
+        seen[scenario.name] = ref
+    return scenarios
+
+
+def expand_jobs(config: BatchConfig) -> list[JobSpec]:
+    """Validate every scenario and expand the matrix into jobs, in a fixed order.
+
+    Order: scenario (as listed), planner, controller, aircraft, wind, repetition.
+    """
+    scenarios = load_scenarios(config)
+    _check_names(config)
+    jobs = []
+    for ref, scenario in zip(config.scenarios, scenarios):
+        for planner in config.planners or (scenario.planner.name,):
+            for controller in config.controllers or (scenario.controller.name,):
+                for aircraft in config.aircraft or (scenario.aircraft.name,):
+                    for wind in config.winds or (scenario_wind_case(scenario),):
+                        for k in range(config.seeds):
+                            jobs.append(make_job(scenario, scenario_ref=ref, planner=planner, controller=controller, aircraft=aircraft, wind=wind, repetition=k, root_seed=config.root_seed))
+    return jobs
+
+
+def _check_names(config: BatchConfig) -> None:
+    """Reject planner, controller and aircraft names that the registry does not know, before any job.
+
+    Every problem of the file is reported at once, each with a did-you-mean suggestion.
+    """
+    problems = []
+    for key, kind, listed in (("planners", "planner", config.planners), ("controllers", "controller", config.controllers),
+                              ("aircraft", "aircraft", config.aircraft)):
+        for name in listed or ():
+            problem = registry.check_name(kind, name)
+            if problem:
+                problems.append(f"{config.source}: [batch] {key}: {problem}")
+    if problems:
+        raise ConfigError(problems[0], file=config.source, problems=problems)

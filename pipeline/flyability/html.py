@@ -1,0 +1,175 @@
+"""The HTML building blocks of a flyability report: a self-contained page (inline CSS, figures as
+base64 PNG, no external reference) rendered from the ``report.json`` dict.
+
+Units and formats come from the table of violation kinds (:mod:`pipeline.flyability.kinds`),
+verdict colours from :mod:`pipeline.flyability.verdict`. Draws nothing itself: figures arrive as
+PNG bytes.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+from collections.abc import Mapping
+
+from pipeline.flyability.kinds import SOURCES, kind as kind_of
+from pipeline.flyability.verdict import VERDICT_COLOURS
+
+_CSS = """
+body{font-family:-apple-system,Segoe UI,Helvetica,Arial,sans-serif;margin:24px auto;max-width:1180px;color:#222;line-height:1.4}
+h1.verdict{color:#fff;padding:12px 18px;border-radius:6px;margin:0 0 12px 0;font-size:26px}
+h2{border-bottom:1px solid #ccc;padding-bottom:3px;margin-top:28px;font-size:19px}
+table{border-collapse:collapse;margin:8px 0;font-size:13px}
+th,td{border:1px solid #ccc;padding:4px 8px;text-align:right}
+th{background:#f2f2f2} td.l,th.l{text-align:left}
+tr.sustained td{background:#fde2e2} tr.transient td{background:#fff6d5}
+figure{margin:14px 0} figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:13px;color:#555}
+pre{background:#f6f6f6;padding:10px;overflow-x:auto;font-size:12px}
+.muted{color:#666;font-size:13px}
+"""
+
+
+def _fmt(value, digits: int = 4) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return html.escape(str(value))
+
+
+def _deg(value) -> str:
+    return "–" if value is None else f"{math.degrees(value):.2f}"
+
+
+def _user_value(kind: str, value) -> str:
+    return kind_of(kind).text(value)
+
+
+def _user_unit(kind: str) -> str:
+    return kind_of(kind).display_unit
+
+
+def _rows(pairs) -> str:
+    return "".join(f"<tr><th class='l'>{html.escape(k)}</th><td class='l'>{v}</td></tr>" for k, v in pairs)
+
+
+def _violations_table(report: dict) -> str:
+    rows = []
+    for source in SOURCES:
+        for v in report["violations"][source]:
+            kind = v["kind"] + (" (terrain strike)" if v.get("terrain_strike") else "")
+            pos = ", ".join(f"{c:.0f}" for c in v["position_m"])
+            rows.append(
+                f"<tr class='{'sustained' if v['sustained'] else 'transient'}'>"
+                f"<td class='l'>{source}</td><td class='l'>{html.escape(kind)}</td>"
+                f"<td>{v['t_start_s']:.2f}</td><td>{v['t_end_s']:.2f}</td><td>{v['duration_s']:.2f}</td>"
+                f"<td>{_user_value(v['kind'], v['worst'])}</td><td>{_user_value(v['kind'], v['limit'])}</td>"
+                f"<td>{_user_value(v['kind'], v['margin'])}</td><td class='l'>{_user_unit(v['kind'])}</td>"
+                f"<td class='l'>{'sustained' if v['sustained'] else 'transient'}</td><td class='l'>({pos})</td></tr>"
+            )
+    if not rows:
+        return "<p>No violations.</p>"
+    head = ("<tr><th class='l'>source</th><th class='l'>kind</th><th>start (s)</th><th>end (s)</th>"
+            "<th>duration (s)</th><th>worst</th><th>limit</th><th>margin</th><th class='l'>unit</th>"
+            "<th class='l'></th><th class='l'>start position (m)</th></tr>")
+    return f"<table>{head}{''.join(rows)}</table>"
+
+
+def _checks_table(report: dict) -> str:
+    checks = {k: v for k, v in report["checks"].items() if v is not None}
+    if not checks:
+        return ""
+    lines = [
+        ("samples", "samples", _fmt), ("duration (s)", "duration_s", _fmt), ("length (m)", "length_m", _fmt),
+        ("min clearance (m)", "min_clearance_m", _fmt), ("max curvature (1/m)", "max_curvature_per_m", _fmt),
+        ("max climb (deg)", "max_climb_rad", _deg), ("max descent (deg)", "max_descent_rad", _deg),
+        ("sustained violations", "sustained_violations", _fmt), ("transient exceedances", "transient_exceedances", _fmt),
+        ("terrain strike at (s)", "terrain_strike_t_s", _fmt),
+        ("tolerance (fraction of limit)", "tolerance", _fmt), ("derivatives", "derivative_method", _fmt),
+        ("smoothing window (s)", "window_s", _fmt),
+    ]
+    head = "<tr><th class='l'></th>" + "".join(f"<th>{s}</th>" for s in checks) + "</tr>"
+    body = "".join(
+        f"<tr><th class='l'>{label}</th>" + "".join(f"<td>{fmt(c.get(key))}</td>" for c in checks.values()) + "</tr>"
+        for label, key, fmt in lines
+    )
+    return f"<table>{head}{body}</table>"
+
+
+def _limits_table(limits: dict | None) -> str:
+    if not limits:
+        return ""
+    return "<table>" + _rows([
+        ("mode", _fmt(limits["mode"])),
+        ("max curvature (1/m)", _fmt(limits["max_curvature_per_m"])),
+        ("min turn radius (m)", _fmt(limits["min_turn_radius_m"])),
+        ("max climb (deg)", _deg(limits["max_climb_rad"])),
+        ("max descent (deg)", _deg(limits["max_descent_rad"])),
+        ("min clearance (m)", _fmt(limits["min_clearance_m"])),
+    ]) + "</table>"
+
+
+def _flat_table(mapping: Mapping) -> str:
+    pairs = [(k, _fmt(v)) for k, v in mapping.items() if not isinstance(v, (Mapping, list))]
+    return "<table>" + _rows(pairs) + "</table>" if pairs else "<p class='muted'>none</p>"
+
+
+def render_html(report: dict, figures: Mapping[str, bytes] | None = None) -> str:
+    """The report as one HTML page; figures are embedded as ``data:image/png;base64`` images."""
+    verdict = report["verdict"]
+    title = f"{verdict} — {report.get('scenario') or 'job'}"
+    parts = [
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
+        f"<h1 class='verdict' style='background:{VERDICT_COLOURS.get(verdict, '#444')}'>{html.escape(title)}</h1>",
+        f"<p><b>Judged on:</b> {html.escape(str(report.get('basis')))} trajectory. "
+        f"<b>Diagnosis:</b> {html.escape(str(report.get('diagnosis') or '–'))}.</p>",
+    ]
+    if report["reasons"]:
+        parts.append("<ul>" + "".join(f"<li>{html.escape(r)}</li>" for r in report["reasons"]) + "</ul>")
+    parts.append(
+        f"<p class='muted'>seed {_fmt(report.get('seed'))} · termination {_fmt(report.get('termination'))} · "
+        f"planned path timed at {_fmt(report.get('planned_speed_mps'))} m/s · sustained when at least "
+        f"{_fmt(report.get('min_duration_s'))} s</p>"
+    )
+    if "error" in report:
+        err = report["error"]
+        parts.append(f"<h2>Error ({html.escape(str(err.get('stage')))})</h2><p>{html.escape(str(err.get('message')))}</p>")
+        if err.get("traceback"):
+            parts.append(f"<pre>{html.escape(err['traceback'])}</pre>")
+    parts.append("<h2>Violations</h2>" + _violations_table(report))
+    if any(report["checks"].values()):
+        parts.append("<h2>Checks</h2>" + _checks_table(report))
+    if report.get("limits"):
+        parts.append("<h2>Limits judged by</h2>" + _limits_table(report["limits"]))
+        planning = report.get("planning_limits")
+        if planning and planning != report["limits"]:
+            parts.append("<p class='muted'>the planner used other limits:</p>" + _limits_table(planning))
+    for caption, png in (figures or {}).items():
+        data = base64.b64encode(png).decode("ascii")
+        parts.append(f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
+                     f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+    if report.get("tracking"):
+        parts.append("<h2>Tracking</h2>" + _flat_table(report["tracking"]))
+    if report.get("planner"):
+        planner = report["planner"]
+        parts.append("<h2>Planner</h2>" + _flat_table(planner))
+        if isinstance(planner.get("fitness"), Mapping):
+            parts.append("<p class='muted'>fitness terms</p>" + _flat_table(planner["fitness"]))
+    prov = report.get("provenance", {})
+    parts.append("<h2>Provenance</h2>" + _flat_table({
+        **{f"{k} version": v for k, v in prov.get("versions", {}).items()},
+        "python": prov.get("python"), "platform": prov.get("platform"), "created (UTC)": prov.get("created_utc"),
+        "scenario": (prov.get("scenario") or {}).get("name"), "scenario source": (prov.get("scenario") or {}).get("source"),
+        "schema version": report.get("schema_version"),
+    }))
+    if prov.get("settings"):
+        parts.append("<details><summary>resolved settings</summary><pre>"
+                     + html.escape(json.dumps(prov["settings"], indent=2)) + "</pre></details>")
+    parts.append("</body></html>\n")
+    return "".join(parts)

@@ -1,0 +1,150 @@
+"""The one registry of names: planners, airframes, controllers, plants, turbulence levels, plug-ins.
+
+Scenario files, batch files and the CLI all read their names here, and each name list comes from
+where the thing itself lives, so adding one is a one-place change (README, "Where to change things"):
+
+* planners: :data:`planners.optimizer.OPTIMIZERS`;
+* airframes: the files ``aircraft/airframes/<name>.toml`` (:func:`aircraft.airframe.airframe_names`);
+* controllers: :data:`CONTROLLERS` below (factories that import :mod:`flight` only when called);
+* plants: :data:`PLANTS`; turbulence levels: :data:`aircraft.plant.TURBULENCE_LEVELS`.
+
+Planners and controllers may also be plug-ins, ``"package.module:Name"``: :func:`load_plugin`
+imports them and checks that ``Name`` is a class with the methods of its kind's contract.
+Unknown names get a did-you-mean suggestion (:mod:`difflib`). The package imports are lazy, so
+importing this module costs nothing.
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+import inspect
+import re
+from collections.abc import Callable
+
+PLUGIN_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*")
+PLANTS = ("jsbsim", "point-mass")
+# the methods a plug-in class of each kind must have (its contract: README, "Where to change things")
+PLUGIN_CONTRACTS = {"planner": ("minimize",), "controller": ("reset", "step")}
+
+
+class PluginError(ValueError):
+    """A plug-in reference that cannot be loaded or is not of its kind; the message says why."""
+
+
+def _nmpc(*, envelope, lags, options, wind_mps, terrain):
+    from flight.nmpc import NMPCController  # noqa: PLC0415 (CasADi only when a controller is built)
+
+    return NMPCController(envelope, lags, options, wind_mps=wind_mps, terrain=terrain)
+
+
+def _l1(*, envelope, lags, options, wind_mps, terrain):
+    from flight.l1 import L1Controller  # noqa: PLC0415
+
+    return L1Controller(envelope, options)
+
+
+# name -> factory(envelope=, lags=, options=, wind_mps=, terrain=) -> controller
+CONTROLLERS: dict[str, Callable] = {"nmpc": _nmpc, "l1": _l1}
+
+
+def planner_names() -> tuple[str, ...]:
+    from planners.optimizer import OPTIMIZERS  # noqa: PLC0415
+
+    return tuple(OPTIMIZERS)
+
+
+def airframe_names() -> tuple[str, ...]:
+    from aircraft.airframe import airframe_names as names  # noqa: PLC0415
+
+    return tuple(names())
+
+
+def controller_names() -> tuple[str, ...]:
+    return tuple(CONTROLLERS)
+
+
+def turbulence_levels() -> tuple[str, ...]:
+    from aircraft.plant import TURBULENCE_LEVELS  # noqa: PLC0415
+
+    return tuple(TURBULENCE_LEVELS)
+
+
+NAMES: dict[str, Callable[[], tuple[str, ...]]] = {
+    "planner": planner_names,
+    "aircraft": airframe_names,
+    "controller": controller_names,
+    "plant": lambda: PLANTS,
+    "turbulence": turbulence_levels,
+}
+
+
+def names(kind: str) -> tuple[str, ...]:
+    """The registered names of ``kind`` ("planner", "aircraft", "controller", "plant", "turbulence")."""
+    return NAMES[kind]()
+
+
+def is_plugin(name: str) -> bool:
+    """True for a ``"package.module:Name"`` reference."""
+    return PLUGIN_PATTERN.fullmatch(name) is not None
+
+
+def did_you_mean(name: str, known) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``known``, or an empty string."""
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def unknown_name(kind: str, name: str, known, *, plugins: bool = False) -> str:
+    """The message for an unknown name: suggestion first, then what is known."""
+    listed = ", ".join(f"'{k}'" for k in known)
+    tail = " or 'package.module:Name'" if plugins else ""
+    return f"unknown {kind} '{name}'{did_you_mean(name, known)}; expected one of {listed}{tail}"
+
+
+def check_name(kind: str, name: str) -> str | None:
+    """``None`` when ``name`` is a registered ``kind`` or a loadable plug-in of it; else the problem."""
+    known = names(kind)
+    if name in known:
+        return None
+    if kind in PLUGIN_CONTRACTS and is_plugin(name):
+        try:
+            load_plugin(name, kind=kind)
+        except PluginError as error:
+            return str(error)
+        return None
+    return unknown_name(kind, name, known, plugins=kind in PLUGIN_CONTRACTS)
+
+
+def load_plugin(ref: str, *, kind: str | None = None):
+    """Import ``"package.module:Name"`` and return ``Name``; :class:`PluginError` says what is wrong.
+
+    With ``kind`` ("planner" or "controller") ``Name`` must be a class with that kind's methods
+    (:data:`PLUGIN_CONTRACTS`).
+    """
+    if not is_plugin(ref):
+        raise PluginError(f"'{ref}' is not a plug-in reference 'package.module:Name'")
+    module_name, _, attr = ref.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise PluginError(f"cannot import module '{module_name}' of plug-in '{ref}': {error}") from None
+    except Exception as error:  # noqa: BLE001 (user code failing at import is the user's error to see)
+        raise PluginError(f"importing module '{module_name}' of plug-in '{ref}' failed: {type(error).__name__}: {error}") from None
+    if not hasattr(module, attr):
+        public = [n for n in dir(module) if not n.startswith("_")]
+        raise PluginError(f"module '{module_name}' has no '{attr}'{did_you_mean(attr, public)}")
+    target = getattr(module, attr)
+    if kind is not None:
+        methods = PLUGIN_CONTRACTS[kind]
+        missing = [m for m in methods if not callable(getattr(target, m, None))]
+        if not inspect.isclass(target) or missing:
+            needs = ", ".join(f"{m}()" for m in methods)
+            raise PluginError(f"plug-in '{ref}' is not a {kind}: expected a class with {needs}, got {_describe(target)}")
+    return target
+
+
+def _describe(target) -> str:
+    if inspect.isclass(target):
+        return f"class {target.__name__} without the methods"
+    return type(target).__name__

@@ -1,0 +1,168 @@
+"""Check, decide, draw and write a flyability report: the one-call entry points of the commands.
+
+* :func:`make_check_report` checks the planned and/or flown trajectory, decides the verdict and
+  draws the figures (returns report, HTML, checks, verdict, not yet written);
+* :func:`write_check_report` also writes; the ``plan`` and ``fly`` commands' ``--report`` call
+  :func:`write_plan_report` and :func:`write_flight_report`;
+* :func:`write_report` writes ``report.json`` and ``report.html`` atomically.
+
+It sits above :mod:`pipeline.flyability` (the report's content) and :mod:`pipeline.plots` (its
+figures, imported only when figures are drawn).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from pipeline.flyability.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE, CheckResult, check
+from pipeline.flyability.html import render_html
+from pipeline.flyability.limits import Limits
+from pipeline.flyability.report import (
+    build_report,
+    cruise_speed_mps,
+    judging_limits,
+    planned_from,
+    planner_summary,
+    planning_limits_record,
+    tracking_from_trajectory,
+)
+from pipeline.flyability.trajectory import Trajectory
+from pipeline.flyability.verdict import Verdict, decide
+from pipeline.io import write_json_atomic, write_text_atomic
+
+
+def write_report(out_dir: str | Path, report: dict, figures: Mapping[str, bytes] | None = None) -> dict[str, Path]:
+    """Write ``report.json`` and ``report.html`` into ``out_dir``; returns their paths."""
+    out = Path(out_dir)
+    json_path = write_json_atomic(out / "report.json", report)
+    html_path = write_text_atomic(out / "report.html", render_html(report, figures))
+    return {"json": json_path, "html": html_path}
+
+
+# ----------------------------------------------------------------------------------------------
+# one-call entry points
+
+
+@dataclass(frozen=True)
+class CheckedReport:
+    """A report made but not written: the dict, its HTML page, the checks and the verdict."""
+
+    report: dict
+    html: str
+    planned: CheckResult | None
+    flown: CheckResult | None
+    verdict: Verdict
+
+    def write(self, out_dir: str | Path) -> dict[str, Path]:
+        """Write ``report.json`` and ``report.html`` into ``out_dir``."""
+        out = Path(out_dir)
+        return {"json": write_json_atomic(out / "report.json", self.report),
+                "html": write_text_atomic(out / "report.html", self.html)}
+
+
+def make_check_report(
+    *,
+    terrain,
+    limits: Limits,
+    planned: Trajectory | None = None,
+    flown: Trajectory | None = None,
+    scenario=None,
+    termination: str | None = None,
+    tracking: Mapping | None = None,
+    seed: int | None = None,
+    planner: Mapping | None = None,
+    speed_mps: float | None = None,
+    min_duration_s: float = DEFAULT_MIN_DURATION_S,
+    flown_tolerance: float = FLOWN_TOLERANCE,
+    figures: bool = True,
+) -> CheckedReport:
+    """Check the planned and/or flown trajectory, decide and draw: the whole report, not yet written.
+
+    ``termination`` is the flight's termination value (``"goal_reached"``, ...); without a flown
+    trajectory the verdict is judged on the plan (see :mod:`pipeline.flyability.verdict`).
+    """
+    planned_check = check(planned, limits, terrain, source="planned", min_duration_s=min_duration_s) if planned else None
+    flown_check = (check(flown, limits, terrain, source="flown", min_duration_s=min_duration_s, tolerance=flown_tolerance)
+                   if flown else None)
+    verdict = decide(planned=planned_check, flown=flown_check, termination=termination)
+    if tracking is None:
+        tracking = tracking_from_trajectory(flown)
+    report = build_report(
+        verdict=verdict, limits=limits, planned=planned_check, flown=flown_check, scenario=scenario,
+        tracking=tracking, termination=termination, seed=seed, planner=planner, speed_mps=speed_mps,
+        extra={"flown_tolerance": flown_tolerance, "planning_limits": planning_limits_record(scenario)},
+    )
+    images = None
+    if figures:
+        from pipeline.plots.report import report_figures  # noqa: PLC0415 (matplotlib only when drawing)
+
+        cross = None
+        if flown is not None:
+            series = {k: getattr(flown, k) for k in ("cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m")
+                      if getattr(flown, k) is not None}
+            cross = (flown.t_s, series) if series else None
+        images = report_figures(
+            terrain, planned=planned_check, flown=flown_check, cross_track=cross,
+            start_m=getattr(scenario, "start_m", None), goal_m=getattr(scenario, "goal_m", None),
+            ceiling_m=getattr(scenario, "ceiling_m", None),
+        )
+    return CheckedReport(report, render_html(report, images), planned_check, flown_check, verdict)
+
+
+def write_check_report(out_dir: str | Path, **kwargs) -> dict:
+    """:func:`make_check_report` (same keyword arguments), written into ``out_dir``; returns the report."""
+    made = make_check_report(**kwargs)
+    made.write(out_dir)
+    return made.report
+
+
+def write_plan_report(out_dir: str | Path, scenario, plan, *, limits: Limits | None = None,
+                      speed_mps: float | None = None, figures: bool = True) -> dict:
+    """``flightworthy plan --report``: check the planned path (at cruise speed) and write the report.
+
+    ``plan`` as in :func:`planned_from`. Without a flight, the verdict is judged on the plan,
+    against :func:`judging_limits` (the airframe's).
+    """
+    limits = limits or judging_limits(scenario)
+    speed_mps = speed_mps or cruise_speed_mps(scenario)
+    info = planner_summary(plan)
+    return write_check_report(
+        out_dir, terrain=scenario.terrain, limits=limits, planned=planned_from(plan, speed_mps), scenario=scenario,
+        seed=info.get("seed"), planner=info, speed_mps=speed_mps, figures=figures,
+    )
+
+
+def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: Limits | None = None,
+                        speed_mps: float | None = None, seed: int | None = None, figures: bool = True) -> dict:
+    """``flightworthy fly --report``: check the plan and the flight, write the report; returns it.
+
+    ``flight`` is a :class:`pipeline.flying.FlightOutcome` (its log, tracking summary, seed and
+    aircraft: when the flight used another airframe than the scenario's, the limits and the
+    cruise speed are that airframe's) or a bare :class:`flight.log.FlightLog`. ``plan`` as in
+    :func:`planned_from`, or None to check the flight alone.
+    """
+    from flight.log import tracking_summary  # noqa: PLC0415 (keeps plan-only reports light)
+    from pipeline.flyability.trajectory import trajectory_from_flight_log
+
+    log = getattr(flight, "log", flight)
+    aircraft = getattr(flight, "aircraft", None)
+    if aircraft and aircraft != scenario.aircraft.name:
+        scenario = scenario.replace(aircraft=dataclasses.replace(scenario.aircraft, name=aircraft))
+    limits = limits or judging_limits(scenario)  # the flown airframe's limits
+    speed_mps = speed_mps or cruise_speed_mps(scenario)
+    info = planner_summary(plan) if plan is not None else {}
+    if seed is None:
+        seed = getattr(flight, "seed", None)
+    tracking = dict(getattr(flight, "tracking", None) or tracking_summary(log))
+    termination = getattr(log.termination, "value", log.termination)
+    return write_check_report(
+        out_dir, terrain=scenario.terrain, limits=limits,
+        planned=planned_from(plan, speed_mps) if plan is not None else None,
+        flown=trajectory_from_flight_log(log) if len(log.columns["t_s"]) else None,
+        scenario=scenario, termination=termination,
+        tracking=tracking, seed=seed if seed is not None else info.get("seed"),
+        planner=info, speed_mps=speed_mps, figures=figures,
+    )
