@@ -41,10 +41,10 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from aircraft.types import Envelope
+from aircraft.types import GRAVITY_MPS2, Envelope
+from pipeline.config.settings import Field, Reader, SettingsError
 
 AIRFRAMES_DIR = Path(__file__).resolve().parent / "airframes"
-G_MPS2 = 9.80665
 BUNDLED = "jsbsim-bundled"
 
 
@@ -150,7 +150,7 @@ def apply_margins(measured: MeasuredEnvelope, margins: EnvelopeMargins) -> Envel
         min_speed_mps=margins.min_speed_factor * measured.stall_speed_mps,
         max_speed_mps=margins.max_speed_factor * measured.max_speed_mps,
         max_bank_rad=margins.bank_limit_rad,
-        min_turn_radius_m=v * v / (G_MPS2 * math.tan(planning_bank_rad)),
+        min_turn_radius_m=v * v / (GRAVITY_MPS2 * math.tan(planning_bank_rad)),
         max_climb_rad=margins.climb_factor * measured.max_climb_rad,
         max_descent_rad=margins.descent_factor * measured.max_descent_rad,
         min_clearance_m=margins.min_clearance_m,
@@ -164,39 +164,48 @@ def airframe_names() -> list[str]:
 AIRFRAMES: list[str] = airframe_names()
 
 
-class _Table:
-    """Typed access to one TOML table that names file and key in every error."""
-
-    def __init__(self, data: dict, file: Path, path: str):
-        self.data, self.file, self.path = data, file, path
-
-    def _fail(self, key: str, expected: str) -> AirframeFileError:
-        where = f"[{self.path}] " if self.path else ""
-        return AirframeFileError(f"{self.file.name}: {where}key '{key}': expected {expected}")
-
-    def table(self, key: str) -> "_Table":
-        value = self.data.get(key)
-        if not isinstance(value, dict):
-            raise self._fail(key, "a table")
-        return _Table(value, self.file, f"{self.path}.{key}" if self.path else key)
-
-    def number(self, key: str, *, optional: bool = False) -> float | None:
-        value = self.data.get(key)
-        if value is None and optional:
-            return None
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self._fail(key, "a finite number")
-        return float(value)
-
-    def text(self, key: str) -> str:
-        value = self.data.get(key)
-        if not isinstance(value, str) or not value:
-            raise self._fail(key, "a non-empty string")
-        return value
+def _numbers(*keys: str) -> dict[str, Field]:
+    return {key: Field("number") for key in keys}
 
 
-def _pid(table: _Table) -> PIDGains:
-    return PIDGains(*(table.number(k) for k in ("kp", "ki", "kd", "integral_limit")))
+def _optional(*keys: str) -> dict[str, Field]:
+    return {key: Field("number", default=None) for key in keys}
+
+
+_TEXT = Field("string", check=lambda v: None if v else "expected a non-empty string")
+_PID = {"spec": _numbers("kp", "ki", "kd", "integral_limit")}
+AIRFRAME_SPEC: dict[str, Field] = {
+    "name": _TEXT,
+    "description": _TEXT,
+    "jsbsim": Field("table", spec={"model": _TEXT, "model_dir": _TEXT, **_optional("lean_mixture_above_m", "lean_mixture")}),
+    "measured": Field("table", spec=_numbers("altitude_m", "stall_speed_mps", "max_speed_mps", "cruise_throttle",
+                                             "max_climb_deg", "max_descent_deg")),
+    "envelope": Field("table", spec=_numbers("cruise_speed_mps", "bank_limit_deg", "turn_bank_margin_deg", "min_speed_factor",
+                                             "max_speed_factor", "climb_factor", "descent_factor", "min_clearance_m")),
+    "limits": Field("table", spec=_numbers("max_abs_bank_deg", "max_abs_pitch_deg", "stall_airspeed_mps")),
+    "autopilot": Field("table", spec={k: Field("table", **_PID) for k in ("roll", "sideslip", "flight_path", "pitch", "speed")}),
+    "time_constants": Field("table", spec=_numbers("roll_s", "flight_path_s", "airspeed_s", "roll_fit_rms",
+                                                   "flight_path_fit_rms", "airspeed_fit_rms")),
+}
+
+
+def _read_file(file: Path) -> dict:
+    """The airframe file validated against :data:`AIRFRAME_SPEC`; every problem at once."""
+    try:
+        data = tomllib.loads(file.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, RecursionError) as error:
+        raise AirframeFileError(f"{file.name}: not valid TOML: {error}") from None
+    reader = Reader()
+    values = reader.table(data, AIRFRAME_SPEC, "")
+    try:
+        reader.raise_if_any()
+    except SettingsError as error:
+        raise AirframeFileError("\n".join(f"{file.name}: {p.text}" for p in error.problems)) from None
+    return values
+
+
+def _pid(table: dict) -> PIDGains:
+    return PIDGains(*(table[k] for k in ("kp", "ki", "kd", "integral_limit")))
 
 
 def load_airframe(name: str) -> Airframe:
@@ -205,48 +214,44 @@ def load_airframe(name: str) -> Airframe:
     if not isinstance(name, str) or "/" in name or not file.is_file():
         known = ", ".join(airframe_names()) or "(none)"
         raise UnknownAirframeError(f"unknown airframe {name!r}; known airframes: {known}")
-    with file.open("rb") as handle:
-        try:
-            root = _Table(tomllib.load(handle), file, "")
-        except tomllib.TOMLDecodeError as error:
-            raise AirframeFileError(f"{file.name}: not valid TOML: {error}") from error
-    js, me, en, li, ap, tc = (root.table(k) for k in ("jsbsim", "measured", "envelope", "limits", "autopilot", "time_constants"))
-    model_dir = js.text("model_dir")
+    root = _read_file(file)
+    js, me, en, li, ap, tc = (root[k] for k in ("jsbsim", "measured", "envelope", "limits", "autopilot", "time_constants"))
+    model_dir = js["model_dir"]
     rad = math.radians
     return Airframe(
-        name=root.text("name"),
-        description=root.text("description"),
-        jsbsim_model=js.text("model"),
+        name=root["name"],
+        description=root["description"],
+        jsbsim_model=js["model"],
         model_dir=None if model_dir == BUNDLED else (AIRFRAMES_DIR / model_dir).resolve(),
-        lean_mixture_above_m=js.number("lean_mixture_above_m", optional=True),
-        lean_mixture=js.number("lean_mixture", optional=True),
+        lean_mixture_above_m=js["lean_mixture_above_m"],
+        lean_mixture=js["lean_mixture"],
         measured=MeasuredEnvelope(
-            altitude_m=me.number("altitude_m"),
-            stall_speed_mps=me.number("stall_speed_mps"),
-            max_speed_mps=me.number("max_speed_mps"),
-            cruise_speed_mps=en.number("cruise_speed_mps"),
-            cruise_throttle=me.number("cruise_throttle"),
-            max_climb_rad=rad(me.number("max_climb_deg")),
-            max_descent_rad=rad(me.number("max_descent_deg")),
+            altitude_m=me["altitude_m"],
+            stall_speed_mps=me["stall_speed_mps"],
+            max_speed_mps=me["max_speed_mps"],
+            cruise_speed_mps=en["cruise_speed_mps"],
+            cruise_throttle=me["cruise_throttle"],
+            max_climb_rad=rad(me["max_climb_deg"]),
+            max_descent_rad=rad(me["max_descent_deg"]),
         ),
         margins=EnvelopeMargins(
-            cruise_speed_mps=en.number("cruise_speed_mps"),
-            bank_limit_rad=rad(en.number("bank_limit_deg")),
-            turn_bank_margin_rad=rad(en.number("turn_bank_margin_deg")),
-            min_speed_factor=en.number("min_speed_factor"),
-            max_speed_factor=en.number("max_speed_factor"),
-            climb_factor=en.number("climb_factor"),
-            descent_factor=en.number("descent_factor"),
-            min_clearance_m=en.number("min_clearance_m"),
+            cruise_speed_mps=en["cruise_speed_mps"],
+            bank_limit_rad=rad(en["bank_limit_deg"]),
+            turn_bank_margin_rad=rad(en["turn_bank_margin_deg"]),
+            min_speed_factor=en["min_speed_factor"],
+            max_speed_factor=en["max_speed_factor"],
+            climb_factor=en["climb_factor"],
+            descent_factor=en["descent_factor"],
+            min_clearance_m=en["min_clearance_m"],
         ),
         limits=HardLimits(
-            max_abs_bank_rad=rad(li.number("max_abs_bank_deg")),
-            max_abs_pitch_rad=rad(li.number("max_abs_pitch_deg")),
-            stall_airspeed_mps=li.number("stall_airspeed_mps"),
+            max_abs_bank_rad=rad(li["max_abs_bank_deg"]),
+            max_abs_pitch_rad=rad(li["max_abs_pitch_deg"]),
+            stall_airspeed_mps=li["stall_airspeed_mps"],
         ),
-        autopilot=AutopilotGains(*(_pid(ap.table(k)) for k in ("roll", "sideslip", "flight_path", "pitch", "speed"))),
+        autopilot=AutopilotGains(*(_pid(ap[k]) for k in ("roll", "sideslip", "flight_path", "pitch", "speed"))),
         time_constants=TimeConstants(
-            *(tc.number(k) for k in ("roll_s", "flight_path_s", "airspeed_s", "roll_fit_rms", "flight_path_fit_rms", "airspeed_fit_rms"))
+            *(tc[k] for k in ("roll_s", "flight_path_s", "airspeed_s", "roll_fit_rms", "flight_path_fit_rms", "airspeed_fit_rms"))
         ),
         source=file,
     )

@@ -27,9 +27,8 @@ import math
 from dataclasses import dataclass
 
 from aircraft.airframe import AutopilotGains, PIDGains
-from aircraft.types import Command, Envelope
+from aircraft.types import GRAVITY_MPS2, Command, Envelope
 
-G_MPS2 = 9.80665
 
 
 @dataclass(frozen=True)
@@ -136,7 +135,7 @@ class Autopilot:
         aileron = t.aileron + (g.kp * error + g.ki * roll.integral - g.kd * p_radps)
 
         cos_roll = math.cos(roll_rad)
-        turn_rate_radps = G_MPS2 * math.tan(roll_rad) / max(airspeed_mps, 1.0) * cos_roll
+        turn_rate_radps = GRAVITY_MPS2 * math.tan(roll_rad) / max(airspeed_mps, 1.0) * cos_roll
         error = beta_rad
         sign = -(1.0 if last_rudder >= 1.0 else (-1.0 if last_rudder <= -1.0 else 0.0))
         g = sideslip.gains

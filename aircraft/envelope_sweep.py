@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft import jsbsim_adapter as js
-from aircraft.airframe import G_MPS2, Airframe, MeasuredEnvelope
+from aircraft.airframe import Airframe, MeasuredEnvelope
+from aircraft.types import GRAVITY_MPS2
 from aircraft.types import InitialCondition, TrimError
 
 
@@ -125,6 +126,6 @@ def measure_envelope(
             max_descent_rad=descent,
         ),
         bank_limit_rad=bank,
-        min_turn_radius_m=cruise * cruise / (G_MPS2 * math.tan(bank)),
+        min_turn_radius_m=cruise * cruise / (GRAVITY_MPS2 * math.tan(bank)),
         trials=tuple(trials),
     )

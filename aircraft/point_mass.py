@@ -24,9 +24,8 @@ import numpy as np
 
 from aircraft.airframe import HardLimits
 from aircraft.plant import HeightField, TerrainUnder, termination_of
-from aircraft.types import AircraftState, Command, InitialCondition, Termination
+from aircraft.types import GRAVITY_MPS2, AircraftState, Command, InitialCondition, Termination
 
-GRAVITY_MPS2 = 9.80665
 STATE_NAMES = ("x_m", "y_m", "z_m", "course_rad", "flight_path_rad", "airspeed_mps", "bank_rad")
 N_STATES = 7
 N_COMMANDS = 3

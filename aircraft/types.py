@@ -18,6 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+GRAVITY_MPS2 = 9.80665  # standard gravity, the one value every module uses
+
 
 def _readonly_vector(values) -> np.ndarray:
     array = np.array(values, dtype=float, copy=True).reshape(3)

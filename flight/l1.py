@@ -23,6 +23,7 @@ from aircraft.point_mass import GRAVITY_MPS2
 from aircraft.types import AircraftState, Command, Envelope
 from flight.controller import FALLBACK_NONE, STATUS_NOT_APPLICABLE, ControllerStats
 from flight.reference import Reference
+from pipeline.config.settings import settings_from_mapping
 
 
 @dataclass(frozen=True)
@@ -37,15 +38,11 @@ class L1Options:
 
 
 def l1_options(options: dict | None = None) -> L1Options:
-    """Options from a mapping with keys named like :class:`L1Options` (``bank_margin_deg`` in degrees)."""
-    options = dict(options or {})
-    if "bank_margin_deg" in options:
-        options["bank_margin_rad"] = math.radians(float(options.pop("bank_margin_deg")))
-    known = set(L1Options.__dataclass_fields__)
-    unknown = sorted(set(options) - known)
-    if unknown:
-        raise ValueError(f"unknown L1 option(s) {unknown}; expected some of {sorted(known)}")
-    return L1Options(**{k: float(v) for k, v in options.items()})
+    """Options from a mapping with keys named like :class:`L1Options` (``bank_margin_deg`` in degrees).
+
+    Read by the project's one settings engine (every problem at once, in a ``ValueError``).
+    """
+    return settings_from_mapping(L1Options, options, section="l1")
 
 
 def l1_reference_point(reference: Reference, position_m, s_proj_m: float, l1_m: float) -> np.ndarray:

@@ -34,7 +34,7 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -42,11 +42,17 @@ import numpy as np
 from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLags, rk4_step
 from aircraft.types import AircraftState, Command, Envelope
 from flight.controller import (
-    FALLBACK_GUIDANCE_LAW, FALLBACK_NONE, FALLBACK_SHIFTED_PLAN, STATUS_FAILED, STATUS_ITERATION_LIMIT,
-    STATUS_SOLVED, ControllerStats,
+    FALLBACK_GUIDANCE_LAW,
+    FALLBACK_NONE,
+    FALLBACK_SHIFTED_PLAN,
+    STATUS_FAILED,
+    STATUS_ITERATION_LIMIT,
+    STATUS_SOLVED,
+    ControllerStats,
 )
 from flight.l1 import L1Options, l1_command
 from flight.reference import Reference
+from pipeline.config.settings import settings_from_mapping
 
 _STAGE_PARAMS = 9  # reference point (3), tangent (3), bank feed-forward, flight-path angle, terrain height
 
@@ -85,27 +91,12 @@ class NMPCOptions:
 
 
 def nmpc_options(options: dict | None = None) -> NMPCOptions:
-    """Options from a mapping with :class:`NMPCOptions` keys (``bank_margin_deg`` accepted in degrees)."""
-    options = dict(options or {})
-    if "bank_margin_deg" in options:
-        options["bank_margin_rad"] = math.radians(float(options.pop("bank_margin_deg")))
-    types = {f.name: f.type for f in fields(NMPCOptions)}
-    unknown = sorted(set(options) - set(types))
-    if unknown:
-        raise ValueError(f"unknown NMPC option(s) {unknown}; expected some of {sorted(types)}")
-    out = {}
-    for key, value in options.items():
-        if key in ("horizon_steps", "max_iter", "rk4_substeps"):
-            out[key] = int(value)
-        elif key == "real_time_iteration":
-            out[key] = bool(value)
-        elif key == "inject_failure_steps":
-            out[key] = tuple(int(v) for v in value)
-        elif key == "terrain_clearance_m":
-            out[key] = None if value is None else float(value)
-        else:
-            out[key] = float(value)
-    return NMPCOptions(**out)
+    """Options from a mapping with :class:`NMPCOptions` keys (``bank_margin_deg`` accepted in degrees).
+
+    Read by the project's one settings engine: every problem at once in a ``SettingsError`` (a
+    ``ValueError``); ``"false"`` is not a boolean and ``2.7`` not an integer.
+    """
+    return settings_from_mapping(NMPCOptions, options, section="nmpc")
 
 
 def _unit_ground_velocity(x, wind):

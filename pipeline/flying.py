@@ -25,6 +25,8 @@ from aircraft.point_mass import PointMassPlant, lags_of
 from flight.closed_loop import fly, initial_condition
 from flight.log import FlightLog, flight_csv_text, tracking_summary
 from flight.reference import reference_from_samples
+from pipeline.config.scenario import options_error
+from pipeline.config.settings import SettingsError
 from pipeline.errors import ConfigError
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
 from pipeline.registry import CONTROLLERS, PLANTS, PluginError, is_plugin, load_plugin, unknown_name
@@ -75,8 +77,10 @@ def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, te
                           file=source, key="controller.name")
     try:
         return factory(envelope=envelope, lags=lags, options=dict(options), wind_mps=wind_mps, terrain=terrain)
+    except SettingsError as error:
+        raise options_error(error, source or "scenario", "controller") from None
     except ValueError as error:
-        raise ConfigError(str(error), file=source, key="controller.options") from None
+        raise ConfigError(f"[controller] options: {error}", file=source, key="controller.options") from None
 
 
 def flight_limits(scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:

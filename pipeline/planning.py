@@ -20,6 +20,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from pipeline.config.scenario import options_error
 from pipeline.errors import ConfigError
 from pipeline.io import write_json_atomic
 from pipeline.flyability.limits import Limits, make_fitness, scenario_limits
@@ -109,8 +110,7 @@ def plan(
     try:
         optimizer = make_optimizer(name, options)
     except SettingsError as error:
-        key = "planner.name" if error.key == "name" else f"planner.options.{error.key}" if error.key else "planner.options"
-        raise ConfigError(str(error), file=scenario.source, key=key) from None
+        raise options_error(error, scenario.source, "planner") from None
     problem = build_problem(scenario, limits)
     evaluations = resolve_budget(scenario, budget)
     result = optimizer.minimize(
@@ -202,6 +202,10 @@ def read_path_json(file: str | Path) -> PlannedPath:
         raise ConfigError("file not found", file=str(file)) from None
     except (json.JSONDecodeError, UnicodeDecodeError) as error:
         raise ConfigError(f"not valid JSON ({error})", file=str(file)) from None
+    except IsADirectoryError:
+        raise ConfigError("is a folder, expected a path.json file", file=str(file)) from None
+    except OSError as error:
+        raise ConfigError(f"cannot read the file: {error.strerror or error}", file=str(file)) from None
     if not isinstance(data, dict):
         raise ConfigError("expected a JSON object", file=str(file))
 

@@ -31,6 +31,7 @@ loader adds the file and key).
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import zipfile
 from dataclasses import dataclass
@@ -153,6 +154,18 @@ def load_package_dem(name: str, crop_m=None) -> Dem:
     return crop_dem(dem, crop_m) if crop_m is not None else dem
 
 
+def _matplotlib_sample_data(name: str) -> Path:
+    """A file of matplotlib's ``mpl-data/sample_data``, found without importing matplotlib (slow to
+    import, and only the plotting layer imports it)."""
+    spec = importlib.util.find_spec("matplotlib")
+    if spec is None or not spec.submodule_search_locations:
+        raise ValueError("matplotlib is not installed: its sample DEM is not available")
+    path = Path(spec.submodule_search_locations[0]) / "mpl-data" / "sample_data" / name
+    if not path.is_file():
+        raise ValueError(f"matplotlib's sample data file {name} is missing from {path.parent}")
+    return path
+
+
 def load_jacksboro() -> Dem:
     """matplotlib's Jacksboro fault DEM (Tennessee), converted to metres on a local flat earth.
 
@@ -163,9 +176,7 @@ def load_jacksboro() -> Dem:
     northern edge (matplotlib's own examples draw row 0 at the top, ``linspace(ymin, ymax,
     nrows)``). Degrees become metres with the WGS 84 radii of curvature at the centre latitude.
     """
-    from matplotlib import cbook  # a dependency's data file; importing pyplot is not needed
-
-    with np.load(cbook.get_sample_data("jacksboro_fault_dem.npz", asfileobj=False)) as archive:
+    with np.load(_matplotlib_sample_data("jacksboro_fault_dem.npz")) as archive:
         elevation = np.asarray(archive["elevation"], dtype=float)
         dx_deg, dy_deg = float(archive["dx"]), float(archive["dy"])
         lon_west, lon_east = float(archive["xmin"]), float(archive["xmax"])

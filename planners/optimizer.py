@@ -29,25 +29,22 @@ counted in ``evaluations`` (they are reporting, not search).
 
 from __future__ import annotations
 
-import dataclasses
 import importlib
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Protocol
 
 import numpy as np
 
+from pipeline.config.settings import Problem, SettingsError
+from pipeline.config.settings import settings_from_mapping as _settings_from_mapping
 from planners.arrays import readonly as _readonly
 from planners.path import Path
 
 
-class SettingsError(ValueError):
-    """Bad optimizer settings (unknown key, wrong type or value). The pipeline adds file and key."""
-
-    def __init__(self, message: str, *, key: str | None = None):
-        self.key = key
-        super().__init__(message)
+def _name_error(message: str) -> SettingsError:
+    return SettingsError([Problem("planner", "name", message)])
 
 
 @dataclass(frozen=True)
@@ -156,7 +153,7 @@ class BudgetedFitness:
 
     def __init__(self, fitness, budget: int | None):
         if budget is not None and int(budget) < 1:
-            raise SettingsError(f"budget must be a positive number of evaluations, got {budget}", key="budget")
+            raise SettingsError([Problem("planner", "budget", f"must be a positive number of evaluations, got {budget}")])
         self.fitness = fitness
         self.budget = None if budget is None else int(budget)
         self.evaluations = 0
@@ -293,42 +290,12 @@ def clip_to_bounds(X: np.ndarray, V: np.ndarray, bounds: Bounds) -> tuple[np.nda
 
 
 def settings_from_mapping(cls, options: Mapping[str, Any] | None, *, owner: str):
-    """Build the frozen settings dataclass ``cls`` from ``options``, rejecting unknown keys.
-
-    Values are checked against the field's default type (bool, int, float, str); an int is
-    accepted for a float field. Raises :class:`SettingsError` naming the key and what was expected.
+    """Build the frozen settings dataclass ``cls`` from ``options`` with the project's one settings
+    engine (:func:`pipeline.config.settings.settings_from_mapping`): unknown keys, wrong types
+    (a bool is not a number, a float is not an int) and ``__post_init__`` checks are all reported
+    at once in one :class:`SettingsError`, under the section ``owner``.
     """
-    options = dict(options or {})
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-    unknown = sorted(set(options) - set(fields))
-    if unknown:
-        raise SettingsError(
-            f"{owner}: unknown setting {unknown[0]!r} (known: {', '.join(sorted(fields))})", key=unknown[0]
-        )
-    defaults = cls()
-    values = {}
-    for key, value in options.items():
-        values[key] = _coerce(owner, key, value, getattr(defaults, key))
-    try:
-        return dataclasses.replace(defaults, **values)
-    except ValueError as error:
-        raise SettingsError(f"{owner}: {error}") from None
-
-
-def _coerce(owner: str, key: str, value, default):
-    expected = type(default)
-    if expected is bool:
-        if isinstance(value, bool):
-            return value
-    elif expected is int:
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
-    elif expected is float:
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return float(value)
-    elif isinstance(value, expected):
-        return value
-    raise SettingsError(f"{owner}: setting {key!r} must be {expected.__name__}, got {value!r}", key=key)
+    return _settings_from_mapping(cls, options, section=owner)
 
 
 def require(condition: bool, message: str) -> None:
@@ -362,15 +329,15 @@ def make_optimizer(name: str, options: Mapping[str, Any] | None = None) -> Optim
     if name in OPTIMIZERS:
         return OPTIMIZERS[name](options)
     if ":" not in name:
-        raise SettingsError(f"unknown planner {name!r} (built-in: {', '.join(OPTIMIZERS)}, or 'package.module:Name')", key="name")
+        raise _name_error(f"unknown planner {name!r} (built-in: {', '.join(OPTIMIZERS)}, or 'package.module:Name')")
     module_name, _, attr = name.partition(":")
     try:
         target = getattr(importlib.import_module(module_name), attr)
     except (ImportError, AttributeError) as error:
-        raise SettingsError(f"cannot load planner {name!r}: {error}", key="name") from None
+        raise _name_error(f"cannot load planner {name!r}: {error}") from None
     optimizer = target(dict(options or {}))
     if not callable(getattr(optimizer, "minimize", None)):
-        raise SettingsError(f"planner {name!r} did not return an object with a minimize method", key="name")
+        raise _name_error(f"planner {name!r} did not return an object with a minimize method")
     if not hasattr(optimizer, "name"):
         try:
             optimizer.name = name

@@ -53,20 +53,20 @@ BAD_SCENARIOS = [
     ("unknown-key-peak", _edit("sy_m = 120.0 }", "sy_m = 120.0, z_m = 3 }"), "ridge.toml: [terrain.peaks[0]] unknown key 'z_m'"),
     ("unknown-key-kind", _edit('kind = "gaussian"', 'kind = "dem"\nfile = "x.asc"'), "ridge.toml: [terrain] unknown key 'size_m'"),
     ("unknown-section", GOOD + "[autopilot]\ngain = 1\n", "unknown top-level key 'autopilot'"),
-    ("type-size", _edit("size_m = [1000.0, 1000.0]", 'size_m = "big"'), "[terrain] size_m: expected an array of 2 numbers, got string 'big'"),
-    ("type-vector-length", _edit("position_m = [50.0, 50.0, 200.0]", "position_m = [50.0, 50.0]"), "[start] position_m: expected an array of 3 numbers"),
-    ("type-ceiling", _edit("ceiling_m = 1500.0", 'ceiling_m = "high"'), "[terrain] ceiling_m: expected a number, got string 'high'"),
+    ("type-size", _edit("size_m = [1000.0, 1000.0]", 'size_m = "big"'), "[terrain] size_m: expected an array of 2 finite numbers, got string 'big'"),
+    ("type-vector-length", _edit("position_m = [50.0, 50.0, 200.0]", "position_m = [50.0, 50.0]"), "[start] position_m: expected an array of 3 finite numbers"),
+    ("type-ceiling", _edit("ceiling_m = 1500.0", 'ceiling_m = "high"'), "[terrain] ceiling_m: expected a finite number, got string 'high'"),
     ("type-integer", GOOD + "samples = 99.5\n", "[planner] samples: expected an integer, got number 99.5"),
-    ("type-bool-not-number", GOOD + "[wind]\nspeed_mps = true\n", "[wind] speed_mps: expected a number, got boolean True"),
+    ("type-bool-not-number", GOOD + "[wind]\nspeed_mps = true\n", "[wind] speed_mps: expected a finite number, got boolean True"),
     ("type-section", 'planner = "ipso"\n' + GOOD.replace('[planner]\nname = "ipso"\n', ""), "ridge.toml: planner: expected a table, got string 'ipso'"),
     ("type-options", GOOD + "options = 3\n", "[planner] options: expected a table, got integer 3"),
     ("enum-kind", _edit('kind = "gaussian"', 'kind = "fractal"'), "[terrain] kind: expected one of 'gaussian', 'dem', got 'fractal'"),
-    ("enum-planner", _edit('name = "ipso"', 'name = "swarm"'), "[planner] name: expected one of 'ipso', 'cpso', 'abc', 'afsa' or 'package.module:Name', got 'swarm'"),
+    ("enum-planner", _edit('name = "ipso"', 'name = "swarm"'), "[planner] name: unknown planner 'swarm'; expected one of 'ipso', 'cpso', 'abc', 'afsa' or 'package.module:Name'"),
     ("enum-budget", GOOD + 'budget = "fast"\n', "[planner] budget: expected one of 'paper', 'equal', got 'fast'"),
     ("enum-limits", GOOD + '[limits]\nmode = "strict"\n', "[limits] mode: expected one of 'paper', 'aircraft', got 'strict'"),
-    ("enum-aircraft", GOOD + '[aircraft]\nname = "a380"\n', "[aircraft] name: expected one of 'c172p', 'aerosonde', got 'a380'"),
-    ("enum-controller", GOOD + '[controller]\nname = "pid"\n', "[controller] name: expected one of 'nmpc', 'l1', got 'pid'"),
-    ("enum-turbulence", GOOD + '[wind]\nturbulence = "extreme"\n', "[wind] turbulence: expected one of 'none', 'light', 'moderate', 'severe', got 'extreme'"),
+    ("enum-aircraft", GOOD + '[aircraft]\nname = "a380"\n', "[aircraft] name: unknown aircraft 'a380'; expected one of 'aerosonde', 'c172p'"),
+    ("enum-controller", GOOD + '[controller]\nname = "pid"\n', "[controller] name: unknown controller 'pid'; expected one of 'nmpc', 'l1' or 'package.module:Name'"),
+    ("enum-turbulence", GOOD + '[wind]\nturbulence = "extreme"\n', "[wind] turbulence: unknown turbulence 'extreme'; expected one of 'none', 'light', 'moderate', 'severe'"),
     ("range-samples", GOOD + "samples = 2\n", "[planner] samples: expected a value >= 3, got 2"),
     ("range-climb", GOOD + "[limits]\nmax_climb_deg = 95.0\n", "[limits] max_climb_deg: expected a value <= 90, got 95"),
     ("range-slope", _edit("sx_m = 80.0", "sx_m = 0.0"), "[terrain.peaks[0]] sx_m: expected a value > 0, got 0"),
@@ -105,7 +105,8 @@ def _run_expecting_error(capsys, argv) -> str:
     captured = capsys.readouterr()
     assert code == 2
     assert "Traceback" not in captured.err and "Traceback" not in captured.out
-    assert len(captured.err.strip().splitlines()) == 1, captured.err  # one clear message
+    lines = captured.err.strip().splitlines()
+    assert lines and all(line.startswith("flightworthy ") and ": error: " in line for line in lines), captured.err  # a line per problem
     return captured.err
 
 

@@ -99,7 +99,19 @@ def test_defaults_for_omitted_sections(tmp_path):
     np.testing.assert_array_equal(s.terrain.peaks[1], [700, 200, 100, 50, 50])
 
 
-def test_every_section_parsed_with_degrees_converted(tmp_path):
+def _plugin_package(root, monkeypatch):
+    """A user planner package on sys.path: scenario files resolve plug-ins when they are loaded."""
+    (root / "mypkg").mkdir()
+    (root / "mypkg" / "__init__.py").write_text("")
+    (root / "mypkg" / "planners.py").write_text(
+        "class Greedy:\n    def __init__(self, options):\n        self.options = options\n"
+        "    def minimize(self, fitness, bounds, *, rng, budget, callback=None):\n        raise NotImplementedError\n"
+    )
+    monkeypatch.syspath_prepend(str(root))
+
+
+def test_every_section_parsed_with_degrees_converted(tmp_path, monkeypatch):
+    _plugin_package(tmp_path, monkeypatch)
     text = MINIMAL + """
 [planner]
 name = "mypkg.planners:Greedy"

@@ -1,7 +1,13 @@
-"""The packages import each other as a DAG (DESIGN §2), checked by parsing every module's imports.
+"""The packages import each other as a DAG (README, "Architecture"), checked by parsing every module's imports.
 
-planners and aircraft import no sibling package; flight imports only aircraft among the siblings;
-pipeline may import all of them.
+Between packages: planners and aircraft import no sibling; flight imports only aircraft; pipeline
+may import all of them. Library packages may reach into pipeline only through the dependency-free
+settings engine ``pipeline.config.settings``.
+
+Inside pipeline: the foundation modules (errors, io, seeds, progress, executors, registry) import no
+sub-package; config imports only the foundation; flyability adds config; reproduce adds the
+planning glue; plots (the only importer of matplotlib) adds flyability and reproduce; the glue
+modules (planning, flying, reporting) add plots; batch everything but cli; cli is imported by nobody.
 """
 
 from __future__ import annotations
@@ -19,21 +25,58 @@ ALLOWED = {
     "flight": {"aircraft"},
     "pipeline": {"planners", "aircraft", "flight"},
 }
+LEAF_FOR_LIBRARIES = "pipeline.config.settings"
+
+FOUNDATION = {"errors", "io", "seeds", "progress", "executors", "registry"}
+GLUE = {"planning", "flying", "reporting"}
+# pipeline unit (sub-package or top-level module) -> the units it may import
+LAYERS = {
+    **{name: FOUNDATION for name in FOUNDATION},
+    "config": FOUNDATION,
+    "flyability": FOUNDATION | {"config"},
+    "reproduce": FOUNDATION | {"config", "flyability", "planning"},
+    "plots": FOUNDATION | {"config", "flyability", "reproduce"},
+    **{name: FOUNDATION | GLUE | {"config", "flyability", "plots"} for name in GLUE},
+    "batch": FOUNDATION | GLUE | {"config", "flyability", "plots", "reproduce"},
+    "cli": FOUNDATION | GLUE | {"config", "flyability", "plots", "reproduce", "batch"},
+}
 
 
-def imported_packages(path: Path, package: str) -> set[str]:
-    """Top-level project packages imported anywhere in a module (also inside functions)."""
+def imported_modules(path: Path) -> set[str]:
+    """Absolute dotted names imported anywhere in a module (also inside functions)."""
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     found = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            found.update(alias.name.split(".")[0] for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:  # relative: cannot reach above its own top-level package
-                continue
-            if node.module:
-                found.add(node.module.split(".")[0])
-    return (found & set(PACKAGES)) - {package}
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            found.add(node.module)
+            found.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return found
+
+
+def imported_packages(path: Path, package: str) -> set[str]:
+    """Top-level project packages imported anywhere in a module, the library leaf excepted."""
+    modules = {m for m in imported_modules(path) if m != LEAF_FOR_LIBRARIES and not m.startswith(LEAF_FOR_LIBRARIES + ".")}
+    modules = {m for m in modules if not LEAF_FOR_LIBRARIES.startswith(m + ".")}  # "pipeline.config" as a parent
+    return ({m.split(".")[0] for m in modules} & set(PACKAGES)) - {package}
+
+
+def _unit(path: Path) -> str:
+    """The pipeline unit a module belongs to: its sub-package, or its own name at the top level."""
+    parts = path.relative_to(ROOT / "pipeline").parts
+    return parts[0] if len(parts) > 1 else path.stem
+
+
+def _pipeline_units(path: Path) -> set[str]:
+    units = set()
+    for module in imported_modules(path):
+        parts = module.split(".")
+        if parts[0] == "pipeline" and len(parts) > 1 and (ROOT / "pipeline" / parts[1]).exists() or (
+            parts[0] == "pipeline" and len(parts) > 1 and (ROOT / "pipeline" / f"{parts[1]}.py").exists()
+        ):
+            units.add(parts[1])
+    return units
 
 
 def _modules(package: str) -> list[Path]:
@@ -55,8 +98,54 @@ def test_imports_follow_the_dag(package):
     assert not bad, f"imports outside the DAG: {bad}"
 
 
+def test_every_pipeline_unit_has_a_layer():
+    units = {_unit(p) for p in _modules("pipeline") if p.name != "__init__.py" or p.parent != ROOT / "pipeline"}
+    assert units <= set(LAYERS), f"pipeline units without a layer rule: {sorted(units - set(LAYERS))}"
+
+
+def test_pipeline_layers():
+    bad = {}
+    for path in _modules("pipeline"):
+        if path == ROOT / "pipeline" / "__init__.py":
+            continue
+        unit = _unit(path)
+        extra = _pipeline_units(path) - LAYERS[unit] - {unit}
+        if extra:
+            bad[str(path.relative_to(ROOT))] = sorted(extra)
+    assert not bad, f"pipeline imports against the layers: {bad}"
+
+
+def test_only_plots_import_matplotlib():
+    importers = sorted(
+        str(p.relative_to(ROOT)) for package in PACKAGES for p in _modules(package)
+        if any(m.split(".")[0] == "matplotlib" for m in imported_modules(p)) and _unit_or_none(p) != "plots"
+    )
+    assert not importers, f"matplotlib imported outside pipeline/plots: {importers}"
+
+
+def _unit_or_none(path: Path) -> str | None:
+    return _unit(path) if path.is_relative_to(ROOT / "pipeline") else None
+
+
+def test_the_settings_leaf_imports_nothing_from_the_project():
+    leaf = ROOT / "pipeline" / "config" / "settings.py"
+    assert leaf.is_file()
+    assert not imported_packages(leaf, "") & set(PACKAGES)
+    assert not any(m.split(".")[0] in PACKAGES for m in imported_modules(leaf))
+    # importing the leaf runs these two files first: they must stay empty
+    for init in (ROOT / "pipeline" / "__init__.py", ROOT / "pipeline" / "config" / "__init__.py"):
+        assert not init.read_text(encoding="utf-8").strip(), init
+
+
 def test_the_checker_itself_sees_imports(tmp_path):
-    # the parser must find plain, from- and function-local imports, else the test above cannot fail
+    # the parser must find plain, from- and function-local imports, else the tests above cannot fail
     module = tmp_path / "m.py"
-    module.write_text("import numpy\nfrom pipeline.io import write_json_atomic\ndef f():\n    import aircraft.types\n")
+    module.write_text("import numpy\nfrom pipeline.io import write_json_atomic\ndef f():\n    import aircraft.types\n"
+                      "from pipeline.config.settings import Field\nfrom pipeline import batch\n")
     assert imported_packages(module, "planners") == {"pipeline", "aircraft"}
+    pkg = ROOT / "pipeline" / "plots" / "m.py"  # a path inside pipeline/plots for _unit; never written
+    assert _unit(pkg) == "plots"
+    assert _pipeline_units(module) == {"io", "config", "batch"}
+    leaf_only = tmp_path / "leaf.py"
+    leaf_only.write_text("from pipeline.config.settings import Field\nimport pipeline.config.settings\n")
+    assert imported_packages(leaf_only, "planners") == set()

@@ -11,6 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from pipeline.cli.args import output_dir
+
 from pipeline.config.batch_file import BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
 from pipeline.errors import ConfigError
 from pipeline.executors import EXECUTOR_KINDS, default_workers
@@ -19,7 +21,7 @@ from pipeline.executors import EXECUTOR_KINDS, default_workers
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("inputs", nargs="*", metavar="BATCH.toml | SCENARIO... | DIR",
                         help="a batch file, scenario files or built-in names, or a folder of scenario files; none = the built-in suite")
-    parser.add_argument("--out", required=True, type=Path, help="output folder")
+    parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument("--executor", choices=EXECUTOR_KINDS, default="process", help="where jobs run (default: process)")
     parser.add_argument("--workers", type=int, default=None, help="parallel workers (default: the number of cores)")
     parser.add_argument("--dask-address", default=None, help="address of an existing Dask scheduler (with --executor dask)")

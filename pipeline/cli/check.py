@@ -17,6 +17,8 @@ import json
 import math
 from pathlib import Path
 
+from pipeline.cli.args import output_dir
+
 from pipeline.errors import ConfigError
 
 
@@ -24,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("flight_csv", metavar="FLIGHT_CSV", type=Path, help="flight log (CSV with a header row)")
     parser.add_argument("--scenario", required=True, help="scenario file or built-in name the flight belongs to")
     parser.add_argument("--path", type=Path, default=None, help="path.json of the planned path (checked too)")
-    parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (created if missing)")
+    parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument("--min-duration-s", type=float, default=1.0,
                         help="shorter violations are transient exceedances, not sustained violations (default 1 s)")
     parser.add_argument("--tolerance", type=float, default=None,

@@ -7,13 +7,15 @@ import dataclasses
 import math
 from pathlib import Path
 
+from pipeline.cli.args import output_dir
+
 from pipeline.errors import ConfigError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("aircraft", metavar="AIRCRAFT", help="airframe name (aircraft/airframes/<name>.toml)")
     parser.add_argument("--altitude-m", type=float, default=None, help="altitude of the sweep (default: the airframe's reference altitude)")
-    parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (created if missing)")
+    parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument("--identify", action="store_true", help="also identify the autopilot's first-order time constants (identify.png)")
 
 

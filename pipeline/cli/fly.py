@@ -7,6 +7,8 @@ import math
 import re
 from pathlib import Path
 
+from pipeline.cli.args import output_dir
+
 _WIND = re.compile(r"^\s*([0-9]*\.?[0-9]+)\s*@\s*(-?[0-9]*\.?[0-9]+)\s*$")
 
 
@@ -35,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"),
                         help="turbulence level (default: the scenario's [wind] turbulence)")
     parser.add_argument("--plant", choices=("jsbsim", "point-mass"), default="jsbsim", help="simulator (default jsbsim)")
-    parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (created if missing)")
+    parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument("--report", action="store_true",
                         help="also check the plan and the flight: report.json, report.html (exit 1 if not flyable)")
 

@@ -2,8 +2,9 @@
 
 Each command module has a docstring (its first line is the help text), ``add_arguments(parser)``
 and ``run(args) -> int``. Modules are imported only when their command runs, so ``--help`` and
-light commands start fast. Exit codes: 0 success, 1 a verdict of NOT_FLYABLE, 2 usage or
-configuration error, 3 an ERROR job.
+light commands start fast. Exit codes are :mod:`pipeline.errors`'s. A configuration error prints
+one line per problem; any other exception prints one line and exits with the internal-error code
+(4); ``--debug`` (anywhere on the command line) adds the traceback.
 """
 
 from __future__ import annotations
@@ -11,9 +12,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import traceback
 from importlib import metadata
 
-from pipeline.errors import ConfigError
+from pipeline.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_USAGE, ConfigError
 
 # name -> (module, help). Help lives here so that --help imports nothing heavy.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -27,7 +29,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "reproduce": ("pipeline.cli.reproduce", "reproduce the IPSO paper's experiment: 60 runs per algorithm, tables, statistics, plots; ablation; init study"),
 }
 
-EXIT_USAGE = 2
+DEBUG_FLAG = "--debug"
 
 
 def _version() -> str:
@@ -47,6 +49,7 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
     """The full parser; only ``selected``'s module is imported to add its arguments."""
     parser = _Parser(prog="flightworthy", description="Plan a UAV path, fly it in JSBSim, and check whether it is flyable.")
     parser.add_argument("--version", action="version", version=f"flightworthy {_version()}")
+    parser.add_argument(DEBUG_FLAG, action="store_true", help="show the traceback of an internal error (accepted anywhere)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (module_name, help_text) in COMMANDS.items():
         command_parser = sub.add_parser(name, help=help_text, description=help_text)
@@ -57,21 +60,41 @@ def build_parser(selected: str | None = None) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    debug = DEBUG_FLAG in argv
+    argv = [a for a in argv if a != DEBUG_FLAG]
     selected = next((a for a in argv if a in COMMANDS), None)
     parser = build_parser(selected)
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
         return EXIT_USAGE
-    module = importlib.import_module(COMMANDS[args.command][0])
+    prog = f"flightworthy {args.command}"
     try:
+        module = importlib.import_module(COMMANDS[args.command][0])
         return int(module.run(args))
     except ConfigError as error:
-        print(f"flightworthy {args.command}: error: {error}", file=sys.stderr)
+        for line in error.problems:
+            print(f"{prog}: error: {line}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        print(f"flightworthy {args.command}: interrupted", file=sys.stderr)
-        return 130
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as error:  # noqa: BLE001 (the one place that turns any failure into a line and a code)
+        if debug:
+            traceback.print_exc(file=sys.stderr)
+        print(f"{prog}: internal error: {_one_line(error)}"
+              + ("" if debug else f" (run with {DEBUG_FLAG} for the traceback)"), file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+def _one_line(error: BaseException) -> str:
+    """An exception as one line: resource errors say which file or limit, others their type and text."""
+    if isinstance(error, MemoryError):
+        return "out of memory (the input asks for more than this machine has)"
+    if isinstance(error, OSError) and error.filename:
+        return f"{error.filename}: {error.strerror or error}"
+    text = " ".join(str(error).split())
+    return f"{type(error).__name__}: {text}" if text else type(error).__name__
 
 
 if __name__ == "__main__":

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from pipeline.cli.args import output_dir
+
 
 def _budget(text: str):
     if text in ("paper", "equal"):
@@ -26,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="ipso | cpso | abc | afsa | package.module:Name (default: the scenario's [planner] name)",
     )
     parser.add_argument("--seed", type=int, required=True, help="seed of the planner's random generator")
-    parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (created if missing)")
+    parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument(
         "--budget", type=_budget, default=None, metavar="N",
         help="fitness evaluations (equal-evaluations mode), 'paper' (the paper's iteration counts) or 'equal' "

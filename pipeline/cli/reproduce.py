@@ -13,6 +13,8 @@ import sys
 import time
 from pathlib import Path
 
+from pipeline.cli.args import output_dir
+
 from pipeline.errors import ConfigError
 
 DEFAULT_ROOT_SEED = 20261213
@@ -41,7 +43,7 @@ _seed = _int_at_least(0, "a non-negative integer seed")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from pipeline.reproduce.runner import EQUAL_EVALUATIONS
 
-    parser.add_argument("--out", required=True, type=Path, help="output folder")
+    parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument("--runs", type=_positive_int, default=60, help="independent runs per algorithm (default 60, as the paper)")
     parser.add_argument("--root-seed", type=_seed, default=DEFAULT_ROOT_SEED, help=f"root seed of all runs (default {DEFAULT_ROOT_SEED})")
     parser.add_argument(

@@ -5,10 +5,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pipeline.cli.args import output_dir
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file or built-in name (see `flightworthy scenarios`)")
-    parser.add_argument("--out", metavar="DIR", required=True, type=Path, help="output folder (created if missing)")
+    parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
 
 
 def run(args: argparse.Namespace) -> int:

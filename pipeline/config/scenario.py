@@ -1,11 +1,13 @@
 """Scenario files (TOML): validated at load into frozen, typed settings (schema: README, "Scenarios").
 
-Validation is table-driven. Each section is a dict of :class:`Field` specs (type, default, range,
-choices, and the conversion between the file's units and the internal ones, e.g. degrees to
-radians) plus the frozen dataclass it builds; :data:`SECTIONS` lists the optional sections. A new
-section is one spec, one dataclass and one line in :data:`SECTIONS`; ``to_dict`` runs the same
-table backwards. Every error is a :class:`~pipeline.errors.ConfigError` naming the file and the
-key, e.g. ``ridge.toml: [planner] unknown key 'swarm_sise'``.
+Validation is table-driven on the one settings engine (:mod:`pipeline.config.settings`). Each
+section is a dict of :class:`~pipeline.config.settings.Field` specs (type, default, range, choices,
+and the conversion between the file's units and the internal ones, e.g. degrees to radians) plus
+the frozen dataclass it builds; :data:`SECTIONS` lists the optional sections. A new section is one
+spec, one dataclass and one line in :data:`SECTIONS`; ``to_dict`` runs the same table backwards.
+Names (planners, airframes, controllers, turbulence levels) come from :mod:`pipeline.registry`.
+Every problem of a file is reported at once in one :class:`~pipeline.errors.ConfigError`, a line
+each naming the file and the key, e.g. ``ridge.toml: [planner] unknown key 'swarm_sise'``.
 """
 
 from __future__ import annotations
@@ -23,21 +25,31 @@ from typing import Any
 
 import numpy as np
 
+from pipeline import registry
+from pipeline.config.settings import (
+    INVALID,
+    Field,
+    Problem,
+    Reader,
+    SettingsError,
+    build,
+    degrees_in,
+    degrees_out,
+    describe,
+    did_you_mean,
+    to_mapping,
+)
 from pipeline.errors import ConfigError
 from planners import dem as dem_io
 from planners.fitness import CURVATURE_READINGS
 from planners.terrain import GaussianPeaksTerrain, GridTerrain, random_peaks
 
-PLANNER_NAMES = ("ipso", "cpso", "abc", "afsa")
-AIRCRAFT_NAMES = ("c172p", "aerosonde")
-CONTROLLER_NAMES = ("nmpc", "l1")
-TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 LIMITS_MODES = ("paper", "aircraft")
 BUDGETS = ("paper", "equal")
 TERRAIN_KINDS = ("gaussian", "dem")
 PACKAGE_PREFIX = "package:"
+DEFAULT_WIND_FROM_DEG = 270.0  # a westerly, the mid-latitude prevailing wind; batch files share it
 _NAME_PATTERN = re.compile(r"[a-z0-9_-]+")
-_USER_CLASS_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*")
 
 
 class FrozenMapping(Mapping):
@@ -139,7 +151,7 @@ class WindConfig:
     """``from_rad``: meteorological direction the wind blows FROM, clockwise from north."""
 
     speed_mps: float = 0.0
-    from_rad: float = math.radians(270.0)
+    from_rad: float = math.radians(DEFAULT_WIND_FROM_DEG)
     turbulence: str = "none"
 
 
@@ -206,42 +218,6 @@ class Scenario:
 
 # ----------------------------------------------------------------------------- field specs
 
-_REQUIRED = object()
-
-
-@dataclass(frozen=True)
-class Field:
-    """One key of a section: its TOML type and constraints, and the conversion to the internal value.
-
-    ``kind``: ``number`` (int or float, finite), ``integer``, ``string``, ``vector`` (numbers,
-    ``length`` of them), ``table`` (validated by ``spec``), ``tables`` (array of tables, each
-    validated by ``spec``) or ``mapping`` (free-form table, checked by its consumer).
-    ``low`` / ``high`` bound numbers (and each vector element); ``open_low`` makes ``low`` strict.
-    ``check`` returns an error text or ``None``. ``attr`` names the dataclass field when it differs
-    (``max_climb_deg`` -> ``max_climb_rad``); ``inward`` / ``outward`` convert units.
-    """
-
-    kind: str
-    default: Any = _REQUIRED
-    choices: tuple = ()
-    low: float | None = None
-    high: float | None = None
-    open_low: bool = False
-    length: int | None = None
-    spec: Mapping[str, Field] | None = None
-    check: Callable[[Any], str | None] | None = None
-    attr: str | None = None
-    inward: Callable[[Any], Any] | None = None
-    outward: Callable[[Any], Any] | None = None
-
-
-def _degrees_in(value):
-    return None if value is None else math.radians(value)
-
-
-def _degrees_out(value):
-    return None if value is None else math.degrees(value)
-
 
 def _ordered_range(value) -> str | None:
     return None if value[0] <= value[1] else f"needs [low, high] with low <= high, got {list(value)}"
@@ -252,10 +228,9 @@ def _crop_order(value) -> str | None:
     return None if x0 < x1 and y0 < y1 else f"needs [x0, y0, x1, y1] with x0 < x1 and y0 < y1, got {list(value)}"
 
 
-def _planner_name(value) -> str | None:
-    if value in PLANNER_NAMES or _USER_CLASS_PATTERN.fullmatch(value):
-        return None
-    return f"expected one of {_quoted(PLANNER_NAMES)} or 'package.module:Name', got '{value}'"
+def _registered(kind: str) -> Callable[[str], str | None]:
+    """A ``check`` that accepts the registry's names of ``kind`` (and its loadable plug-ins)."""
+    return lambda value: registry.check_name(kind, value)
 
 
 def _dem_file(value) -> str | None:
@@ -300,7 +275,7 @@ TERRAIN_KIND_SPECS: dict[str, dict[str, Field]] = {
     },
 }
 PLANNER_SPEC = {
-    "name": Field("string", default="ipso", check=_planner_name),
+    "name": Field("string", default="ipso", check=_registered("planner")),
     "budget": Field("string", default="paper", choices=BUDGETS),
     "evaluations": Field("integer", default=5000, low=1),
     "waypoints": Field("integer", default=4, low=1),
@@ -310,24 +285,24 @@ PLANNER_SPEC = {
 LIMITS_SPEC = {
     "mode": Field("string", default="paper", choices=LIMITS_MODES),
     "max_curvature_per_m": Field("number", default=None, low=0.0, open_low=True),
-    "max_climb_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_climb_rad", inward=_degrees_in, outward=_degrees_out),
-    "max_descent_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_descent_rad", inward=_degrees_in, outward=_degrees_out),
+    "max_climb_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_climb_rad", inward=degrees_in, outward=degrees_out),
+    "max_descent_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_descent_rad", inward=degrees_in, outward=degrees_out),
     "min_clearance_m": Field("number", default=None, low=0.0),
     "planning_margin": Field("number", default=None, low=0.0, high=1.0, open_low=True),
 }
 FITNESS_SPEC = {
     "curvature_reading": Field("string", default="running_total_squared", choices=CURVATURE_READINGS),
 }
-AIRCRAFT_SPEC = {"name": Field("string", default="c172p", choices=AIRCRAFT_NAMES)}
+AIRCRAFT_SPEC = {"name": Field("string", default="c172p", check=_registered("aircraft"))}
 CONTROLLER_SPEC = {
-    "name": Field("string", default="nmpc", choices=CONTROLLER_NAMES),
+    "name": Field("string", default="nmpc", check=_registered("controller")),
     "rate_hz": Field("number", default=10.0, low=0.0, open_low=True),
     "options": Field("mapping", default={}),
 }
 WIND_SPEC = {
     "speed_mps": Field("number", default=0.0, low=0.0),
-    "from_deg": Field("number", default=270.0, attr="from_rad", inward=_degrees_in, outward=_degrees_out),
-    "turbulence": Field("string", default="none", choices=TURBULENCE_LEVELS),
+    "from_deg": Field("number", default=DEFAULT_WIND_FROM_DEG, attr="from_rad", inward=degrees_in, outward=degrees_out),
+    "turbulence": Field("string", default="none", check=_registered("turbulence")),
 }
 FLIGHT_SPEC = {
     "goal_radius_m": Field("number", default=0.0, low=0.0),
@@ -347,152 +322,54 @@ SECTIONS: dict[str, tuple[type, dict[str, Field]]] = {
 _TOP_TABLES = ("terrain", "start", "goal", *SECTIONS)
 
 
-# ----------------------------------------------------------------------------- validation
+def config_error(file: str, problems) -> ConfigError:
+    """One ConfigError carrying every problem of ``file``, each line prefixed with the file."""
+    problems = tuple(problems)
+    first = problems[0]
+    return ConfigError(first.text, file=file, key=first.dotted_key, problems=[f"{file}: {p.text}" for p in problems])
 
 
-@dataclass(frozen=True)
-class _Context:
-    file: str
-    base_dir: Path
-
-    def fail(self, section: str, key: str | None, message: str) -> ConfigError:
-        where = f"[{section}] " if section else ""
-        what = f"{key}: " if key else ""
-        dotted = ".".join(p for p in (section, key) if p) or None
-        return ConfigError(f"{where}{what}{message}", file=self.file, key=dotted)
-
-
-def _describe(value) -> str:
-    kind = {bool: "boolean", int: "integer", float: "number", str: "string", list: "array", dict: "table"}.get(type(value), type(value).__name__)
-    shown = repr(value) if not isinstance(value, (list, dict)) or len(repr(value)) < 40 else repr(value)[:37] + "..."
-    return f"{kind} {shown}"
-
-
-def _number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _read_section(data, spec: Mapping[str, Field], ctx: _Context, section: str) -> dict[str, Any]:
-    """Validate one table against its spec: unknown keys, missing keys, types, ranges, choices."""
-    if not isinstance(data, dict):
-        raise ctx.fail("", section, f"expected a table, got {_describe(data)}")
-    for key in data:
-        if key not in spec:
-            raise ctx.fail(section, None, f"unknown key '{key}' (known: {', '.join(spec)})")
-    values = {}
-    for key, fld in spec.items():
-        if key not in data:
-            if fld.default is _REQUIRED:
-                raise ctx.fail(section, None, f"missing required key '{key}'")
-            values[key] = fld.default
-            continue
-        values[key] = _read_value(data[key], fld, ctx, section, key)
-    return values
-
-
-def _read_value(value, fld: Field, ctx: _Context, section: str, key: str):
-    def fail(message: str) -> ConfigError:
-        return ctx.fail(section, key, message)
-
-    if fld.kind == "number":
-        if not _number(value) or not math.isfinite(value):
-            raise fail(f"expected a number, got {_describe(value)}")
-        value = float(value)
-        _check_range(value, fld, fail)
-    elif fld.kind == "integer":
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise fail(f"expected an integer, got {_describe(value)}")
-        _check_range(value, fld, fail)
-    elif fld.kind == "string":
-        if not isinstance(value, str):
-            raise fail(f"expected a string, got {_describe(value)}")
-        if fld.choices and value not in fld.choices:
-            raise fail(f"expected one of {_quoted(fld.choices)}, got '{value}'")
-    elif fld.kind == "vector":
-        if not isinstance(value, list) or len(value) != fld.length or not all(_number(v) and math.isfinite(v) for v in value):
-            raise fail(f"expected an array of {fld.length} numbers, got {_describe(value)}")
-        value = tuple(float(v) for v in value)
-        for v in value:
-            _check_range(v, fld, fail)
-    elif fld.kind == "table":
-        value = _read_section(value, fld.spec, ctx, f"{section}.{key}")
-    elif fld.kind == "tables":
-        if not isinstance(value, list):
-            raise fail(f"expected an array of tables, got {_describe(value)}")
-        value = tuple(_read_section(item, fld.spec, ctx, f"{section}.{key}[{i}]") for i, item in enumerate(value))
-    elif fld.kind == "mapping":
-        if not isinstance(value, dict):
-            raise fail(f"expected a table, got {_describe(value)}")
-        _check_plain(value, fail)
-        value = FrozenMapping(value)
-    else:  # a spec error, not a user error
-        raise AssertionError(f"unknown field kind {fld.kind!r}")
-    if fld.check is not None:
-        problem = fld.check(value)
-        if problem:
-            raise fail(problem)
-    return value
-
-
-def _check_range(value, fld: Field, fail) -> None:
-    if fld.low is not None and (value <= fld.low if fld.open_low else value < fld.low):
-        raise fail(f"expected a value {'>' if fld.open_low else '>='} {fld.low:g}, got {value:g}")
-    if fld.high is not None and value > fld.high:
-        raise fail(f"expected a value <= {fld.high:g}, got {value:g}")
-
-
-def _check_plain(value, fail) -> None:
-    """Options must survive JSON (provenance): strings, numbers, booleans, arrays and tables only."""
-    if isinstance(value, dict):
-        for v in value.values():
-            _check_plain(v, fail)
-    elif isinstance(value, list):
-        for v in value:
-            _check_plain(v, fail)
-    elif not isinstance(value, (str, int, float, bool)) or (isinstance(value, float) and not math.isfinite(value)):
-        raise fail(f"option values must be strings, finite numbers, booleans, arrays or tables, got {_describe(value)}")
-
-
-def _quoted(names) -> str:
-    return ", ".join(f"'{n}'" for n in names)
-
-
-def _build(cls, values: dict[str, Any], spec: Mapping[str, Field]):
-    kwargs = {}
-    for key, fld in spec.items():
-        value = values[key]
-        kwargs[fld.attr or key] = fld.inward(value) if fld.inward else value
-    return cls(**kwargs)
+def options_error(error: SettingsError, file: str, section: str) -> ConfigError:
+    """A library's :class:`SettingsError` about ``[section] options`` (or its name) as a ConfigError of ``file``."""
+    problems = [
+        Problem(section, p.key, p.message, p.about) if p.key == "name" and p.section == section
+        else Problem(f"{section}.options", p.key, p.message, p.about)
+        for p in error.problems
+    ]
+    return config_error(file, problems)
 
 
 def _section_dict(obj, spec: Mapping[str, Field]) -> dict[str, Any]:
-    out = {}
-    for key, fld in spec.items():
-        value = getattr(obj, fld.attr or key)
-        value = fld.outward(value) if fld.outward else value
-        out[key] = _thaw(value) if isinstance(value, FrozenMapping) else value
-    return out
+    return to_mapping(obj, spec, thaw=lambda v: _thaw(v) if isinstance(v, FrozenMapping) else v)
 
 
 # ----------------------------------------------------------------------------- terrain
 
 
-def _read_terrain(data, ctx: _Context) -> tuple[Any, TerrainConfig]:
+def _read_terrain(data, reader: Reader, base_dir: Path) -> tuple[Any, TerrainConfig] | None:
+    """The terrain table validated and built; None (problems recorded) when it cannot be."""
     if not isinstance(data, dict):
-        raise ctx.fail("", "terrain", f"expected a table, got {_describe(data)}")
-    kind = _read_value(data["kind"], TERRAIN_COMMON_SPEC["kind"], ctx, "terrain", "kind") if "kind" in data else None
-    if kind is None:
-        raise ctx.fail("terrain", None, "missing required key 'kind'")
-    values = _read_section(data, {**TERRAIN_COMMON_SPEC, **TERRAIN_KIND_SPECS[kind]}, ctx, "terrain")
+        reader.fail("", "terrain", f"expected a table, got {describe(data)}")
+        return None
+    if "kind" not in data:
+        reader.fail("terrain", None, "missing required key 'kind'")
+        return None
+    kind = reader.value(data["kind"], TERRAIN_COMMON_SPEC["kind"], "terrain", "kind")
+    if kind is INVALID:
+        return None
+    values = reader.table(data, {**TERRAIN_COMMON_SPEC, **TERRAIN_KIND_SPECS[kind]}, "terrain")
+    if values is None or any(v is INVALID for v in values.values()):
+        return None
     if kind == "gaussian":
-        return _gaussian_terrain(values, ctx)
-    return _dem_terrain(values, ctx)
+        return _gaussian_terrain(values, reader)
+    return _dem_terrain(values, reader, base_dir)
 
 
-def _gaussian_terrain(values, ctx: _Context) -> tuple[GaussianPeaksTerrain, TerrainConfig]:
+def _gaussian_terrain(values, reader: Reader) -> tuple[GaussianPeaksTerrain, TerrainConfig] | None:
     listed, generated = values["peaks"], values["random_peaks"]
     if (listed is None) == (generated is None):
-        raise ctx.fail("terrain", None, "give exactly one of 'peaks' (a list) or 'random_peaks' (count, seed, h_m, s_m)")
+        reader.fail("terrain", None, "give exactly one of 'peaks' (a list) or 'random_peaks' (count, seed, h_m, s_m)")
+        return None
     size = values["size_m"]
     if listed is not None:
         peaks = np.array([[p["x_m"], p["y_m"], p["h_m"], p["sx_m"], p["sy_m"]] for p in listed], dtype=float).reshape(-1, 5)
@@ -504,30 +381,35 @@ def _gaussian_terrain(values, ctx: _Context) -> tuple[GaussianPeaksTerrain, Terr
     return terrain, TerrainConfig(kind="gaussian", ceiling_m=values["ceiling_m"], size_m=size, random_peaks=spec)
 
 
-def _dem_terrain(values, ctx: _Context) -> tuple[GridTerrain, TerrainConfig]:
+def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, TerrainConfig] | None:
     ref, crop = values["file"], values["crop_m"]
     try:
         if ref.startswith(PACKAGE_PREFIX):
             name = ref[len(PACKAGE_PREFIX):]
             if name not in dem_io.package_dem_names():
-                raise ctx.fail("terrain", "file", f"unknown package DEM '{name}' (known: {', '.join(dem_io.package_dem_names())})")
+                reader.fail("terrain", "file", f"unknown package DEM '{name}' (known: {', '.join(dem_io.package_dem_names())})")
+                return None
             dem = dem_io.load_package_dem(name)
             resolved = ref
         else:
-            path = Path(ref) if Path(ref).is_absolute() else ctx.base_dir / ref
+            path = Path(ref) if Path(ref).is_absolute() else base_dir / ref
             if not path.is_file():
-                raise ctx.fail("terrain", "file", f"DEM file not found: {path}")
+                reader.fail("terrain", "file", f"DEM file not found: {path}")
+                return None
             if path.suffix.lower() not in (".asc", ".npz"):
-                raise ctx.fail("terrain", "file", f"unsupported DEM format '{path.suffix}' (expected .asc or .npz): {path}")
+                reader.fail("terrain", "file", f"unsupported DEM format '{path.suffix}' (expected .asc or .npz): {path}")
+                return None
             dem = dem_io.load_dem(path)
             resolved = str(path)
     except ValueError as error:
-        raise ctx.fail("terrain", "file", f"malformed DEM '{ref}': {error}") from None
+        reader.fail("terrain", "file", f"malformed DEM '{ref}': {error}")
+        return None
     if crop is not None:
         try:
             dem = dem_io.crop_dem(dem, crop)
         except ValueError as error:
-            raise ctx.fail("terrain", "crop_m", str(error)) from None
+            reader.fail("terrain", "crop_m", str(error))
+            return None
     terrain = dem.terrain
     size = (terrain.x_bounds_m[1], terrain.y_bounds_m[1])
     digest = hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in (terrain.x_m, terrain.y_m, terrain.z_m)))
@@ -559,16 +441,17 @@ def _terrain_dict(scenario: Scenario) -> dict[str, Any]:
     return out
 
 
-def _check_endpoint(section: str, position, terrain, ceiling_m: float, ctx: _Context) -> None:
+def _check_endpoint(section: str, position, terrain, ceiling_m: float, reader: Reader) -> None:
     x, y, z = position
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     if not (x0 <= x <= x1 and y0 <= y <= y1):
-        raise ctx.fail(section, "position_m", f"({x:g}, {y:g}) is outside the map x in [{x0:g}, {x1:g}] m, y in [{y0:g}, {y1:g}] m")
+        reader.fail(section, "position_m", f"({x:g}, {y:g}) is outside the map x in [{x0:g}, {x1:g}] m, y in [{y0:g}, {y1:g}] m")
+        return
     ground = float(terrain.height(x, y))
     if z < ground:
-        raise ctx.fail(section, "position_m", f"z = {z:g} m is below the terrain ({ground:.1f} m) at ({x:g}, {y:g})")
+        reader.fail(section, "position_m", f"z = {z:g} m is below the terrain ({ground:.1f} m) at ({x:g}, {y:g})")
     if z > ceiling_m:
-        raise ctx.fail(section, "position_m", f"z = {z:g} m is above the ceiling ({ceiling_m:g} m, [terrain] ceiling_m)")
+        reader.fail(section, "position_m", f"z = {z:g} m is above the ceiling ({ceiling_m:g} m, [terrain] ceiling_m)")
 
 
 # ----------------------------------------------------------------------------- loading
@@ -600,34 +483,44 @@ def _load_file(path: Path, *, label: str, source: str) -> Scenario:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"invalid TOML: {error}", file=label) from None
+    except RecursionError:
+        raise ConfigError("invalid TOML: nested too deeply", file=label) from None
     except (OSError, UnicodeDecodeError) as error:
         raise ConfigError(f"cannot read the file: {error}", file=label) from None
     return parse_scenario(data, file=label, base_dir=path.parent, source=source)
 
 
 def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source: str) -> Scenario:
-    """Validate an already parsed TOML document (``file`` names it in messages)."""
-    ctx = _Context(file=file, base_dir=Path(base_dir))
+    """Validate an already parsed TOML document (``file`` names it in messages).
+
+    Every problem of the file is collected and raised at once in one :class:`ConfigError`.
+    """
+    reader = Reader()
+    known_top = (*TOP_SPEC, *_TOP_TABLES)
     for key in data:
-        if key not in TOP_SPEC and key not in _TOP_TABLES:
-            raise ConfigError(f"unknown top-level key '{key}' (known: {', '.join((*TOP_SPEC, *_TOP_TABLES))})", file=file, key=key)
-    top = _read_section({k: v for k, v in data.items() if k in TOP_SPEC}, TOP_SPEC, ctx, "")
+        if key not in known_top:
+            reader.fail("", None, f"unknown top-level key '{key}' ({did_you_mean(key, known_top)}known: {', '.join(known_top)})")
+    top = reader.table({k: v for k, v in data.items() if k in TOP_SPEC}, TOP_SPEC, "")
     for required in ("terrain", "start", "goal"):
         if required not in data:
-            raise ConfigError(f"missing required table [{required}]", file=file, key=required)
-    terrain, terrain_config = _read_terrain(data["terrain"], ctx)
-    ceiling_m = terrain_config.ceiling_m
-    start = _read_section(data["start"], POSITION_SPEC, ctx, "start")["position_m"]
-    goal = _read_section(data["goal"], POSITION_SPEC, ctx, "goal")["position_m"]
-    _check_endpoint("start", start, terrain, ceiling_m, ctx)
-    _check_endpoint("goal", goal, terrain, ceiling_m, ctx)
-    if start == goal:
-        raise ctx.fail("goal", "position_m", "is the same point as [start] position_m")
-    sections = {
-        name: _build(cls, _read_section(data.get(name, {}), spec, ctx, name), spec)
-        for name, (cls, spec) in SECTIONS.items()
-    }
+            reader.fail("", None, f"missing required table [{required}]")
+    built = _read_terrain(data["terrain"], reader, Path(base_dir)) if "terrain" in data else None
+    ends = {name: reader.table(data[name], POSITION_SPEC, name) for name in ("start", "goal") if name in data}
+    sections = {}
+    for name, (cls, spec) in SECTIONS.items():
+        values = reader.table(data.get(name, {}), spec, name)
+        if values is not None and not any(v is INVALID for v in values.values()):
+            sections[name] = build(cls, values, spec)
+    positions = {name: v["position_m"] for name, v in ends.items() if v is not None and v["position_m"] is not INVALID}
+    if built is not None:
+        for name, position in positions.items():
+            _check_endpoint(name, position, built[0], built[1].ceiling_m, reader)
+    if len(positions) == 2 and positions["start"] == positions["goal"]:
+        reader.fail("goal", "position_m", "is the same point as [start] position_m")
+    if reader.problems:
+        raise config_error(file, reader.problems)
+    terrain, terrain_config = built
     return Scenario(
-        name=top["name"], description=top["description"], source=source, terrain=terrain, ceiling_m=ceiling_m,
-        start_m=start, goal_m=goal, terrain_config=terrain_config, **sections,
+        name=top["name"], description=top["description"], source=source, terrain=terrain, ceiling_m=terrain_config.ceiling_m,
+        start_m=positions["start"], goal_m=positions["goal"], terrain_config=terrain_config, **sections,
     )

@@ -1,0 +1,30 @@
+"""Argument types shared by the commands: checked while parsing, so a bad value stops before any work."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+
+def output_dir(text: str) -> Path:
+    """``--out DIR``: a folder that exists or can be created, and can be written.
+
+    Refused (exit 2, before any work): an empty name, an existing file, a path below a file, and a
+    folder (or its nearest existing parent) that this user cannot write.
+    """
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a folder, got an empty name")
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is a file, expected a folder")
+    existing = path
+    while not existing.exists():
+        if existing.parent == existing:
+            break
+        existing = existing.parent
+    if existing.exists() and not existing.is_dir():
+        raise argparse.ArgumentTypeError(f"{text} is below the file {existing}, expected a folder")
+    if existing.exists() and not os.access(existing, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"cannot write into {existing} (permission denied)")
+    return path
