@@ -30,7 +30,6 @@ from aircraft.airframe import AutopilotGains, PIDGains
 from aircraft.types import GRAVITY_MPS2, Command, Envelope
 
 
-
 @dataclass(frozen=True)
 class Measurements:
     """What the autopilot reads, SI and radians (body rates p, q, r in rad/s)."""

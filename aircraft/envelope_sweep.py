@@ -20,8 +20,7 @@ import numpy as np
 
 from aircraft import jsbsim_adapter as js
 from aircraft.airframe import Airframe, MeasuredEnvelope
-from aircraft.types import GRAVITY_MPS2
-from aircraft.types import InitialCondition, TrimError
+from aircraft.types import GRAVITY_MPS2, InitialCondition, TrimError
 
 
 @dataclass(frozen=True)

@@ -67,7 +67,7 @@ def step_response(
     airframe: Airframe, quantity: str, *, altitude_m: float, step: float, duration_s: float, seed: int = 0
 ) -> StepResponse:
     """Fly a step of ``step`` (rad or m/s) in one command from trimmed level flight at cruise."""
-    from aircraft.jsbsim_plant import JSBSimPlant  # heavy import only when flying
+    from aircraft.jsbsim_plant import JSBSimPlant  # noqa: PLC0415 (JSBSim only when flying)
 
     cruise = airframe.margins.cruise_speed_mps
     plant = JSBSimPlant(airframe, _Flat())

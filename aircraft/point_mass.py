@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
 import numpy as np
 
 from aircraft.airframe import HardLimits
@@ -114,7 +115,7 @@ class PointMassPlant:
         self._t_s = 0.0
 
     @classmethod
-    def from_airframe(cls, airframe, **kwargs) -> "PointMassPlant":
+    def from_airframe(cls, airframe, **kwargs) -> PointMassPlant:
         """Built with an airframe's identified time constants and hard limits."""
         return cls(lags_of(airframe), limits=airframe.limits, **kwargs)
 
@@ -142,7 +143,7 @@ class PointMassPlant:
         if self._state is None:
             raise RuntimeError("PointMassPlant.step called before reset")
         u = (command.bank_rad, command.flight_path_rad, command.airspeed_mps)
-        wind, lags, dt_s, under, limits = self.wind_mps, self.lags, self.dt_s, self._under, self.limits
+        wind, lags, dt_s, under = self.wind_mps, self.lags, self.dt_s, self._under
         state, t_s, terrain_m = self._state, self._t_s, self._terrain_now_m
         for _ in range(max(1, int(n_steps))):
             state = rk4_step(state, u, wind, lags, dt_s)

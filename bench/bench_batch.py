@@ -21,13 +21,12 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.batch.runner import run_batch  # noqa: E402
-from pipeline.batch.jobs import expand_jobs  # noqa: E402
-from pipeline.config.batch_file import BatchConfig, resolve_scenario_ref  # noqa: E402
-from pipeline.executors import default_workers  # noqa: E402
-from pipeline.progress import Progress  # noqa: E402
-
-from bench.machine import cpu_ticks, steal_share, steal_text  # noqa: E402
+from bench.machine import cpu_ticks, steal_share, steal_text
+from pipeline.batch.jobs import expand_jobs
+from pipeline.batch.runner import run_batch
+from pipeline.config.batch_file import BatchConfig, resolve_scenario_ref
+from pipeline.executors import default_workers
+from pipeline.progress import Progress
 
 RESULTS = Path(__file__).resolve().parent / "results" / "batch.json"
 
@@ -73,7 +72,8 @@ def main(argv=None) -> int:
             runs.append(timed_run(jobs, workers, Path(tmp) / f"w{workers}"))
     speedup = runs[0]["wall_s"] / runs[1]["wall_s"]
     same = runs[0]["verdicts"] == runs[1]["verdicts"]
-    print(f"batch throughput: {len(jobs)} jobs ({', '.join(args.scenarios)} x {', '.join(args.planners)} x {args.seeds} seeds), process executor, {default_workers()} cores")
+    matrix = f"{', '.join(args.scenarios)} x {', '.join(args.planners)} x {args.seeds} seeds"
+    print(f"batch throughput: {len(jobs)} jobs ({matrix}), process executor, {default_workers()} cores")
     print(f"{'workers':>8} {'wall (s)':>10} {'jobs/min':>10} {'mean job wall (s)':>18} {'mean job CPU (s)':>17} {'CPU steal':>10}")
     for run in runs:
         steal = steal_text(run["steal_share"])

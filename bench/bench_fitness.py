@@ -21,11 +21,11 @@ import numpy as np
 if __package__ in (None, ""):  # allow `python bench/bench_fitness.py`
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.io import write_json_atomic  # noqa: E402
-from pipeline.config.scenario import load_scenario  # noqa: E402
-from planners.fitness import PaperFitness  # noqa: E402
-from planners.fitness_oracle import oracle_population  # noqa: E402
-from planners.path import SplineBasis  # noqa: E402
+from pipeline.config.scenario import load_scenario
+from pipeline.io import write_json_atomic
+from planners.fitness import PaperFitness
+from planners.fitness_oracle import oracle_population
+from planners.path import SplineBasis
 
 RESULTS = Path(__file__).resolve().parent / "results" / "fitness.json"
 
@@ -52,10 +52,12 @@ def run(population_size: int = 50, samples: int = 100, min_time_s: float = 2.0, 
     population = rng.uniform([0, 0, 0], [100, 100, scenario.ceiling_m], size=(population_size, 4, 3)).reshape(population_size, 12)
     vectorized = _rate(fitness, population, min_time_s)
     oracle = _rate(lambda X: oracle_population(X, scenario.start_m, scenario.goal_m, scenario.terrain, samples=samples), population, min_time_s)
-    agreement = float(np.max(np.abs(fitness(population) / oracle_population(population, scenario.start_m, scenario.goal_m, scenario.terrain, samples=samples) - 1)))
+    oracle = oracle_population(population, scenario.start_m, scenario.goal_m, scenario.terrain, samples=samples)
+    agreement = float(np.max(np.abs(fitness(population) / oracle - 1)))
     return {
         "benchmark": "fitness",
-        "setup": {"scenario": "paper", "peaks": int(scenario.terrain.peaks.shape[0]), "population": population_size, "inner_waypoints": 4, "samples": samples, "seed": seed},
+        "setup": {"scenario": "paper", "peaks": int(scenario.terrain.peaks.shape[0]), "population": population_size,
+                  "inner_waypoints": 4, "samples": samples, "seed": seed},
         "vectorized": vectorized,
         "oracle": oracle,
         "speedup": vectorized["evaluations_per_s"] / oracle["evaluations_per_s"],

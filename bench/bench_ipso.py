@@ -36,9 +36,9 @@ if __package__ in (None, ""):  # run as a script: make the repository importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.machine import cpu_ticks, steal_share, steal_text  # noqa: E402
+from pipeline.config.scenario import load_scenario  # noqa: E402
 from pipeline.io import write_json_atomic  # noqa: E402
 from pipeline.planning import build_problem  # noqa: E402
-from pipeline.config.scenario import load_scenario  # noqa: E402
 from planners.fitness_oracle import oracle_population  # noqa: E402
 from planners.ipso import IPSO, IPSOSettings  # noqa: E402
 
@@ -100,13 +100,14 @@ def main(argv=None) -> int:
     oracle_full_s = oracle_per_eval_s * evaluations
 
     rows = [
-        ("IPSO run, vectorized fitness (median of %d)" % args.repeats, f"{fast_s * 1e3:.1f} ms", f"{evaluations:.0f} evaluations"),
+        (f"IPSO run, vectorized fitness (median of {args.repeats})", f"{fast_s * 1e3:.1f} ms", f"{evaluations:.0f} evaluations"),
         ("  fastest / slowest run", f"{min(times) * 1e3:.1f} / {max(times) * 1e3:.1f} ms", ""),
         ("  CPU time (median; fastest / slowest)", f"{cpu_s * 1e3:.1f} ms", f"{min(cpu_times) * 1e3:.1f} / {max(cpu_times) * 1e3:.1f} ms"),
         ("  machine: CPU steal during the runs", steal_text(steal), "other guests of the hypervisor; a busy host slows every run"),
         ("  per evaluation", f"{fast_per_eval_s * 1e6:.2f} us", ""),
         ("  fitness of one population of 50", f"{fitness_50_s * 1e3:.2f} ms", f"{fitness_50_s / 50 * 1e6:.2f} us per path"),
-        (f"IPSO with the scalar oracle ({oracle.evaluations} evaluations measured)", f"{oracle.wall_time_s:.2f} s", f"{oracle_per_eval_s * 1e3:.3f} ms per evaluation"),
+        (f"IPSO with the scalar oracle ({oracle.evaluations} evaluations measured)", f"{oracle.wall_time_s:.2f} s",
+         f"{oracle_per_eval_s * 1e3:.3f} ms per evaluation"),
         ("  extrapolated to the full run", f"{oracle_full_s:.1f} s", f"x {evaluations:.0f} evaluations"),
         ("speed-up vectorized / oracle (per evaluation)", f"{oracle_per_eval_s / fast_per_eval_s:.0f} x", "same run, same process"),
         ("target: one IPSO run < 100 ms on one core", "met" if fast_s < 0.1 else "NOT met",

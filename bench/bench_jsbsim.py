@@ -23,10 +23,10 @@ import numpy as np
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aircraft import jsbsim_adapter as js  # noqa: E402
-from aircraft.airframe import AIRFRAMES, load_airframe  # noqa: E402
-from aircraft.jsbsim_plant import JSBSimPlant  # noqa: E402
-from aircraft.types import Command, InitialCondition  # noqa: E402
+from aircraft import jsbsim_adapter as js
+from aircraft.airframe import AIRFRAMES, load_airframe
+from aircraft.jsbsim_plant import JSBSimPlant
+from aircraft.types import Command, InitialCondition
 
 RESULTS = Path(__file__).resolve().parent / "results" / "jsbsim.json"
 

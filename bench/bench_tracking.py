@@ -36,8 +36,8 @@ from flight.log import tracking_summary
 from flight.nmpc import NMPCController
 from flight.paths import s_curve_climb
 from flight.reference import reference_from_samples
-from pipeline.planning import plan
 from pipeline.config.scenario import load_scenario
+from pipeline.planning import plan
 from planners.terrain import GaussianPeaksTerrain
 
 RESULTS = Path(__file__).resolve().parent / "results" / "tracking.json"

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import io
 import types
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 
@@ -81,7 +81,10 @@ def tracking_summary(log: FlightLog) -> dict:
     c, k = log.columns, log.controller_steps
     solve = k["solve_time_s"][k["solver_status"] >= 0]
     fallback = k["fallback"]
-    pct = lambda q: float(np.percentile(solve, q)) if len(solve) else 0.0
+
+    def pct(q):
+        return float(np.percentile(solve, q)) if len(solve) else 0.0
+
     return {
         "controller": log.controller,
         "termination": log.termination.value,

@@ -34,7 +34,6 @@ from __future__ import annotations
 import copy
 import math
 import time
-from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -51,52 +50,10 @@ from flight.controller import (
     ControllerStats,
 )
 from flight.l1 import L1Options, l1_command
+from flight.nmpc_options import NMPCOptions, nmpc_options
 from flight.reference import Reference
-from pipeline.config.settings import settings_from_mapping
 
 _STAGE_PARAMS = 9  # reference point (3), tangent (3), bank feed-forward, flight-path angle, terrain height
-
-
-@dataclass(frozen=True)
-class NMPCOptions:
-    """NMPC settings; weights are inverse scales of the residuals (1 / acceptable size)."""
-
-    horizon_steps: int = 30
-    dt_s: float = 0.2
-    rk4_substeps: int = 1  # RK4 steps per shooting interval (longer intervals stay accurate)
-    bank_margin_rad: float = math.radians(5.0)
-    w_lateral_per_m: float = 1.0
-    w_vertical_per_m: float = 1.0
-    w_direction: float = 10.0
-    w_bank_feedforward_per_rad: float = 1.0
-    w_flight_path_per_rad: float = 1.0
-    w_airspeed_per_mps: float = 0.5
-    w_bank_rate_s_per_rad: float = 2.0
-    w_flight_path_rate_s_per_rad: float = 4.0
-    w_airspeed_rate_s_per_mps: float = 0.5
-    terrain_clearance_m: float | None = None  # None: no terrain constraint
-    w_terrain_slack_per_m: float = 10.0
-    real_time_iteration: bool = False  # one SQP iteration per control step
-    max_iter: int = 10
-    tolerance_primal: float = 1e-4  # constraint violation (m, rad, m/s)
-    tolerance_dual: float = 1e-2  # Lagrangian gradient; residuals are scaled to ~1, so 1e-2 is tight
-    inject_failure_steps: tuple[int, ...] = ()  # control steps solved with max_iter = 0 (tests)
-
-    def __post_init__(self) -> None:
-        for key in ("horizon_steps", "rk4_substeps"):
-            if getattr(self, key) < 1:
-                raise ValueError(f"NMPC option {key} must be an integer >= 1, got {getattr(self, key)}")
-        if not self.dt_s > 0:
-            raise ValueError(f"NMPC option dt_s must be > 0, got {self.dt_s}")
-
-
-def nmpc_options(options: dict | None = None) -> NMPCOptions:
-    """Options from a mapping with :class:`NMPCOptions` keys (``bank_margin_deg`` accepted in degrees).
-
-    Read by the project's one settings engine: every problem at once in a ``SettingsError`` (a
-    ``ValueError``); ``"false"`` is not a boolean and ``2.7`` not an integer.
-    """
-    return settings_from_mapping(NMPCOptions, options, section="nmpc")
 
 
 def _unit_ground_velocity(x, wind):
@@ -204,7 +161,7 @@ class _Problem:
         self.solver = _BufferedSolver(self.solver, self)
 
     @property
-    def failing_solver(self) -> "_BufferedSolver":
+    def failing_solver(self) -> _BufferedSolver:
         if self._failing_solver is None:
             nlp, opts = self._failing_args
             self._failing_solver = _BufferedSolver(ca.nlpsol("nmpc_fail", "sqpmethod", nlp, opts), self)
@@ -225,13 +182,14 @@ class _BufferedSolver:
     numbers.
     """
 
-    def __init__(self, solver, problem: "_Problem"):
+    def __init__(self, solver, problem: _Problem):
         self._setup(solver, {"lbx": problem.lbw, "ubx": problem.ubw, "lbg": problem.lbg, "ubg": problem.ubg})
 
-    def __deepcopy__(self, memo) -> "_BufferedSolver":
+    def __deepcopy__(self, memo) -> _BufferedSolver:
         # the buffer itself cannot be copied: a copy gets its own, on its own arrays
         twin = _BufferedSolver.__new__(_BufferedSolver)
-        twin._setup(copy.deepcopy(self.solver, memo), {name: self.inputs[name] for name in ("lbx", "ubx", "lbg", "ubg")})
+        twin._setup(copy.deepcopy(self.solver, memo),  # noqa: SLF001 (its own class: a twin set up on its own arrays)
+                    {name: self.inputs[name] for name in ("lbx", "ubx", "lbg", "ubg")})
         return twin
 
     def _setup(self, solver, bounds: dict) -> None:

@@ -45,7 +45,7 @@ class SerialExecutor(cf.Executor):
         future.set_running_or_notify_cancel()
         try:
             result = fn(*args, **kwargs)
-        except Exception as error:  # KeyboardInterrupt and SystemExit propagate to the caller
+        except Exception as error:  # noqa: BLE001 (as concurrent.futures does; KeyboardInterrupt and SystemExit propagate)
             future.set_exception(error)
         else:
             future.set_result(result)

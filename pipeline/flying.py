@@ -13,9 +13,10 @@ A user controller named ``"package.module:Name"`` is constructed as
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -122,7 +123,7 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
     rate_hz = scenario.controller.rate_hz
     goal_radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, rate_hz, reference.length_m)
     if plant == "jsbsim":
-        from aircraft.jsbsim_plant import JSBSimPlant  # heavy import only when flying JSBSim
+        from aircraft.jsbsim_plant import JSBSimPlant  # noqa: PLC0415 (JSBSim only when flying it)
 
         sim = JSBSimPlant(airframe, terrain, wind=Wind(float(speed_mps), float(from_rad)), turbulence=turbulence)
     else:
@@ -156,7 +157,7 @@ def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terra
         "tracking.json": write_json_atomic(directory / "tracking.json", json_safe(dict(outcome.tracking))),
     }
     if plot and terrain is not None:
-        from pipeline.plots.flight import write_flight_png
+        from pipeline.plots.flight import write_flight_png  # noqa: PLC0415 (matplotlib only when drawing)
 
         files["flight.png"] = write_flight_png(directory / "flight.png", outcome, terrain)
     return files

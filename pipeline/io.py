@@ -91,7 +91,7 @@ def provenance(scenario=None) -> dict:
         "versions": versions,
         "python": sys.version.split()[0],
         "platform": platform.platform(),
-        "created_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     if scenario is not None:
         out["scenario"] = {"name": getattr(scenario, "name", None), "source": getattr(scenario, "source", None)}

@@ -14,16 +14,17 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from pipeline.config.scenario import options_error
 from pipeline.errors import ConfigError
-from pipeline.io import write_json_atomic
 from pipeline.flyability.limits import Limits, make_fitness, scenario_limits
+from pipeline.io import write_json_atomic
 from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer
 from planners.path import SplineBasis
 

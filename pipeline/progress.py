@@ -62,7 +62,8 @@ class Progress:
     def line(self) -> str:
         eta = self.eta_s()
         eta_text = "--" if eta is None else format_duration(eta)
-        return f"{self.done}/{self.total} jobs  flyable {self.flyable}  errors {self.errors}  elapsed {format_duration(self._clock() - self._start)}  ETA {eta_text}"
+        elapsed = format_duration(self._clock() - self._start)
+        return f"{self.done}/{self.total} jobs  flyable {self.flyable}  errors {self.errors}  elapsed {elapsed}  ETA {eta_text}"
 
     def bar(self) -> str:
         filled = self.width * self.done // self.total if self.total else self.width

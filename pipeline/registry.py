@@ -48,6 +48,40 @@ def _l1(*, envelope, lags, options, wind_mps, terrain):
 CONTROLLERS: dict[str, Callable] = {"nmpc": _nmpc, "l1": _l1}
 
 
+def _nmpc_options(options):
+    from flight.nmpc_options import nmpc_options  # noqa: PLC0415 (no CasADi: options only)
+
+    return nmpc_options(options)
+
+
+def _l1_options(options):
+    from flight.l1 import l1_options  # noqa: PLC0415
+
+    return l1_options(options)
+
+
+def _planner_options(name: str):
+    def read(options):
+        from planners.optimizer import OPTIMIZERS  # noqa: PLC0415
+
+        return OPTIMIZERS[name](options)
+
+    return read
+
+
+# name -> reader(options) raising a SettingsError (a ValueError) that lists every problem
+CONTROLLER_OPTIONS: dict[str, Callable] = {"nmpc": _nmpc_options, "l1": _l1_options}
+
+
+def options_reader(kind: str, name: str) -> Callable | None:
+    """The function that validates ``[kind] options`` of a registered ``name`` (None for plug-ins)."""
+    if kind == "controller":
+        return CONTROLLER_OPTIONS.get(name)
+    if kind == "planner" and name in planner_names():
+        return _planner_options(name)
+    return None
+
+
 def planner_names() -> tuple[str, ...]:
     from planners.optimizer import OPTIMIZERS  # noqa: PLC0415
 

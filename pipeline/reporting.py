@@ -29,7 +29,7 @@ from pipeline.flyability.report import (
     planning_limits_record,
     tracking_from_trajectory,
 )
-from pipeline.flyability.trajectory import Trajectory
+from pipeline.flyability.trajectory import Trajectory, trajectory_from_flight_log
 from pipeline.flyability.verdict import Verdict, decide
 from pipeline.io import write_json_atomic, write_text_atomic
 
@@ -145,8 +145,6 @@ def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: 
     :func:`planned_from`, or None to check the flight alone.
     """
     from flight.log import tracking_summary  # noqa: PLC0415 (keeps plan-only reports light)
-    from pipeline.flyability.trajectory import trajectory_from_flight_log
-
     log = getattr(flight, "log", flight)
     aircraft = getattr(flight, "aircraft", None)
     if aircraft and aircraft != scenario.aircraft.name:

@@ -25,8 +25,9 @@ cycle count for ABC; ``budget=None`` runs ``cycles = 100`` like the PSOs (about 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -63,7 +64,7 @@ class BeeColony:
         self.settings = settings
 
     @classmethod
-    def from_options(cls, options: Mapping[str, Any] | None = None) -> "BeeColony":
+    def from_options(cls, options: Mapping[str, Any] | None = None) -> BeeColony:
         return cls(settings_from_mapping(BeeColonySettings, options, owner="abc"))
 
     @staticmethod

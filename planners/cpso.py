@@ -18,8 +18,9 @@ initial swarm).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -61,7 +62,7 @@ class CPSO:
         self.settings = settings
 
     @classmethod
-    def from_options(cls, options: Mapping[str, Any] | None = None) -> "CPSO":
+    def from_options(cls, options: Mapping[str, Any] | None = None) -> CPSO:
         return cls(settings_from_mapping(CPSOSettings, options, owner="cpso"))
 
     def minimize(self, fitness, bounds: Bounds, *, rng: np.random.Generator, budget: int | None = None, callback=None) -> OptimizeResult:

@@ -179,7 +179,7 @@ def load_jacksboro() -> Dem:
     with np.load(_matplotlib_sample_data("jacksboro_fault_dem.npz")) as archive:
         elevation = np.asarray(archive["elevation"], dtype=float)
         dx_deg, dy_deg = float(archive["dx"]), float(archive["dy"])
-        lon_west, lon_east = float(archive["xmin"]), float(archive["xmax"])
+        lon_west = float(archive["xmin"])
         lat_first_row, lat_last_row = float(archive["ymin"]), float(archive["ymax"])
     south_deg, north_deg = min(lat_first_row, lat_last_row), max(lat_first_row, lat_last_row)
     if lat_first_row > lat_last_row:  # first row is north: flip so rows run south to north

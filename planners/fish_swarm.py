@@ -34,8 +34,9 @@ evaluations with ``budget=N``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -78,7 +79,7 @@ class FishSwarm:
         self.settings = settings
 
     @classmethod
-    def from_options(cls, options: Mapping[str, Any] | None = None) -> "FishSwarm":
+    def from_options(cls, options: Mapping[str, Any] | None = None) -> FishSwarm:
         return cls(settings_from_mapping(FishSwarmSettings, options, owner="afsa"))
 
     def _prey(self, X, f, fish, visual, step, bounds, loop, rng) -> np.ndarray:

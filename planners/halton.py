@@ -37,7 +37,7 @@ def first_primes(count: int) -> np.ndarray:
     return np.array(_first_primes(count), dtype=np.int64)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _first_primes(count: int) -> tuple[int, ...]:
     # cached: every (re-)initialization of a swarm asks for the same few bases
     primes: list[int] = []

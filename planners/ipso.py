@@ -68,8 +68,9 @@ Every evaluation (initial swarm, each generation, every re-initialized particle)
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -245,7 +246,7 @@ class IPSO:
         self.settings = settings
 
     @classmethod
-    def from_options(cls, options: Mapping[str, Any] | None = None) -> "IPSO":
+    def from_options(cls, options: Mapping[str, Any] | None = None) -> IPSO:
         return cls(settings_from_mapping(IPSOSettings, options, owner="ipso"))
 
     # -- pieces --

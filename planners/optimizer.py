@@ -32,8 +32,9 @@ from __future__ import annotations
 import importlib
 import math
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -193,6 +194,16 @@ class BudgetedFitness:
         self._history_best.append(self.best_fitness)
         return costs
 
+    @property
+    def history_evaluations(self) -> list[int]:
+        """Evaluations used after each call (the convergence history's x axis)."""
+        return self._history_evaluations
+
+    @property
+    def history_best(self) -> list[float]:
+        """The best fitness after each call."""
+        return self._history_best
+
 
 class RunLoop:
     """Shared bookkeeping of a run: the budgeted fitness, the clock, the callback, the status.
@@ -250,8 +261,8 @@ class RunLoop:
             best_fitness=budgeted.best_fitness,
             best_terms=terms,
             best_path=path,
-            history_evaluations=np.array(budgeted._history_evaluations, dtype=np.int64),
-            history_best=np.array(budgeted._history_best, dtype=float),
+            history_evaluations=np.array(budgeted.history_evaluations, dtype=np.int64),
+            history_best=np.array(budgeted.history_best, dtype=float),
             evaluations=budgeted.evaluations,
             iterations=self.iterations,
             wall_time_s=wall_time_s,

@@ -22,8 +22,6 @@ from planners.arrays import readonly as _readonly
 from planners.geometry import arc_length
 
 
-
-
 @dataclass(frozen=True)
 class Path:
     """A sampled path: its waypoints, dense samples and their derivatives with respect to ``u``."""

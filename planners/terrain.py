@@ -51,7 +51,7 @@ class GaussianPeaksTerrain:
     # The exponent's coefficients per peak (peaks, 5), derived from ``peaks`` once.
     _coefficients: np.ndarray = field(init=False, repr=False, compare=False)
     # Per-cell height bounds for any_below, built on first use (not pickled: rebuilt cheaply).
-    _cell_bounds: "_CellHeightBounds | None" = field(init=False, repr=False, compare=False, default=None)
+    _cell_bounds: _CellHeightBounds | None = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
         peaks = _readonly(np.reshape(self.peaks, (-1, 5)))
@@ -148,7 +148,7 @@ class GaussianPeaksTerrain:
         return float(max(z[best], self._refine_max(candidates_x[best], candidates_y[best])))
 
     def _refine_max(self, x0: float, y0: float) -> float:
-        from scipy.optimize import minimize
+        from scipy.optimize import minimize  # noqa: PLC0415 (scipy.optimize only for a DEM-free refinement)
 
         result = minimize(lambda p: -float(self.height(p[0], p[1])), x0=[x0, y0], method="Nelder-Mead")
         x, y = np.clip(result.x, [0.0, 0.0], self.size_m)
@@ -178,7 +178,7 @@ class _CellHeightBounds:
     MARGIN = 0.5  # grid extent beyond the map on each side, in map sizes (spline overshoot)
 
     @classmethod
-    def of(cls, terrain: "GaussianPeaksTerrain") -> "_CellHeightBounds":
+    def of(cls, terrain: GaussianPeaksTerrain) -> _CellHeightBounds:
         inner = cls.CELLS_PER_AXIS
         size_x, size_y = terrain.size_m
         origin = (-cls.MARGIN * size_x, -cls.MARGIN * size_y)

@@ -88,7 +88,7 @@ class JobSummary:
         return data
 
     @classmethod
-    def from_dict(cls, data: dict) -> "JobSummary":
+    def from_dict(cls, data: dict) -> JobSummary:
         metrics = dict(data["metrics"])
         metrics["violations"] = tuple(sorted((str(k), int(v)) for k, v in metrics["violations"].items()))
         return cls(**{**data, "metrics": JobMetrics(**metrics)})
@@ -197,7 +197,8 @@ def write_died_report(spec: JobSpec, out_root: str | Path, message: str) -> JobS
     job_dir = job_dir_of(spec, out_root)
     job_dir.mkdir(parents=True, exist_ok=True)
     _clear_stale(job_dir)
-    lines = [f"ERROR   flightworthy.batch: {message}", "the worker process running this job died (segfault, out of memory or killed); the files above, if any, are partial"]
+    lines = [f"ERROR   flightworthy.batch: {message}",
+             "the worker process running this job died (segfault, out of memory or killed); the files above, if any, are partial"]
     return finish_job(spec, job_dir, error_result(spec, message), log_lines=lines, wall_s=0.0)
 
 
@@ -234,13 +235,13 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     """
     # heavy imports (JSBSim, CasADi, matplotlib) only where a job runs
     from pipeline.batch.jobs import job_scenario  # noqa: PLC0415
-    from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
-    from pipeline.flyability.limits import scenario_limits  # noqa: PLC0415
-    from pipeline.planning import plan, read_path_json, write_path_json  # noqa: PLC0415
-    from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415
-    from pipeline.reporting import make_check_report  # noqa: PLC0415
     from pipeline.config.scenario import load_scenario  # noqa: PLC0415
+    from pipeline.flyability.limits import scenario_limits  # noqa: PLC0415
+    from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415
     from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
+    from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
+    from pipeline.planning import plan, read_path_json, write_path_json  # noqa: PLC0415
+    from pipeline.reporting import make_check_report  # noqa: PLC0415
 
     scenario = job_scenario(load_scenario(spec.scenario_ref), spec)
     limits = scenario_limits(scenario)
@@ -250,7 +251,8 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     outcome = plan(scenario, planner=spec.planner, seed=spec.seed, limits=limits)
     write_path_json(job_dir, outcome)
     planned_path = read_path_json(job_dir / "path.json")
-    log.info("planned with %s: fitness %.6g after %d evaluations (%.2f s)", spec.planner, planned_path.fitness["total"], planned_path.evaluations, time.perf_counter() - t0)
+    log.info("planned with %s: fitness %.6g after %d evaluations (%.2f s)", spec.planner, planned_path.fitness["total"],
+             planned_path.evaluations, time.perf_counter() - t0)
     log.info("  planning took %.2f s CPU", time.process_time() - c0)
     planned = planned_from(planned_path, speed_mps)
 
@@ -264,7 +266,8 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     termination = tracking.get("termination")
     # a flight that never started (e.g. trim_failed on a too steep first segment) logs no row
     flown = read_flight_csv(job_dir / "flight.csv") if _has_rows(job_dir / "flight.csv") else None
-    log.info("flew with %s on %s: %s after %.1f s of flight (%.2f s)", spec.controller, spec.aircraft, termination, flown.duration_s if flown else 0.0, time.perf_counter() - t0)
+    log.info("flew with %s on %s: %s after %.1f s of flight (%.2f s)", spec.controller, spec.aircraft, termination,
+             flown.duration_s if flown else 0.0, time.perf_counter() - t0)
     log.info("  flying took %.2f s CPU", time.process_time() - c0)
 
     t0, c0 = time.perf_counter(), time.process_time()

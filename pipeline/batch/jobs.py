@@ -116,7 +116,8 @@ def load_scenarios(config: BatchConfig) -> list:
     seen: dict[str, str] = {}
     for ref, scenario in zip(config.scenarios, scenarios):
         if scenario.name in seen:
-            raise ConfigError(f"[batch] scenarios: two scenarios are named '{scenario.name}' ({seen[scenario.name]} and {ref}); names must be unique (they name output folders)", file=config.source, key="batch.scenarios")
+            raise ConfigError(f"[batch] scenarios: two scenarios are named '{scenario.name}' ({seen[scenario.name]} and {ref}); "
+                              "names must be unique (they name output folders)", file=config.source, key="batch.scenarios")
         seen[scenario.name] = ref
     return scenarios
 
@@ -135,7 +136,8 @@ def expand_jobs(config: BatchConfig) -> list[JobSpec]:
                 for aircraft in config.aircraft or (scenario.aircraft.name,):
                     for wind in config.winds or (scenario_wind_case(scenario),):
                         for k in range(config.seeds):
-                            jobs.append(make_job(scenario, scenario_ref=ref, planner=planner, controller=controller, aircraft=aircraft, wind=wind, repetition=k, root_seed=config.root_seed))
+                            jobs.append(make_job(scenario, scenario_ref=ref, planner=planner, controller=controller, aircraft=aircraft,
+                                                 wind=wind, repetition=k, root_seed=config.root_seed))
     return jobs
 
 

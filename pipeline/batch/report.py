@@ -16,10 +16,10 @@ from collections import Counter, defaultdict
 from collections.abc import Sequence
 from pathlib import Path
 
-from pipeline.batch.jobs import JobSpec
-from pipeline.io import write_json_atomic, write_text_atomic
 from pipeline.batch.job import JobSummary
+from pipeline.batch.jobs import JobSpec
 from pipeline.flyability.kinds import VIOLATION_COLUMNS
+from pipeline.io import write_json_atomic, write_text_atomic
 
 logger = logging.getLogger(__name__)
 
@@ -135,7 +135,7 @@ def write_scenario_reports(out: Path, jobs: Sequence[JobSpec], summaries: Sequen
     for name, members in by_scenario.items():
         try:
             write_scenario_report(out, name, refs[name], members)
-        except Exception:  # noqa: BLE001 (one broken figure must not lose the batch summary)
+        except Exception:
             logger.exception("could not write the report of scenario %s", name)
 
 
@@ -152,8 +152,8 @@ def scenario_report_dict(name: str, ref: str, summaries: Sequence[JobSummary]) -
 
 
 def write_scenario_report(out: Path, name: str, ref: str, summaries: Sequence[JobSummary]) -> Path:
-    from pipeline.plots.batch import JobTracks, read_flown, read_planned, scenario_figure  # noqa: PLC0415
     from pipeline.config.scenario import load_scenario  # noqa: PLC0415
+    from pipeline.plots.batch import JobTracks, read_flown, read_planned, scenario_figure  # noqa: PLC0415
 
     folder = out / name
     data = scenario_report_dict(name, ref, summaries)

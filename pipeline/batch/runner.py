@@ -17,12 +17,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from pipeline.batch.job import JobSummary, error_result, finish_job, job_dir_of, read_complete_summary, run_job, write_died_report
 from pipeline.batch.jobs import JobSpec
 from pipeline.errors import EXIT_INTERRUPTED, exit_code_for_verdicts
 from pipeline.executors import WorkerDied, make_executor, run_supervised
-from pipeline.io import write_text_atomic
 from pipeline.flyability.kinds import VIOLATION_COLUMNS
-from pipeline.batch.job import JobSummary, error_result, finish_job, job_dir_of, read_complete_summary, run_job, write_died_report
+from pipeline.io import write_text_atomic
 from pipeline.progress import Progress
 
 logger = logging.getLogger(__name__)

@@ -12,7 +12,6 @@ import sys
 from pathlib import Path
 
 from pipeline.cli.args import output_dir
-
 from pipeline.config.batch_file import BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
 from pipeline.errors import ConfigError
 from pipeline.executors import EXECUTOR_KINDS, default_workers
@@ -67,8 +66,8 @@ def apply_overrides(config: BatchConfig, args: argparse.Namespace) -> BatchConfi
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.batch.runner import run_batch  # noqa: PLC0415
-    from pipeline.batch.jobs import expand_jobs  # noqa: PLC0415
+    from pipeline.batch.jobs import expand_jobs
+    from pipeline.batch.runner import run_batch
 
     workers = default_workers() if args.workers is None else args.workers
     if workers < 1:

@@ -18,7 +18,6 @@ import math
 from pathlib import Path
 
 from pipeline.cli.args import output_dir
-
 from pipeline.errors import ConfigError
 
 
@@ -39,13 +38,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.planning import read_path_json
-    from pipeline.flyability.report import cruise_speed_mps, exit_code, judging_limits, planned_from, planner_summary
-    from pipeline.reporting import make_check_report
     from pipeline.config.scenario import load_scenario
-    from pipeline.flyability.trajectory import read_flight_csv
-
     from pipeline.flyability.checker import FLOWN_TOLERANCE
+    from pipeline.flyability.report import cruise_speed_mps, exit_code, judging_limits, planned_from, planner_summary
+    from pipeline.flyability.trajectory import read_flight_csv
+    from pipeline.planning import read_path_json
+    from pipeline.reporting import make_check_report
 
     tolerance = FLOWN_TOLERANCE if args.tolerance is None else args.tolerance
     if args.min_duration_s < 0 or tolerance < 0 or (args.speed_mps is not None and not args.speed_mps > 0):

@@ -5,10 +5,8 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-from pathlib import Path
 
 from pipeline.cli.args import output_dir
-
 from pipeline.errors import ConfigError
 
 

@@ -43,9 +43,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.config.scenario import load_scenario
     from pipeline.flying import fly_scenario, write_flight_outputs
     from pipeline.planning import plan, read_path_json, write_path_json
-    from pipeline.config.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     if args.path is not None:

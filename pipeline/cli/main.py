@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 import traceback
 from importlib import metadata
 
-from pipeline.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_USAGE, ConfigError
+from pipeline.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, ConfigError
 
 # name -> (module, help). Help lives here so that --help imports nothing heavy.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -79,6 +80,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader went away (`| head`): not an error of ours
+        sys.stdout = open(os.devnull, "w")  # the interpreter's final flush is then silent too
+        return EXIT_OK
     except Exception as error:  # noqa: BLE001 (the one place that turns any failure into a line and a code)
         if debug:
             traceback.print_exc(file=sys.stderr)

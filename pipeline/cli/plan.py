@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from pipeline.cli.args import output_dir
 
@@ -41,9 +40,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.config.scenario import load_scenario
     from pipeline.planning import plan, write_path_json
     from pipeline.plots.path import write_path_png
-    from pipeline.config.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
     name = args.planner or scenario.planner.name

@@ -14,7 +14,6 @@ import time
 from pathlib import Path
 
 from pipeline.cli.args import output_dir
-
 from pipeline.errors import ConfigError
 
 DEFAULT_ROOT_SEED = 20261213
@@ -132,10 +131,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_experiment(args, scenario, experiment: str) -> None:
+    from pipeline.io import write_json_atomic, write_text_atomic
     from pipeline.plots import reproduce as plots
     from pipeline.reproduce import runner as reproduce
     from pipeline.reproduce import tables as report
-    from pipeline.io import write_json_atomic, write_text_atomic
 
     arms = reproduce.ablation_arms() if experiment == "ablation" else reproduce.comparison_arms()
     reference = reproduce.ABLATION_REFERENCE if experiment == "ablation" else reproduce.REFERENCE
@@ -199,10 +198,10 @@ def _run_experiment(args, scenario, experiment: str) -> None:
 
 
 def _run_init_study(args, scenario) -> None:
-    from pipeline.reproduce import init_study
-    from pipeline.reproduce import tables as report
     from pipeline.io import write_text_atomic
     from pipeline.planning import decision_bounds
+    from pipeline.reproduce import init_study
+    from pipeline.reproduce import tables as report
     from planners.ipso import IPSOSettings
 
     alpha = IPSOSettings().halton_alpha

@@ -10,30 +10,28 @@ A batch file is TOML with one ``[batch]`` table::
     seeds = 2                                 # repetitions per combination, default 1
     controllers = ["nmpc", "l1"]              # optional; default: each scenario's own
     aircraft = ["aerosonde"]                  # optional; default: each scenario's own
-    winds = [ { name = "calm", speed_mps = 0.0, from_deg = 0.0, turbulence = "none" } ]  # optional
+    winds = [ { name = "calm", speed_mps = 0.0, from_deg = 270.0, turbulence = "none" } ]  # optional
 
-Everything is validated here, before any job starts: the batch file's keys and types, and every
-scenario (loaded with :func:`pipeline.config.scenario.load_scenario`). Expansion gives a deterministic
-list of :class:`JobSpec`; each job's seed comes from :func:`pipeline.seeds.derive_seed` over the
-root seed and the job's own labels (DESIGN §5), so adding a scenario or a planner never changes the
-seeds of the other jobs.
+The table is read by the one settings engine (:mod:`pipeline.config.settings`): every problem of
+the file at once, the same coercion rules as scenario files, and the same defaults (a wind's
+``from_deg`` is 270 in both). Names are checked against :mod:`pipeline.registry` and every
+scenario is loaded when the jobs are expanded (:mod:`pipeline.batch.jobs`), before any job starts.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pipeline import registry
+from pipeline.config.scenario import DEFAULT_WIND_FROM_DEG, config_error
+from pipeline.config.settings import Field, Reader
 from pipeline.errors import ConfigError
 
-BATCH_KEYS = ("description", "root_seed", "scenarios", "planners", "seeds", "controllers", "aircraft", "winds")
-WIND_KEYS = ("name", "speed_mps", "from_deg", "turbulence")
-TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 DEFAULT_SUITE = Path(__file__).with_name("suites") / "default.toml"
 
 _LABEL = re.compile(r"^[a-z0-9_]+$")
@@ -67,7 +65,7 @@ class BatchConfig:
     aircraft: tuple[str, ...] | None
     winds: tuple[WindCase, ...] | None
 
-    def replace(self, **changes) -> "BatchConfig":
+    def replace(self, **changes) -> BatchConfig:
         return dataclasses.replace(self, **changes)
 
 
@@ -86,6 +84,8 @@ def load_batch(path: str | Path) -> BatchConfig:
         raise ConfigError(f"cannot read the batch file: {error}", file=source) from None
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"not valid TOML: {error}", file=source) from None
+    except RecursionError:
+        raise ConfigError("not valid TOML: nested too deeply", file=source) from None
     unknown = sorted(set(data) - {"batch"})
     if unknown:
         raise ConfigError(f"unknown top-level key '{unknown[0]}' (a batch file has one [batch] table)", file=source, key=unknown[0])
@@ -104,24 +104,59 @@ def is_batch_file(path: str | Path) -> bool:
     return isinstance(data.get("batch"), dict)
 
 
+def _names_check(plugins: bool):
+    """Batch names are labels [a-z0-9_] (they name folders), or plug-in references where allowed."""
+    expected = "lower-case names [a-z0-9_]" + (" or 'package.module:Name'" if plugins else "")
+
+    def check(names) -> str | None:
+        bad = [n for n in names if not (_LABEL.match(n) or (plugins and _PLUGIN.match(n)))]
+        return f"bad name {bad[0]!r} (expected {expected})" if bad else None
+
+    return check
+
+
+def _unique_wind_names(winds) -> str | None:
+    names = [w["name"] for w in winds]
+    return None if len(set(names)) == len(names) else "names must be unique"
+
+
+WIND_SPEC = {
+    "name": Field("string", check=lambda v: None if _LABEL.match(v) else f"expected a name [a-z0-9_], got {v!r}"),
+    "speed_mps": Field("number", default=0.0, low=0.0),
+    "from_deg": Field("number", default=DEFAULT_WIND_FROM_DEG),  # the scenario files' default too
+    "turbulence": Field("string", default="none", check=lambda v: registry.check_name("turbulence", v)),
+}
+BATCH_SPEC = {
+    "description": Field("string", default=""),
+    "root_seed": Field("integer", default=0, low=0),
+    "scenarios": Field("strings", min_length=1),
+    "planners": Field("strings", default=None, min_length=1, check=_names_check(plugins=True)),
+    "seeds": Field("integer", default=1, low=1),
+    "controllers": Field("strings", default=None, min_length=1, check=_names_check(plugins=True)),
+    "aircraft": Field("strings", default=None, min_length=1, check=_names_check(plugins=False)),
+    "winds": Field("tables", default=None, min_length=1, spec=WIND_SPEC, check=_unique_wind_names),
+}
+BATCH_KEYS = tuple(BATCH_SPEC)
+WIND_KEYS = tuple(WIND_SPEC)
+
+
 def parse_batch(table: dict, *, source: str, base_dir: Path) -> BatchConfig:
-    """Validate the ``[batch]`` table ``table`` of the file ``source``."""
-    unknown = sorted(set(table) - set(BATCH_KEYS))
-    if unknown:
-        raise ConfigError(f"[batch] unknown key '{unknown[0]}' (allowed: {', '.join(BATCH_KEYS)})", file=source, key=f"batch.{unknown[0]}")
-    if "scenarios" not in table:
-        raise ConfigError("[batch] missing key 'scenarios' (a list of built-in names or files)", file=source, key="batch.scenarios")
-    scenarios = _string_list(table, "scenarios", source, allow_empty=False)
+    """Validate the ``[batch]`` table ``table`` of the file ``source``; every problem at once."""
+    reader = Reader()
+    values = reader.table(table, BATCH_SPEC, "batch")
+    if reader.problems:
+        raise config_error(source, reader.problems)
+    winds = values["winds"]
     return BatchConfig(
         source=source,
-        description=_string(table, "description", source, default=""),
-        root_seed=_int(table, "root_seed", source, default=0, minimum=0),
-        scenarios=tuple(resolve_scenario_ref(ref, base_dir) for ref in scenarios),
-        planners=_optional_names(table, "planners", source, plugin_ok=True),
-        seeds=_int(table, "seeds", source, default=1, minimum=1),
-        controllers=_optional_names(table, "controllers", source, plugin_ok=True),
-        aircraft=_optional_names(table, "aircraft", source, plugin_ok=False),
-        winds=_winds(table, source),
+        description=values["description"],
+        root_seed=values["root_seed"],
+        scenarios=tuple(resolve_scenario_ref(ref, base_dir) for ref in values["scenarios"]),
+        planners=values["planners"],
+        seeds=values["seeds"],
+        controllers=values["controllers"],
+        aircraft=values["aircraft"],
+        winds=None if winds is None else tuple(WindCase(**w) for w in winds),
     )
 
 
@@ -153,83 +188,3 @@ def resolve_scenario_ref(ref: str, base_dir: Path) -> str:
         path = Path(ref)
         return str(path if path.is_absolute() else (base_dir / path).resolve())
     return ref
-
-
-# ------------------------------------------------------------------------------- field checks
-
-
-def _type_error(source: str, key: str, expected: str, value) -> ConfigError:
-    return ConfigError(f"[batch] key '{key}' must be {expected}, got {value!r}", file=source, key=f"batch.{key}")
-
-
-def _string(table, key, source, *, default):
-    value = table.get(key, default)
-    if not isinstance(value, str):
-        raise _type_error(source, key, "a string", value)
-    return value
-
-
-def _int(table, key, source, *, default, minimum):
-    value = table.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise _type_error(source, key, f"an integer >= {minimum}", value)
-    return value
-
-
-def _string_list(table, key, source, *, allow_empty):
-    value = table[key]
-    if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
-        raise _type_error(source, key, "a list of non-empty strings", value)
-    if not value and not allow_empty:
-        raise _type_error(source, key, "a non-empty list", value)
-    if len(set(value)) != len(value):
-        raise _type_error(source, key, "a list without duplicates", value)
-    return value
-
-
-def _optional_names(table, key, source, *, plugin_ok):
-    if key not in table:
-        return None
-    names = _string_list(table, key, source, allow_empty=False)
-    for name in names:
-        if not (_LABEL.match(name) or (plugin_ok and _PLUGIN.match(name))):
-            expected = "lower-case names [a-z0-9_]" + (" or 'package.module:Name'" if plugin_ok else "")
-            raise ConfigError(f"[batch] key '{key}': bad name {name!r} (expected {expected})", file=source, key=f"batch.{key}")
-    return tuple(names)
-
-
-def _winds(table, source):
-    if "winds" not in table:
-        return None
-    value = table["winds"]
-    if not isinstance(value, list) or not value:
-        raise _type_error(source, "winds", "a non-empty list of tables", value)
-    cases = tuple(_wind_case(entry, i, source) for i, entry in enumerate(value))
-    names = [case.name for case in cases]
-    if len(set(names)) != len(names):
-        raise ConfigError("[batch] winds: names must be unique", file=source, key="batch.winds")
-    return cases
-
-
-def _wind_case(entry, index, source) -> WindCase:
-    key = f"batch.winds[{index}]"
-    if not isinstance(entry, dict):
-        raise ConfigError(f"[batch] {key[6:]} must be a table {{name, speed_mps, from_deg, turbulence}}", file=source, key=key)
-    unknown = sorted(set(entry) - set(WIND_KEYS))
-    if unknown:
-        raise ConfigError(f"[batch] {key[6:]}: unknown key '{unknown[0]}' (allowed: {', '.join(WIND_KEYS)})", file=source, key=f"{key}.{unknown[0]}")
-    name = entry.get("name")
-    if not isinstance(name, str) or not _LABEL.match(name):
-        raise ConfigError(f"[batch] {key[6:]}.name must be a name [a-z0-9_], got {name!r}", file=source, key=f"{key}.name")
-    numbers = {}
-    for field_name, default in (("speed_mps", 0.0), ("from_deg", 0.0)):
-        number = entry.get(field_name, default)
-        if isinstance(number, bool) or not isinstance(number, (int, float)) or not math.isfinite(number):
-            raise ConfigError(f"[batch] {key[6:]}.{field_name} must be a number, got {number!r}", file=source, key=f"{key}.{field_name}")
-        numbers[field_name] = float(number)
-    if numbers["speed_mps"] < 0:
-        raise ConfigError(f"[batch] {key[6:]}.speed_mps must be >= 0", file=source, key=f"{key}.speed_mps")
-    turbulence = entry.get("turbulence", "none")
-    if turbulence not in TURBULENCE_LEVELS:
-        raise ConfigError(f"[batch] {key[6:]}.turbulence must be one of {', '.join(TURBULENCE_LEVELS)}, got {turbulence!r}", file=source, key=f"{key}.turbulence")
-    return WindCase(name=name, speed_mps=numbers["speed_mps"], from_deg=numbers["from_deg"], turbulence=turbulence)

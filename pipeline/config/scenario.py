@@ -490,6 +490,18 @@ def _load_file(path: Path, *, label: str, source: str) -> Scenario:
     return parse_scenario(data, file=label, base_dir=path.parent, source=source)
 
 
+def _check_options(section: str, config, reader: Reader) -> None:
+    """``[section] options`` read by the registered planner's or controller's own settings."""
+    read = registry.options_reader(section, config.name)
+    if read is None or not config.options:
+        return
+    try:
+        read(config.options.to_dict())
+    except SettingsError as error:
+        for p in error.problems:
+            reader.problems.append(Problem(f"{section}.options", p.key, p.message, p.about))
+
+
 def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source: str) -> Scenario:
     """Validate an already parsed TOML document (``file`` names it in messages).
 
@@ -511,6 +523,9 @@ def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source
         values = reader.table(data.get(name, {}), spec, name)
         if values is not None and not any(v is INVALID for v in values.values()):
             sections[name] = build(cls, values, spec)
+    for section in ("planner", "controller"):  # the registered ones validate their own options now
+        if section in sections:
+            _check_options(section, sections[section], reader)
     positions = {name: v["position_m"] for name, v in ends.items() if v is not None and v["position_m"] is not INVALID}
     if built is not None:
         for name, position in positions.items():

@@ -29,7 +29,7 @@ from typing import Any
 
 REQUIRED = object()  # a Field default: the key must be given
 INVALID = object()  # the value of a key that had a problem (later checks skip it)
-KINDS = ("number", "integer", "boolean", "string", "vector", "integers", "table", "tables", "mapping")
+KINDS = ("number", "integer", "boolean", "string", "strings", "vector", "integers", "table", "tables", "mapping")
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,8 @@ class Field:
 
     ``kind``: ``number`` (int or float, finite), ``integer``, ``boolean``, ``string``, ``vector``
     (numbers, ``length`` of them, or any count >= ``min_length`` when ``length`` is None),
-    ``integers`` (a list of integers), ``table`` (validated by ``spec``), ``tables`` (array of
+    ``integers`` (a list of integers), ``strings`` (a list of non-empty strings without duplicates,
+    at least ``min_length``), ``table`` (validated by ``spec``), ``tables`` (array of
     tables, each validated by ``spec``) or ``mapping`` (a free-form table, checked by its
     consumer). ``low`` / ``high`` bound numbers (and each vector element); ``open_low`` makes
     ``low`` strict. ``nullable`` accepts ``None`` (from Python callers; TOML has no null).
@@ -174,7 +175,7 @@ class Reader:
             value = float(value)
         elif fld.kind == "vector":
             value = tuple(float(v) for v in value)
-        elif fld.kind == "integers":
+        elif fld.kind in ("integers", "strings"):
             value = tuple(value)
         elif fld.kind == "table":
             value = self.table(value, fld.spec, f"{section}.{key}" if section else key)
@@ -217,9 +218,18 @@ def _type_problem(value, fld: Field) -> str | None:
     elif kind == "integers":
         if not isinstance(value, (list, tuple)) or not all(isinstance(v, int) and not isinstance(v, bool) for v in value):
             return f"expected an array of integers, got {describe(value)}"
+    elif kind == "strings":
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) and v for v in value):
+            return f"expected an array of non-empty strings, got {describe(value)}"
+        if len(value) < fld.min_length:
+            return f"expected at least {fld.min_length} {'entry' if fld.min_length == 1 else 'entries'}, got {len(value)}"
+        if len(set(value)) != len(value):
+            return f"expected no duplicates, got {describe(value)}"
     elif kind == "tables":
         if not isinstance(value, (list, tuple)):
             return f"expected an array of tables, got {describe(value)}"
+        if len(value) < fld.min_length:
+            return f"expected at least {fld.min_length} tables, got {len(value)}"
         if fld.max_length is not None and len(value) > fld.max_length:
             return f"expected at most {fld.max_length} tables, got {len(value)}"
     elif kind in ("table", "mapping"):

@@ -43,7 +43,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import savgol_filter
 
-from pipeline.flyability.kinds import KIND_NAMES, KINDS, MAX, SOURCES, kind as kind_of
+from pipeline.flyability.kinds import KIND_NAMES, KINDS, MAX, SOURCES
+from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.limits import Limits
 from pipeline.flyability.trajectory import Trajectory
 from planners.arrays import readonly as _readonly

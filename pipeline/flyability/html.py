@@ -14,7 +14,8 @@ import json
 import math
 from collections.abc import Mapping
 
-from pipeline.flyability.kinds import SOURCES, kind as kind_of
+from pipeline.flyability.kinds import SOURCES
+from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.verdict import VERDICT_COLOURS
 
 _CSS = """

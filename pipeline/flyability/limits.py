@@ -5,8 +5,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from aircraft.airframe import load_airframe
 from pipeline.errors import ConfigError
-
+from planners.fitness import PaperFitness
+from planners.fitness_aircraft import AircraftFitness
+from planners.path import SplineBasis
 
 DEFAULT_PLANNING_MARGIN = 0.9
 
@@ -100,8 +103,6 @@ def scenario_limits(scenario) -> Limits:
     """:func:`resolve_limits` for a scenario, loading the airframe's envelope in aircraft mode."""
     envelope = None
     if scenario.limits.mode == "aircraft":
-        from aircraft.airframe import load_airframe
-
         try:
             envelope = load_airframe(scenario.aircraft.name).envelope
         except ValueError as error:  # unknown airframe or malformed airframe file
@@ -119,10 +120,6 @@ def make_fitness(scenario, limits: Limits, basis=None):
     ceiling bound the airspace). ``basis`` defaults to the scenario's ``[planner] waypoints`` and
     ``samples``.
     """
-    from planners.fitness import PaperFitness
-    from planners.fitness_aircraft import AircraftFitness
-    from planners.path import SplineBasis
-
     if basis is None:
         basis = SplineBasis(scenario.planner.waypoints, scenario.planner.samples)
     if limits.mode == "paper":

@@ -18,6 +18,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from aircraft.airframe import load_airframe
 from pipeline.errors import EXIT_OK, ConfigError, exit_code_for_verdicts
 from pipeline.flyability.checker import CheckResult, Violation
 from pipeline.flyability.limits import Limits, resolve_limits, scenario_limits
@@ -188,8 +189,6 @@ def judging_limits(scenario) -> Limits:
     """
     if scenario.limits.mode == "aircraft":
         return scenario_limits(scenario)
-    from aircraft.airframe import load_airframe
-
     try:
         envelope = load_airframe(scenario.aircraft.name).envelope
     except ValueError as error:
@@ -211,8 +210,6 @@ def planning_limits_record(scenario) -> dict | None:
 
 def cruise_speed_mps(scenario) -> float:
     """The scenario airframe's cruise speed: the speed planned paths are time-parameterized at."""
-    from aircraft.airframe import load_airframe
-
     try:
         return float(load_airframe(scenario.aircraft.name).envelope.cruise_speed_mps)
     except ValueError as error:  # unknown or malformed airframe

@@ -23,6 +23,7 @@ import numpy as np
 from pipeline.errors import ConfigError
 from planners.arrays import readonly
 from planners.geometry import cumulative_arc_length
+from planners.path import SplineBasis
 
 REQUIRED_COLUMNS = ("t_s", "x_m", "y_m", "z_m")
 VELOCITY_COLUMNS = ("vx_mps", "vy_mps", "vz_mps")
@@ -210,7 +211,7 @@ def trajectory_from_path(
 
 
 def _arc_length_spline_derivatives(points: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # noqa: PLC0415 (scipy.interpolate costs start-up time)
 
     if len(points) < 3:
         d1 = np.repeat((points[-1] - points[0])[None, :] / max(s[-1], 1e-12), len(points), axis=0)
@@ -228,8 +229,12 @@ def trajectory_from_flight_log(log) -> Trajectory:
     c = log.columns
     t = np.asarray(c["t_s"], dtype=float)
     keep = np.concatenate([np.diff(t) > 0, [True]])
-    pick = lambda *names: np.column_stack([np.asarray(c[n], float)[keep] for n in names])
-    optional = lambda name: np.asarray(c[name], float)[keep] if name in c else None
+    def pick(*names):
+        return np.column_stack([np.asarray(c[n], float)[keep] for n in names])
+
+    def optional(name):
+        return np.asarray(c[name], float)[keep] if name in c else None
+
     return Trajectory(
         t_s=t[keep],
         position_m=pick("x_m", "y_m", "z_m"),
@@ -245,8 +250,6 @@ def planned_trajectory(waypoints_m, samples_m, speed_mps: float) -> Trajectory:
     (:class:`planners.path.SplineBasis`); when rebuilding that spline reproduces the samples (to
     1e-6 m) its analytic derivatives are used, otherwise an arc-length spline through the samples.
     """
-    from planners.path import SplineBasis
-
     samples = np.asarray(samples_m, dtype=float)
     d1 = d2 = None
     if waypoints_m is not None:

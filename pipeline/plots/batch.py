@@ -16,11 +16,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.lines import Line2D
 
-from pipeline.flyability.verdict import VERDICT_MARKERS  # noqa: E402
+from pipeline.flyability.verdict import VERDICT_MARKERS
 
 
 @dataclass(frozen=True)

@@ -7,10 +7,10 @@ import math
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from pipeline.plots.terrain import figure_png_bytes  # noqa: E402
+from pipeline.plots.terrain import figure_png_bytes
 
 
 def envelope_png(name, sweep, speeds, level, gammas, climb) -> bytes:
@@ -46,7 +46,8 @@ def identify_png(name, identified) -> bytes:
         ax.plot(s.t_s, s.response * scale, color="tab:blue", label="JSBSim + autopilot")
         ax.plot(s.t_s, s.first_order(s.tau_s) * scale, "--", color="tab:orange", label=f"first order, τ = {s.tau_s:.2f} s")
         ax.axhline(s.commanded * scale, color="grey", lw=0.8, ls=":", label="command")
-        ax.set(xlabel="time [s]", ylabel=f"{s.quantity.replace('_', ' ')} [{unit}]", title=f"{s.quantity.replace('_', ' ')} step (fit RMS {100 * s.fit_rms:.1f} % of step)")
+        quantity = s.quantity.replace("_", " ")
+        ax.set(xlabel="time [s]", ylabel=f"{quantity} [{unit}]", title=f"{quantity} step (fit RMS {100 * s.fit_rms:.1f} % of step)")
         ax.legend(fontsize=8)
     fig.suptitle(f"{name}: autopilot step responses and identified time constants")
     return figure_png_bytes(fig)

@@ -14,12 +14,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from pipeline.io import write_bytes_atomic  # noqa: E402
-from pipeline.plots.terrain import draw_top_view, figure_png_bytes  # noqa: E402
-from planners.geometry import cumulative_arc_length  # noqa: E402
+from pipeline.io import write_bytes_atomic
+from pipeline.plots.terrain import draw_top_view, figure_png_bytes
+from planners.geometry import cumulative_arc_length
 
 
 def flight_figure(outcome, terrain):

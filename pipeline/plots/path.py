@@ -8,11 +8,11 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from pipeline.io import write_bytes_atomic  # noqa: E402
-from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
+from pipeline.io import write_bytes_atomic
+from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes
 
 PATH_STYLE = {"color": "tab:blue", "linewidth": 2.2, "label": "planned path"}
 WAYPOINT_STYLE = {"marker": "s", "color": "white", "markeredgecolor": "tab:blue", "markersize": 6, "linestyle": "none", "label": "inner waypoints"}

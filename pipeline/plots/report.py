@@ -13,13 +13,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Patch
 
-from pipeline.flyability.checker import CheckResult  # noqa: E402
-from pipeline.flyability.kinds import KIND_NAMES, kind as kind_of  # noqa: E402
-from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
+from pipeline.flyability.checker import CheckResult
+from pipeline.flyability.kinds import KIND_NAMES
+from pipeline.flyability.kinds import kind as kind_of
+from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes
 
 PLANNED_STYLE = {"color": "tab:blue", "linestyle": "--", "linewidth": 1.8, "label": "planned path"}
 FLOWN_STYLE = {"color": "black", "linestyle": "-", "linewidth": 1.4, "label": "flown trajectory"}

@@ -21,12 +21,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from pipeline.io import write_bytes_atomic  # noqa: E402
-from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes  # noqa: E402
-from pipeline.reproduce.runner import display_name  # noqa: E402
+from pipeline.io import write_bytes_atomic
+from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes
+from pipeline.reproduce.runner import display_name
 
 COLORS = {"ipso": "tab:blue", "cpso": "tab:orange", "abc": "tab:green", "afsa": "tab:purple", "full": "tab:blue"}
 # Colours of labels without a fixed one (ablation variants); no grey, which the legend uses.
@@ -112,7 +112,7 @@ def boxplot_figure(groups: Mapping[str, Sequence], *, title: str, seed: int = 0)
         ax.plot(x[ok], values[ok], linestyle="none", marker="o", markersize=3, color=color, alpha=0.8)
         ax.plot(x[~ok], values[~ok], linestyle="none", marker="x", markersize=4, color=color, alpha=0.9)
         ax.plot([index + 1], [np.mean(values)], marker="D", color="black", markersize=5, linestyle="none", label="mean" if index == 0 else None)
-    ax.set_xticks(range(1, len(labels) + 1), [f"{display_name(l)}\n(n={len(v)})" for l, v in zip(labels, data)])
+    ax.set_xticks(range(1, len(labels) + 1), [f"{display_name(label)}\n(n={len(v)})" for label, v in zip(labels, data)])
     if _log_scale_wanted(np.concatenate(data)):
         ax.set_yscale("log")
     # Neutral legend entries for the run markers (their colour is the algorithm's).

@@ -15,13 +15,13 @@ import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402  (after selecting the backend)
-import numpy as np  # noqa: E402
-import matplotlib.cm  # noqa: E402
-import matplotlib.colors  # noqa: E402
-from matplotlib.colors import LightSource  # noqa: E402
+import matplotlib.cm
+import matplotlib.colors
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.colors import LightSource
 
-from pipeline.io import write_bytes_atomic  # noqa: E402
+from pipeline.io import write_bytes_atomic
 
 TERRAIN_CMAP = "terrain"
 START_STYLE = {"marker": "o", "color": "tab:green", "markeredgecolor": "black", "markersize": 9, "label": "start"}

@@ -29,8 +29,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pipeline.config.scenario import load_scenario
+from pipeline.planning import build_problem
 from pipeline.seeds import derive_seed
 from planners.arrays import readonly as _readonly
+from planners.optimizer import make_optimizer
 
 ALGORITHMS = ("ipso", "cpso", "abc", "afsa")
 REFERENCE = "ipso"
@@ -167,9 +170,6 @@ _PROBLEMS: dict[str, tuple[object, object]] = {}  # per-process cache: scenario 
 
 def _problem(scenario_ref: str):
     if scenario_ref not in _PROBLEMS:
-        from pipeline.planning import build_problem
-        from pipeline.config.scenario import load_scenario
-
         scenario = load_scenario(scenario_ref)
         _PROBLEMS[scenario_ref] = build_problem(scenario)
     return _PROBLEMS[scenario_ref]
@@ -177,8 +177,6 @@ def _problem(scenario_ref: str):
 
 def execute(spec: RunSpec, scenario_ref: str) -> RunRecord:
     """Run one spec on the scenario; the result depends only on the spec (its seed)."""
-    from planners.optimizer import make_optimizer
-
     fitness, bounds = _problem(scenario_ref)
     optimizer = make_optimizer(spec.arm.optimizer, spec.arm.settings())
     result = optimizer.minimize(fitness, bounds, rng=np.random.default_rng(spec.seed), budget=spec.budget)

@@ -11,7 +11,7 @@ import io
 from collections.abc import Mapping, Sequence
 
 from pipeline.reproduce.init_study import BASELINE, METRICS, InitStudyResult
-from pipeline.reproduce.runner import CSV_COLUMNS, display_name, PAPER_TABLE4, RunRecord, fitness_samples, group_by_algorithm
+from pipeline.reproduce.runner import CSV_COLUMNS, PAPER_TABLE4, RunRecord, display_name, fitness_samples, group_by_algorithm
 from pipeline.reproduce.stats import Comparison, Summary, compare_to_reference, summarize
 
 TABLE_COLUMNS = (

@@ -1,0 +1,54 @@
+"""The NMPC's options (:class:`NMPCOptions`) and their reading from a mapping, apart from the solver.
+
+Kept out of :mod:`flight.nmpc` so that scenario files can validate ``[controller] options`` when
+they are loaded without importing CasADi.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pipeline.config.settings import settings_from_mapping
+
+
+@dataclass(frozen=True)
+class NMPCOptions:
+    """NMPC settings; weights are inverse scales of the residuals (1 / acceptable size)."""
+
+    horizon_steps: int = 30
+    dt_s: float = 0.2
+    rk4_substeps: int = 1  # RK4 steps per shooting interval (longer intervals stay accurate)
+    bank_margin_rad: float = math.radians(5.0)
+    w_lateral_per_m: float = 1.0
+    w_vertical_per_m: float = 1.0
+    w_direction: float = 10.0
+    w_bank_feedforward_per_rad: float = 1.0
+    w_flight_path_per_rad: float = 1.0
+    w_airspeed_per_mps: float = 0.5
+    w_bank_rate_s_per_rad: float = 2.0
+    w_flight_path_rate_s_per_rad: float = 4.0
+    w_airspeed_rate_s_per_mps: float = 0.5
+    terrain_clearance_m: float | None = None  # None: no terrain constraint
+    w_terrain_slack_per_m: float = 10.0
+    real_time_iteration: bool = False  # one SQP iteration per control step
+    max_iter: int = 10
+    tolerance_primal: float = 1e-4  # constraint violation (m, rad, m/s)
+    tolerance_dual: float = 1e-2  # Lagrangian gradient; residuals are scaled to ~1, so 1e-2 is tight
+    inject_failure_steps: tuple[int, ...] = ()  # control steps solved with max_iter = 0 (tests)
+
+    def __post_init__(self) -> None:
+        for key in ("horizon_steps", "rk4_substeps"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"NMPC option {key} must be an integer >= 1, got {getattr(self, key)}")
+        if not self.dt_s > 0:
+            raise ValueError(f"NMPC option dt_s must be > 0, got {self.dt_s}")
+
+
+def nmpc_options(options: dict | None = None) -> NMPCOptions:
+    """Options from a mapping with :class:`NMPCOptions` keys (``bank_margin_deg`` accepted in degrees).
+
+    Read by the project's one settings engine: every problem at once in a ``SettingsError`` (a
+    ``ValueError``); ``"false"`` is not a boolean and ``2.7`` not an integer.
+    """
+    return settings_from_mapping(NMPCOptions, options, section="nmpc")
