@@ -1,4 +1,4 @@
-"""The flight log: fixed columns (DESIGN §6), the end of the flight, and its tracking summary.
+"""The flight log: fixed columns (docs/report-schema.md), the end of the flight, and its tracking summary.
 
 Rows are logged at ``log_rate_hz`` (20 Hz by default: every 6th plant step at 120 Hz) plus the
 last state. Controller statistics are also kept once per control step (``controller_steps``),

@@ -3,7 +3,7 @@
 * :func:`fly_scenario` -- build the plant (JSBSim or the point-mass model), the controller
   (registry ``nmpc`` / ``l1`` or ``"package.module:Name"``), the arc-length reference of the
   path samples, wind and turbulence from the scenario (or overrides), and fly.
-* :func:`write_flight_outputs` -- ``flight.csv`` (DESIGN §6), ``tracking.json`` and ``flight.png``.
+* :func:`write_flight_outputs` -- ``flight.csv`` (docs/report-schema.md), ``tracking.json`` and ``flight.png``.
 
 A user controller named ``"package.module:Name"`` is constructed as
 ``Name(envelope=..., lags=..., options=..., wind_mps=..., terrain=...)`` and must offer

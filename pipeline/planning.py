@@ -1,4 +1,4 @@
-"""Planning a scenario: decision bounds, fitness, optimizer run, and the ``path.json`` file (DESIGN §6).
+"""Planning a scenario: decision bounds, fitness, optimizer run, and the ``path.json`` file (docs/report-schema.md).
 
 * :func:`decision_bounds` -- every inner waypoint inside the map, ``z`` in ``[0, ceiling_m]``;
   ``unit`` = (larger horizontal map extent) / 100, the size of one unit of the paper's 100-unit map,

@@ -1,7 +1,10 @@
-"""Batch progress on stderr: a one-line bar redrawn with ``\\r`` on a terminal, periodic lines otherwise.
+"""Progress on stderr for every long command: a one-line bar redrawn with ``\\r`` on a terminal,
+periodic lines otherwise.
 
-No dependency: plain writes. The line carries jobs done / total, FLYABLE so far, errors and an ETA
-from the mean wall time of the jobs run in this session (resumed jobs count as done, not in the ETA).
+No dependency: plain writes. The line carries items done / total, for batch jobs the FLYABLE and
+ERROR counts so far, and an ETA from the mean wall time of the items run in this session (resumed
+jobs count as done, not in the ETA). The batch counts verdicts (:meth:`Progress.update`); the
+reproduction calls it as ``progress(done, total)``.
 """
 
 from __future__ import annotations
@@ -21,10 +24,13 @@ def format_duration(seconds: float) -> str:
 
 
 class Progress:
-    """Counts finished jobs by verdict and shows them; ``clock`` is injectable for tests."""
+    """Counts finished items (and batch jobs by verdict) and shows them; ``clock`` is injectable for tests."""
 
-    def __init__(self, total: int, *, stream: TextIO | None = None, tty: bool | None = None, interval_s: float = 10.0, width: int = 24, clock=time.monotonic):
+    def __init__(self, total: int, *, label: str = "batch", unit: str = "jobs", verdicts: bool = True,
+                 stream: TextIO | None = None, tty: bool | None = None, interval_s: float = 10.0, width: int = 24,
+                 clock=time.monotonic):
         self.total = total
+        self.label, self.unit, self.verdicts = label, unit, verdicts
         self.stream = stream if stream is not None else sys.stderr
         self.tty = self.stream.isatty() if tty is None else tty
         self.interval_s = interval_s
@@ -48,6 +54,11 @@ class Progress:
         self._count(verdict)
         self._show(final=False)
 
+    def __call__(self, done: int, total: int) -> None:
+        """The callback form (``progress(done, total)``): items counted by the caller."""
+        self.total, self.done = total, done
+        self._show(final=done >= total)
+
     def _count(self, verdict: str) -> None:
         self.done += 1
         self.flyable += verdict == "FLYABLE"
@@ -63,7 +74,8 @@ class Progress:
         eta = self.eta_s()
         eta_text = "--" if eta is None else format_duration(eta)
         elapsed = format_duration(self._clock() - self._start)
-        return f"{self.done}/{self.total} jobs  flyable {self.flyable}  errors {self.errors}  elapsed {elapsed}  ETA {eta_text}"
+        counts = f"  flyable {self.flyable}  errors {self.errors}" if self.verdicts else ""
+        return f"{self.done}/{self.total} {self.unit}{counts}  elapsed {elapsed}  ETA {eta_text}"
 
     def bar(self) -> str:
         filled = self.width * self.done // self.total if self.total else self.width
@@ -81,7 +93,7 @@ class Progress:
         if self.tty:
             self.stream.write("\r" + self.bar() + text + "\x1b[K" + ("\n" if final else ""))
         elif (final and text != self._last_text) or force or now - self._last_line >= self.interval_s:
-            self.stream.write("batch: " + text + "\n")
+            self.stream.write(f"{self.label}: {text}\n")
             self._last_line = now
             self._last_text = text
         self.stream.flush()

@@ -1,4 +1,4 @@
-"""Seeds derived from one root seed and stable labels (DESIGN §5).
+"""Seeds derived from one root seed and stable labels (docs/architecture.md).
 
 ``zlib.crc32`` of each label, never ``hash()`` (salted per process), feeds a ``SeedSequence`` with
 the root seed, so a job's seed depends only on its own labels: adding a scenario or a planner

@@ -21,7 +21,7 @@ is ambiguous in three places; this module reads it as follows (README, "The pape
   terrain height under it; any sample strictly below the terrain adds
   ``1000 (1 + F_length / 1000)`` once.
 
-Reference: the IPSO paper kept in ``shared/paper/ipso-uav-path-planning.md`` (§1.2, Eqs. 1-8).
+Reference: the IPSO paper, "Improved PSO for 3-D UAV path planning" (§1.2, Eqs. 1-8; docs/algorithms.md).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Improved particle swarm optimization (IPSO) of the paper in ``shared/paper/`` (§2), all five mechanisms.
+"""Improved particle swarm optimization (IPSO) of the paper "Improved PSO for 3-D UAV path planning" (§2; docs/algorithms.md), all five mechanisms.
 
 Each mechanism has a switch in :class:`IPSOSettings` so an ablation can turn it off:
 

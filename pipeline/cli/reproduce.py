@@ -9,12 +9,12 @@ study; add ``--ablation`` or ``--compare`` to run an experiment too.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 from pipeline.cli.args import output_dir
 from pipeline.errors import ConfigError
+from pipeline.progress import Progress
 
 DEFAULT_ROOT_SEED = 20261213
 DEFAULT_SCENARIO = "paper"
@@ -61,33 +61,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help=f"scenario file or built-in name (default {DEFAULT_SCENARIO!r}, the paper's set-up)")
 
 
-class ProgressLine:
-    """``label done/total`` on stderr: redrawn in place on a terminal, a plain line every ~10 s otherwise."""
-
-    def __init__(self, label: str, stream=None, interval_s: float = 10.0):
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.tty = self.stream.isatty()
-        self.interval_s = interval_s
-        self.start = time.monotonic()
-        self.last = -float("inf")
-
-    def __call__(self, done: int, total: int) -> None:
-        now = time.monotonic()
-        elapsed = now - self.start
-        eta = elapsed / done * (total - done) if done else 0.0
-        final = done >= total
-        if self.tty:
-            filled = int(24 * done / total) if total else 24
-            bar = "#" * filled + "-" * (24 - filled)
-            self.stream.write(f"\r{self.label} [{bar}] {done}/{total}  {elapsed:5.0f} s elapsed, ETA {eta:4.0f} s")
-            if final:
-                self.stream.write("\n")
-            self.stream.flush()
-        elif final or now - self.last >= self.interval_s:
-            self.last = now
-            self.stream.write(f"{self.label}: {done}/{total} done, {elapsed:.0f} s elapsed, ETA {eta:.0f} s\n")
-            self.stream.flush()
+def _progress(label: str) -> Progress:
+    return Progress(0, label=label, unit="runs", verdicts=False)
 
 
 def _code_version() -> str:
@@ -141,7 +116,7 @@ def _run_experiment(args, scenario, experiment: str) -> None:
     budget = None if args.budget == "paper" else args.evaluations
     specs = reproduce.make_specs(arms, args.runs, args.root_seed, budget)
     started = time.monotonic()
-    records = reproduce.run_all(specs, args.scenario, workers=args.workers, progress=ProgressLine(experiment))
+    records = reproduce.run_all(specs, args.scenario, workers=args.workers, progress=_progress(experiment))
     elapsed_s = time.monotonic() - started
 
     budget_text = "paper iteration counts (Table 3)" if budget is None else f"equal budget: {budget} fitness evaluations per run"
@@ -207,7 +182,7 @@ def _run_init_study(args, scenario) -> None:
     alpha = IPSOSettings().halton_alpha
     problem = init_study.InitProblem(decision_bounds(scenario), scenario.terrain, particles=IPSOSettings().swarm_size, alpha=alpha)
     result = init_study.run_init_study(
-        problem, replicates=args.replicates, root_seed=args.root_seed, progress=ProgressLine("init-study")
+        problem, replicates=args.replicates, root_seed=args.root_seed, progress=_progress("init-study")
     )
     settings_lines = [
         f"scenario `{scenario.source}`; root seed {args.root_seed}; replicate r uses derive_seed(root, 'init-study', r) for every method",

@@ -21,7 +21,7 @@ otherwise position is fitted (order 3) and differentiated twice. Raw double diff
 20 Hz log with 0.3 m of position noise give accelerations of ~300 m/s^2; a 2 s window brings that
 to ~0.3 m/s^2 (from ~0.1 m/s^2 with logged velocity) while following a steady turn with a relative
 curvature bias of about ``(omega h)^2 / 10`` (``omega`` turn rate, ``h`` half-window: 0.6 % for a
-100 m radius at 25 m/s). The aircraft's inner loops respond in ~1 s (DESIGN §11), so manoeuvres
+100 m radius at 25 m/s). The aircraft's inner loops respond in ~1 s (docs/aircraft.md, time constants), so manoeuvres
 last longer than the window, and anything shorter than the default 1 s sustained-duration rule
 would be reported as transient anyway.
 

@@ -86,7 +86,7 @@ def build_report(
     error: Mapping | None = None,
     extra: Mapping | None = None,
 ) -> dict:
-    """The ``report.json`` dict (DESIGN §6), JSON-safe.
+    """The ``report.json`` dict (docs/report-schema.md), JSON-safe.
 
     ``planner`` holds what ``path.json`` says about the plan (``name``, ``fitness`` terms,
     ``evaluations``, ``seed``); ``tracking`` is the flight's tracking summary; ``speed_mps`` the

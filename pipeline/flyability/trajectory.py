@@ -2,7 +2,7 @@
 
 A :class:`Trajectory` is what :func:`pipeline.flyability.checker.check` judges. It comes from
 
-* :func:`read_flight_csv` -- a flight log with at least ``t_s, x_m, y_m, z_m`` (DESIGN §6 lists the
+* :func:`read_flight_csv` -- a flight log with at least ``t_s, x_m, y_m, z_m`` (docs/report-schema.md lists the
   full column set our own logs carry; a CSV from another simulator needs only these four, plus
   ``vx_mps, vy_mps, vz_mps`` if it has them). Malformed files raise :class:`ConfigError` naming the
   file, the column and the (1-based, header = row 1) row;

@@ -14,7 +14,7 @@ rule without the goal condition and ``basis`` says ``"planned"``; a flight that 
 ended before its first sample (a termination but no flown trajectory, e.g. ``trim_failed`` on a
 too steep first segment) is ``NOT_FLYABLE``. The ``diagnosis`` separates "the
 planner asked for something the aircraft cannot do" (sustained planned violations) from "the
-plan was feasible but the flight failed to follow it" (DESIGN §1).
+plan was feasible but the flight failed to follow it" (docs/flyability.md).
 """
 
 from __future__ import annotations

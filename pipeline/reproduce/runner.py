@@ -1,7 +1,7 @@
 """The IPSO paper's experiment (§3) as a runner: independent runs of each optimizer, in parallel.
 
 One *run* is one optimizer (or one IPSO ablation variant) minimizing the scenario's fitness from one
-seed. The seed of run ``r`` of algorithm ``a`` is ``derive_seed(root_seed, a, r)`` (DESIGN §5), so
+seed. The seed of run ``r`` of algorithm ``a`` is ``derive_seed(root_seed, a, r)`` (:mod:`pipeline.seeds`), so
 a run depends on nothing but its seed: serial and parallel execution give identical results, and
 adding runs or algorithms never changes the others. The IPSO ablation variants all use the seeds
 of ``"ipso"`` (common random numbers: variant and full IPSO start from the same random stream, and
@@ -11,25 +11,22 @@ Budgets: ``budget=None`` is the paper's iteration counts (each optimizer's defau
 an integer is the equal-evaluations mode, every optimizer gets exactly that many fitness
 evaluations (initialization and re-initializations included).
 
-Parallelism: ``concurrent.futures.ProcessPoolExecutor`` with the ``spawn`` start method; the
-native thread pools of the workers are pinned to one thread (``OMP_NUM_THREADS`` and friends are
-set while the pool starts, so the spawned interpreters read them before numpy loads). A run takes
-about 0.1 s, so runs are sent in chunks. Results are sorted back into (algorithm, run) order.
+Parallelism: the batch's executors (:func:`pipeline.executors.make_executor`): in-process for one
+worker, else spawned worker processes whose native thread pools are pinned to one thread. A run
+takes about 0.1 s, so runs are sent in chunks. Results are sorted back into (algorithm, run) order.
 """
 
 from __future__ import annotations
 
-import contextlib
 import math
-import multiprocessing
-import os
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from pipeline.config.scenario import load_scenario
+from pipeline.executors import make_executor
 from pipeline.planning import build_problem
 from pipeline.seeds import derive_seed
 from planners.arrays import readonly as _readonly
@@ -49,7 +46,6 @@ PAPER_TABLE4 = {
     "ipso": (160.41, 5.05),
 }
 
-THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS", "VECLIB_MAXIMUM_THREADS")
 
 
 @dataclass(frozen=True)
@@ -209,21 +205,6 @@ def execute_chunk(specs: Sequence[RunSpec], scenario_ref: str) -> list[RunRecord
 # ----------------------------------------------------------------------------- many runs
 
 
-@contextlib.contextmanager
-def single_thread_env() -> Iterator[None]:
-    """Set the native thread-count variables to 1 while worker processes start, then restore them."""
-    saved = {name: os.environ.get(name) for name in THREAD_ENV}
-    os.environ.update({name: "1" for name in THREAD_ENV})
-    try:
-        yield
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
-
-
 def _chunks(specs: Sequence[RunSpec], workers: int) -> list[list[RunSpec]]:
     # About 8 tasks per worker: few round trips, still balanced when AFSA runs take longer.
     size = max(1, math.ceil(len(specs) / (8 * max(1, workers))))
@@ -242,20 +223,14 @@ def run_all(
         raise ValueError("workers must be >= 1")
     total, done = len(specs), 0
     records: list[RunRecord] = []
-    if workers == 1:
-        for chunk in _chunks(specs, 1):
-            records.extend(execute_chunk(chunk, scenario_ref))
-            done += len(chunk)
+    # the batch's executors: serial in-process, or spawned workers with one native thread each
+    with make_executor("serial" if workers == 1 else "process", workers) as pool:
+        futures = {pool.submit(execute_chunk, chunk, scenario_ref): len(chunk) for chunk in _chunks(specs, workers)}
+        for future in as_completed(futures):
+            records.extend(future.result())
+            done += futures[future]
             if progress is not None:
                 progress(done, total)
-    else:
-        with single_thread_env(), ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {pool.submit(execute_chunk, chunk, scenario_ref): len(chunk) for chunk in _chunks(specs, workers)}
-            for future in as_completed(futures):
-                records.extend(future.result())
-                done += futures[future]
-                if progress is not None:
-                    progress(done, total)
     order = {(spec.arm.label, spec.run): i for i, spec in enumerate(specs)}
     return sorted(records, key=lambda record: order[(record.algorithm, record.run)])
 
