@@ -6,6 +6,8 @@ import argparse
 import os
 from pathlib import Path
 
+from pipeline.errors import ConfigError
+
 
 def output_dir(text: str) -> Path:
     """``--out DIR``: a folder that exists or can be created, and can be written.
@@ -28,3 +30,17 @@ def output_dir(text: str) -> Path:
     if existing.exists() and not os.access(existing, os.W_OK | os.X_OK):
         raise argparse.ArgumentTypeError(f"cannot write into {existing} (permission denied)")
     return path
+
+
+def check_names(**names: str | None) -> None:
+    """Names given on the command line (``planner=``, ``aircraft=``, ``controller=``) checked against
+    the registry before any work; every problem at once, each naming its option."""
+    from pipeline import registry
+
+    problems = []
+    for kind, name in names.items():
+        problem = registry.check_name(kind, name) if name is not None else None
+        if problem:
+            problems.append(f"--{kind}: {problem}")
+    if problems:
+        raise ConfigError(problems[0], problems=problems)

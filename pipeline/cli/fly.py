@@ -7,7 +7,8 @@ import math
 import re
 from pathlib import Path
 
-from pipeline.cli.args import output_dir
+from pipeline import registry
+from pipeline.cli.args import check_names, output_dir
 
 _WIND = re.compile(r"^\s*([0-9]*\.?[0-9]+)\s*@\s*(-?[0-9]*\.?[0-9]+)\s*$")
 
@@ -30,13 +31,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source.add_argument("--path", type=Path, metavar="PATH_JSON", help="fly this path.json (from `flightworthy plan`)")
     source.add_argument("--planner", metavar="NAME", help="plan first with this planner (default: the scenario's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the planner and of the turbulence (default 0)")
-    parser.add_argument("--aircraft", metavar="NAME", help="c172p | aerosonde (default: the scenario's [aircraft])")
+    parser.add_argument("--aircraft", metavar="NAME", help=f"{' | '.join(registry.airframe_names())} (default: the scenario's [aircraft])")
     parser.add_argument("--controller", metavar="NAME", help="nmpc | l1 | package.module:Name (default: the scenario's)")
     parser.add_argument("--wind", type=parse_wind, metavar="SPEED_MPS@FROM_DEG",
                         help="steady wind, e.g. 8@270 = 8 m/s from the west (default: the scenario's [wind])")
-    parser.add_argument("--turbulence", choices=("none", "light", "moderate", "severe"),
+    parser.add_argument("--turbulence", choices=registry.turbulence_levels(),
                         help="turbulence level (default: the scenario's [wind] turbulence)")
-    parser.add_argument("--plant", choices=("jsbsim", "point-mass"), default="jsbsim", help="simulator (default jsbsim)")
+    parser.add_argument("--plant", choices=registry.PLANTS, default="jsbsim", help="simulator (default jsbsim)")
     parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument("--report", action="store_true",
                         help="also check the plan and the flight: report.json, report.html (exit 1 if not flyable)")
@@ -47,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.flying import fly_scenario, write_flight_outputs
     from pipeline.planning import plan, read_path_json, write_path_json
 
+    check_names(planner=args.planner, aircraft=args.aircraft, controller=args.controller)
     scenario = load_scenario(args.scenario)
     if args.path is not None:
         planned = read_path_json(args.path)

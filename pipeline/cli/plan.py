@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pipeline.cli.args import output_dir
+from pipeline.cli.args import check_names, output_dir
 
 
 def _budget(text: str):
@@ -44,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.planning import plan, write_path_json
     from pipeline.plots.path import write_path_png
 
+    check_names(planner=args.planner)
     scenario = load_scenario(args.scenario)
     name = args.planner or scenario.planner.name
 
