@@ -19,6 +19,9 @@ from aircraft import jsbsim_adapter as js
 from aircraft.airframe import load_airframe
 from aircraft.jsbsim_plant import JSBSimPlant
 from aircraft.types import Command, InitialCondition
+from tests.helpers.plants import Flat
+
+pytestmark = pytest.mark.jsbsim
 
 FT_M = 0.3048
 SLUG_KG = 14.5939029
@@ -46,11 +49,6 @@ CRUISE_MPS = AIRFRAME.margins.cruise_speed_mps
 ALTITUDES_M = (500.0, 2000.0)
 
 
-class _Flat:
-    def height(self, x_m, y_m):
-        return 0.0
-
-
 def _trimmed_fdm(altitude_m: float, airspeed_mps: float = CRUISE_MPS, flight_path_rad: float = 0.0):
     fdm = js.create_fdm(AIRFRAME.jsbsim_model, AIRFRAME.model_dir, 1.0 / 120.0)
     initial = InitialCondition(np.array([0.0, 0.0, altitude_m]), 0.0, flight_path_rad, airspeed_mps)
@@ -61,7 +59,7 @@ def _trimmed_fdm(altitude_m: float, airspeed_mps: float = CRUISE_MPS, flight_pat
 
 def _fly(altitude_m: float, command: Command, duration_s: float):
     """(t, x, y, flight path, roll, ground speed) arrays of a flight under the airframe's autopilot."""
-    plant = JSBSimPlant(AIRFRAME, _Flat())
+    plant = JSBSimPlant(AIRFRAME, Flat())
     state = plant.reset(InitialCondition(np.array([0.0, 0.0, altitude_m]), 0.0, 0.0, CRUISE_MPS), seed=0)
     rows = []
     for _ in range(int(round(duration_s / plant.dt_s))):

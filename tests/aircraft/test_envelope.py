@@ -10,6 +10,8 @@ from aircraft.airframe import AIRFRAMES, load_airframe
 from aircraft.envelope_sweep import trim_throttle
 from aircraft.identify import fit_rms, identify_time_constants
 
+pytestmark = pytest.mark.jsbsim
+
 # Each boundary must trim this far inside and fail this far outside. Outside is wider for angles
 # because JSBSim's trim success is not monotonic just past the climb edge (c172p, see envelope_sweep).
 ANGLE_INSIDE_RAD = math.radians(0.5)

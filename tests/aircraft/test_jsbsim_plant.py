@@ -1,4 +1,5 @@
-"""The JSBSim plant against the real JSBSim: trim, coordinated turn, climb, terrain strike, seeds, silence."""
+"""The JSBSim plant (aircraft/jsbsim_plant.py) against the real JSBSim: trim, coordinated turn, climb, terrain strike,
+seeds, silence, and ``advance`` (many steps in one call) flying the same flight as single steps."""
 
 from __future__ import annotations
 
@@ -11,25 +12,14 @@ from aircraft.airframe import AIRFRAMES, load_airframe
 from aircraft.jsbsim_plant import JSBSimPlant
 from aircraft.plant import Plant, Wind
 from aircraft.types import Command, InitialCondition, Termination, TrimError
+from tests.helpers.plants import Flat, Hill, state_row
+
+pytestmark = pytest.mark.jsbsim
 
 G = 9.80665
 UAV = "aerosonde"
 # The project's UAV file is written by another team member; until it exists its cases are skipped.
 NAMES = sorted(set(AIRFRAMES) | {UAV})
-
-
-def _airframe(name):
-    if name not in AIRFRAMES:
-        pytest.skip(f"aircraft/airframes/{name}.toml does not exist yet")
-    return load_airframe(name)
-
-
-class Flat:
-    x_bounds_m = (-50_000.0, 50_000.0)
-    y_bounds_m = (-50_000.0, 50_000.0)
-
-    def height(self, x_m, y_m):
-        return 0.0
 
 
 class Ridge:
@@ -60,8 +50,8 @@ def _start(airframe, altitude_m=1000.0, flight_path_rad=0.0):
 
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("altitude_m", [500.0, 2000.0])
-def test_trims_at_cruise_and_flies_hands_off(name, altitude_m):
-    airframe = _airframe(name)
+def test_trims_at_cruise_and_flies_hands_off(name, altitude_m, airframe_or_skip):
+    airframe = airframe_or_skip(name)
     plant = JSBSimPlant(airframe, Flat())
     assert isinstance(plant, Plant)
     cruise = airframe.margins.cruise_speed_mps
@@ -78,8 +68,8 @@ def test_trims_at_cruise_and_flies_hands_off(name, altitude_m):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_trim_failure_is_a_clear_error(name):
-    airframe = _airframe(name)
+def test_trim_failure_is_a_clear_error(name, airframe_or_skip):
+    airframe = airframe_or_skip(name)
     plant = JSBSimPlant(airframe, Flat())
     too_slow = InitialCondition(np.array([0.0, 0.0, 1000.0]), 0.0, 0.0, 0.3 * airframe.measured.stall_speed_mps)
     with pytest.raises(TrimError, match="could not trim"):
@@ -87,8 +77,8 @@ def test_trim_failure_is_a_clear_error(name):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_30_degree_coordinated_turn_radius(name):
-    airframe = _airframe(name)
+def test_30_degree_coordinated_turn_radius(name, airframe_or_skip):
+    airframe = airframe_or_skip(name)
     plant = JSBSimPlant(airframe, Flat())
     cruise = airframe.margins.cruise_speed_mps
     plant.reset(_start(airframe), seed=0)
@@ -107,8 +97,8 @@ def test_30_degree_coordinated_turn_radius(name):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_5_degree_climb_is_held(name):
-    airframe = _airframe(name)
+def test_5_degree_climb_is_held(name, airframe_or_skip):
+    airframe = airframe_or_skip(name)
     plant = JSBSimPlant(airframe, Flat())
     cruise = airframe.margins.cruise_speed_mps
     plant.reset(_start(airframe), seed=0)
@@ -120,8 +110,8 @@ def test_5_degree_climb_is_held(name):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_level_flight_into_a_ridge_ends_in_terrain_strike_at_the_right_place(name):
-    airframe = _airframe(name)
+def test_level_flight_into_a_ridge_ends_in_terrain_strike_at_the_right_place(name, airframe_or_skip):
+    airframe = airframe_or_skip(name)
     ridge = Ridge(x0_m=40.0 * airframe.margins.cruise_speed_mps, h_m=900.0, s_m=300.0)
     plant = JSBSimPlant(airframe, ridge)
     cruise = airframe.margins.cruise_speed_mps
@@ -145,8 +135,8 @@ def _turbulent_log(airframe, seed):
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_same_seed_same_turbulent_flight_different_seed_differs(name):
-    airframe = _airframe(name)
+def test_same_seed_same_turbulent_flight_different_seed_differs(name, airframe_or_skip):
+    airframe = airframe_or_skip(name)
     first, again, other = (_turbulent_log(airframe, seed) for seed in (11, 11, 12))
     assert np.array_equal(first, again)
     assert np.abs(first[:, 7] - other[:, 7]).max() > math.radians(0.5)  # roll differs visibly
@@ -194,3 +184,35 @@ def test_plant_is_silent_and_writes_no_files(tmp_path, monkeypatch, capfd):
 def test_bad_turbulence_level_is_rejected():
     with pytest.raises(ValueError, match="turbulence"):
         JSBSimPlant("c172p", Flat(), turbulence="stormy")
+
+
+def test_jsbsim_advance_is_the_same_flight_as_single_steps():
+    airframe = load_airframe("c172p")
+    start = InitialCondition(np.array([0.0, 0.0, 700.0]), 0.0, 0.0, airframe.margins.cruise_speed_mps)
+    commands = [Command(math.radians(b), math.radians(g), 52.0) for b, g in ((0, 0), (25, 2), (-20, -3), (10, 4))]
+    by_step, by_advance = [], []
+    for rows, chunked in ((by_step, False), (by_advance, True)):
+        plant = JSBSimPlant(airframe, Hill(), turbulence="moderate")
+        plant.reset(start, seed=5)
+        for command in commands:
+            for _ in range(5):  # 5 chunks of 6 steps per command
+                if chunked:
+                    state = plant.advance(command, 6)
+                else:
+                    for _ in range(6):
+                        state = plant.step(command)
+                rows.append(state_row(state))
+        plant.close()
+    assert np.array_equal(np.array(by_step), np.array(by_advance))
+
+
+def test_jsbsim_advance_stops_at_the_terrain_strike():
+    airframe = load_airframe("c172p")
+    hill = Hill(x0_m=1500.0, y0_m=0.0, h_m=900.0, s_m=300.0)
+    plant = JSBSimPlant(airframe, hill)
+    plant.reset(InitialCondition(np.array([0.0, 0.0, 500.0]), 0.0, 0.0, airframe.margins.cruise_speed_mps), seed=0)
+    state = plant.advance(Command(0.0, 0.0, airframe.margins.cruise_speed_mps), 120 * 120)
+    assert plant.termination is Termination.TERRAIN_STRIKE
+    x, y, z = state.position_m
+    assert z <= state.terrain_m == pytest.approx(float(hill.height(x, y)), abs=1e-9)
+    assert state.t_s < 120.0  # it stopped at the strike, not after the requested steps

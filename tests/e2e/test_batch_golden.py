@@ -5,7 +5,7 @@
 * summary.csv, index.html and the scenario report are written and link the job reports.
 
 Regenerate the golden file after an intended change of results with
-``FW_UPDATE_GOLDEN=1 python -m pytest tests/test_batch_golden.py``.
+``FW_UPDATE_GOLDEN=1 python -m pytest tests/e2e/test_batch_golden.py``.
 """
 
 from __future__ import annotations
@@ -14,34 +14,22 @@ import csv
 import io
 import json
 import os
-from pathlib import Path
 
 import pytest
 
-from pipeline.batch.runner import run_batch
 from pipeline.batch.jobs import expand_jobs
-from pipeline.config.batch_file import load_batch
+from pipeline.batch.runner import run_batch
 from pipeline.cli.main import main
+from pipeline.config.batch_file import load_batch
 from pipeline.progress import Progress
+from tests.helpers import GOLDEN_DIR
 
-GOLDEN_DIR = Path(__file__).with_name("golden")
+pytestmark = [pytest.mark.jsbsim, pytest.mark.slow]
+
 BATCH = GOLDEN_DIR / "batch_small.toml"
 GOLDEN = GOLDEN_DIR / "batch_small.json"
 NUMBERS = ("fitness", "path_length_m", "cross_track_rms_m", "cross_track_max_m", "min_clearance_m")
-# run-to-run timings (wall clock, solver times, real-time factor, creation time) are not results
-TIMING_WORDS = ("wall", "solve_time", "real_time", "cpu_", "created_utc")
-
-
-def strip_timings(value):
-    if isinstance(value, dict):
-        return {k: strip_timings(v) for k, v in value.items() if not any(w in k for w in TIMING_WORDS)}
-    if isinstance(value, list):
-        return [strip_timings(v) for v in value]
-    return value
-
-
-def report_set(out: Path) -> dict:
-    return {str(p.parent.relative_to(out)): strip_timings(json.loads(p.read_text())) for p in sorted(out.glob("*/*/seed-*/report.json"))}
+# reports are compared without their run-to-run timings: the report_set fixture (tests/conftest.py)
 
 
 def golden_rows(summaries) -> list[dict]:
@@ -62,7 +50,7 @@ def runs(tmp_path_factory):
     return {"root": root, "code": code, "jobs": jobs, "serial": serial}
 
 
-def test_process_and_serial_runs_give_identical_reports(runs):
+def test_process_and_serial_runs_give_identical_reports(runs, report_set):
     root = runs["root"]
     process, serial = report_set(root / "process"), report_set(root / "serial")
     assert sorted(process) == sorted(j.rel_dir for j in runs["jobs"])

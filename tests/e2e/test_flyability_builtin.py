@@ -1,4 +1,4 @@
-"""Issue 6, "done when": on a built-in flight scenario, the aircraft-mode IPSO path flown by the NMPC in
+"""Flyability end to end on a built-in flight scenario: the aircraft-mode IPSO path flown by the NMPC in
 calm air is FLYABLE, and the paper-mode path flown by the same UAV is NOT_FLYABLE with the violations
 the aircraft cannot avoid.
 
@@ -14,12 +14,14 @@ import dataclasses
 import numpy as np
 import pytest
 
+from pipeline.config.scenario import load_scenario
+from pipeline.flyability.report import judging_limits
+from pipeline.flyability.verdict import FLYABLE
 from pipeline.flying import fly_scenario
 from pipeline.planning import plan
-from pipeline.flyability.report import judging_limits
 from pipeline.reporting import write_flight_report
-from pipeline.config.scenario import load_scenario
-from pipeline.flyability.verdict import FLYABLE
+
+pytestmark = [pytest.mark.jsbsim, pytest.mark.slow]
 
 SEED = 1
 

@@ -1,13 +1,14 @@
-"""JSBSim airframes flown by the NMPC along a curved, climbing path well inside their envelopes."""
+"""The closed loop (flight/closed_loop.py) in JSBSim: airframes flown by the NMPC and the L1 law along a curved,
+climbing path well inside their envelopes."""
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import pytest
 
-from aircraft.airframe import airframe_names, load_airframe
+from aircraft.airframe import load_airframe
 from aircraft.jsbsim_plant import JSBSimPlant
 from aircraft.point_mass import lags_of
 from aircraft.types import Termination
@@ -19,6 +20,8 @@ from flight.paths import s_curve_climb
 from flight.reference import reference_from_samples
 from planners.terrain import GaussianPeaksTerrain
 
+pytestmark = [pytest.mark.jsbsim, pytest.mark.slow]
+
 FLAT = GaussianPeaksTerrain((8000.0, 8000.0), np.array([[4000.0, 4000.0, 0.0, 500.0, 500.0]]))
 
 
@@ -29,7 +32,7 @@ def _s_curve(envelope, start_z_m: float) -> np.ndarray:
                          lead_in_m=2.0 * v, ramp_m=4.0 * v, start_m=(500.0, 1000.0, start_z_m))
 
 
-@lru_cache(maxsize=None)  # the calm c172p NMPC flight serves two tests
+@cache  # the calm c172p NMPC flight serves two tests
 def _fly(name: str, turbulence: str, controller_kind: str = "nmpc"):
     airframe = load_airframe(name)
     envelope = airframe.envelope
@@ -59,9 +62,9 @@ def test_c172p_nmpc_follows_a_curved_climbing_path(turbulence, limit_m):
     assert np.all(log.columns["cmd_airspeed_mps"] >= envelope.min_speed_mps - 1e-9)
 
 
-@pytest.mark.skipif("aerosonde" not in airframe_names(), reason="the project's UAV airframe is not there yet")
 @pytest.mark.parametrize("turbulence, limit_m", [("none", 5.0), ("moderate", 10.0)])
-def test_uav_nmpc_follows_a_curved_climbing_path(turbulence, limit_m):
+def test_uav_nmpc_follows_a_curved_climbing_path(turbulence, limit_m, airframe_or_skip):
+    airframe_or_skip("aerosonde")  # the project's UAV airframe
     log, summary, envelope = _fly("aerosonde", turbulence)
     assert log.termination is Termination.GOAL_REACHED
     assert summary["cross_track_rms_m"] < limit_m

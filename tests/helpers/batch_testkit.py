@@ -7,7 +7,7 @@ seed, and the planner name picks a behaviour: ``good`` (FLYABLE), ``bad`` (NOT_F
 
 Run as a script it is a batch of toy jobs (used by the kill -9 test)::
 
-    python tests/batch_testkit.py OUT --executor process --workers 2 [--resume] [--slow-s 0.3]
+    python tests/helpers/batch_testkit.py OUT --executor process --workers 2 [--resume] [--slow-s 0.3]
 """
 
 from __future__ import annotations
@@ -21,18 +21,18 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository, when run as a script
 
-from pipeline.batch.jobs import JobSpec, settings_key  # noqa: E402
-from pipeline.config.batch_file import WindCase  # noqa: E402
-from pipeline.batch.job import JobMetrics, JobResult, execute_job  # noqa: E402
+from pipeline.batch.job import JobMetrics, JobResult, execute_job
+from pipeline.batch.jobs import JobSpec, settings_key
+from pipeline.config.batch_file import WindCase
 
 SLOW_S = float(os.environ.get("FW_TESTKIT_SLOW_S", "0.2"))
 
 
 def toy_jobs(planners=("good", "bad"), scenarios=("alpha", "beta"), seeds: int = 2, root_seed: int = 7, salt: str = "") -> list[JobSpec]:
     """Jobs of the toy kind in a fixed order; ``salt`` changes every settings key (for resume tests)."""
-    from pipeline.seeds import derive_seed  # noqa: PLC0415
+    from pipeline.seeds import derive_seed
 
     calm = WindCase("calm", 0.0, 0.0, "none")
     jobs = []
@@ -56,7 +56,7 @@ def toy_body(spec: JobSpec, job_dir: Path, log) -> JobResult:
     if behaviour == "slow":
         time.sleep(SLOW_S)
     samples = rng.normal(size=(20, 3)).cumsum(axis=0)
-    from pipeline.io import write_json_atomic  # noqa: PLC0415
+    from pipeline.io import write_json_atomic
 
     write_json_atomic(job_dir / "path.json", {"samples_m": samples.tolist(), "seed": spec.seed})
     fitness = float(rng.uniform(1.0, 2.0))
@@ -81,7 +81,7 @@ def toy_job(spec: JobSpec, out_root: str) -> object:
 
 
 def main(argv=None) -> int:
-    from pipeline.batch.runner import run_batch  # noqa: PLC0415
+    from pipeline.batch.runner import run_batch
 
     parser = argparse.ArgumentParser()
     parser.add_argument("out")

@@ -1,4 +1,5 @@
-"""report.json (the DESIGN §6 contract keys, valid strict JSON) and report.html (self-contained), and the verdict rule."""
+"""Reports (pipeline/reporting.py with pipeline/flyability/report.py and html.py): report.json (the DESIGN §6
+contract keys, valid strict JSON), report.html (self-contained), error reports, the plan report of a scenario."""
 
 from __future__ import annotations
 
@@ -9,71 +10,16 @@ import re
 import numpy as np
 import pytest
 
-from pipeline.flyability.checker import check
-from pipeline.flyability.limits import Limits
+from pipeline.config.scenario import load_scenario
 from pipeline.flyability.html import render_html
 from pipeline.flyability.report import error_report, exit_code
-from pipeline.reporting import make_check_report, write_plan_report, write_report
-from pipeline.config.scenario import load_scenario
 from pipeline.flyability.trajectory import Trajectory
-from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE, decide
+from pipeline.flyability.verdict import ERROR, NOT_FLYABLE
+from pipeline.reporting import make_check_report, write_plan_report, write_report
 from planners.fitness import PaperFitness
 from planners.path import SplineBasis
-
-LIMITS = Limits("aircraft", 0.01, math.radians(8.0), math.radians(8.0), 20.0)
-
-
-class Flat:
-    """Flat ground under a 1200 m x 200 m map (what the figures draw)."""
-
-    x_bounds_m = (0.0, 1200.0)
-    y_bounds_m = (-100.0, 100.0)
-    max_height_m = 0.0
-
-    def height(self, x_m, y_m):
-        return np.zeros(np.broadcast(np.asarray(x_m), np.asarray(y_m)).shape)
-
-
-def line(duration_s=40.0, *, climb_rate_mps=0.0, climb_window=None, altitude_m=100.0):
-    t = np.arange(0.0, duration_s, 0.05)
-    vz = np.zeros_like(t)
-    if climb_window is not None:
-        vz[(t >= climb_window[0]) & (t <= climb_window[1])] = climb_rate_mps
-    z = altitude_m + np.cumsum(vz) * 0.05
-    p = np.column_stack([25.0 * t, 0 * t, z])
-    v = np.column_stack([np.full_like(t, 25.0), 0 * t, vz])
-    return Trajectory(t, p, v, cross_track_m=0.3 * np.sin(t))
-
-
-# -------------------------------------------------------------------------------------- verdict
-
-
-def test_verdict_rule():
-    clean = check(line(), LIMITS, Flat(), source="flown")
-    steep_long = check(line(climb_rate_mps=6.0, climb_window=(10.0, 14.0)), LIMITS, Flat(), source="flown")
-    steep_short = check(line(climb_rate_mps=6.0, climb_window=(10.0, 10.5)), LIMITS, Flat(), source="flown")
-    assert decide(flown=clean, termination="goal_reached").verdict == FLYABLE
-    assert decide(flown=steep_short, termination="goal_reached").verdict == FLYABLE  # transient only
-    long_verdict = decide(flown=steep_long, termination="goal_reached")
-    assert long_verdict.verdict == NOT_FLYABLE and "sustained climb" in long_verdict.reasons[0]
-    timeout = decide(flown=clean, termination="timeout")
-    assert timeout.verdict == NOT_FLYABLE and "timeout" in timeout.reasons[0]
-    assert decide(error="fly failed: boom").verdict == ERROR
-    # a terrain strike ends a real flight, however short
-    dip = line(altitude_m=100.0)
-    z = dip.position_m.copy()
-    z[300:305, 2] = -1.0
-    strike = check(Trajectory(dip.t_s, z, dip.velocity_mps), LIMITS, Flat(), source="flown")
-    assert all(not v.sustained for v in strike.violations if v.kind == "clearance")
-    assert decide(flown=strike, termination="goal_reached").verdict == NOT_FLYABLE
-    # diagnosis separates planner from flight
-    planned_bad = check(line(climb_rate_mps=6.0, climb_window=(10.0, 14.0)), LIMITS, Flat(), source="planned")
-    assert "planner asked" in decide(planned=planned_bad, flown=steep_long, termination="goal_reached").diagnosis
-    assert "failed to follow" in decide(planned=clean, flown=steep_long, termination="goal_reached").diagnosis
-    assert decide(planned=planned_bad).basis == "planned"
-
-
-# --------------------------------------------------------------------------------------- report
+from tests.helpers.trajectories import LIMITS, line
+from tests.helpers.trajectories import FlatMap as Flat
 
 
 @pytest.fixture(scope="module")
@@ -85,6 +31,7 @@ def made():
                              planner={"name": "ipso", "fitness": {"total": 1.0, "length": 1.0}})
 
 
+@pytest.mark.slow
 def test_report_json_contract(made, tmp_path):
     paths = made.write(tmp_path)
     report = json.loads(paths["json"].read_text(), parse_constant=lambda c: pytest.fail(f"non-JSON constant {c}"))
@@ -106,6 +53,7 @@ def test_report_json_contract(made, tmp_path):
     assert "python" in report["provenance"] and "platform" in report["provenance"]
 
 
+@pytest.mark.slow
 def test_report_html_is_self_contained(made, tmp_path):
     text = made.write(tmp_path)["html"].read_text()
     first_heading = re.search(r"<h1[^>]*>(.*?)</h1>", text).group(1)

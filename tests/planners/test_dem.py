@@ -1,4 +1,4 @@
-"""Terrain: the paper's Gaussian peaks, bilinear grids, and DEM loading (.asc, .npz, matplotlib's Jacksboro)."""
+"""DEM loading (planners/dem.py): ESRI ASCII grids, .npz grids and matplotlib's Jacksboro sample, malformed files."""
 
 from __future__ import annotations
 
@@ -9,91 +9,7 @@ import numpy as np
 import pytest
 
 from planners import dem as dem_io
-from planners.terrain import GaussianPeaksTerrain, GridTerrain, random_peaks
-
-DATA = Path(__file__).parent / "data"
-
-
-def paper_height(x: float, y: float, peaks) -> float:
-    """The IPSO paper's Eq. of §1.1, written out independently: sum h exp(-((x-xi)/xs)^2 - ((y-yi)/ys)^2)."""
-    total = 0.0
-    for xi, yi, hi, xsi, ysi in peaks:
-        total += hi * math.exp(-(((x - xi) / xsi) ** 2) - ((y - yi) / ysi) ** 2)
-    return total
-
-
-def test_gaussian_matches_paper_formula_at_random_points():
-    rng = np.random.default_rng(1)
-    peaks = random_peaks(20, (20.0, 80.0), (6.0, 14.0), (100.0, 100.0), rng)
-    terrain = GaussianPeaksTerrain(size_m=(100.0, 100.0), peaks=peaks)
-    x, y = rng.uniform(-10, 110, 300), rng.uniform(-10, 110, 300)
-    expected = [paper_height(a, b, peaks) for a, b in zip(x, y)]
-    np.testing.assert_allclose(terrain.height(x, y), expected, rtol=1e-12, atol=1e-12)
-    # any input shape, output has the broadcast shape
-    assert terrain.height(x.reshape(3, 100), y.reshape(3, 100)).shape == (3, 100)
-    assert np.ndim(terrain.height(1.0, 2.0)) == 0
-
-
-def test_gaussian_max_height_bounds_every_sample_and_is_attained():
-    rng = np.random.default_rng(2)
-    terrain = GaussianPeaksTerrain((100.0, 100.0), random_peaks(20, (20.0, 80.0), (6.0, 14.0), (100.0, 100.0), rng))
-    xx, yy = np.meshgrid(np.linspace(0, 100, 401), np.linspace(0, 100, 401))
-    sampled = terrain.height(xx, yy).max()
-    assert terrain.max_height_m >= sampled - 1e-9
-    assert terrain.max_height_m <= sampled + 0.5  # a 0.25 m grid misses the true top by very little
-    assert terrain.x_bounds_m == (0.0, 100.0) and terrain.y_bounds_m == (0.0, 100.0)
-
-
-def test_random_peaks_in_ranges_and_reproducible():
-    draw = lambda seed: random_peaks(50, (10.0, 30.0), (2.0, 5.0), (200.0, 100.0), np.random.default_rng(seed))  # noqa: E731
-    peaks = draw(3)
-    assert peaks.shape == (50, 5)
-    assert np.all((peaks[:, 0] >= 0) & (peaks[:, 0] <= 200) & (peaks[:, 1] >= 0) & (peaks[:, 1] <= 100))
-    assert np.all((peaks[:, 2] >= 10) & (peaks[:, 2] <= 30))
-    assert np.all((peaks[:, 3:] >= 2) & (peaks[:, 3:] <= 5))
-    np.testing.assert_array_equal(peaks, draw(3))
-    assert not np.array_equal(peaks, draw(4))
-
-
-def _random_grid(rng, nx=7, ny=5):
-    x = np.cumsum(rng.uniform(5, 15, nx)) - 5
-    y = np.cumsum(rng.uniform(5, 15, ny)) - 5
-    z = rng.uniform(0, 100, (ny, nx))
-    return GridTerrain(x_m=x, y_m=y, z_m=z)
-
-
-def test_bilinear_exact_at_grid_nodes():
-    grid = _random_grid(np.random.default_rng(4))
-    xx, yy = np.meshgrid(grid.x_m, grid.y_m)
-    np.testing.assert_array_equal(grid.height(xx, yy), grid.z_m)
-
-
-def test_bilinear_reproduces_a_plane_exactly():
-    rng = np.random.default_rng(5)
-    x, y = np.array([0.0, 3.0, 10.0, 11.0, 30.0]), np.array([0.0, 7.0, 8.0, 20.0])
-    plane = lambda a, b: 12.0 + 0.7 * a - 1.3 * b  # noqa: E731
-    xx, yy = np.meshgrid(x, y)
-    grid = GridTerrain(x_m=x, y_m=y, z_m=plane(xx, yy))
-    qx, qy = rng.uniform(0, 30, 500), rng.uniform(0, 20, 500)
-    np.testing.assert_allclose(grid.height(qx, qy), plane(qx, qy), rtol=0, atol=1e-10)
-
-
-def test_bilinear_continuous_across_cell_edges_and_clamped_outside():
-    grid = _random_grid(np.random.default_rng(6))
-    steepest = np.abs(np.diff(grid.z_m, axis=1) / np.diff(grid.x_m)).max() + np.abs(np.diff(grid.z_m, axis=0).T / np.diff(grid.y_m)).max()
-    eps = 1e-7
-    for xe in grid.x_m[1:-1]:  # across every interior vertical cell edge, at random y
-        y = np.random.default_rng(7).uniform(grid.y_m[0], grid.y_m[-1], 20)
-        jump = np.abs(grid.height(xe + eps, y) - grid.height(xe - eps, y))
-        assert np.all(jump <= 2 * eps * steepest + 1e-12)
-    for ye in grid.y_m[1:-1]:
-        x = np.random.default_rng(8).uniform(grid.x_m[0], grid.x_m[-1], 20)
-        jump = np.abs(grid.height(x, ye + eps) - grid.height(x, ye - eps))
-        assert np.all(jump <= 2 * eps * steepest + 1e-12)
-    # outside the grid: the nearest edge value
-    assert grid.height(grid.x_m[0] - 50, grid.y_m[0] - 50) == grid.z_m[0, 0]
-    assert grid.height(grid.x_m[-1] + 50, grid.y_m[-1] + 50) == grid.z_m[-1, -1]
-
+from tests.helpers import DATA_DIR as DATA
 
 # ------------------------------------------------------------------------------------------ .asc
 

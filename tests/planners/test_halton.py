@@ -1,13 +1,15 @@
-"""The vectorized IPSO pieces agree bitwise with plain per-index / per-term formulas of the paper (§2)."""
+"""Permuted Halton sequences (planners/halton.py): the paper's digit sums by hand and bitwise against the
+vectorized code, the plain Halton sequence as a special case, and the terrain-aware initial swarm (§2)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
+from scipy.stats import qmc
 
-from planners.halton import digits, first_primes, permuted_halton
+from planners.halton import digits, first_primes, permuted_halton, radical_inverse_permuted, terrain_aware_halton, terrain_safe_heights
+from planners.optimizer import Bounds
+from planners.terrain import GaussianPeaksTerrain
 
 
 def _reference_radical_inverse(n: int, base: int, sigma) -> float:
@@ -28,34 +30,45 @@ def test_vectorized_permuted_halton_is_bitwise_the_per_index_digit_sum():
     assert np.array_equal(P, np.array(expected))
 
 
-def _near_surface_points(terrain, rng, rows=60, n=90):
-    # points across and beyond the map (spline overshoot), many within 1e-8 .. 1 m of the ground
-    # (closer than ~1e-11 m, height() itself rounds differently for different batch sizes)
-    sx, sy = terrain.size_m
-    x = rng.uniform(-0.8 * sx, 1.8 * sx, (rows, n))
-    y = rng.uniform(-0.8 * sy, 1.8 * sy, (rows, n))
-    ground = terrain.height(x, y)
-    offset = rng.choice([-1.0, 1.0], (rows, n)) * 10.0 ** rng.uniform(-8, 0, (rows, n))
-    z = np.where(rng.random((rows, n)) < 0.7, ground + offset, rng.uniform(-20, 200, (rows, n)))
-    z[::3] += 1000.0  # some rows clear of everything
-    x[0, 3], y[1, 5], z[2, 7] = np.nan, np.inf, np.nan
-    return x, y, z
+def test_digits_and_hand_computed_permuted_radical_inverse():
+    assert digits(9, 3) == [0, 0, 1] and digits(5, 3) == [2, 1] and digits(1, 2) == [1]
+    sigma2 = np.array([1, 0])
+    # n = 1 -> (1)_2: sigma(1)/2 = 0 ; n = 2 -> (0, 1): 1/2 + 0 ; n = 4 -> (0, 0, 1): 1/2 + 1/4 + 0
+    np.testing.assert_allclose(radical_inverse_permuted([1, 2, 3, 4], 2, sigma2), [0.0, 0.5, 0.0, 0.75])
+    sigma3 = np.array([2, 0, 1])
+    # n = 5 = (2, 1)_3: sigma(2)/3 + sigma(1)/9 = 1/3 ; n = 9 = (0, 0, 1)_3: 2/3 + 2/9 + 0/27
+    np.testing.assert_allclose(radical_inverse_permuted([5, 9], 3, sigma3), [1 / 3, 2 / 3 + 2 / 9])
 
 
-def test_any_below_is_the_exact_height_comparison():
-    from planners.terrain import GaussianPeaksTerrain, random_peaks
+def test_identity_permutation_is_the_plain_halton_sequence():
+    plain = qmc.Halton(d=5, scramble=False).random(41)[1:]  # scipy starts at n = 0
+    ours = np.stack([radical_inverse_permuted(np.arange(1, 41), b, np.arange(b)) for b in (2, 3, 5, 7, 11)], axis=1)
+    np.testing.assert_allclose(ours, plain, atol=1e-12)
 
-    rng = np.random.default_rng(4)
-    for size_m, heights_m in (((100.0, 100.0), (20.0, 80.0)), ((3000.0, 1000.0), (-50.0, 300.0))):
-        terrain = GaussianPeaksTerrain(size_m, random_peaks(15, heights_m, (0.05 * size_m[0], 0.15 * size_m[0]), size_m, rng))
-        with np.errstate(invalid="ignore"):  # the NaN and inf coordinates
-            x, y, z = _near_surface_points(terrain, rng)
-            expected = np.any(z < terrain.height(x, y), axis=-1)
-            assert 0 < expected.sum() < expected.size
-            assert np.array_equal(terrain.any_below(x, y, z), expected)
-            assert np.array_equal(terrain.any_below(x[0], y[0], z[0]), expected[0])
-        assert terrain.any_below(np.zeros((0, 5)), np.zeros((0, 5)), np.zeros((0, 5))).shape == (0,)
-        assert terrain.any_below(np.zeros((3, 0)), np.zeros((3, 0)), np.zeros((3, 0))).tolist() == [False] * 3
+
+def test_permuted_halton_uses_one_permutation_per_dimension_from_rng():
+    P = permuted_halton(20, 4, np.random.default_rng(8))
+    assert P.shape == (20, 4) and np.all((P >= 0) & (P < 1))
+    rng = np.random.default_rng(8)
+    perms = [rng.permutation(b) for b in (2, 3, 5, 7)]
+    np.testing.assert_allclose(P[:, 2], radical_inverse_permuted(np.arange(1, 21), 5, perms[2]))
+    assert not np.allclose(P, permuted_halton(20, 4, np.random.default_rng(9)))
+
+
+def test_terrain_safe_heights():
+    terrain = GaussianPeaksTerrain((100.0, 100.0), [[50, 50, 80, 10, 10]])
+    X = np.array([[50.0, 50.0, 5.0, 0.0, 0.0, 30.0, 50.0, 50.0, 149.0]])  # under the peak, flat, high
+    safe = terrain_safe_heights(X, terrain, alpha=0.1, z_ceiling_m=150.0)
+    ground = terrain.height(np.array([50.0, 0.0, 50.0]), np.array([50.0, 0.0, 50.0]))
+    h_safe = 0.1 * terrain.max_height_m
+    np.testing.assert_allclose(safe[0, 2::3], np.maximum(X[0, 2::3], ground + h_safe))
+    np.testing.assert_allclose(safe[0, 0::3], X[0, 0::3])  # x, y untouched
+    capped = terrain_safe_heights(X, terrain, alpha=0.9, z_ceiling_m=100.0)
+    assert capped[0, 2] == 100.0  # never above the ceiling
+    bounds = Bounds(np.tile([0, 0, 0.0], 3), np.tile([100, 100, 150.0], 3))
+    swarm = terrain_aware_halton(50, bounds, terrain, np.random.default_rng(0), alpha=0.1)
+    w = swarm.reshape(50, 3, 3)
+    assert np.all(w[..., 2] >= terrain.height(w[..., 0], w[..., 1]) + h_safe - 1e-9)
 
 
 def test_empty_inputs_give_empty_results():
@@ -70,71 +83,3 @@ def test_empty_inputs_give_empty_results():
     assert permuted_halton(0, 4, np.random.default_rng(0)).shape == (0, 4)
     with pytest.raises(ValueError, match="count"):
         permuted_halton(-1, 4, np.random.default_rng(0))
-
-
-def test_fitness_curvature_squared_is_bitwise_the_geometry_function():
-    from planners.fitness import _curvature_squared
-    from planners.geometry import curvature_squared_components
-
-    rng = np.random.default_rng(11)
-    v, a = rng.normal(size=(3, 7, 40)) * 10.0 ** rng.uniform(-3, 3, (3, 7, 40)), rng.normal(size=(3, 7, 40))
-    expected = curvature_squared_components(*v, *a)
-    assert np.array_equal(_curvature_squared(v.copy(), a.copy()), expected)
-    v[:, 2, 5] = 0.0  # a cusp: infinite curvature
-    v[1, 4, 9] = np.nan
-    with np.errstate(invalid="ignore"):
-        expected = curvature_squared_components(*v, *a)
-        assert np.isinf(expected[2, 5]) and not np.isfinite(expected[4, 9])
-        assert np.array_equal(_curvature_squared(v, a), expected, equal_nan=True)
-
-
-def _velocity_as_written(ipso, X, V, X_last, pbest, g, t, t_max, rng):
-    # §2.3's update exactly as the paper writes it, one expression (the reference for the in-place code)
-    from planners.ipso import _row_norms, c3, r_theta, theta
-
-    s = ipso.settings
-    w, k1, k2 = ipso.parameters(t, t_max)
-    r1, r2 = rng.random(X.shape), rng.random(X.shape)
-    if not s.spiral:
-        return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X)
-    to_best = g - X
-    direction = rng.standard_normal(X.shape)
-    direction = direction / np.maximum(_row_norms(direction), 1e-300)
-    D = direction * _row_norms(to_best)
-    rand3 = rng.random((X.shape[0], 1))
-    angle = theta(t, t_max)
-    S = c3(t, t_max, c3_initial=s.c3_initial) * rand3 * r_theta(t, t_max, a=s.spiral_a, b=s.spiral_b) * (
-        math.cos(angle) * to_best + math.sin(angle) * D)
-    if s.previous_position_term:
-        return w * V + k1 * r1 * (pbest - 2.0 * X + X_last) + k2 * r2 * (g - 2.0 * X + X_last) + S
-    return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X) + S
-
-
-@pytest.mark.parametrize("switches", [{}, {"previous_position_term": False}, {"spiral": False}])
-def test_in_place_velocity_and_move_are_bitwise_the_written_formulas(switches):
-    from planners.ipso import IPSO, IPSOSettings, b_t, delta
-
-    ipso = IPSO(IPSOSettings(**switches))
-    data = np.random.default_rng(5)
-    X, V, X_last, pbest = (data.normal(0.0, 30.0, (50, 12)) for _ in range(4))
-    g = data.normal(0.0, 30.0, 12)
-    for t in (1, 37, 100):
-        originals = [a.copy() for a in (X, V, X_last, pbest, g)]
-        fast = ipso._velocity(X, V, X_last, pbest, g, t, 100, np.random.default_rng(t))
-        assert all(np.array_equal(a, b) for a, b in zip(originals, (X, V, X_last, pbest, g)))  # inputs untouched
-        assert np.array_equal(fast, _velocity_as_written(ipso, X, V, X_last, pbest, g, t, 100, np.random.default_rng(t)))
-        scale = float(b_t(t, 100))
-        u = np.clip(np.random.default_rng(t).random(X.shape), 1e-12, 1.0 - 1e-12)
-        written = X + scale * V + scale * np.log(1.0 / u - 1.0) * delta(t, 100) * 0.7
-        assert np.array_equal(ipso._move(X, V, t, 100, 0.7, np.random.default_rng(t)), written)
-
-
-def test_clips_are_np_clip():
-    from planners.optimizer import Bounds, clip_in_place
-
-    X = np.random.default_rng(2).normal(0.0, 2.0, (40, 6))
-    X[3, 2], X[5, 0] = np.nan, np.inf
-    bounds = Bounds(np.full(6, -1.0), np.full(6, 1.5))
-    with np.errstate(invalid="ignore"):
-        assert np.array_equal(bounds.clip(X), np.clip(X, -1.0, 1.5), equal_nan=True)
-        assert np.array_equal(clip_in_place(X.copy(), -0.5, 0.5), np.clip(X, -0.5, 0.5), equal_nan=True)

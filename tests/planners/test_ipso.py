@@ -1,4 +1,5 @@
-"""IPSO mechanisms: the paper's schedules, the permuted Halton digits, terrain-aware heights, elites."""
+"""IPSO (planners/ipso.py): the paper's schedules, the logistic variate, elites, the stagnation response, the
+mechanism switches, and the in-place velocity and move bitwise against the formulas as the paper writes them (§2.3)."""
 
 from __future__ import annotations
 
@@ -6,11 +7,9 @@ import math
 
 import numpy as np
 import pytest
-from scipy.stats import qmc
 
 from planners import ipso
 from planners.fitness import PaperFitness
-from planners.halton import digits, permuted_halton, radical_inverse_permuted, terrain_aware_halton, terrain_safe_heights
 from planners.optimizer import Bounds, make_optimizer
 from planners.path import SplineBasis
 from planners.terrain import GaussianPeaksTerrain
@@ -53,47 +52,6 @@ def test_logistic_variate_is_the_papers_formula():
     L = ipso.logistic_variate(2.0, (1000,), rng_a)
     u = rng_b.random(1000)
     np.testing.assert_allclose(L, 2.0 * np.log(1.0 / u - 1.0))
-
-
-def test_digits_and_hand_computed_permuted_radical_inverse():
-    assert digits(9, 3) == [0, 0, 1] and digits(5, 3) == [2, 1] and digits(1, 2) == [1]
-    sigma2 = np.array([1, 0])
-    # n = 1 -> (1)_2: sigma(1)/2 = 0 ; n = 2 -> (0, 1): 1/2 + 0 ; n = 4 -> (0, 0, 1): 1/2 + 1/4 + 0
-    np.testing.assert_allclose(radical_inverse_permuted([1, 2, 3, 4], 2, sigma2), [0.0, 0.5, 0.0, 0.75])
-    sigma3 = np.array([2, 0, 1])
-    # n = 5 = (2, 1)_3: sigma(2)/3 + sigma(1)/9 = 1/3 ; n = 9 = (0, 0, 1)_3: 2/3 + 2/9 + 0/27
-    np.testing.assert_allclose(radical_inverse_permuted([5, 9], 3, sigma3), [1 / 3, 2 / 3 + 2 / 9])
-
-
-def test_identity_permutation_is_the_plain_halton_sequence():
-    plain = qmc.Halton(d=5, scramble=False).random(41)[1:]  # scipy starts at n = 0
-    ours = np.stack([radical_inverse_permuted(np.arange(1, 41), b, np.arange(b)) for b in (2, 3, 5, 7, 11)], axis=1)
-    np.testing.assert_allclose(ours, plain, atol=1e-12)
-
-
-def test_permuted_halton_uses_one_permutation_per_dimension_from_rng():
-    P = permuted_halton(20, 4, np.random.default_rng(8))
-    assert P.shape == (20, 4) and np.all((P >= 0) & (P < 1))
-    rng = np.random.default_rng(8)
-    perms = [rng.permutation(b) for b in (2, 3, 5, 7)]
-    np.testing.assert_allclose(P[:, 2], radical_inverse_permuted(np.arange(1, 21), 5, perms[2]))
-    assert not np.allclose(P, permuted_halton(20, 4, np.random.default_rng(9)))
-
-
-def test_terrain_safe_heights():
-    terrain = GaussianPeaksTerrain((100.0, 100.0), [[50, 50, 80, 10, 10]])
-    X = np.array([[50.0, 50.0, 5.0, 0.0, 0.0, 30.0, 50.0, 50.0, 149.0]])  # under the peak, flat, high
-    safe = terrain_safe_heights(X, terrain, alpha=0.1, z_ceiling_m=150.0)
-    ground = terrain.height(np.array([50.0, 0.0, 50.0]), np.array([50.0, 0.0, 50.0]))
-    h_safe = 0.1 * terrain.max_height_m
-    np.testing.assert_allclose(safe[0, 2::3], np.maximum(X[0, 2::3], ground + h_safe))
-    np.testing.assert_allclose(safe[0, 0::3], X[0, 0::3])  # x, y untouched
-    capped = terrain_safe_heights(X, terrain, alpha=0.9, z_ceiling_m=100.0)
-    assert capped[0, 2] == 100.0  # never above the ceiling
-    bounds = Bounds(np.tile([0, 0, 0.0], 3), np.tile([100, 100, 150.0], 3))
-    swarm = terrain_aware_halton(50, bounds, terrain, np.random.default_rng(0), alpha=0.1)
-    w = swarm.reshape(50, 3, 3)
-    assert np.all(w[..., 2] >= terrain.height(w[..., 0], w[..., 1]) + h_safe - 1e-9)
 
 
 def test_elites_survive_replacement_unchanged():
@@ -143,3 +101,44 @@ def test_frozen_parameters_when_adaptation_is_off():
     frozen = make_optimizer("ipso", {"adaptive_parameters": False})
     for t in (1, 30, 100):
         assert frozen.parameters(t, 100) == pytest.approx((0.65, 1.65, 1.65))
+
+
+def _velocity_as_written(ipso, X, V, X_last, pbest, g, t, t_max, rng):
+    # §2.3's update exactly as the paper writes it, one expression (the reference for the in-place code)
+    from planners.ipso import _row_norms, c3, r_theta, theta
+
+    s = ipso.settings
+    w, k1, k2 = ipso.parameters(t, t_max)
+    r1, r2 = rng.random(X.shape), rng.random(X.shape)
+    if not s.spiral:
+        return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X)
+    to_best = g - X
+    direction = rng.standard_normal(X.shape)
+    direction = direction / np.maximum(_row_norms(direction), 1e-300)
+    D = direction * _row_norms(to_best)
+    rand3 = rng.random((X.shape[0], 1))
+    angle = theta(t, t_max)
+    S = c3(t, t_max, c3_initial=s.c3_initial) * rand3 * r_theta(t, t_max, a=s.spiral_a, b=s.spiral_b) * (
+        math.cos(angle) * to_best + math.sin(angle) * D)
+    if s.previous_position_term:
+        return w * V + k1 * r1 * (pbest - 2.0 * X + X_last) + k2 * r2 * (g - 2.0 * X + X_last) + S
+    return w * V + k1 * r1 * (pbest - X) + k2 * r2 * (g - X) + S
+
+
+@pytest.mark.parametrize("switches", [{}, {"previous_position_term": False}, {"spiral": False}])
+def test_in_place_velocity_and_move_are_bitwise_the_written_formulas(switches):
+    from planners.ipso import IPSO, IPSOSettings, b_t, delta
+
+    ipso = IPSO(IPSOSettings(**switches))
+    data = np.random.default_rng(5)
+    X, V, X_last, pbest = (data.normal(0.0, 30.0, (50, 12)) for _ in range(4))
+    g = data.normal(0.0, 30.0, 12)
+    for t in (1, 37, 100):
+        originals = [a.copy() for a in (X, V, X_last, pbest, g)]
+        fast = ipso._velocity(X, V, X_last, pbest, g, t, 100, np.random.default_rng(t))
+        assert all(np.array_equal(a, b) for a, b in zip(originals, (X, V, X_last, pbest, g)))  # inputs untouched
+        assert np.array_equal(fast, _velocity_as_written(ipso, X, V, X_last, pbest, g, t, 100, np.random.default_rng(t)))
+        scale = float(b_t(t, 100))
+        u = np.clip(np.random.default_rng(t).random(X.shape), 1e-12, 1.0 - 1e-12)
+        written = X + scale * V + scale * np.log(1.0 / u - 1.0) * delta(t, 100) * 0.7
+        assert np.array_equal(ipso._move(X, V, t, 100, 0.7, np.random.default_rng(t)), written)

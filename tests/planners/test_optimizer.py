@@ -1,4 +1,5 @@
-"""Contract suite of the optimizer seam, parametrized over every registered optimizer (DESIGN §9)."""
+"""The optimizer seam (planners/optimizer.py): the contract suite over every registered optimizer (DESIGN §9),
+user optimizers by module string, the budgeted fitness, and the bounds' clips."""
 
 from __future__ import annotations
 
@@ -194,3 +195,14 @@ def test_budgeted_fitness_evaluates_only_the_remaining_rows(problem):
     assert np.all(np.isinf(out[7:]))
     assert np.all(np.isinf(budgeted(X)))
     assert budgeted.evaluations == 7
+
+
+def test_clips_are_np_clip():
+    from planners.optimizer import Bounds, clip_in_place
+
+    X = np.random.default_rng(2).normal(0.0, 2.0, (40, 6))
+    X[3, 2], X[5, 0] = np.nan, np.inf
+    bounds = Bounds(np.full(6, -1.0), np.full(6, 1.5))
+    with np.errstate(invalid="ignore"):
+        assert np.array_equal(bounds.clip(X), np.clip(X, -1.0, 1.5), equal_nan=True)
+        assert np.array_equal(clip_in_place(X.copy(), -0.5, 0.5), np.clip(X, -0.5, 0.5), equal_nan=True)

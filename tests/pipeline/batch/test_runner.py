@@ -1,4 +1,5 @@
-"""The batch machinery on a tiny real job kind (tests/batch_testkit.py): executors, crashes, resume."""
+"""The batch runner (pipeline/batch/runner.py) on a tiny real job kind (tests/helpers/batch_testkit.py): serial,
+process and Dask runs alike, crashes, resume, exit codes, kill -9 and Ctrl-C of the whole batch."""
 
 from __future__ import annotations
 
@@ -13,31 +14,12 @@ from pathlib import Path
 
 import pytest
 
-from batch_testkit import environment_variable, toy_job, toy_jobs
+from pipeline.batch.job import read_complete_summary
 from pipeline.batch.runner import exit_code, run_batch
 from pipeline.errors import EXIT_JOB_ERROR, EXIT_NOT_FLYABLE, EXIT_OK
-from pipeline.executors import SerialExecutor, make_executor
-from pipeline.batch.job import read_complete_summary
 from pipeline.progress import Progress
-
-TIMING_KEYS = {"wall_s", "cpu_s", "created_utc"}
-
-
-def strip_timings(value):
-    """A report without its timings (they differ from run to run)."""
-    if isinstance(value, dict):
-        return {k: strip_timings(v) for k, v in value.items() if k not in TIMING_KEYS}
-    if isinstance(value, list):
-        return [strip_timings(v) for v in value]
-    return value
-
-
-def report_set(out: Path) -> dict[str, dict]:
-    """Every job report under ``out``, timings stripped, keyed by its folder."""
-    return {
-        str(p.parent.relative_to(out)): strip_timings(json.loads(p.read_text()))
-        for p in sorted(out.glob("*/*/seed-*/report.json"))
-    }
+from tests.helpers import batch_testkit
+from tests.helpers.batch_testkit import toy_job, toy_jobs
 
 
 def run(jobs, out, **kwargs):
@@ -45,27 +27,8 @@ def run(jobs, out, **kwargs):
     return run_batch(jobs, out, job_function=toy_job, scenario_reports=False, **kwargs)
 
 
-def test_serial_executor_runs_at_submit_and_keeps_exceptions():
-    executor = SerialExecutor()
-    assert executor.submit(pow, 2, 5).result() == 32
-    failed = executor.submit(int, "x")
-    assert isinstance(failed.exception(), ValueError)
-    executor.shutdown()
-    with pytest.raises(RuntimeError):
-        executor.submit(pow, 2, 2)
-
-
-def test_process_executor_pins_native_threads():
-    executor = make_executor("process", 1)
-    try:
-        variables = executor.submit(environment_variable, "OMP_NUM_THREADS").result()
-        assert variables == "1"
-        assert executor.submit(os.getpid).result() != os.getpid()
-    finally:
-        executor.shutdown()
-
-
-def test_serial_and_process_give_identical_reports(tmp_path):
+@pytest.mark.slow
+def test_serial_and_process_give_identical_reports(tmp_path, report_set):
     jobs = toy_jobs()
     serial = run(jobs, tmp_path / "serial", executor="serial")
     process = run(jobs, tmp_path / "process", executor="process", workers=2)
@@ -96,6 +59,7 @@ def test_a_raising_job_becomes_error_and_the_others_finish(tmp_path):
     assert result.exit_code == EXIT_JOB_ERROR
 
 
+@pytest.mark.slow
 def test_a_killed_worker_is_survived_and_blamed_on_its_job(tmp_path):
     jobs = toy_jobs(planners=("good", "die", "bad"), scenarios=("alpha",), seeds=2)
     result = run(jobs, tmp_path, executor="process", workers=2)
@@ -134,8 +98,9 @@ def test_exit_codes(tmp_path):
     assert exit_code(summaries("good", "bad", "raise")) == EXIT_JOB_ERROR
 
 
-def test_kill_9_of_the_whole_batch_then_resume_gives_the_identical_set(tmp_path):
-    script = Path(__file__).with_name("batch_testkit.py")
+@pytest.mark.slow
+def test_kill_9_of_the_whole_batch_then_resume_gives_the_identical_set(tmp_path, report_set):
+    script = Path(batch_testkit.__file__)
     reference = tmp_path / "reference"
     env = {**os.environ, "FW_TESTKIT_SLOW_S": "0.4"}
     subprocess.run([sys.executable, str(script), str(reference), "--workers", "2"], check=False, env=env, capture_output=True, timeout=120)
@@ -159,8 +124,9 @@ def test_kill_9_of_the_whole_batch_then_resume_gives_the_identical_set(tmp_path)
     assert not list(killed.rglob("*.tmp"))
 
 
+@pytest.mark.slow
 def test_ctrl_c_keeps_finished_reports_and_writes_the_summary(tmp_path):
-    script = Path(__file__).with_name("batch_testkit.py")
+    script = Path(batch_testkit.__file__)
     env = {**os.environ, "FW_TESTKIT_SLOW_S": "0.4"}
     process = subprocess.Popen([sys.executable, str(script), str(tmp_path), "--workers", "2"], env=env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
@@ -177,37 +143,11 @@ def test_ctrl_c_keeps_finished_reports_and_writes_the_summary(tmp_path):
     assert "Interrupted" in (tmp_path / "index.html").read_text()
 
 
-def test_a_two_worker_dask_cluster_gives_the_same_reports(tmp_path):
+@pytest.mark.slow
+def test_a_two_worker_dask_cluster_gives_the_same_reports(tmp_path, report_set):
     pytest.importorskip("distributed")
     jobs = toy_jobs(planners=("good", "bad", "raise"), scenarios=("alpha",), seeds=2)
     serial = run(jobs, tmp_path / "serial", executor="serial")
     dask = run(jobs, tmp_path / "dask", executor="dask", workers=2)
     assert [s.metrics for s in serial.summaries] == [s.metrics for s in dask.summaries]
     assert report_set(tmp_path / "serial") == report_set(tmp_path / "dask")
-
-
-def test_progress_bar_on_a_terminal_and_lines_otherwise():
-    now = [0.0]
-    terminal = io.StringIO()
-    bar = Progress(4, stream=terminal, tty=True, clock=lambda: now[0])
-    bar.start()
-    bar.skip("FLYABLE")
-    now[0] = 10.0
-    bar.update("ERROR")
-    text = terminal.getvalue()
-    assert "\r[############............] 2/4 jobs  flyable 1  errors 1" in text and "ETA 20s" in text
-    assert "\n" not in text
-    bar.finish()
-    assert terminal.getvalue().endswith("\n")
-
-    log = io.StringIO()
-    lines = Progress(3, stream=log, tty=False, interval_s=5.0, clock=lambda: now[0])
-    lines.start()
-    for step in (1.0, 2.0, 7.0):
-        now[0] = 10.0 + step
-        lines.update("FLYABLE")
-    lines.finish()
-    rows = log.getvalue().splitlines()
-    assert "\r" not in log.getvalue()
-    assert rows[0].startswith("batch: 0/3 jobs") and rows[-1].startswith("batch: 3/3 jobs  flyable 3  errors 0")
-    assert len(rows) == 2  # start, the update past the 5 s interval; the final line would repeat it

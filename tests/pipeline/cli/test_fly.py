@@ -1,4 +1,4 @@
-"""`flightworthy fly`: files and columns written, bad input rejected with exit code 2."""
+"""``flightworthy fly``: files and columns written, bad input rejected with exit code 2, ``--report`` judging the flight."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from flight.log import FLIGHT_COLUMNS
-from pipeline.cli.main import main
 from pipeline.cli.fly import parse_wind
+from pipeline.cli.main import main
 
 REQUIRED = ("t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "roll_rad", "pitch_rad", "yaw_rad",
             "airspeed_mps", "terrain_m", "cross_track_m")
@@ -28,6 +28,7 @@ def _path_json(tmp_path):
     return file
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller", ["nmpc", "l1"])
 def test_fly_writes_flight_csv_and_tracking_json(tmp_path, controller):
     out = tmp_path / "out"
@@ -61,7 +62,7 @@ def _exit_code(argv) -> int:
 @pytest.mark.parametrize("argv_tail, message", [
     (["--wind", "8-270"], "SPEED_MPS@FROM_DEG"),
     (["--controller", "pid"], "unknown controller"),
-    (["--aircraft", "b747"], "unknown airframe"),
+    (["--aircraft", "b747"], "--aircraft: unknown aircraft 'b747'"),
 ])
 def test_fly_rejects_bad_input_with_exit_code_2(tmp_path, capsys, argv_tail, message):
     argv = ["fly", "uav_hills", "--path", str(_path_json(tmp_path)), "--plant", "point-mass", "--out", str(tmp_path / "o")]
@@ -72,3 +73,14 @@ def test_fly_rejects_bad_input_with_exit_code_2(tmp_path, capsys, argv_tail, mes
 def test_parse_wind_converts_degrees_from_north():
     speed, from_rad = parse_wind("8@90")
     assert speed == 8.0 and from_rad == pytest.approx(np.pi / 2)
+
+
+@pytest.mark.slow
+def test_fly_report_judges_the_flight_of_a_path_json(tmp_path, read_report):
+    plan_dir, fly_dir = tmp_path / "plan", tmp_path / "fly"
+    main(["plan", "uav_hills", "--planner", "cpso", "--seed", "1", "--budget", "400", "--quiet", "--out", str(plan_dir)])
+    code = main(["fly", "uav_hills", "--path", str(plan_dir / "path.json"), "--plant", "point-mass", "--out", str(fly_dir), "--report"])
+    report = read_report(fly_dir)
+    assert report["basis"] == "flown"
+    assert report["termination"] == json.loads((fly_dir / "tracking.json").read_text())["termination"]
+    assert code == {"FLYABLE": 0, "NOT_FLYABLE": 1}[report["verdict"]]

@@ -1,4 +1,4 @@
-"""``flightworthy plan``: path.json and path.png, same seed same path, errors exit 2."""
+"""``flightworthy plan``: path.json and path.png, same seed same path, errors exit 2, ``--report`` judging the plan."""
 
 from __future__ import annotations
 
@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from pipeline.cli.main import main
-from pipeline.errors import ConfigError
-from pipeline.planning import decision_bounds, plan, read_path_json
 from pipeline.config.scenario import load_scenario
+from pipeline.planning import decision_bounds, plan, read_path_json
 
 
 def _run(tmp_path, name, *extra):
@@ -38,6 +37,7 @@ def test_plan_writes_valid_path_json_and_png(tmp_path):
     assert planned.history_evaluations[-1] == 300
 
 
+@pytest.mark.slow
 def test_same_seed_same_path(tmp_path):
     _, a = _run(tmp_path, "a")
     _, b = _run(tmp_path, "b")
@@ -56,27 +56,10 @@ def test_bad_planner_and_bad_budget_exit_2(tmp_path, capsys):
     assert exit_info.value.code == 2
 
 
-def test_unknown_planner_option_in_scenario_is_a_config_error(tmp_path):
-    scenario_file = tmp_path / "s.toml"
-    scenario_file.write_text(
-        'name = "tiny"\n[terrain]\nkind = "gaussian"\nsize_m = [100.0, 100.0]\nceiling_m = 150.0\n'
-        'peaks = [ { x_m = 50.0, y_m = 50.0, h_m = 40.0, sx_m = 10.0, sy_m = 10.0 } ]\n'
-        '[start]\nposition_m = [5.0, 5.0, 10.0]\n[goal]\nposition_m = [95.0, 95.0, 10.0]\n'
-        '[planner]\nname = "ipso"\noptions = { swarm_sise = 10 }\n'
-    )
-    scenario = load_scenario(scenario_file)
-    with pytest.raises(ConfigError, match="swarm_sise") as error:
-        plan(scenario, seed=1, budget=100)
-    assert error.value.key == "planner.options.swarm_sise"
-    # another planner ignores the IPSO options
-    assert plan(scenario, planner="cpso", seed=1, budget=100).result.evaluations == 100
-
-
-def test_read_path_json_errors(tmp_path):
-    bad = tmp_path / "path.json"
-    bad.write_text("{not json")
-    with pytest.raises(ConfigError, match="not valid JSON"):
-        read_path_json(bad)
-    bad.write_text(json.dumps({"waypoints_m": [[0, 0, 0]], "samples_m": [], "fitness": {}}))
-    with pytest.raises(ConfigError, match="waypoints_m"):
-        read_path_json(bad)
+@pytest.mark.slow
+def test_plan_report_judges_the_plan_and_its_exit_code_follows_the_verdict(tmp_path, read_report):
+    out = tmp_path / "plan"
+    code = main(["plan", "uav_hills", "--planner", "cpso", "--seed", "1", "--budget", "400", "--quiet", "--out", str(out), "--report"])
+    report = read_report(out)
+    assert report["basis"] == "planned"
+    assert code == {"FLYABLE": 0, "NOT_FLYABLE": 1}[report["verdict"]]

@@ -1,16 +1,16 @@
-"""The CLI skeleton: --help, --version, `scenarios`, `terrain`, and exit code 2 with one clear message per bad input."""
+"""``flightworthy terrain``: the figure, and exit code 2 with one clear message per bad scenario, DEM or reading."""
+
+# ruff: noqa: E501 (a table of config cases, one per line)
 
 from __future__ import annotations
 
 import shutil
-from pathlib import Path
 
 import matplotlib.image
 import pytest
 
 from pipeline.cli.main import main
-
-DATA = Path(__file__).parent / "data"
+from tests.helpers import DATA_DIR as DATA
 
 GOOD = """
 name = "ridge"
@@ -147,30 +147,6 @@ def test_missing_scenario_gives_exit_code_2(tmp_path, capsys):
     assert "'not-a-builtin' is neither a scenario file nor a built-in scenario (built-ins: " in err
 
 
-def test_help_and_version(capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        main(["--help"])
-    assert exit_info.value.code == 0
-    out = capsys.readouterr().out
-    assert "scenarios" in out and "terrain" in out
-    with pytest.raises(SystemExit) as exit_info:
-        main(["--version"])
-    assert exit_info.value.code == 0
-    assert capsys.readouterr().out.startswith("flightworthy ")
-    with pytest.raises(SystemExit) as exit_info:
-        main(["terrain", "paper"])  # --out is required: argparse usage error
-    assert exit_info.value.code == 2
-
-
-def test_scenarios_lists_the_builtins(capsys):
-    assert main(["scenarios"]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    assert lines[0].split()[:4] == ["name", "terrain", "map", "size"]
-    rows = {line.split()[0]: line for line in lines[1:]}
-    assert "gaussian" in rows["paper"] and "100 x 100 m" in rows["paper"] and "IPSO paper" in rows["paper"]
-    assert "dem" in rows["jacksboro"] and "km" in rows["jacksboro"]
-
-
 def test_terrain_writes_a_png(tmp_path, capsys):
     out = tmp_path / "new" / "folder"
     assert main(["terrain", "paper", "--out", str(out)]) == 0
@@ -180,3 +156,10 @@ def test_terrain_writes_a_png(tmp_path, capsys):
     image = matplotlib.image.imread(png)
     assert image.shape[0] > 400 and image.shape[1] > 800
     assert image[..., :3].std() > 0.05  # not a blank canvas
+
+
+def test_a_bad_reading_in_the_scenario_exits_2_naming_the_key(tmp_path, capsys, tiny_scenario):
+    path = tiny_scenario('[fitness]\ncurvature_reading = "squares"\n', name="s")
+    assert main(["terrain", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "curvature_reading" in err and "s.toml" in err

@@ -1,4 +1,4 @@
-"""Scenario loading: built-ins, defaults, unit conversion, DEM scenarios, to_dict, replace, pickling."""
+"""Scenario files (pipeline/config/scenario.py): built-ins, defaults, unit conversion, DEM scenarios, to_dict, replace, pickling."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.errors import ConfigError
 from pipeline.config.scenario import (
     SECTIONS,
     LimitsConfig,
@@ -20,9 +19,9 @@ from pipeline.config.scenario import (
     builtin_names,
     load_scenario,
 )
+from pipeline.errors import ConfigError
 from planners.terrain import GaussianPeaksTerrain, GridTerrain
-
-DATA = Path(__file__).parent / "data"
+from tests.helpers import DATA_DIR as DATA
 
 MINIMAL = """
 name = "ridge"
@@ -210,7 +209,7 @@ def test_dem_scenario_relative_to_its_file_and_cropped(tmp_path):
 def test_npz_dem_scenario(tmp_path):
     x, y = np.linspace(0, 200, 5), np.linspace(0, 100, 3)
     np.savez(tmp_path / "hill.npz", x_m=x, y_m=y, z_m=np.outer(np.ones(3), x) * 0.1)
-    text = 'name = "hill"\n[terrain]\nkind = "dem"\nfile = "hill.npz"\nceiling_m = 100.0\n[start]\nposition_m = [0.0, 0.0, 10.0]\n[goal]\nposition_m = [200.0, 100.0, 50.0]\n'
+    text = 'name = "hill"\n[terrain]\nkind = "dem"\nfile = "hill.npz"\nceiling_m = 100.0\n[start]\nposition_m = [0.0, 0.0, 10.0]\n[goal]\nposition_m = [200.0, 100.0, 50.0]\n'  # noqa: E501
     s = load_scenario(write(tmp_path, text, "hill.toml"))
     assert float(s.terrain.height(100.0, 50.0)) == pytest.approx(10.0)
 

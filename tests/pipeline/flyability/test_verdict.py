@@ -1,40 +1,42 @@
-"""`plan --report` and `fly --report` write the flyability report; a flight that never started is NOT_FLYABLE."""
+"""The verdict (pipeline/flyability/verdict.py): the rule, sustained against transient violations, a terrain
+strike, the diagnosis separating planner from flight, and a flight that never started."""
 
-import json
+from __future__ import annotations
 
 import numpy as np
 
-from pipeline.flyability.checker import check
-from pipeline.cli.main import main
-from pipeline.flyability.limits import PAPER_LIMITS
 from pipeline.config.scenario import load_scenario
-from pipeline.flyability.trajectory import trajectory_from_path
-from pipeline.flyability.verdict import NOT_FLYABLE, decide
+from pipeline.flyability.checker import check
+from pipeline.flyability.limits import PAPER_LIMITS
+from pipeline.flyability.trajectory import Trajectory, trajectory_from_path
+from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE, decide
+from tests.helpers.trajectories import LIMITS, line
+from tests.helpers.trajectories import FlatMap as Flat
 
 
-def _report(folder):
-    report = json.loads((folder / "report.json").read_text())
-    html = (folder / "report.html").read_text()
-    assert report["verdict"] in html and "<img" in html
-    return report
-
-
-def test_plan_report_judges_the_plan_and_its_exit_code_follows_the_verdict(tmp_path):
-    out = tmp_path / "plan"
-    code = main(["plan", "uav_hills", "--planner", "cpso", "--seed", "1", "--budget", "400", "--quiet", "--out", str(out), "--report"])
-    report = _report(out)
-    assert report["basis"] == "planned"
-    assert code == {"FLYABLE": 0, "NOT_FLYABLE": 1}[report["verdict"]]
-
-
-def test_fly_report_judges_the_flight_of_a_path_json(tmp_path):
-    plan_dir, fly_dir = tmp_path / "plan", tmp_path / "fly"
-    main(["plan", "uav_hills", "--planner", "cpso", "--seed", "1", "--budget", "400", "--quiet", "--out", str(plan_dir)])
-    code = main(["fly", "uav_hills", "--path", str(plan_dir / "path.json"), "--plant", "point-mass", "--out", str(fly_dir), "--report"])
-    report = _report(fly_dir)
-    assert report["basis"] == "flown"
-    assert report["termination"] == json.loads((fly_dir / "tracking.json").read_text())["termination"]
-    assert code == {"FLYABLE": 0, "NOT_FLYABLE": 1}[report["verdict"]]
+def test_verdict_rule():
+    clean = check(line(), LIMITS, Flat(), source="flown")
+    steep_long = check(line(climb_rate_mps=6.0, climb_window=(10.0, 14.0)), LIMITS, Flat(), source="flown")
+    steep_short = check(line(climb_rate_mps=6.0, climb_window=(10.0, 10.5)), LIMITS, Flat(), source="flown")
+    assert decide(flown=clean, termination="goal_reached").verdict == FLYABLE
+    assert decide(flown=steep_short, termination="goal_reached").verdict == FLYABLE  # transient only
+    long_verdict = decide(flown=steep_long, termination="goal_reached")
+    assert long_verdict.verdict == NOT_FLYABLE and "sustained climb" in long_verdict.reasons[0]
+    timeout = decide(flown=clean, termination="timeout")
+    assert timeout.verdict == NOT_FLYABLE and "timeout" in timeout.reasons[0]
+    assert decide(error="fly failed: boom").verdict == ERROR
+    # a terrain strike ends a real flight, however short
+    dip = line(altitude_m=100.0)
+    z = dip.position_m.copy()
+    z[300:305, 2] = -1.0
+    strike = check(Trajectory(dip.t_s, z, dip.velocity_mps), LIMITS, Flat(), source="flown")
+    assert all(not v.sustained for v in strike.violations if v.kind == "clearance")
+    assert decide(flown=strike, termination="goal_reached").verdict == NOT_FLYABLE
+    # diagnosis separates planner from flight
+    planned_bad = check(line(climb_rate_mps=6.0, climb_window=(10.0, 14.0)), LIMITS, Flat(), source="planned")
+    assert "planner asked" in decide(planned=planned_bad, flown=steep_long, termination="goal_reached").diagnosis
+    assert "failed to follow" in decide(planned=clean, flown=steep_long, termination="goal_reached").diagnosis
+    assert decide(planned=planned_bad).basis == "planned"
 
 
 def test_a_flight_that_never_started_is_not_flyable_and_keeps_the_plan_reasons():

@@ -1,0 +1,44 @@
+"""Batch jobs (pipeline/batch/jobs.py): deterministic expansion, labels, seeds that stay put, settings keys."""
+
+from __future__ import annotations
+
+from pipeline.batch.jobs import expand_jobs
+from pipeline.config.batch_file import load_batch
+from pipeline.seeds import derive_seed
+
+
+def test_expansion_order_labels_and_seeds(write_batch):
+    path = write_batch("""
+[batch]
+root_seed = 5
+scenarios = ["tiny.toml"]
+planners = ["ipso", "cpso"]
+seeds = 2
+controllers = ["nmpc", "l1"]
+winds = [ { name = "calm", speed_mps = 0.0, from_deg = 0.0, turbulence = "none" },
+          { name = "gusty", speed_mps = 5.0, from_deg = 270.0, turbulence = "moderate" } ]
+""")
+    jobs = expand_jobs(load_batch(path))
+    assert len(jobs) == 2 * 2 * 2 * 2
+    assert jobs[0].rel_dir == "tiny/ipso-nmpc-aerosonde-calm/seed-0"
+    assert jobs[1].rel_dir == "tiny/ipso-nmpc-aerosonde-calm/seed-1"
+    assert jobs[-1].rel_dir == "tiny/cpso-l1-aerosonde-gusty/seed-1"
+    assert len({j.rel_dir for j in jobs}) == len(jobs)
+    assert len({j.seed for j in jobs}) == len(jobs)
+    assert jobs[0].seed == derive_seed(5, "tiny", "ipso", "nmpc", "aerosonde", "calm", 0)
+    assert len({j.settings_key for j in jobs}) == len(jobs)
+    assert expand_jobs(load_batch(path)) == jobs  # deterministic
+
+
+def test_adding_a_planner_does_not_change_other_seeds(write_batch):
+    one = expand_jobs(load_batch(write_batch('[batch]\nscenarios = ["tiny.toml"]\nplanners = ["ipso"]\n', "a.toml")))
+    two = expand_jobs(load_batch(write_batch('[batch]\nscenarios = ["tiny.toml"]\nplanners = ["abc", "ipso"]\n', "b.toml")))
+    assert one[0] == two[1]
+
+
+def test_settings_key_follows_the_scenario_contents(write_batch, tiny_scenario):
+    path = write_batch('[batch]\nscenarios = ["tiny.toml"]\n')
+    before = expand_jobs(load_batch(path))[0]
+    tiny_scenario(replace={"h_m = 60.0": "h_m = 61.0"})
+    after = expand_jobs(load_batch(path))[0]
+    assert before.seed == after.seed and before.settings_key != after.settings_key

@@ -1,0 +1,47 @@
+"""``flightworthy batch``: its inputs (a batch file, scenarios, a folder), a bad scenario stopping it before any
+job, usage errors with exit code 2."""
+
+from __future__ import annotations
+
+import pytest
+
+from pipeline.batch.jobs import expand_jobs
+from pipeline.cli.main import main
+from pipeline.errors import ConfigError
+
+
+def test_a_bad_scenario_is_rejected_before_any_job_starts(tmp_path, capsys, write_batch, tiny_scenario):
+    tiny_scenario(name="broken", replace={'name = "aerosonde"': 'name = "concorde"'})
+    path = write_batch('[batch]\nscenarios = ["tiny.toml", "broken.toml"]\n')
+    out = tmp_path / "out"
+    assert main(["batch", str(path), "--out", str(out), "--executor", "serial"]) == 2
+    error = capsys.readouterr().err
+    assert "broken.toml" in error and "aircraft" in error and "Traceback" not in error
+    assert not out.exists() or not any(out.rglob("report.json"))
+
+
+def test_usage_errors_exit_2(tmp_path, capsys):
+    assert main(["batch", "--out", str(tmp_path), "--workers", "0"]) == 2
+    assert main(["batch", "--out", str(tmp_path), "--seeds", "0"]) == 2
+    assert main(["batch", str(tmp_path / "nope.toml"), "--out", str(tmp_path)]) == 2
+    with pytest.raises(SystemExit) as caught:
+        main(["batch", "--out", str(tmp_path), "--executor", "cloud"])
+    assert caught.value.code == 2
+
+
+def test_command_inputs_batch_file_scenarios_or_folder(tmp_path, write_batch, tiny_scenario):
+    from pipeline.cli.batch import config_from_inputs
+
+    batch = write_batch('[batch]\nscenarios = ["tiny.toml"]\nplanners = ["abc"]\n')
+    assert config_from_inputs([str(batch)]).planners == ("abc",)
+    scenarios = tmp_path / "scenarios"
+    scenarios.mkdir()
+    tiny_scenario(name="b", folder=scenarios)
+    tiny_scenario(name="a", folder=scenarios)
+    folder = config_from_inputs([str(scenarios)])
+    assert [j.scenario for j in expand_jobs(folder)] == ["a", "b"]
+    listed = config_from_inputs([str(scenarios / "b.toml"), "open_plains"])
+    assert [j.scenario for j in expand_jobs(listed)] == ["b", "open_plains"]
+    with pytest.raises(ConfigError, match="only argument"):
+        config_from_inputs([str(batch), "open_plains"])
+    assert config_from_inputs([]).source.endswith("default.toml")
