@@ -233,3 +233,16 @@ def test_unknown_reference_is_a_config_error():
         load_scenario("no-such-scenario")
     with pytest.raises(ConfigError, match="scenario file not found"):
         load_scenario("missing/dir/x.toml")
+
+
+def test_readme_example_scenario_loads_with_the_documented_defaults(tmp_path):
+    """README's annotated scenario (its first ```toml block) is a valid file whose values are the defaults."""
+    readme = (Path(__file__).resolve().parents[3] / "README.md").read_text(encoding="utf-8")
+    block = readme.split("```toml\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "readme.toml"
+    path.write_text(block, encoding="utf-8")
+    scenario = load_scenario(path)
+    assert scenario.name == "ridge"
+    for section, (cls, _) in SECTIONS.items():
+        documented = getattr(scenario, section)
+        assert documented == cls(), f"README's [{section}] differs from the defaults: {documented} vs {cls()}"
