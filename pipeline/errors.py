@@ -44,12 +44,3 @@ class ConfigError(Exception):
         self.problems = lines or (prefix + message,)
         super().__init__("\n".join(self.problems))
 
-
-def exit_code_for_verdicts(verdicts: Iterable[str]) -> int:
-    """3 if any verdict is ERROR, else 1 if any is NOT_FLYABLE, else 0."""
-    seen = set(verdicts)
-    if "ERROR" in seen:
-        return EXIT_JOB_ERROR
-    if "NOT_FLYABLE" in seen:
-        return EXIT_NOT_FLYABLE
-    return EXIT_OK

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+REPORT_JSON = "report.json"
+REPORT_HTML = "report.html"
 VERSIONED_PACKAGES = ("flightworthy", "numpy", "scipy", "matplotlib", "jsbsim", "casadi")
 
 
@@ -56,6 +58,18 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
 def write_json_atomic(path: str | os.PathLike, payload) -> Path:
     """Write ``payload`` as indented JSON, refusing NaN and infinities (``allow_nan=False``)."""
     return write_text_atomic(path, json.dumps(payload, indent=2, allow_nan=False) + "\n")
+
+
+def write_report_files(directory: str | os.PathLike, report: Mapping, page: str) -> dict[str, Path]:
+    """The one writer of a flyability report: ``report.html``, then ``report.json`` LAST.
+
+    ``report.json`` is the completion marker a resumed batch looks for, so it is never newer than
+    its page. The report is made JSON-safe (:func:`json_safe`) on the way.
+    """
+    folder = Path(directory)
+    html_path = write_text_atomic(folder / REPORT_HTML, page)
+    json_path = write_json_atomic(folder / REPORT_JSON, json_safe(report))
+    return {"json": json_path, "html": html_path}
 
 
 def json_safe(value):

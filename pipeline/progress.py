@@ -1,8 +1,8 @@
 """Progress on stderr for every long command: a one-line bar redrawn with ``\\r`` on a terminal,
 periodic lines otherwise.
 
-No dependency: plain writes. The line carries items done / total, for batch jobs the FLYABLE and
-ERROR counts so far, and an ETA from the mean wall time of the items run in this session (resumed
+No dependency: plain writes. The line carries items done / total, for batch jobs the count of every
+verdict so far, and an ETA from the mean wall time of the items run in this session (resumed
 jobs count as done, not in the ETA). The batch counts verdicts (:meth:`Progress.update`); the
 reproduction calls it as ``progress(done, total)``.
 """
@@ -24,13 +24,18 @@ def format_duration(seconds: float) -> str:
 
 
 class Progress:
-    """Counts finished items (and batch jobs by verdict) and shows them; ``clock`` is injectable for tests."""
+    """Counts finished items, by category (a batch: its verdicts) when given, and shows them.
 
-    def __init__(self, total: int, *, label: str = "batch", unit: str = "jobs", verdicts: bool = True,
+    ``categories`` are the names counted and shown, in that order (every one, zeros included);
+    ``clock`` is injectable for tests.
+    """
+
+    def __init__(self, total: int, *, label: str = "batch", unit: str = "jobs", categories: tuple[str, ...] = (),
                  stream: TextIO | None = None, tty: bool | None = None, interval_s: float = 10.0, width: int = 24,
                  clock=time.monotonic):
         self.total = total
-        self.label, self.unit, self.verdicts = label, unit, verdicts
+        self.label, self.unit = label, unit
+        self.counts = dict.fromkeys(categories, 0)
         self.stream = stream if stream is not None else sys.stderr
         self.tty = self.stream.isatty() if tty is None else tty
         self.interval_s = interval_s
@@ -41,8 +46,6 @@ class Progress:
         self._last_text = ""
         self.done = 0
         self.skipped = 0
-        self.flyable = 0
-        self.errors = 0
 
     def skip(self, verdict: str) -> None:
         """A job already complete (``--resume``)."""
@@ -59,10 +62,9 @@ class Progress:
         self.total, self.done = total, done
         self._show(final=done >= total)
 
-    def _count(self, verdict: str) -> None:
+    def _count(self, category: str) -> None:
         self.done += 1
-        self.flyable += verdict == "FLYABLE"
-        self.errors += verdict == "ERROR"
+        self.counts[category] = self.counts.get(category, 0) + 1
 
     def eta_s(self) -> float | None:
         ran = self.done - self.skipped
@@ -74,7 +76,7 @@ class Progress:
         eta = self.eta_s()
         eta_text = "--" if eta is None else format_duration(eta)
         elapsed = format_duration(self._clock() - self._start)
-        counts = f"  flyable {self.flyable}  errors {self.errors}" if self.verdicts else ""
+        counts = "".join(f"  {name} {count}" for name, count in self.counts.items())
         return f"{self.done}/{self.total} {self.unit}{counts}  elapsed {elapsed}  ETA {eta_text}"
 
     def bar(self) -> str:

@@ -31,15 +31,12 @@ from pipeline.flyability.report import (
 )
 from pipeline.flyability.trajectory import Trajectory, trajectory_from_flight_log
 from pipeline.flyability.verdict import Verdict, decide
-from pipeline.io import write_json_atomic, write_text_atomic
+from pipeline.io import write_report_files
 
 
 def write_report(out_dir: str | Path, report: dict, figures: Mapping[str, bytes] | None = None) -> dict[str, Path]:
-    """Write ``report.json`` and ``report.html`` into ``out_dir``; returns their paths."""
-    out = Path(out_dir)
-    json_path = write_json_atomic(out / "report.json", report)
-    html_path = write_text_atomic(out / "report.html", render_html(report, figures))
-    return {"json": json_path, "html": html_path}
+    """Write ``report.html`` and ``report.json`` into ``out_dir``; returns their paths."""
+    return write_report_files(out_dir, report, render_html(report, figures))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -57,10 +54,8 @@ class CheckedReport:
     verdict: Verdict
 
     def write(self, out_dir: str | Path) -> dict[str, Path]:
-        """Write ``report.json`` and ``report.html`` into ``out_dir``."""
-        out = Path(out_dir)
-        return {"json": write_json_atomic(out / "report.json", self.report),
-                "html": write_text_atomic(out / "report.html", self.html)}
+        """Write ``report.html`` and ``report.json`` into ``out_dir``."""
+        return write_report_files(out_dir, self.report, self.html)
 
 
 def make_check_report(

@@ -25,13 +25,11 @@ from pathlib import Path
 from typing import Any
 
 from pipeline.batch.jobs import JobSpec
-from pipeline.flyability.verdict import VERDICTS
-from pipeline.io import json_safe, write_json_atomic, write_text_atomic
+from pipeline.flyability.verdict import ERROR, VERDICTS
+from pipeline.io import REPORT_JSON, write_report_files, write_text_atomic
 
 logger = logging.getLogger(__name__)
 
-REPORT_JSON = "report.json"
-REPORT_HTML = "report.html"
 JOB_LOG = "job.log"
 
 
@@ -156,10 +154,9 @@ def finish_job(spec: JobSpec, job_dir: Path, result: JobResult, *, log_lines: li
         metrics=result.metrics, wall_s=wall_s, cpu_s=cpu_s,
     )
     write_text_atomic(job_dir / JOB_LOG, "\n".join(log_lines) + "\n")
-    write_text_atomic(job_dir / REPORT_HTML, result.html)
     report = dict(result.report)
     report["batch"] = {"settings_key": spec.settings_key, "job": spec.to_dict(), "summary": summary.to_dict()}
-    write_json_atomic(job_dir / REPORT_JSON, json_safe(report))
+    write_report_files(job_dir, report, result.html)  # report.json last: the completion marker
     return summary
 
 
@@ -173,11 +170,11 @@ def error_result(spec: JobSpec, message: str, details: str = "", *, stage: str =
         page = render_html(report)
     except Exception:  # noqa: BLE001 (the report module itself may be what is broken)
         report = {
-            "schema_version": 1, "verdict": "ERROR", "error": {"stage": stage, "message": message, "traceback": details},
+            "schema_version": 1, "verdict": ERROR, "error": {"stage": stage, "message": message, "traceback": details},
             "violations": {"planned": [], "flown": []}, "tracking": {}, "termination": None, "seed": spec.seed,
         }
         page = _error_html(spec, message, details)
-    return JobResult(report=report, html=page, metrics=JobMetrics(verdict="ERROR", error=message))
+    return JobResult(report=report, html=page, metrics=JobMetrics(verdict=ERROR, error=message))
 
 
 def _error_html(spec: JobSpec, message: str, details: str) -> str:
@@ -213,7 +210,7 @@ def read_complete_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | N
         summary = JobSummary.from_dict(batch["summary"])
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    if summary.verdict not in VERDICTS or summary.verdict == "ERROR":
+    if summary.verdict not in VERDICTS or summary.verdict == ERROR:
         return None  # errors may be transient (a worker killed by the OOM killer): run them again
     return summary
 

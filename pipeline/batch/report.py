@@ -19,6 +19,7 @@ from pathlib import Path
 from pipeline.batch.job import JobSummary
 from pipeline.batch.jobs import JobSpec
 from pipeline.flyability.kinds import VIOLATION_COLUMNS
+from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE
 from pipeline.io import write_json_atomic, write_text_atomic
 
 logger = logging.getLogger(__name__)
@@ -43,9 +44,9 @@ def dominant_problem(summaries: Sequence[JobSummary]) -> str:
             if summary.violation_count(column):
                 counts[column] += 1
         termination = summary.metrics.termination
-        if summary.verdict == "NOT_FLYABLE" and termination and termination != "goal_reached":
+        if summary.verdict == NOT_FLYABLE and termination and termination != "goal_reached":
             counts[f"termination:{termination}"] += 1
-        if summary.verdict == "ERROR":
+        if summary.verdict == ERROR:
             counts["error"] += 1
     if not counts:
         return ""
@@ -61,11 +62,11 @@ def rates(summaries: Sequence[JobSummary], attribute: str) -> list[dict]:
         groups[getattr(summary, attribute)].append(summary)
     table = []
     for name, members in groups.items():
-        flyable = sum(s.verdict == "FLYABLE" for s in members)
+        flyable = sum(s.verdict == FLYABLE for s in members)
         table.append({
             attribute: name, "jobs": len(members), "flyable": flyable,
-            "not_flyable": sum(s.verdict == "NOT_FLYABLE" for s in members),
-            "errors": sum(s.verdict == "ERROR" for s in members),
+            "not_flyable": sum(s.verdict == NOT_FLYABLE for s in members),
+            "errors": sum(s.verdict == ERROR for s in members),
             "flyable_rate": flyable / len(members), "dominant_problem": dominant_problem(members),
         })
     return table
@@ -145,7 +146,7 @@ def scenario_report_dict(name: str, ref: str, summaries: Sequence[JobSummary]) -
         "scenario": name,
         "scenario_ref": ref,
         "jobs": [s.to_dict() | {"report": f"{s.rel_dir.split('/', 1)[1]}/report.html"} for s in summaries],
-        "flyable_rate": sum(s.verdict == "FLYABLE" for s in summaries) / len(summaries),
+        "flyable_rate": sum(s.verdict == FLYABLE for s in summaries) / len(summaries),
         "per_planner": rates(summaries, "planner"),
         "per_controller": rates(summaries, "controller"),
     }
@@ -164,7 +165,7 @@ def write_scenario_report(out: Path, name: str, ref: str, summaries: Sequence[Jo
     ]
     figure_path = scenario_figure(load_scenario(ref), tracks, folder / "overview.png")
     image = base64.b64encode(figure_path.read_bytes()).decode("ascii")
-    flyable = sum(s.verdict == "FLYABLE" for s in summaries)
+    flyable = sum(s.verdict == FLYABLE for s in summaries)
     body = (
         f"<h1>Scenario {html.escape(name)}: {flyable} of {len(summaries)} jobs FLYABLE</h1>"
         f"<p>Scenario: <code>{html.escape(ref)}</code>. <a href='../index.html'>All scenarios</a>.</p>"

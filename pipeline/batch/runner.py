@@ -19,9 +19,10 @@ from pathlib import Path
 
 from pipeline.batch.job import JobSummary, error_result, finish_job, job_dir_of, read_complete_summary, run_job, write_died_report
 from pipeline.batch.jobs import JobSpec
-from pipeline.errors import EXIT_INTERRUPTED, exit_code_for_verdicts
+from pipeline.errors import EXIT_INTERRUPTED
 from pipeline.executors import WorkerDied, make_executor, run_supervised
 from pipeline.flyability.kinds import VIOLATION_COLUMNS
+from pipeline.flyability.verdict import VERDICTS, exit_code_for_verdicts
 from pipeline.io import write_text_atomic
 from pipeline.progress import Progress
 
@@ -82,7 +83,7 @@ def run_batch(
     order = {spec.rel_dir: i for i, spec in enumerate(jobs)}
     if len(order) != len(jobs):
         raise ValueError("two jobs share an output folder")
-    progress = progress or Progress(len(jobs))
+    progress = progress or Progress(len(jobs), categories=VERDICTS)
     finished: dict[str, JobSummary] = {}
     todo = []
     for spec in jobs:

@@ -62,7 +62,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _progress(label: str) -> Progress:
-    return Progress(0, label=label, unit="runs", verdicts=False)
+    return Progress(0, label=label, unit="runs")
 
 
 def _code_version() -> str:

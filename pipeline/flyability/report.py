@@ -19,11 +19,11 @@ from collections.abc import Mapping
 import numpy as np
 
 from aircraft.airframe import load_airframe
-from pipeline.errors import EXIT_OK, ConfigError, exit_code_for_verdicts
+from pipeline.errors import ConfigError
 from pipeline.flyability.checker import CheckResult, Violation
 from pipeline.flyability.limits import Limits, resolve_limits, scenario_limits
 from pipeline.flyability.trajectory import Trajectory, planned_trajectory, trajectory_from_path
-from pipeline.flyability.verdict import FLYABLE, Verdict, decide
+from pipeline.flyability.verdict import FLYABLE, Verdict, decide, exit_code_for_verdicts
 from pipeline.io import json_safe, provenance
 
 SCHEMA_VERSION = 1
@@ -222,5 +222,4 @@ def is_flyable(report: Mapping) -> bool:
 
 def exit_code(report: Mapping) -> int:
     """CLI exit code of a report's verdict: 0 FLYABLE, 1 NOT_FLYABLE, 3 ERROR (:mod:`pipeline.errors`)."""
-    verdict = report.get("verdict")
-    return EXIT_OK if verdict == FLYABLE else exit_code_for_verdicts([verdict if verdict == "ERROR" else "NOT_FLYABLE"])
+    return exit_code_for_verdicts([report.get("verdict")])

@@ -19,8 +19,10 @@ plan was feasible but the flight failed to follow it" (docs/flyability.md).
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
+from pipeline.errors import EXIT_JOB_ERROR, EXIT_NOT_FLYABLE, EXIT_OK
 from pipeline.flyability.checker import CheckResult, Violation
 from pipeline.flyability.kinds import kind as kind_of
 
@@ -32,6 +34,17 @@ VERDICTS = (FLYABLE, NOT_FLYABLE, ERROR)
 VERDICT_COLOURS = {FLYABLE: "#1a7f37", NOT_FLYABLE: "#c62828", ERROR: "#6a1b9a"}
 VERDICT_CELL_COLOURS = {FLYABLE: "#c7ecc9", NOT_FLYABLE: "#f7c5c2", ERROR: "#d9d9d9"}
 VERDICT_MARKERS = {FLYABLE: ("o", "#1a9641"), NOT_FLYABLE: ("X", "#d7191c"), ERROR: ("s", "#555555")}
+
+
+def exit_code_for_verdicts(verdicts: Iterable[str]) -> int:
+    """The exit code of a set of verdicts (:mod:`pipeline.errors`): 3 if any is ERROR, else 1 if any
+    is not FLYABLE, else 0 (also for none)."""
+    seen = set(verdicts)
+    if ERROR in seen:
+        return EXIT_JOB_ERROR
+    if seen - {FLYABLE}:
+        return EXIT_NOT_FLYABLE
+    return EXIT_OK
 GOAL_REACHED = "goal_reached"
 
 

@@ -20,7 +20,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
-from pipeline.flyability.verdict import VERDICT_MARKERS
+from pipeline.flyability.verdict import ERROR, VERDICT_MARKERS
 
 
 @dataclass(frozen=True)
@@ -105,7 +105,7 @@ def scenario_figure(scenario, tracks: list[JobTracks], path: Path) -> Path:
         if track.flown_m is not None:
             top.plot(track.flown_m[:, 0], track.flown_m[:, 1], "-", color=colour, lw=1.6)
         end = track.flown_m if track.flown_m is not None else track.planned_m
-        marker, edge = VERDICT_MARKERS.get(track.verdict, VERDICT_MARKERS["ERROR"])
+        marker, edge = VERDICT_MARKERS.get(track.verdict, VERDICT_MARKERS[ERROR])
         if end is not None:
             top.plot(end[-1, 0], end[-1, 1], marker, color=colour, mec=edge, mew=2.0, ms=9)
     start, goal = scenario.start_m, scenario.goal_m
