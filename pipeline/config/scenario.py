@@ -129,6 +129,8 @@ class LimitsConfig:
     max_descent_rad: float | None = None
     min_clearance_m: float | None = None
     planning_margin: float | None = None  # aircraft mode only; pipeline.flyability.limits.DEFAULT_PLANNING_MARGIN
+    max_lateral_deviation_m: float | None = None  # the corridor around the plan (default: the airframe's)
+    max_vertical_deviation_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -289,6 +291,8 @@ LIMITS_SPEC = {
     "max_descent_deg": Field("number", default=None, low=0.0, high=90.0, open_low=True, attr="max_descent_rad", inward=degrees_in, outward=degrees_out),
     "min_clearance_m": Field("number", default=None, low=0.0),
     "planning_margin": Field("number", default=None, low=0.0, high=1.0, open_low=True),
+    "max_lateral_deviation_m": Field("number", default=None, low=0.0, open_low=True),
+    "max_vertical_deviation_m": Field("number", default=None, low=0.0, open_low=True),
 }
 FITNESS_SPEC = {
     "curvature_reading": Field("string", default="running_total_squared", choices=CURVATURE_READINGS),

@@ -32,6 +32,9 @@ class Limits:
     max_descent_rad: float  # magnitude, positive
     min_clearance_m: float
     planning_margin: float = DEFAULT_PLANNING_MARGIN
+    # the corridor around the plan a flight must stay in (the airframe's, or [limits] overrides); inf: none
+    max_lateral_deviation_m: float = math.inf
+    max_vertical_deviation_m: float = math.inf
 
 
 PAPER_LIMITS = Limits(
@@ -47,6 +50,7 @@ PAPER_LIMITS = Limits(
 # --- resolution from a scenario's [limits] section (issue 6, item 1) ------------------------------
 
 LIMIT_KEYS = ("max_curvature_per_m", "max_climb_rad", "max_descent_rad", "min_clearance_m")
+CORRIDOR_KEYS = ("max_lateral_deviation_m", "max_vertical_deviation_m")
 
 
 def resolve_limits(limits_config, envelope=None, *, file: str | None = None) -> Limits:
@@ -83,7 +87,9 @@ def resolve_limits(limits_config, envelope=None, *, file: str | None = None) -> 
             raise ConfigError(f"[limits] {key} must be positive, got {base[key]}", file=file, key=f"limits.{key}")
     if not (math.isfinite(base["min_clearance_m"]) and base["min_clearance_m"] >= 0):
         raise ConfigError(f"[limits] min_clearance_m must be >= 0, got {base['min_clearance_m']}", file=file, key="limits.min_clearance_m")
-    return Limits(mode=mode, **base, planning_margin=_planning_margin(limits_config, mode, file))
+    corridor = {key: getattr(limits_config, key, None) for key in CORRIDOR_KEYS}
+    corridor = {key: float(value) for key, value in corridor.items() if value is not None}
+    return Limits(mode=mode, **base, planning_margin=_planning_margin(limits_config, mode, file), **corridor)
 
 
 def _planning_margin(limits_config, mode: str, file: str | None) -> float:
