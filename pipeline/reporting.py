@@ -77,10 +77,13 @@ def make_check_report(
     """Check the planned and/or flown trajectory, decide and draw: the whole report, not yet written.
 
     ``termination`` is the flight's termination value (``"goal_reached"``, ...); without a flown
-    trajectory the verdict is judged on the plan (see :mod:`pipeline.flyability.verdict`).
+    trajectory the verdict is judged on the plan (see :mod:`pipeline.flyability.verdict`). The
+    flight is held to the corridor around ``planned`` (the log's cross-track columns when it has
+    them, else measured against the planned path; neither: the corridor is skipped).
     """
     planned_check = check(planned, limits, terrain, source="planned", min_duration_s=min_duration_s) if planned else None
-    flown_check = (check(flown, limits, terrain, source="flown", min_duration_s=min_duration_s, tolerance=flown_tolerance)
+    flown_check = (check(flown, limits, terrain, source="flown", min_duration_s=min_duration_s, tolerance=flown_tolerance,
+                         plan_m=planned.position_m if planned else None)
                    if flown else None)
     verdict = decide(planned=planned_check, flown=flown_check, termination=termination)
     if tracking is None:

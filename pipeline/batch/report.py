@@ -2,8 +2,9 @@
 
 A scenario report gathers every job of the scenario: the overlay figure of
 :mod:`pipeline.plots.batch`, a job table linking each job's own report, and the flyable rate per
-planner and per controller with the dominant violation kind (the column of summary.csv that the
-most jobs of the group have, or the termination reason of flights that did not reach the goal).
+planner and per controller with the dominant problem (the column of summary.csv that the most
+not-FLYABLE jobs of the group have, or the termination reason of flights that did not reach the
+goal).
 Pages are self-contained: the figure is embedded as base64.
 """
 
@@ -37,9 +38,16 @@ img { max-width: 100%; border: 1px solid #ccc; }
 
 
 def dominant_problem(summaries: Sequence[JobSummary]) -> str:
-    """The violation column (or ``termination:<reason>``) found in the most jobs; '' if none."""
+    """The violation column (or ``termination:<reason>``, ``error``) found in the most jobs that are
+    not FLYABLE, as "flown_curvature (3 of 10 jobs)"; '' if every job is FLYABLE.
+
+    FLYABLE jobs are left out: their transient exceedances and a plan the flight coped with are no
+    problem, and counting them would name "curvature" the dominant problem of a flyable batch.
+    """
     counts: Counter = Counter()
     for summary in summaries:
+        if summary.verdict == FLYABLE:
+            continue
         for column in VIOLATION_COLUMNS:
             if summary.violation_count(column):
                 counts[column] += 1

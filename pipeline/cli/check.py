@@ -2,6 +2,10 @@
 
 ``flightworthy check flight.csv --scenario SCENARIO [--path path.json] --out DIR``
 
+Prints the verdict, its grouped reasons (one line per source and kind), the diagnosis and the
+report's paths. The flight is held to the corridor around the plan when the plan is known (the
+log's ``lateral_cross_track_m`` / ``vertical_cross_track_m``, or ``--path``).
+
 The CSV needs ``t_s, x_m, y_m, z_m`` (and uses ``vx_mps, vy_mps, vz_mps``, ``terrain_m`` and the
 cross-track columns when present), so logs from another simulator can be checked too. How the
 flight ended comes from ``tracking.json`` beside the CSV (written by ``flightworthy fly``), else
@@ -70,9 +74,22 @@ def run(args: argparse.Namespace) -> int:
     print(f"{made.verdict.verdict}: {scenario.name}")
     for reason in made.verdict.reasons:
         print(f"  - {reason}")
+    if made.verdict.diagnosis:
+        print(f"  diagnosis: {made.verdict.diagnosis}")
+    for kind, why in _skipped_corridor(made.flown, limits):
+        print(f"  {kind} not checked: {why}")
     print(paths["json"])
     print(paths["html"])
     return exit_code(made.report)
+
+
+def _skipped_corridor(flown_check, limits) -> list[tuple[str, str]]:
+    """The kinds the flown check skipped, when they would have been judged (a finite limit)."""
+    from pipeline.flyability.kinds import kind as kind_of
+
+    if flown_check is None:
+        return []
+    return [(name, why) for name, why in flown_check.skipped if math.isfinite(kind_of(name).limit_of(limits))]
 
 
 def infer_termination(flown, scenario, planned, speed_mps: float) -> str:

@@ -1,4 +1,4 @@
-"""The flyability checker: curvature, climb, descent and terrain clearance of a trajectory.
+"""The flyability checker: curvature, climb, descent, terrain clearance and the plan-following corridor.
 
 One function, :func:`check`, judges a planned path (time-parameterized at cruise speed) and a
 flown trajectory alike, on top of :mod:`planners.geometry` so that "curvature" and "climb angle"
@@ -11,7 +11,20 @@ mean what they mean in the planner's fitness:
   (its own kind: the limits differ and "worst" is then the descent magnitude);
 * clearance ``z - terrain(x, y)`` (:func:`planners.geometry.clearance`) below ``min_clearance_m``
   is a ``clearance`` violation; if it goes below zero the interval is a terrain strike
-  (``terrain_strike_t_s`` is the first sample below ground).
+  (``terrain_strike_t_s`` is the first sample below ground);
+* the corridor around the plan (flown trajectories only): the absolute lateral and vertical
+  distance of the flown position from the planned path against ``max_lateral_deviation_m`` and
+  ``max_vertical_deviation_m`` (``lateral_deviation`` / ``vertical_deviation``). The distances are
+  the log's own ``lateral_cross_track_m`` / ``vertical_cross_track_m`` when it has both (the flight
+  measured them against the path it followed), else computed from the planned path when one is
+  given (:func:`pipeline.flyability.trajectory.plan_deviation_m`); without either the two kinds
+  are skipped and ``CheckResult.skipped`` says why. An infinite corridor (the default) never
+  flags.
+
+Which kinds are judged, by which series, limit and direction, comes from the one table
+:mod:`pipeline.flyability.kinds`; :meth:`~pipeline.flyability.kinds.ViolationKind.limit_of` is the
+one place a limit is read (a per-sample limit array would broadcast through the same code, and
+``Violation.limit`` is the limit at the worst sample).
 
 Derivatives. Planned paths carry exact spline derivatives (:func:`pipeline.flyability.trajectory.trajectory_from_path`).
 Flown logs are differentiated with a Savitzky-Golay filter (a local least-squares polynomial,
@@ -46,7 +59,7 @@ from scipy.signal import savgol_filter
 from pipeline.flyability.kinds import KIND_NAMES, KINDS, MAX, SOURCES
 from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.limits import Limits
-from pipeline.flyability.trajectory import Trajectory
+from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
 from planners.arrays import readonly as _readonly
 from planners.geometry import clearance, cumulative_arc_length, curvature, velocity_climb_angles
 
@@ -57,16 +70,21 @@ DEFAULT_MIN_DURATION_S = 1.0
 # aerosonde held a 5.40 deg descent limit at 5.43 deg). The envelope's own margins lie beyond.
 FLOWN_TOLERANCE = 0.02
 _DURATION_TOLERANCE_S = 1e-9
+LOGGED = "logged cross-track"  # CheckResult.deviation_from: where the corridor distances came from
+FROM_PLAN = "planned path"
+NO_PLAN = "no plan known: the log has no lateral/vertical cross-track columns and no planned path was given"
 
 
 @dataclass(frozen=True)
 class Violation:
     """One interval of contiguous samples beyond one limit.
 
-    ``worst`` is the largest curvature (1/m), climb angle (rad), descent magnitude (rad) or the
-    smallest clearance (m) inside the interval; ``margin`` is ``limit - worst`` (``worst - limit``
-    for clearance), negative by how much the limit was exceeded. ``i_start`` / ``i_end`` are the
-    sample indices of the first and last violating samples (inclusive).
+    ``worst`` is the largest curvature (1/m), climb angle (rad), descent magnitude (rad), lateral
+    or vertical deviation from the plan (m) or the smallest clearance (m) inside the interval;
+    ``limit`` is the limit at that sample; ``margin`` is ``limit - worst`` (``worst - limit`` for
+    clearance), negative by how much the limit was exceeded. ``i_start`` / ``i_end`` are the
+    sample indices of the first and last violating samples (inclusive); ``altitude_range_m`` the
+    lowest and highest altitude (z) of those samples (where a plan asked for it, in the diagnosis).
     """
 
     kind: str
@@ -81,6 +99,7 @@ class Violation:
     i_start: int
     i_end: int
     terrain_strike_t_s: float | None = None
+    altitude_range_m: tuple[float, float] = (float("nan"), float("nan"))
 
     @property
     def duration_s(self) -> float:
@@ -114,12 +133,19 @@ class CheckResult:
     clearance_m: np.ndarray
     terrain_m: np.ndarray
     violations: tuple[Violation, ...] = field(default=())
+    # absolute distance from the plan, flown checks only; None: not measured
+    lateral_deviation_m: np.ndarray | None = None
+    vertical_deviation_m: np.ndarray | None = None
+    deviation_from: str | None = None  # LOGGED or FROM_PLAN
+    skipped: tuple[tuple[str, str], ...] = ()  # (kind, why) of kinds that apply but could not be judged
 
     def __post_init__(self) -> None:
         for name in ("t_s", "position_m", "velocity_mps", "along_track_m", "curvature_per_m",
-                     "climb_rad", "clearance_m", "terrain_m"):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+                     "climb_rad", "clearance_m", "terrain_m", "lateral_deviation_m", "vertical_deviation_m"):
+            value = getattr(self, name)
+            object.__setattr__(self, name, None if value is None else _readonly(value))
         object.__setattr__(self, "violations", tuple(self.violations))
+        object.__setattr__(self, "skipped", tuple(self.skipped))
 
     @property
     def sustained(self) -> tuple[Violation, ...]:
@@ -151,6 +177,14 @@ class CheckResult:
         return float(max(0.0, -np.min(self.climb_rad)))
 
     @property
+    def max_lateral_deviation_m(self) -> float | None:
+        return None if self.lateral_deviation_m is None else float(np.max(self.lateral_deviation_m))
+
+    @property
+    def max_vertical_deviation_m(self) -> float | None:
+        return None if self.vertical_deviation_m is None else float(np.max(self.vertical_deviation_m))
+
+    @property
     def duration_s(self) -> float:
         return float(self.t_s[-1] - self.t_s[0])
 
@@ -168,6 +202,10 @@ class CheckResult:
             "max_curvature_per_m": self.max_curvature_per_m,
             "max_climb_rad": self.max_climb_rad,
             "max_descent_rad": self.max_descent_rad,
+            "max_lateral_deviation_m": self.max_lateral_deviation_m,
+            "max_vertical_deviation_m": self.max_vertical_deviation_m,
+            "deviation_from": self.deviation_from,
+            "skipped_kinds": dict(self.skipped),
             "sustained_violations": len(self.sustained),
             "transient_exceedances": len(self.transient),
             "terrain_strike_t_s": self.first_terrain_strike_t_s,
@@ -189,15 +227,18 @@ def check(
     min_duration_s: float = DEFAULT_MIN_DURATION_S,
     window_s: float = DEFAULT_WINDOW_S,
     tolerance: float = 0.0,
+    plan_m=None,
 ) -> CheckResult:
     """Check ``trajectory`` against ``limits`` over ``terrain`` (any object with ``height(x, y)``).
 
-    If ``terrain`` is None the trajectory's own ``terrain_m`` column is used. ``tolerance`` is a
+    If ``terrain`` is None the trajectory's own ``terrain_m`` column is used. ``plan_m`` (M, 3) are
+    the planned path's positions: a flown trajectory without logged cross-track columns is
+    measured against them for the corridor kinds (see the module docstring). ``tolerance`` is a
     fraction of the curvature, climb and descent limits that a sample may exceed them by before
     it counts (a flight that rides a saturated command at its limit is not in violation; the
     reports use :data:`FLOWN_TOLERANCE` for flown checks, 0 for planned ones); ``limit`` and
-    ``margin`` stay relative to the nominal limit. Clearance has no tolerance. Returns a
-    :class:`CheckResult` whose violations are ordered by start time, then kind.
+    ``margin`` stay relative to the nominal limit. Clearance and the corridor have no tolerance.
+    Returns a :class:`CheckResult` whose violations are ordered by start time, then kind.
     """
     if source not in SOURCES:
         raise ValueError(f"source must be one of {SOURCES}, got {source!r}")
@@ -227,6 +268,7 @@ def check(
         clear = position[:, 2] - ground
     else:
         raise ValueError("no terrain given and the trajectory has no terrain_m column")
+    lateral, vertical, deviation_from = _plan_deviations(trajectory, plan_m)
     result = CheckResult(
         source=source,
         limits=limits,
@@ -242,15 +284,34 @@ def check(
         climb_rad=gamma,
         clearance_m=clear,
         terrain_m=ground,
+        lateral_deviation_m=lateral,
+        vertical_deviation_m=vertical,
+        deviation_from=deviation_from,
     )
-    violations = []
+    violations, skipped = [], []
     for kind in KINDS:  # the one table of kinds: series, limit and direction
-        values, limit = kind.values(result), kind.limit_of(limits)
+        if not kind.applies_to(source):
+            continue
+        values = kind.values(result)
+        if values is None:
+            skipped.append((kind.name, NO_PLAN))
+            continue
+        limit = kind.limit_of(limits)
         mask = values > (over if kind.tolerant else 1.0) * limit if kind.direction == MAX else values < limit
         for i0, i1 in runs(mask):
             violations.append(_violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s))
     violations.sort(key=lambda v: (v.t_start_s, KIND_NAMES.index(v.kind)))
-    return dataclasses.replace(result, violations=tuple(violations))
+    return dataclasses.replace(result, violations=tuple(violations), skipped=tuple(skipped))
+
+
+def _plan_deviations(trajectory: Trajectory, plan_m) -> tuple[np.ndarray | None, np.ndarray | None, str | None]:
+    """Absolute lateral and vertical distance from the plan, and where they came from (module docstring)."""
+    lateral, vertical = trajectory.lateral_cross_track_m, trajectory.vertical_cross_track_m
+    if lateral is not None and vertical is not None:
+        return np.abs(lateral), np.abs(vertical), LOGGED
+    if plan_m is not None:
+        return (*plan_deviation_m(trajectory.position_m, plan_m), FROM_PLAN)
+    return None, None, None
 
 
 def runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -262,12 +323,10 @@ def runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 def _violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s) -> Violation:
     segment = values[i0 : i1 + 1]
-    if kind.direction == MAX:
-        worst = float(np.max(segment))
-        margin = limit - worst
-    else:
-        worst = float(np.min(segment))
-        margin = worst - limit
+    i_worst = i0 + int(np.argmax(segment) if kind.direction == MAX else np.argmin(segment))
+    worst = float(values[i_worst])
+    limit = float(np.broadcast_to(limit, np.shape(values))[i_worst])  # the limit at the worst sample
+    margin = limit - worst if kind.direction == MAX else worst - limit
     strike = None
     if kind.name == "clearance":  # below ground: a terrain strike
         below = np.flatnonzero(clear[i0 : i1 + 1] < 0.0)
@@ -280,12 +339,13 @@ def _violation(kind, source, t, position, values, clear, i0, i1, limit, min_dura
         t_end_s=float(t[i1]),
         start_position_m=tuple(float(c) for c in position[i0]),
         worst=worst,
-        limit=float(limit),
+        limit=limit,
         margin=float(margin),
         sustained=duration >= min_duration_s - _DURATION_TOLERANCE_S,
         i_start=i0,
         i_end=i1,
         terrain_strike_t_s=strike,
+        altitude_range_m=(float(np.min(position[i0 : i1 + 1, 2])), float(np.max(position[i0 : i1 + 1, 2]))),
     )
 
 

@@ -89,6 +89,9 @@ def _checks_table(report: dict) -> str:
         ("samples", "samples", _fmt), ("duration (s)", "duration_s", _fmt), ("length (m)", "length_m", _fmt),
         ("min clearance (m)", "min_clearance_m", _fmt), ("max curvature (1/m)", "max_curvature_per_m", _fmt),
         ("max climb (deg)", "max_climb_rad", _deg), ("max descent (deg)", "max_descent_rad", _deg),
+        ("max lateral deviation from the plan (m)", "max_lateral_deviation_m", _fmt),
+        ("max vertical deviation from the plan (m)", "max_vertical_deviation_m", _fmt),
+        ("deviation measured from", "deviation_from", _fmt), ("kinds skipped", "skipped_kinds", _skipped),
         ("sustained violations", "sustained_violations", _fmt), ("transient exceedances", "transient_exceedances", _fmt),
         ("terrain strike at (s)", "terrain_strike_t_s", _fmt),
         ("tolerance (fraction of limit)", "tolerance", _fmt), ("derivatives", "derivative_method", _fmt),
@@ -102,6 +105,16 @@ def _checks_table(report: dict) -> str:
     return f"<table>{head}{body}</table>"
 
 
+def _skipped(skipped) -> str:
+    if not skipped:
+        return "none"
+    return "<br>".join(f"{html.escape(str(name))}: {html.escape(str(why))}" for name, why in skipped.items())
+
+
+def _corridor(value) -> str:
+    return "none" if value is None else _fmt(value)  # an infinite corridor is null in report.json
+
+
 def _limits_table(limits: dict | None) -> str:
     if not limits:
         return ""
@@ -112,6 +125,8 @@ def _limits_table(limits: dict | None) -> str:
         ("max climb (deg)", _deg(limits["max_climb_rad"])),
         ("max descent (deg)", _deg(limits["max_descent_rad"])),
         ("min clearance (m)", _fmt(limits["min_clearance_m"])),
+        ("corridor around the plan, lateral (m)", _corridor(limits.get("max_lateral_deviation_m"))),
+        ("corridor around the plan, vertical (m)", _corridor(limits.get("max_vertical_deviation_m"))),
     ]) + "</table>"
 
 
@@ -131,8 +146,8 @@ def render_html(report: dict, figures: Mapping[str, bytes] | None = None) -> str
         f"<p><b>Judged on:</b> {html.escape(str(report.get('basis')))} trajectory. "
         f"<b>Diagnosis:</b> {html.escape(str(report.get('diagnosis') or '–'))}.</p>",
     ]
-    if report["reasons"]:
-        parts.append("<ul>" + "".join(f"<li>{html.escape(r)}</li>" for r in report["reasons"]) + "</ul>")
+    if report["reasons"]:  # one grouped reason per line; every interval is in the violations table
+        parts.append("<ul class='reasons'>" + "".join(f"<li>{html.escape(r)}</li>" for r in report["reasons"]) + "</ul>")
     parts.append(
         f"<p class='muted'>seed {_fmt(report.get('seed'))} · termination {_fmt(report.get('termination'))} · "
         f"planned path timed at {_fmt(report.get('planned_speed_mps'))} m/s · sustained when at least "

@@ -60,6 +60,9 @@ def limits_record(limits: Limits) -> dict:
         "max_descent_rad": limits.max_descent_rad,
         "min_clearance_m": limits.min_clearance_m,
         "planning_margin": limits.planning_margin,
+        # the corridor around the plan; null: none (an infinite corridor)
+        "max_lateral_deviation_m": limits.max_lateral_deviation_m,
+        "max_vertical_deviation_m": limits.max_vertical_deviation_m,
     }
 
 

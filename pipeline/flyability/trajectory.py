@@ -9,6 +9,9 @@ A :class:`Trajectory` is what :func:`pipeline.flyability.checker.check` judges. 
 * :func:`trajectory_from_path` -- a planned path flown at constant speed: time is arc length over
   speed. When the spline's derivatives are known the velocity and acceleration are exact
   (``v = V T``, ``a = V^2 d^2r/ds^2``), so the planned check uses no numerical differentiation.
+
+:func:`plan_deviation_m` measures how far flown positions are from a planned polyline, for logs
+that do not carry the flight's own cross-track columns.
 """
 
 from __future__ import annotations
@@ -259,3 +262,72 @@ def planned_trajectory(waypoints_m, samples_m, speed_mps: float) -> Trajectory:
             if np.allclose(basis.B0 @ waypoints, samples, rtol=0.0, atol=1e-6):
                 d1, d2 = basis.B1 @ waypoints, basis.B2 @ waypoints
     return trajectory_from_path(samples, speed_mps, d1_m=d1, d2_m=d2)
+
+
+# ----------------------------------------------------------------------------------------------
+# distance from the plan
+
+
+def plan_deviation_m(position_m, path_m, *, spacing_m: float = 0.5, max_points: int = 200_000) -> tuple[np.ndarray, np.ndarray]:
+    """Absolute lateral and vertical distance (N,) of each position (N, 3) from the polyline ``path_m`` (M, 3).
+
+    Each position is projected onto its nearest point of the polyline (3-D distance, as the
+    flight's own projection in :meth:`flight.reference.Reference.project` does); lateral is the
+    horizontal offset from that point across the path's direction there (along-track offsets,
+    e.g. beyond the goal, are not lateral), vertical the altitude difference there. Logged
+    ``lateral_cross_track_m`` / ``vertical_cross_track_m`` are the same quantities, signed.
+
+    Vectorized for long logs (10^5 samples): the polyline is subdivided every ``spacing_m`` (coarser
+    if that would exceed ``max_points`` points), a k-d tree finds each position's nearest vertex and
+    the two segments beside it are projected on; the distance found is within ``spacing_m / 2`` of
+    the exact one.
+    """
+    from scipy.spatial import cKDTree  # noqa: PLC0415 (scipy.spatial costs start-up time)
+
+    p = np.asarray(position_m, dtype=float)
+    dense = _subdivided(np.asarray(path_m, dtype=float), spacing_m, max_points)
+    if len(dense) == 1:
+        e = p - dense[0]
+        return np.hypot(e[:, 0], e[:, 1]), np.abs(e[:, 2])
+    _, nearest = cKDTree(dense).query(p)
+    before = _segment_foot(p, dense, np.clip(nearest - 1, 0, len(dense) - 2))
+    after = _segment_foot(p, dense, np.clip(nearest, 0, len(dense) - 2))
+    first = (before[0] <= after[0])[:, None]
+    offset = np.where(first, before[1], after[1])
+    direction = np.where(first, before[2], after[2])
+    return _lateral_m(offset, direction), np.abs(offset[:, 2])
+
+
+def _subdivided(path: np.ndarray, spacing_m: float, max_points: int) -> np.ndarray:
+    """The polyline's vertices with points added every ``spacing_m`` (repeated vertices dropped)."""
+    if path.ndim != 2 or path.shape[1] != 3 or len(path) < 1:
+        raise ValueError(f"path_m must be (M >= 1, 3), got {path.shape}")
+    step = np.diff(path, axis=0)
+    length = np.linalg.norm(step, axis=1)
+    keep = length > 0
+    if not keep.any():
+        return path[:1]
+    start, step, length = path[:-1][keep], step[keep], length[keep]
+    spacing = max(spacing_m, float(length.sum()) / max_points)
+    pieces = np.maximum(1, np.ceil(length / spacing).astype(int))
+    segment = np.repeat(np.arange(len(start)), pieces)
+    fraction = (np.arange(len(segment)) - np.repeat(np.cumsum(pieces) - pieces, pieces)) / pieces[segment]
+    points = start[segment] + fraction[:, None] * step[segment]
+    return np.vstack([points, start[-1] + step[-1]])
+
+
+def _segment_foot(p: np.ndarray, vertices: np.ndarray, segment: np.ndarray):
+    """Squared distance, offset ``p - foot`` and direction of each ``p`` to its segment ``segment``."""
+    a = vertices[segment]
+    s = vertices[segment + 1] - a
+    along = np.clip(np.einsum("ij,ij->i", p - a, s) / np.einsum("ij,ij->i", s, s), 0.0, 1.0)
+    offset = p - (a + along[:, None] * s)
+    return np.einsum("ij,ij->i", offset, offset), offset, s
+
+
+def _lateral_m(offset: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Horizontal offset across the horizontal direction; the whole horizontal offset on a vertical segment."""
+    horizontal = np.hypot(direction[:, 0], direction[:, 1])
+    across = np.abs(direction[:, 0] * offset[:, 1] - direction[:, 1] * offset[:, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(horizontal > 1e-9, across / horizontal, np.hypot(offset[:, 0], offset[:, 1]))

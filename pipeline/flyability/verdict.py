@@ -13,17 +13,24 @@ When nothing was flown (``flightworthy plan --report``) the planned path is judg
 rule without the goal condition and ``basis`` says ``"planned"``; a flight that was attempted but
 ended before its first sample (a termination but no flown trajectory, e.g. ``trim_failed`` on a
 too steep first segment) is ``NOT_FLYABLE``. The ``diagnosis`` separates "the
-planner asked for something the aircraft cannot do" (sustained planned violations) from "the
-plan was feasible but the flight failed to follow it" (docs/flyability.md).
+planner asked for something the aircraft cannot do" (sustained planned violations, named with the
+altitudes where the plan asks for them) from "the plan was feasible but the flight failed to
+follow it" (docs/flyability.md).
+
+Reasons are grouped so that a person can read them: one line per source and kind (terrain
+strikes first, on a line of their own) with the number of intervals, their time span and the
+worst value against its limit in the units people use (:class:`ReasonGroup`; the words per kind
+are in :mod:`pipeline.flyability.kinds`). Every interval stays in the check's ``violations``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from pipeline.errors import EXIT_JOB_ERROR, EXIT_NOT_FLYABLE, EXIT_OK
 from pipeline.flyability.checker import CheckResult, Violation
+from pipeline.flyability.kinds import KIND_NAMES, MAX, STRIKE_HEADING, describe_strike
 from pipeline.flyability.kinds import kind as kind_of
 
 FLYABLE = "FLYABLE"
@@ -70,9 +77,9 @@ def decide(
         return Verdict(ERROR, (error,), "none", "the job failed before a verdict could be reached")
     if flown is None and planned is None:
         return Verdict(ERROR, ("nothing to check: neither a planned nor a flown trajectory",), "none", "")
-    planned_problems = _problems(planned) if planned is not None else []
+    planned_problems = reason_groups(planned) if planned is not None else []
     if flown is None:
-        reasons = [f"planned: {text}" for text in planned_problems]
+        reasons = [group.text() for group in planned_problems]
         if termination is not None:  # a flight was attempted and ended before its first logged sample
             reasons.append(f"the flight did not start (termination: {termination})")
             diagnosis = _diagnosis(planned_problems, None) if planned_problems else "the aircraft could not start on the planned path"
@@ -80,41 +87,123 @@ def decide(
         verdict = NOT_FLYABLE if reasons else FLYABLE
         note = "judged on the planned path only (not flown)"
         return Verdict(verdict, tuple(reasons) or (note,), "planned", _diagnosis(planned_problems, None))
-    reasons = [f"flown: {text}" for text in _problems(flown)]
+    reasons = [group.text() for group in reason_groups(flown)]
     if termination != GOAL_REACHED:
         reasons.append(f"the flight did not reach the goal (termination: {termination or 'unknown'})")
     verdict = NOT_FLYABLE if reasons else FLYABLE
     return Verdict(verdict, tuple(reasons), "flown", _diagnosis(planned_problems, reasons))
 
 
-def _problems(result: CheckResult) -> list[str]:
-    out = [describe(v) for v in result.sustained]
-    out += [describe(v) for v in result.transient if v.terrain_strike]
-    return out
+# ----------------------------------------------------------------------------------------------
+# reasons
 
 
-def _diagnosis(planned_problems: list[str], flown_reasons: list[str] | None) -> str:
-    planned_bad = bool(planned_problems)
-    if flown_reasons is None:
-        return ("the planner asked for something the aircraft cannot do" if planned_bad
-                else "the planned path is within the limits")
-    if not flown_reasons:
-        return ("the aircraft flew within the limits although the plan exceeded them" if planned_bad
-                else "plan and flight within the limits")
-    if planned_bad:
-        return "the planner asked for something the aircraft cannot do"
-    return "the plan was feasible but the controller or aircraft failed to follow it"
+@dataclass(frozen=True)
+class ReasonGroup:
+    """The violations of one source and kind that make one reason line.
+
+    ``strike`` groups hold the clearance intervals that went below ground (sustained or not: a
+    strike ends a real flight); the other groups hold sustained intervals only.
+    """
+
+    source: str
+    kind: str
+    strike: bool
+    violations: tuple[Violation, ...]
+
+    @property
+    def worst(self) -> Violation:
+        """The interval with the worst value (largest for MAX kinds, smallest for MIN kinds)."""
+        pick = max if kind_of(self.kind).direction == MAX else min
+        return pick(self.violations, key=lambda v: v.worst)
+
+    @property
+    def t_start_s(self) -> float:
+        return min(v.t_start_s for v in self.violations)
+
+    @property
+    def t_end_s(self) -> float:
+        return max(v.t_end_s for v in self.violations)
+
+    def text(self) -> str:
+        """"flown: turns too tight: tightest turn radius 62 m, ...; 3 sustained intervals at t = 12.0–95.5 s"."""
+        worst = self.worst
+        if self.strike:
+            first = min(v.terrain_strike_t_s for v in self.violations)
+            heading, words = STRIKE_HEADING, describe_strike(first, worst.worst, worst.limit)
+        else:
+            kind = kind_of(self.kind)
+            heading, words = kind.heading, kind.describe_worst(worst.worst, worst.limit)
+        return f"{self.source}: {heading}: {words}; {self._count_text()} at t = {_span(self.t_start_s, self.t_end_s)} s"
+
+    def _count_text(self) -> str:
+        n = len(self.violations)
+        noun = "interval" if n == 1 else "intervals"
+        return f"{n} {noun} below ground" if self.strike else f"{n} sustained {noun}"
+
+
+def reason_groups(result: CheckResult) -> list[ReasonGroup]:
+    """The problems of a check, grouped: terrain strikes first, then one group per kind in table order."""
+    strikes = tuple(v for v in result.violations if v.terrain_strike)
+    groups = [ReasonGroup(result.source, strikes[0].kind, True, strikes)] if strikes else []
+    for name in KIND_NAMES:
+        members = tuple(v for v in result.sustained if v.kind == name and not v.terrain_strike)
+        if members:
+            groups.append(ReasonGroup(result.source, name, False, members))
+    return groups
 
 
 def describe(violation: Violation) -> str:
-    """One line about a violation, in user units (degrees for angles)."""
+    """One line about one violation, worded like a reason (sustained or not)."""
+    group = ReasonGroup(violation.source, violation.kind, violation.terrain_strike, (violation,))
+    if violation.sustained or violation.terrain_strike:
+        return group.text()
     kind = kind_of(violation.kind)
-    unit = kind.display_unit
-    span = f"{violation.t_start_s:.1f}-{violation.t_end_s:.1f} s"
-    name = "terrain strike" if violation.terrain_strike else violation.kind
-    strength = "sustained" if violation.sustained else "transient"
-    text = (f"{strength} {name} violation at {span}: worst {kind.text(violation.worst)} {unit} "
-            f"{kind.relation} the limit {kind.text(violation.limit)} {unit}")
-    if violation.terrain_strike:
-        text += f" (below ground from t = {violation.terrain_strike_t_s:.2f} s)"
-    return text
+    return (f"{violation.source}: transient {kind.label} exceedance: "
+            f"{kind.describe_worst(violation.worst, violation.limit)} at t = "
+            f"{_span(violation.t_start_s, violation.t_end_s)} s")
+
+
+def _span(t_start_s: float, t_end_s: float) -> str:
+    return f"{t_start_s:.1f}–{t_end_s:.1f}"
+
+
+# ----------------------------------------------------------------------------------------------
+# diagnosis
+
+
+def _diagnosis(planned_problems: Sequence[ReasonGroup], flown_reasons: list[str] | None) -> str:
+    asked = planner_asked(planned_problems)
+    if flown_reasons is None:
+        return asked or "the planned path is within the limits"
+    if not flown_reasons:
+        return (f"the aircraft flew within the limits although {asked}" if asked
+                else "plan and flight within the limits")
+    return asked or "the plan was feasible but the controller or aircraft failed to follow it"
+
+
+def planner_asked(planned_problems: Sequence[ReasonGroup]) -> str:
+    """"the planner asked for climbs the aircraft cannot sustain at 2.2–2.9 km and ..."; '' if nothing.
+
+    One phrase per kind (a terrain strike is a clearance problem), with the altitude range of the
+    planned samples inside its intervals.
+    """
+    by_kind: dict[str, list[Violation]] = {}
+    for group in planned_problems:
+        by_kind.setdefault(group.kind, []).extend(group.violations)
+    phrases = [f"{kind_of(name).asked} at {_altitude_range(by_kind[name])}" for name in KIND_NAMES if name in by_kind]
+    if not phrases:
+        return ""
+    listed = phrases[0] if len(phrases) == 1 else ", ".join(phrases[:-1]) + " and " + phrases[-1]
+    return f"the planner asked for {listed}"
+
+
+def _altitude_range(violations: Sequence[Violation]) -> str:
+    """Altitudes of the violating samples: "2.2–2.9 km" from 1 km up, "310–480 m" below."""
+    low = min(v.altitude_range_m[0] for v in violations)
+    high = max(v.altitude_range_m[1] for v in violations)
+    if max(abs(low), abs(high)) >= 1000.0:
+        texts, unit = (f"{low / 1000:.1f}", f"{high / 1000:.1f}"), "km"
+    else:
+        texts, unit = (f"{low:.0f}", f"{high:.0f}"), "m"
+    return f"{texts[0]} {unit}" if texts[0] == texts[1] else f"{texts[0]}–{texts[1]} {unit}"

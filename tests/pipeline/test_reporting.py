@@ -47,6 +47,11 @@ def test_report_json_contract(made, tmp_path):
         assert violation["kind"] == "climb" and violation["sustained"] is True
         assert violation["margin"] < 0 and len(violation["position_m"]) == 3
     assert report["violations"]["flown"][0]["t_start_s"] == pytest.approx(11.0, abs=0.6)
+    (reason,) = report["reasons"]  # grouped: one line per source and kind
+    assert reason.startswith("flown: climbs too steep: steepest climb ") and "1 sustained interval at t = 1" in reason
+    assert report["diagnosis"].startswith("the planner asked for climbs the aircraft cannot sustain at 1")
+    assert report["checks"]["flown"]["skipped_kinds"] == {}  # measured against the planned path
+    assert report["checks"]["flown"]["deviation_from"] == "planned path"
     assert report["tracking"]["cross_track_rms_m"] == pytest.approx(0.3 / math.sqrt(2), rel=0.05)
     versions = report["provenance"]["versions"]
     assert {"flightworthy", "numpy", "jsbsim", "casadi"} <= set(versions) and versions["numpy"] == np.__version__

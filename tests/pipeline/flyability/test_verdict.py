@@ -21,7 +21,9 @@ def test_verdict_rule():
     assert decide(flown=clean, termination="goal_reached").verdict == FLYABLE
     assert decide(flown=steep_short, termination="goal_reached").verdict == FLYABLE  # transient only
     long_verdict = decide(flown=steep_long, termination="goal_reached")
-    assert long_verdict.verdict == NOT_FLYABLE and "sustained climb" in long_verdict.reasons[0]
+    assert long_verdict.verdict == NOT_FLYABLE
+    assert long_verdict.reasons[0].startswith("flown: climbs too steep: ")
+    assert "1 sustained interval at t = " in long_verdict.reasons[0]
     timeout = decide(flown=clean, termination="timeout")
     assert timeout.verdict == NOT_FLYABLE and "timeout" in timeout.reasons[0]
     assert decide(error="fly failed: boom").verdict == ERROR
