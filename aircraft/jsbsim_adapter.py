@@ -129,6 +129,10 @@ def set_mixture(fdm, mixture: float) -> None:
     fdm["fcs/mixture-cmd-norm"] = mixture
 
 
+def get_mixture(fdm) -> float:
+    return fdm["fcs/mixture-cmd-norm"]
+
+
 def trim(fdm, where: str) -> None:
     """Full trim (do_trim(1)); :class:`TrimError` naming ``where`` if JSBSim cannot trim."""
     try:

@@ -11,6 +11,11 @@ property nodes (:class:`aircraft.jsbsim_adapter.FastIO`), the autopilot runs on 
 the terrain under the aircraft comes from :class:`aircraft.plant.TerrainUnder` (exact near the
 ground, a local plane refreshed every ``terrain_refresh_m`` elsewhere), and :meth:`advance` runs
 many steps without building an :class:`~aircraft.types.AircraftState` for each.
+
+Mixture: a piston airframe with ``lean_mixture_above_m`` flies lean above that altitude and rich
+below it, switched as the aircraft crosses it (written only at a crossing), by the same rule the
+envelope sweep trims with, so the envelope table holds along a climb (the c172p trimmed rich at
+2.5 km climbs 1.9 deg at cruise, lean 6.1 deg; rich at 3 km it does not hold level flight).
 """
 
 from __future__ import annotations
@@ -72,7 +77,10 @@ class JSBSimPlant:
         self._under = TerrainUnder(self.terrain, refresh_m=self.terrain_refresh_m)
         terrain_m = self._under.exact_height(x, y)
         js.set_initial_condition(fdm, initial, self.reference, terrain_m)
-        if af.lean_mixture_above_m is not None and z + self.reference.alt_m > af.lean_mixture_above_m:
+        self._rich_mixture = js.get_mixture(fdm)
+        self._lean_above_z_m = math.inf if af.lean_mixture_above_m is None else af.lean_mixture_above_m - self.reference.alt_m
+        self._leaned = z > self._lean_above_z_m
+        if self._leaned:
             js.set_mixture(fdm, af.lean_mixture)
         self._fdm = fdm
         js.trim(
@@ -111,6 +119,7 @@ class JSBSimPlant:
         limits, x_bounds, y_bounds = self.airframe.limits, self._x_bounds, self._y_bounds
         set_aileron, set_elevator, set_rudder, set_throttle = io.set_aileron, io.set_elevator, io.set_rudder, io.set_throttle
         values, terrain_m, termination = self._values, self._terrain_now_m, None
+        lean_above_z_m, leaned = self._lean_above_z_m, self._leaned
         for _ in range(max(1, int(n_steps))):
             (_, _, _, _, _, _, roll, pitch, _, airspeed, gamma, alpha, beta, p, q, r) = values
             aileron, elevator, rudder, throttle = autopilot.step_values(
@@ -124,17 +133,25 @@ class JSBSimPlant:
             x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed = values[:10]
             terrain_m = under.height(x, y, z)
             io.set_terrain_m(terrain_m)  # AGL follows the map from the next step on
+            if (z > lean_above_z_m) != leaned:
+                leaned = not leaned
+                js.set_mixture(fdm, self.airframe.lean_mixture if leaned else self._rich_mixture)
             termination = termination_of(
                 x, y, z, x + y + z + roll + pitch + yaw + airspeed + vx + vy + vz, terrain_m, airspeed, roll, pitch,
                 limits=limits, x_bounds_m=x_bounds, y_bounds_m=y_bounds)
             if termination is not None:
                 break
-        self._values, self._terrain_now_m, self.termination = values, terrain_m, termination
+        self._values, self._terrain_now_m, self.termination, self._leaned = values, terrain_m, termination, leaned
         x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed = values[:10]
         self.state = AircraftState(t_s=fdm.get_sim_time(), position_m=(x, y, z), velocity_mps=(vx, vy, vz),
                                    roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, airspeed_mps=airspeed,
                                    terrain_m=terrain_m)
         return self.state
+
+    @property
+    def mixture(self) -> float | None:
+        """The mixture command now (None before :meth:`reset`); meaningless for an electric model."""
+        return None if self._fdm is None else js.get_mixture(self._fdm)
 
     def close(self) -> None:
         self._fdm = None

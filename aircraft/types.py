@@ -14,6 +14,7 @@ Frame and sign conventions (local ENU, SI, radians):
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,9 +30,14 @@ def _readonly_vector(values) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Envelope:
-    """What an airframe can fly, with the airframe's stated safety margin already applied."""
+    """What an airframe can fly, with the airframe's stated safety margin already applied.
 
-    cruise_speed_mps: float
+    The corridor (how far a flight may stray from its plan) and the service ceiling default to
+    ``inf`` ("not stated") so that an envelope written by hand, e.g. in a test, needs neither;
+    every envelope an airframe file yields states all three.
+    """
+
+    cruise_speed_mps: float  # the true airspeed flights are flown (and controllers command) at
     min_speed_mps: float
     max_speed_mps: float
     max_bank_rad: float
@@ -39,10 +45,115 @@ class Envelope:
     max_climb_rad: float
     max_descent_rad: float  # magnitude of the steepest steady descent, positive
     min_clearance_m: float
+    max_lateral_deviation_m: float = math.inf  # corridor half-width around the plan, horizontal
+    max_vertical_deviation_m: float = math.inf  # corridor half-height around the plan
+    service_ceiling_m: float = math.inf  # highest altitude with a 100 ft/min (0.508 m/s) climb at cruise
 
     @property
     def max_curvature_per_m(self) -> float:
         return 1.0 / self.min_turn_radius_m
+
+
+def _readonly_levels(values, name: str, count: int | None) -> np.ndarray:
+    array = np.array(values, dtype=float, copy=True)
+    if array.ndim != 1 or (count is not None and array.size != count) or not np.all(np.isfinite(array)):
+        raise ValueError(f"EnvelopeTable.{name}: expected {count or 'at least 2'} finite values, got {values!r}")
+    array.setflags(write=False)
+    return array
+
+
+_TABLE_ARRAYS = ("min_speed_mps", "max_speed_mps", "max_climb_rad", "max_descent_rad", "min_turn_radius_m", "flight_speed_mps")
+
+
+@dataclass(frozen=True, eq=False)
+class EnvelopeTable:
+    """The envelope as a function of altitude, margins applied: one value per level of ``altitude_m``.
+
+    Performance falls with altitude (the c172p's max climb at cruise halves from sea level to 3 km)
+    and the stall speed in true airspeed rises, so a plan is judged by the envelope at the altitude
+    it flies, not at one reference altitude. Between levels every quantity is interpolated
+    linearly in altitude; outside the table the nearest end level holds (clamped, not
+    extrapolated): below the lowest level the lowest level's values, above the highest the
+    highest's (the table ends at the service ceiling, above which the airframe cannot climb at
+    100 ft/min; checking that a plan stays below it is the caller's job).
+
+    ``flight_speed_mps`` is the true airspeed flown at each level, ``max(cruise_speed_mps,
+    min_speed_mps)`` (our controllers command true airspeed, and the stall speed in true airspeed
+    grows with altitude), and ``min_turn_radius_m`` is the radius at that speed and the planning
+    bank. Arrays are read-only; equality is identity (arrays have no single truth value).
+    """
+
+    altitude_m: np.ndarray
+    min_speed_mps: np.ndarray
+    max_speed_mps: np.ndarray
+    max_climb_rad: np.ndarray
+    max_descent_rad: np.ndarray  # magnitudes, positive
+    min_turn_radius_m: np.ndarray
+    flight_speed_mps: np.ndarray
+    cruise_speed_mps: float  # the design cruise speed
+    max_bank_rad: float
+    min_clearance_m: float
+    service_ceiling_m: float
+    max_lateral_deviation_m: float = math.inf
+    max_vertical_deviation_m: float = math.inf
+
+    def __post_init__(self) -> None:
+        altitude = _readonly_levels(self.altitude_m, "altitude_m", None)
+        if altitude.size < 2 or np.any(np.diff(altitude) <= 0.0):
+            raise ValueError(f"EnvelopeTable.altitude_m: expected at least 2 strictly ascending altitudes, got {altitude.tolist()}")
+        object.__setattr__(self, "altitude_m", altitude)
+        for name in _TABLE_ARRAYS:
+            object.__setattr__(self, name, _readonly_levels(getattr(self, name), name, altitude.size))
+
+    def _interp(self, values: np.ndarray, altitude_m) -> np.ndarray:
+        return np.interp(np.asarray(altitude_m, dtype=float), self.altitude_m, values)
+
+    def _radius_per_speed2(self, altitude_m) -> np.ndarray:
+        """R / V^2 = 1 / (g tan(planning bank)): the same at every level of a table built from one airframe."""
+        return self._interp(self.min_turn_radius_m / self.flight_speed_mps**2, altitude_m)
+
+    def flight_speed_mps_at(self, altitude_m) -> np.ndarray:
+        return self._interp(self.flight_speed_mps, altitude_m)
+
+    def min_turn_radius_m_at(self, altitude_m) -> np.ndarray:
+        """V(h)^2 / (g tan(planning bank)) with V(h) the interpolated flight speed (a radius is not linear in h)."""
+        return self._radius_per_speed2(altitude_m) * self.flight_speed_mps_at(altitude_m) ** 2
+
+    def max_curvature_per_m_at(self, altitude_m) -> np.ndarray:
+        return 1.0 / self.min_turn_radius_m_at(altitude_m)
+
+    def max_climb_rad_at(self, altitude_m) -> np.ndarray:
+        return self._interp(self.max_climb_rad, altitude_m)
+
+    def max_descent_rad_at(self, altitude_m) -> np.ndarray:
+        return self._interp(self.max_descent_rad, altitude_m)
+
+    def min_speed_mps_at(self, altitude_m) -> np.ndarray:
+        return self._interp(self.min_speed_mps, altitude_m)
+
+    def max_speed_mps_at(self, altitude_m) -> np.ndarray:
+        return self._interp(self.max_speed_mps, altitude_m)
+
+    def at(self, altitude_m: float) -> Envelope:
+        """The envelope at ``altitude_m``: linear interpolation between levels, clamped at the table's ends.
+
+        Its ``cruise_speed_mps`` is the flight speed there (what controllers should command), its
+        ``min_turn_radius_m`` the radius at that speed and the planning bank.
+        """
+        h = float(altitude_m)
+        return Envelope(
+            cruise_speed_mps=float(self.flight_speed_mps_at(h)),
+            min_speed_mps=float(self.min_speed_mps_at(h)),
+            max_speed_mps=float(self.max_speed_mps_at(h)),
+            max_bank_rad=self.max_bank_rad,
+            min_turn_radius_m=float(self.min_turn_radius_m_at(h)),
+            max_climb_rad=float(self.max_climb_rad_at(h)),
+            max_descent_rad=float(self.max_descent_rad_at(h)),
+            min_clearance_m=self.min_clearance_m,
+            max_lateral_deviation_m=self.max_lateral_deviation_m,
+            max_vertical_deviation_m=self.max_vertical_deviation_m,
+            service_ceiling_m=self.service_ceiling_m,
+        )
 
 
 @dataclass(frozen=True)

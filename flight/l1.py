@@ -22,6 +22,7 @@ import numpy as np
 from aircraft.point_mass import GRAVITY_MPS2
 from aircraft.types import AircraftState, Command, Envelope
 from flight.controller import FALLBACK_NONE, STATUS_NOT_APPLICABLE, ControllerStats
+from flight.energy import command_bounds
 from flight.reference import Reference
 from pipeline.config.settings import settings_from_mapping
 
@@ -60,8 +61,12 @@ def l1_reference_point(reference: Reference, position_m, s_proj_m: float, l1_m: 
 
 
 def l1_command(reference: Reference, state: AircraftState, s_proj_m: float, envelope: Envelope,
-               options: L1Options) -> Command:
-    """The L1 lateral and flight-path guidance command for ``state`` projected at ``s_proj_m``."""
+               options: L1Options, envelope_table=None) -> Command:
+    """The L1 lateral and flight-path guidance command for ``state`` projected at ``s_proj_m``.
+
+    The flight-path and airspeed commands stay within :func:`flight.energy.command_bounds` at the
+    aircraft's altitude (``envelope_table``: the airframe's envelope by altitude, if known).
+    """
     v = state.velocity_mps
     ground_speed = max(math.hypot(v[0], v[1]), 1.0)
     l1_m = max(options.min_l1_m, options.damping * options.period_s * ground_speed / math.pi)
@@ -76,8 +81,9 @@ def l1_command(reference: Reference, state: AircraftState, s_proj_m: float, enve
     ref = reference.at(s_proj_m)
     dz = state.position_m[2] - ref.position_m[2]
     gamma = float(ref.flight_path_rad) + math.atan(-dz / (options.height_time_constant_s * max(state.airspeed_mps, 1.0)))
-    gamma = max(-envelope.max_descent_rad, min(envelope.max_climb_rad, gamma))
-    return Command(bank_rad=bank, flight_path_rad=gamma, airspeed_mps=envelope.cruise_speed_mps)
+    bounds = command_bounds(envelope, state, float(ref.flight_path_rad), envelope_table)
+    gamma = max(bounds.min_flight_path_rad, min(bounds.max_flight_path_rad, gamma))
+    return Command(bank_rad=bank, flight_path_rad=gamma, airspeed_mps=bounds.flight_speed_mps)
 
 
 class L1Controller:
@@ -85,8 +91,10 @@ class L1Controller:
 
     name = "l1"
 
-    def __init__(self, envelope: Envelope, options: dict | L1Options | None = None, *, wind_mps=None):
+    def __init__(self, envelope: Envelope, options: dict | L1Options | None = None, *, wind_mps=None,
+                 envelope_table=None):
         self.envelope = envelope
+        self.envelope_table = envelope_table
         self.options = options if isinstance(options, L1Options) else l1_options(options)
         self._reference: Reference | None = None
         self._s_m = 0.0
@@ -98,5 +106,5 @@ class L1Controller:
     def step(self, state: AircraftState) -> tuple[Command, ControllerStats]:
         window = 4.0 * max(state.ground_speed_mps, 1.0) + 50.0
         self._s_m = self._reference.project(state.position_m, self._s_m, window).s_m
-        command = l1_command(self._reference, state, self._s_m, self.envelope, self.options)
+        command = l1_command(self._reference, state, self._s_m, self.envelope, self.options, self.envelope_table)
         return command, ControllerStats(STATUS_NOT_APPLICABLE, 0, 0.0, FALLBACK_NONE)

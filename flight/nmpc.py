@@ -49,6 +49,7 @@ from flight.controller import (
     STATUS_SOLVED,
     ControllerStats,
 )
+from flight.energy import CommandBounds, command_bounds
 from flight.l1 import L1Options, l1_command
 from flight.nmpc_options import NMPCOptions, nmpc_options
 from flight.reference import Reference
@@ -222,8 +223,9 @@ class NMPCController:
     name = "nmpc"
 
     def __init__(self, envelope: Envelope, lags: InnerLoopLags, options: dict | NMPCOptions | None = None, *,
-                 wind_mps=(0.0, 0.0, 0.0), terrain=None, l1_options: L1Options | None = None):
+                 wind_mps=(0.0, 0.0, 0.0), terrain=None, l1_options: L1Options | None = None, envelope_table=None):
         self.envelope = envelope
+        self.envelope_table = envelope_table  # the envelope by altitude: command bounds where it flies
         self.lags = lags
         self.options = options if isinstance(options, NMPCOptions) else nmpc_options(options)
         self.wind_mps = np.asarray(wind_mps, dtype=float).reshape(3)
@@ -236,6 +238,10 @@ class NMPCController:
         self._node_index = np.arange(self.options.horizon_steps + 1)
         self._wind_speed_mps = float(np.linalg.norm(self.wind_mps))
         self._bank_bound_rad = float(self.problem.ubu[0])  # the bank command's bound (envelope minus margin)
+        u0 = self.problem.n_x_vars  # the commands' entries of the decision vector: per stage (bank, gamma, V)
+        self._gamma_index = u0 + 1 + 3 * np.arange(self.options.horizon_steps)
+        self._speed_index = self._gamma_index + 1
+        self._lbu, self._ubu = self.problem.lbu.copy(), self.problem.ubu.copy()
         self._reference: Reference | None = None
 
     # -- interface ---------------------------------------------------------------------------
@@ -256,9 +262,11 @@ class NMPCController:
         window = 4.0 * max(state.ground_speed_mps, 1.0) + 50.0
         self._s_m = self._reference.project(state.position_m, self._s_m, window).s_m
         x0 = self._measured_state(state)
-        params = self._parameters(x0, state)
+        bounds = command_bounds(self.envelope, state, float(self._reference.at(self._s_m).flight_path_rad), self.envelope_table)
+        params = self._parameters(x0, state, bounds.flight_speed_mps)
         w0 = self._warm_start(x0, state.t_s, params)
         solver = pb.failing_solver if self._steps in o.inject_failure_steps else pb.solver
+        self._set_command_bounds(solver, bounds)
         self._steps += 1
         tic = time.perf_counter()
         try:
@@ -276,7 +284,7 @@ class NMPCController:
             self._lam_g = sol["lam_g"]
             self._plan_X, self._plan_U = pb.split(w)
             self._plan_t_s = state.t_s
-            u = np.clip(self._plan_U[:, 0], pb.lbu, pb.ubu)
+            u = np.clip(self._plan_U[:, 0], self._lbu, self._ubu)
             fallback = FALLBACK_NONE
         else:
             u, fallback = self._fallback(state)
@@ -285,6 +293,14 @@ class NMPCController:
         return command, ControllerStats(status, iterations, solve_time_s, fallback, detail)
 
     # -- pieces ------------------------------------------------------------------------------
+    def _set_command_bounds(self, solver: _BufferedSolver, bounds: CommandBounds) -> None:
+        """This step's flight-path and airspeed command bounds, over the whole horizon, in place."""
+        self._lbu[1], self._ubu[1] = bounds.min_flight_path_rad, bounds.max_flight_path_rad
+        self._lbu[2], self._ubu[2] = bounds.min_airspeed_mps, bounds.max_airspeed_mps
+        lbx, ubx = solver.inputs["lbx"], solver.inputs["ubx"]
+        lbx[self._gamma_index], ubx[self._gamma_index] = self._lbu[1], self._ubu[1]
+        lbx[self._speed_index], ubx[self._speed_index] = self._lbu[2], self._ubu[2]
+
     def _classify(self, stats: dict, w) -> int:
         if w is None or not np.all(np.isfinite(w)):
             return STATUS_FAILED
@@ -300,7 +316,7 @@ class NMPCController:
             k = int((state.t_s - self._plan_t_s) / self.options.dt_s + 1e-9)
             if k < self.problem.N:
                 return np.array(self._plan_U[:, k]), FALLBACK_SHIFTED_PLAN
-        command = l1_command(self._reference, state, self._s_m, self.envelope, self.l1_options)
+        command = l1_command(self._reference, state, self._s_m, self.envelope, self.l1_options, self.envelope_table)
         return np.array([command.bank_rad, command.flight_path_rad, command.airspeed_mps]), FALLBACK_GUIDANCE_LAW
 
     def _measured_state(self, state: AircraftState) -> np.ndarray:
@@ -319,11 +335,11 @@ class NMPCController:
         f = min(tau - i, 1.0)
         return X[:, i] + f * (X[:, i + 1] - X[:, i])
 
-    def _parameters(self, x0: np.ndarray, state: AircraftState) -> np.ndarray:
+    def _parameters(self, x0: np.ndarray, state: AircraftState, cruise: float) -> np.ndarray:
+        """The solver's parameters; ``cruise`` is the airspeed to fly here (``CommandBounds.flight_speed_mps``)."""
         o, N = self.options, self.problem.N
         ref_now = self._reference.at(self._s_m)
         along = float(np.dot(state.velocity_mps, ref_now.tangent))
-        cruise = self.envelope.cruise_speed_mps
         along = min(max(along, 0.5 * cruise), 1.5 * cruise + self._wind_speed_mps)
         s = self._s_m + along * o.dt_s * self._stage_index
         ref = self._reference.at(s)

@@ -64,10 +64,17 @@ class FlightOutcome:
         }
 
 
-def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, terrain, source: str | None = None):
-    """A controller from the registry or a ``"package.module:Name"`` string; ConfigError if unknown or bad options."""
+def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, terrain, source: str | None = None,
+                    envelope_table=None):
+    """A controller from the registry or a ``"package.module:Name"`` string; ConfigError if unknown or bad options.
+
+    Registered controllers also get the airframe's ``envelope_table`` (their commands respect the
+    envelope at the altitude they fly); plug-ins are built with their documented arguments.
+    """
+    extra = {}
     if name in CONTROLLERS:
         factory = CONTROLLERS[name]
+        extra = {"envelope_table": envelope_table}
     elif is_plugin(name):
         try:
             factory = load_plugin(name, kind="controller")
@@ -77,7 +84,7 @@ def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, te
         raise ConfigError(f"[controller] name: {unknown_name('controller', name, CONTROLLERS, plugins=True)}",
                           file=source, key="controller.name")
     try:
-        return factory(envelope=envelope, lags=lags, options=dict(options), wind_mps=wind_mps, terrain=terrain)
+        return factory(envelope=envelope, lags=lags, options=dict(options), wind_mps=wind_mps, terrain=terrain, **extra)
     except SettingsError as error:
         raise options_error(error, source or "scenario", "controller") from None
     except ValueError as error:
@@ -118,7 +125,7 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
     options = scenario.controller.options if controller_name == scenario.controller.name else {}
     terrain = scenario.terrain
     control = make_controller(controller_name, envelope=envelope, lags=lags, options=options, wind_mps=wind_mps,
-                              terrain=terrain, source=scenario.source)
+                              terrain=terrain, source=scenario.source, envelope_table=airframe.envelope_table)
     reference = reference_from_samples(path_samples_m)
     rate_hz = scenario.controller.rate_hz
     goal_radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, rate_hz, reference.length_m)

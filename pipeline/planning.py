@@ -128,17 +128,6 @@ def _finite(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
 
-def limits_dict(limits: Limits) -> dict[str, Any]:
-    return {
-        "mode": limits.mode,
-        "max_curvature_per_m": limits.max_curvature_per_m,
-        "max_climb_rad": limits.max_climb_rad,
-        "max_descent_rad": limits.max_descent_rad,
-        "min_clearance_m": limits.min_clearance_m,
-        "planning_margin": limits.planning_margin,
-    }
-
-
 def path_json(outcome: PlanOutcome) -> dict[str, Any]:
     """The ``path.json`` payload (JSON-safe; a non-finite best-so-far before the first success is null)."""
     result = outcome.result
@@ -157,7 +146,7 @@ def path_json(outcome: PlanOutcome) -> dict[str, Any]:
         "status": result.status,
         "message": result.message,
         "fitness": {key: float(result.best_terms[key]) for key in ("total", "length", "curvature", "climb", "collision")},
-        "limits": limits_dict(outcome.limits),
+        "limits": outcome.limits.to_dict(),
         "waypoints_m": path.waypoints_m.tolist(),
         "samples_m": path.samples_m.tolist(),
         "history": {

@@ -32,19 +32,20 @@ class PluginError(ValueError):
     """A plug-in reference that cannot be loaded or is not of its kind; the message says why."""
 
 
-def _nmpc(*, envelope, lags, options, wind_mps, terrain):
+def _nmpc(*, envelope, lags, options, wind_mps, terrain, envelope_table=None):
     from flight.nmpc import NMPCController  # noqa: PLC0415 (CasADi only when a controller is built)
 
-    return NMPCController(envelope, lags, options, wind_mps=wind_mps, terrain=terrain)
+    return NMPCController(envelope, lags, options, wind_mps=wind_mps, terrain=terrain, envelope_table=envelope_table)
 
 
-def _l1(*, envelope, lags, options, wind_mps, terrain):
+def _l1(*, envelope, lags, options, wind_mps, terrain, envelope_table=None):
     from flight.l1 import L1Controller  # noqa: PLC0415
 
-    return L1Controller(envelope, options)
+    return L1Controller(envelope, options, envelope_table=envelope_table)
 
 
-# name -> factory(envelope=, lags=, options=, wind_mps=, terrain=) -> controller
+# name -> factory(envelope=, lags=, options=, wind_mps=, terrain=, envelope_table=) -> controller
+# (plug-in controllers are built without envelope_table: their documented signature)
 CONTROLLERS: dict[str, Callable] = {"nmpc": _nmpc, "l1": _l1}
 
 

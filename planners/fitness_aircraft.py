@@ -48,6 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planners.altitude_limits import AltitudeLimits
 from planners.fitness import FitnessTerms
 from planners.geometry import curvature, segment_climb_angles, segment_lengths
 from planners.path import Path, PathSamples, SplineBasis
@@ -67,6 +68,10 @@ class AircraftFitness:
     Limits are plain floats (``planners`` does not import ``pipeline``); build it with
     ``pipeline.flyability.limits.make_fitness``. ``max_descent_rad`` is a positive magnitude. The limit fields
     are the airframe's; the fitness plans to the ``planned_*`` properties (``planning_margin``).
+    With ``altitude_limits`` each interior sample's curvature is judged by the limit at its
+    altitude and each segment's climb or descent by the limit at the segment's mean altitude
+    (:class:`planners.altitude_limits.AltitudeLimits`); the scalar limits are then the reference
+    altitude's, kept for reports.
     """
 
     terrain: object
@@ -80,6 +85,7 @@ class AircraftFitness:
     violation_weight: float = 10.0
     ceiling_m: float = math.inf
     planning_margin: float = 1.0
+    altitude_limits: AltitudeLimits | None = None  # limits along the path by altitude (replace the three above)
 
     def __post_init__(self) -> None:
         if not (self.max_curvature_per_m > 0 and self.max_climb_rad > 0 and self.max_descent_rad > 0):
@@ -142,13 +148,14 @@ class AircraftFitness:
         node_w = 0.5 * (seg[..., :-1] + seg[..., 1:])  # weight of each interior sample (P, n-2)
 
         m = self.planning_margin
+        kappa_max, climb_max, descent_max = self._limits_along(points)
         kappa = curvature(samples.d1_m, samples.d2_m)[..., 1:-1]
         with np.errstate(invalid="ignore"):
-            r_kappa = np.maximum(kappa / (m * self.max_curvature_per_m) - 1.0, 0.0)
+            r_kappa = np.maximum(kappa / (m * kappa_max) - 1.0, 0.0)
 
         gamma = segment_climb_angles(points)
-        r_climb = (np.maximum(gamma / (m * self.max_climb_rad) - 1.0, 0.0)
-                   + np.maximum(-gamma / (m * self.max_descent_rad) - 1.0, 0.0))
+        r_climb = (np.maximum(gamma / (m * climb_max) - 1.0, 0.0)
+                   + np.maximum(-gamma / (m * descent_max) - 1.0, 0.0))
 
         inner = points[..., 1:-1, :]
         floor = self.terrain.height(inner[..., 0], inner[..., 1]) + self.planned_clearance_m
@@ -160,6 +167,17 @@ class AircraftFitness:
             climb=graded_violation(r_climb, seg, D, C),
             collision=graded_violation(depth, node_w, D, C),
         )
+
+    def _limits_along(self, points: np.ndarray):
+        """Curvature limits at the interior samples and climb / descent limits per segment (at its
+        mean altitude): the scalar limits, or the altitude-dependent ones where given."""
+        table = self.altitude_limits
+        if table is None:
+            return self.max_curvature_per_m, self.max_climb_rad, self.max_descent_rad
+        z = points[..., 2]
+        z_segment = 0.5 * (z[..., :-1] + z[..., 1:])
+        return (table.at("max_curvature_per_m", z[..., 1:-1]), table.at("max_climb_rad", z_segment),
+                table.at("max_descent_rad", z_segment))
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         return self.terms(X).total

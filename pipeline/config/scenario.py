@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from aircraft.airframe import load_airframe
 from pipeline import registry
 from pipeline.config.settings import (
     INVALID,
@@ -48,6 +49,7 @@ LIMITS_MODES = ("paper", "aircraft")
 BUDGETS = ("paper", "equal")
 TERRAIN_KINDS = ("gaussian", "dem")
 PACKAGE_PREFIX = "package:"
+SERVICE_CEILING_MARGIN_M = 150.0  # ~500 ft below the service ceiling, where the climb rate is 100 ft/min
 DEFAULT_WIND_FROM_DEG = 270.0  # a westerly, the mid-latitude prevailing wind; batch files share it
 _NAME_PATTERN = re.compile(r"[a-z0-9_-]+")
 
@@ -445,6 +447,20 @@ def _terrain_dict(scenario: Scenario) -> dict[str, Any]:
     return out
 
 
+def _airspace_ceiling_m(file_ceiling_m: float, sections: Mapping[str, Any], reader: Reader) -> float:
+    """The airspace's top: the file's ``ceiling_m``, in aircraft mode capped at the airframe's service
+    ceiling less :data:`SERVICE_CEILING_MARGIN_M` (a plan above it asks for climbs the aircraft cannot make)."""
+    limits, aircraft = sections.get("limits"), sections.get("aircraft")
+    if limits is None or limits.mode != "aircraft" or aircraft is None:
+        return file_ceiling_m
+    try:
+        table = load_airframe(aircraft.name).envelope_table
+    except ValueError as error:  # a malformed airframe file
+        reader.fail("aircraft", "name", str(error))
+        return file_ceiling_m
+    return min(file_ceiling_m, table.service_ceiling_m - SERVICE_CEILING_MARGIN_M)
+
+
 def _check_endpoint(section: str, position, terrain, ceiling_m: float, reader: Reader) -> None:
     x, y, z = position
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
@@ -455,7 +471,8 @@ def _check_endpoint(section: str, position, terrain, ceiling_m: float, reader: R
     if z < ground:
         reader.fail(section, "position_m", f"z = {z:g} m is below the terrain ({ground:.1f} m) at ({x:g}, {y:g})")
     if z > ceiling_m:
-        reader.fail(section, "position_m", f"z = {z:g} m is above the ceiling ({ceiling_m:g} m, [terrain] ceiling_m)")
+        reader.fail(section, "position_m", f"z = {z:g} m is above the ceiling ({ceiling_m:g} m: [terrain] ceiling_m, "
+                                           f"in aircraft mode at most the airframe's service ceiling - {SERVICE_CEILING_MARGIN_M:g} m)")
 
 
 # ----------------------------------------------------------------------------- loading
@@ -531,15 +548,16 @@ def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source
         if section in sections:
             _check_options(section, sections[section], reader)
     positions = {name: v["position_m"] for name, v in ends.items() if v is not None and v["position_m"] is not INVALID}
+    ceiling_m = _airspace_ceiling_m(built[1].ceiling_m, sections, reader) if built is not None else None
     if built is not None:
         for name, position in positions.items():
-            _check_endpoint(name, position, built[0], built[1].ceiling_m, reader)
+            _check_endpoint(name, position, built[0], ceiling_m, reader)
     if len(positions) == 2 and positions["start"] == positions["goal"]:
         reader.fail("goal", "position_m", "is the same point as [start] position_m")
     if reader.problems:
         raise config_error(file, reader.problems)
     terrain, terrain_config = built
     return Scenario(
-        name=top["name"], description=top["description"], source=source, terrain=terrain, ceiling_m=terrain_config.ceiling_m,
+        name=top["name"], description=top["description"], source=source, terrain=terrain, ceiling_m=ceiling_m,
         start_m=positions["start"], goal_m=positions["goal"], terrain_config=terrain_config, **sections,
     )

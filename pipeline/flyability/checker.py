@@ -23,8 +23,9 @@ mean what they mean in the planner's fitness:
 
 Which kinds are judged, by which series, limit and direction, comes from the one table
 :mod:`pipeline.flyability.kinds`; :meth:`~pipeline.flyability.kinds.ViolationKind.limit_of` is the
-one place a limit is read (a per-sample limit array would broadcast through the same code, and
-``Violation.limit`` is the limit at the worst sample).
+one place a limit is read: each sample is judged by the limit at its altitude (aircraft limits vary
+with altitude: :attr:`pipeline.flyability.limits.Limits.along`), and ``Violation.limit`` is the limit
+at the worst sample.
 
 Derivatives. Planned paths carry exact spline derivatives (:func:`pipeline.flyability.trajectory.trajectory_from_path`).
 Flown logs are differentiated with a Savitzky-Golay filter (a local least-squares polynomial,
@@ -296,7 +297,7 @@ def check(
         if values is None:
             skipped.append((kind.name, NO_PLAN))
             continue
-        limit = kind.limit_of(limits)
+        limit = kind.limit_of(limits, position[:, 2])  # each sample judged by the limit at its altitude
         mask = values > (over if kind.tolerant else 1.0) * limit if kind.direction == MAX else values < limit
         for i0, i1 in runs(mask):
             violations.append(_violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s))

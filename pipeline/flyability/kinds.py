@@ -117,9 +117,15 @@ class ViolationKind:
             return values
         return self.series_sign * values
 
-    def limit_of(self, limits) -> float:
-        """The limit this kind is judged by: the one place the checker reads a limit."""
-        return float(getattr(limits, self.limit))
+    def limit_of(self, limits, altitude_m=None):
+        """The limit this kind is judged by: the one place the checker reads a limit.
+
+        With ``altitude_m`` (the samples' altitudes) the limit at each sample, from limits that vary
+        with altitude (:meth:`pipeline.flyability.limits.Limits.at_altitudes`); else one number.
+        """
+        if altitude_m is None:
+            return float(getattr(limits, self.limit))
+        return limits.at_altitudes(self.limit, altitude_m)
 
     def applies_to(self, source: str) -> bool:
         return source in self.sources

@@ -5,8 +5,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from aircraft.airframe import load_airframe
 from pipeline.errors import ConfigError
+from planners.altitude_limits import QUANTITIES, AltitudeLimits
 from planners.fitness import PaperFitness
 from planners.fitness_aircraft import AircraftFitness
 from planners.path import SplineBasis
@@ -35,6 +38,33 @@ class Limits:
     # the corridor around the plan a flight must stay in (the airframe's, or [limits] overrides); inf: none
     max_lateral_deviation_m: float = math.inf
     max_vertical_deviation_m: float = math.inf
+    # aircraft mode: the curvature, climb and descent limits by altitude (the scalars above are then
+    # the airframe's reference altitude's, for reports); None: the scalars hold everywhere
+    along: AltitudeLimits | None = None
+
+    def to_dict(self) -> dict:
+        """The limits as path.json and report.json record them (SI units, radians)."""
+        out = {
+            "mode": self.mode,
+            "max_curvature_per_m": self.max_curvature_per_m,
+            "min_turn_radius_m": 1.0 / self.max_curvature_per_m if self.max_curvature_per_m > 0 else None,
+            "max_climb_rad": self.max_climb_rad,
+            "max_descent_rad": self.max_descent_rad,
+            "min_clearance_m": self.min_clearance_m,
+            "planning_margin": self.planning_margin,
+            "max_lateral_deviation_m": self.max_lateral_deviation_m if math.isfinite(self.max_lateral_deviation_m) else None,
+            "max_vertical_deviation_m": self.max_vertical_deviation_m if math.isfinite(self.max_vertical_deviation_m) else None,
+        }
+        if self.along is not None:
+            out["by_altitude"] = {"altitude_m": self.along.altitude_m.tolist(),
+                                  **{name: getattr(self.along, name).tolist() for name in ALTITUDE_QUANTITIES}}
+        return out
+
+    def at_altitudes(self, name: str, altitude_m) -> np.ndarray:
+        """The limit ``name`` (a field of this class) at each altitude of ``altitude_m``."""
+        if self.along is not None and name in ALTITUDE_QUANTITIES:
+            return self.along.at(name, altitude_m)
+        return np.full(np.shape(altitude_m), float(getattr(self, name)))
 
 
 PAPER_LIMITS = Limits(
@@ -51,16 +81,20 @@ PAPER_LIMITS = Limits(
 
 LIMIT_KEYS = ("max_curvature_per_m", "max_climb_rad", "max_descent_rad", "min_clearance_m")
 CORRIDOR_KEYS = ("max_lateral_deviation_m", "max_vertical_deviation_m")
+ALTITUDE_QUANTITIES = QUANTITIES  # the limits that vary with altitude
 
 
-def resolve_limits(limits_config, envelope=None, *, file: str | None = None) -> Limits:
+def resolve_limits(limits_config, envelope=None, *, file: str | None = None, table=None) -> Limits:
     """The :class:`Limits` of a scenario's ``[limits]`` section (a ``pipeline.config.scenario.LimitsConfig``).
 
     * ``mode = "paper"``: :data:`PAPER_LIMITS` (kappa_max = 0.5, theta_max = pi/3 for climb and
       descent, zero clearance), in scenario units;
     * ``mode = "aircraft"``: from the airframe's :class:`aircraft.types.Envelope` (``envelope``,
       required): ``1 / min_turn_radius_m``, ``max_climb_rad``, ``max_descent_rad``, ``min_clearance_m``;
-    * any field of the config that is not ``None`` overrides the mode's value;
+    * ``table`` (aircraft mode, optional): the airframe's :class:`aircraft.types.EnvelopeTable`; the
+      curvature, climb and descent limits then vary with altitude (``Limits.along``);
+    * any field of the config that is not ``None`` overrides the mode's value (at every altitude);
+    * the corridor around the plan: the envelope's, or the config's overrides;
     * ``planning_margin``: :data:`DEFAULT_PLANNING_MARGIN` in aircraft mode unless set (in ``(0, 1]``);
       the paper mode plans with the paper's fitness and has none (setting it there is an error).
     """
@@ -75,10 +109,12 @@ def resolve_limits(limits_config, envelope=None, *, file: str | None = None) -> 
             "max_climb_rad": float(envelope.max_climb_rad),
             "max_descent_rad": float(envelope.max_descent_rad),
             "min_clearance_m": float(envelope.min_clearance_m),
+            "max_lateral_deviation_m": float(envelope.max_lateral_deviation_m),
+            "max_vertical_deviation_m": float(envelope.max_vertical_deviation_m),
         }
     else:
         raise ConfigError(f"[limits] mode must be 'paper' or 'aircraft', got {mode!r}", file=file, key="limits.mode")
-    for key in LIMIT_KEYS:
+    for key in (*LIMIT_KEYS, *CORRIDOR_KEYS):
         value = getattr(limits_config, key, None)
         if value is not None:
             base[key] = float(value)
@@ -87,9 +123,24 @@ def resolve_limits(limits_config, envelope=None, *, file: str | None = None) -> 
             raise ConfigError(f"[limits] {key} must be positive, got {base[key]}", file=file, key=f"limits.{key}")
     if not (math.isfinite(base["min_clearance_m"]) and base["min_clearance_m"] >= 0):
         raise ConfigError(f"[limits] min_clearance_m must be >= 0, got {base['min_clearance_m']}", file=file, key="limits.min_clearance_m")
-    corridor = {key: getattr(limits_config, key, None) for key in CORRIDOR_KEYS}
-    corridor = {key: float(value) for key, value in corridor.items() if value is not None}
-    return Limits(mode=mode, **base, planning_margin=_planning_margin(limits_config, mode, file), **corridor)
+    along = altitude_limits(table, limits_config) if mode == "aircraft" and table is not None else None
+    return Limits(mode=mode, **base, planning_margin=_planning_margin(limits_config, mode, file), along=along)
+
+
+def altitude_limits(table, limits_config=None) -> AltitudeLimits:
+    """The curvature, climb and descent limits of an envelope table by altitude; a quantity the
+    scenario overrides is that constant at every altitude."""
+    along = AltitudeLimits(
+        altitude_m=table.altitude_m,
+        max_curvature_per_m=1.0 / np.asarray(table.min_turn_radius_m, dtype=float),
+        max_climb_rad=table.max_climb_rad,
+        max_descent_rad=table.max_descent_rad,
+    )
+    for key in ALTITUDE_QUANTITIES:
+        value = getattr(limits_config, key, None)
+        if value is not None:
+            along = along.with_constant(key, value)
+    return along
 
 
 def _planning_margin(limits_config, mode: str, file: str | None) -> float:
@@ -107,13 +158,14 @@ def _planning_margin(limits_config, mode: str, file: str | None) -> float:
 
 def scenario_limits(scenario) -> Limits:
     """:func:`resolve_limits` for a scenario, loading the airframe's envelope in aircraft mode."""
-    envelope = None
+    envelope = table = None
     if scenario.limits.mode == "aircraft":
         try:
-            envelope = load_airframe(scenario.aircraft.name).envelope
+            airframe = load_airframe(scenario.aircraft.name)
         except ValueError as error:  # unknown airframe or malformed airframe file
             raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
-    return resolve_limits(scenario.limits, envelope, file=scenario.source)
+        envelope, table = airframe.envelope, airframe.envelope_table
+    return resolve_limits(scenario.limits, envelope, file=scenario.source, table=table)
 
 
 def make_fitness(scenario, limits: Limits, basis=None):
@@ -142,4 +194,5 @@ def make_fitness(scenario, limits: Limits, basis=None):
         min_clearance_m=limits.min_clearance_m,
         ceiling_m=float(scenario.ceiling_m),
         planning_margin=limits.planning_margin,
+        altitude_limits=limits.along,
     )

@@ -51,21 +51,6 @@ def violation_record(violation: Violation) -> dict:
     }
 
 
-def limits_record(limits: Limits) -> dict:
-    return {
-        "mode": limits.mode,
-        "max_curvature_per_m": limits.max_curvature_per_m,
-        "min_turn_radius_m": 1.0 / limits.max_curvature_per_m if limits.max_curvature_per_m > 0 else None,
-        "max_climb_rad": limits.max_climb_rad,
-        "max_descent_rad": limits.max_descent_rad,
-        "min_clearance_m": limits.min_clearance_m,
-        "planning_margin": limits.planning_margin,
-        # the corridor around the plan; null: none (an infinite corridor)
-        "max_lateral_deviation_m": limits.max_lateral_deviation_m,
-        "max_vertical_deviation_m": limits.max_vertical_deviation_m,
-    }
-
-
 def tracking_from_trajectory(flown: Trajectory | None) -> dict:
     """Cross-track RMS / max from a trajectory's ``cross_track_m`` (used when no summary is given)."""
     if flown is None or flown.cross_track_m is None:
@@ -106,7 +91,7 @@ def build_report(
         "scenario": getattr(scenario, "name", None),
         "seed": seed,
         "termination": termination,
-        "limits": limits_record(limits) if limits is not None else None,
+        "limits": limits.to_dict() if limits is not None else None,
         "violations": {
             source: [violation_record(v) for v in c.violations] if c is not None else []
             for source, c in checks.items()
@@ -193,12 +178,12 @@ def judging_limits(scenario) -> Limits:
     if scenario.limits.mode == "aircraft":
         return scenario_limits(scenario)
     try:
-        envelope = load_airframe(scenario.aircraft.name).envelope
+        airframe = load_airframe(scenario.aircraft.name)
     except ValueError as error:
         raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
     return resolve_limits(dataclasses.replace(scenario.limits, mode="aircraft", max_curvature_per_m=None,
                                               max_climb_rad=None, max_descent_rad=None, min_clearance_m=None),
-                          envelope, file=scenario.source)
+                          airframe.envelope, file=scenario.source, table=airframe.envelope_table)
 
 
 def planning_limits_record(scenario) -> dict | None:
@@ -206,7 +191,7 @@ def planning_limits_record(scenario) -> dict | None:
     if scenario is None or not hasattr(scenario, "limits"):
         return None
     try:
-        return limits_record(scenario_limits(scenario))
+        return scenario_limits(scenario).to_dict()
     except ConfigError:
         return None
 

@@ -118,7 +118,7 @@ def test_warm_start_is_the_previous_plan_shifted_by_the_elapsed_time():
     problem, N = controller.problem, controller.problem.N
     Xp, Up = problem.split(controller._w)
     x0 = np.arange(7.0)
-    params = controller._parameters(x0, state0)
+    params = controller._parameters(x0, state0, controller.envelope.cruise_speed_mps)
     dt = controller.options.dt_s
     grid = np.arange(N + 1)
     for elapsed_s in (0.0, 0.37 * dt, 2.5 * dt, N * dt, (N + 3.2) * dt, -0.5 * dt):
@@ -139,7 +139,7 @@ def test_buffered_solver_returns_what_the_plain_casadi_call_returns():
     controller.step(state0)  # a first plan, and multipliers to warm-start from
     problem = controller.problem
     x0 = controller._measured_state(state0)
-    params = controller._parameters(x0, state0)
+    params = controller._parameters(x0, state0, controller.envelope.cruise_speed_mps)
     w0 = controller._warm_start(x0, state0.t_s + 0.1, params)
     for lam_x, lam_g in ((None, None), (controller._lam_x, controller._lam_g)):
         buffered = problem.solver.solve(w0, params, lam_x, lam_g)

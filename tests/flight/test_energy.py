@@ -1,0 +1,47 @@
+"""flight.energy: flight-path and airspeed command bounds from the envelope where the aircraft flies."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from aircraft.types import AircraftState, Envelope
+from flight.energy import command_bounds
+
+ENVELOPE = Envelope(cruise_speed_mps=50.0, min_speed_mps=33.0, max_speed_mps=65.0, max_bank_rad=math.radians(30.0),
+                    min_turn_radius_m=300.0, max_climb_rad=math.radians(6.0), max_descent_rad=math.radians(6.0),
+                    min_clearance_m=50.0)
+
+
+class Table:
+    """An envelope by altitude: less climb and a higher minimum speed above 2 km."""
+
+    def at(self, altitude_m: float) -> Envelope:
+        if altitude_m < 2000.0:
+            return ENVELOPE
+        return replace(ENVELOPE, max_climb_rad=math.radians(3.0), min_speed_mps=52.0)
+
+
+def state(z_m: float, airspeed_mps: float = 50.0) -> AircraftState:
+    return AircraftState(t_s=0.0, position_m=np.array([0.0, 0.0, z_m]), velocity_mps=np.array([airspeed_mps, 0.0, 0.0]),
+                         roll_rad=0.0, pitch_rad=0.0, yaw_rad=0.0, airspeed_mps=airspeed_mps, terrain_m=0.0)
+
+
+def test_the_envelope_at_the_aircraft_s_altitude_bounds_the_commands():
+    low = command_bounds(ENVELOPE, state(500.0), 0.0, Table())
+    high = command_bounds(ENVELOPE, state(2500.0, 53.0), 0.0, Table())
+    assert math.isclose(low.max_flight_path_rad, math.radians(6.0)) and math.isclose(high.max_flight_path_rad, math.radians(3.0))
+    assert low.flight_speed_mps == 50.0 and high.flight_speed_mps == 52.0  # cruise, or the minimum speed up there
+    assert high.min_airspeed_mps == 52.0
+
+
+def test_never_below_level_while_the_plan_climbs_and_airspeed_comes_first():
+    climbing = command_bounds(ENVELOPE, state(500.0), math.radians(5.0), Table())
+    assert climbing.min_flight_path_rad == 0.0 and climbing.max_flight_path_rad > 0.0
+    level = command_bounds(ENVELOPE, state(500.0), 0.0, Table())
+    assert math.isclose(level.min_flight_path_rad, -math.radians(6.0))
+    slow = command_bounds(ENVELOPE, state(2500.0, 45.0), math.radians(5.0), Table())
+    assert slow.max_flight_path_rad == 0.0 and slow.min_flight_path_rad == 0.0  # level: the energy goes into speed
+    assert command_bounds(ENVELOPE, state(2500.0), 0.0).max_flight_path_rad == ENVELOPE.max_climb_rad  # no table
