@@ -12,6 +12,7 @@ A user controller named ``"package.module:Name"`` is constructed as
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -23,6 +24,7 @@ import numpy as np
 from aircraft.airframe import UnknownAirframeError, load_airframe
 from aircraft.plant import TURBULENCE_LEVELS, Wind
 from aircraft.point_mass import PointMassPlant, lags_of
+from aircraft.types import InitialCondition
 from flight.closed_loop import fly, initial_condition
 from flight.log import FlightLog, flight_csv_text, tracking_summary
 from flight.reference import reference_from_samples
@@ -91,6 +93,15 @@ def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, te
         raise ConfigError(f"[controller] options: {error}", file=source, key="controller.options") from None
 
 
+def _start(reference, table, wind_mps) -> InitialCondition:
+    """Trimmed on the path's start at the flight speed there, climbing no steeper than the aircraft
+    can sustain at that altitude (a plan that starts steeper is then followed as well as it can be)."""
+    here = table.at(float(reference.at(0.0).position_m[2]))
+    initial = initial_condition(reference, here.cruise_speed_mps, wind_mps)
+    gamma = min(max(initial.flight_path_rad, -here.max_descent_rad), here.max_climb_rad)
+    return dataclasses.replace(initial, flight_path_rad=gamma)
+
+
 def flight_limits(scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:
     """Goal radius and time-out: the scenario's, or automatic when 0 (see the scenario schema)."""
     radius = scenario.flight.goal_radius_m or max(3.0 * cruise_speed_mps / rate_hz, 0.02 * path_length_m)
@@ -136,7 +147,7 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
     else:
         sim = PointMassPlant.from_airframe(airframe, wind_mps=wind_mps, terrain=terrain)
     try:
-        log = fly(sim, control, reference, initial=initial_condition(reference, envelope.cruise_speed_mps, wind_mps),
+        log = fly(sim, control, reference, initial=_start(reference, airframe.envelope_table, wind_mps),
                   seed=int(seed), controller_rate_hz=rate_hz, goal_radius_m=goal_radius_m, max_time_s=max_time_s,
                   terrain=terrain, callback=callback)
     finally:
