@@ -246,3 +246,25 @@ def test_readme_example_scenario_loads_with_the_documented_defaults(tmp_path):
     for section, (cls, _) in SECTIONS.items():
         documented = getattr(scenario, section)
         assert documented == cls(), f"README's [{section}] differs from the defaults: {documented} vs {cls()}"
+
+
+def test_aircraft_mode_caps_the_ceiling_below_the_service_ceiling(tmp_path):
+    """A goal above the airframe's service ceiling (less 150 m) is a configuration error in aircraft mode."""
+    from aircraft.airframe import load_airframe
+    from pipeline.config.scenario import SERVICE_CEILING_MARGIN_M
+
+    ceiling = load_airframe("c172p").envelope_table.service_ceiling_m - SERVICE_CEILING_MARGIN_M
+    text = (
+        'name = "high"\n[terrain]\nkind = "gaussian"\nsize_m = [20000.0, 20000.0]\nceiling_m = 6000.0\n'
+        'peaks = [ { x_m = 10000.0, y_m = 10000.0, h_m = 100.0, sx_m = 500.0, sy_m = 500.0 } ]\n'
+        '[start]\nposition_m = [1000.0, 1000.0, 3000.0]\n[goal]\nposition_m = [19000.0, 19000.0, GOAL]\n'
+        '[limits]\nmode = "aircraft"\n[aircraft]\nname = "c172p"\n'
+    )
+    path = tmp_path / "high.toml"
+    path.write_text(text.replace("GOAL", f"{ceiling - 10.0:.1f}"))
+    assert load_scenario(path).ceiling_m == pytest.approx(ceiling)  # capped, from the file's 6000 m
+    path.write_text(text.replace("GOAL", f"{ceiling + 10.0:.1f}"))
+    with pytest.raises(ConfigError, match=r"\[goal\] position_m: z = .* is above the ceiling"):
+        load_scenario(path)
+    path.write_text(text.replace("GOAL", "4500.0").replace('mode = "aircraft"', 'mode = "paper"'))
+    assert load_scenario(path).ceiling_m == 6000.0  # paper mode: the paper's airspace, not an airframe's
