@@ -13,19 +13,6 @@ from pipeline.config.scenario import load_scenario
 from pipeline.errors import ConfigError
 from planners.optimizer import OPTIMIZERS
 
-SCENARIO = textwrap.dedent("""
-    name = "tiny"
-    [terrain]
-    kind = "gaussian"
-    size_m = [1000.0, 1000.0]
-    ceiling_m = 1500.0
-    peaks = [ { x_m = 500.0, y_m = 500.0, h_m = 100.0, sx_m = 80.0, sy_m = 80.0 } ]
-    [start]
-    position_m = [50.0, 50.0, 200.0]
-    [goal]
-    position_m = [950.0, 950.0, 300.0]
-    """)
-
 PLUGINS = textwrap.dedent("""
     class Follower:
         def __init__(self, *, envelope, lags, options, wind_mps, terrain):
@@ -58,12 +45,6 @@ def user_package(tmp_path, monkeypatch):
     return "userpkg.control"
 
 
-def write(tmp_path, text, name="tiny.toml"):
-    path = tmp_path / name
-    path.write_text(text)
-    return path
-
-
 def test_names_come_from_where_things_live():
     assert registry.names("planner") == tuple(OPTIMIZERS)
     assert registry.names("aircraft") == tuple(airframe_module.airframe_names())
@@ -71,13 +52,12 @@ def test_names_come_from_where_things_live():
     assert registry.names("turbulence") == ("none", "light", "moderate", "severe")
 
 
-def test_a_controller_plugin_is_accepted_by_scenario_files(tmp_path, user_package):
-    text = SCENARIO + f'[controller]\nname = "{user_package}:Follower"\noptions = {{ gain = 2.0 }}\n'
-    scenario = load_scenario(write(tmp_path, text))
+def test_a_controller_plugin_is_accepted_by_scenario_files(tiny_scenario, user_package):
+    scenario = load_scenario(tiny_scenario(f'[controller]\nname = "{user_package}:Follower"\noptions = {{ gain = 2.0 }}\n'))
     assert scenario.controller.name == f"{user_package}:Follower"
 
 
-def test_a_plugin_that_is_not_of_its_kind_is_refused_at_load(tmp_path, user_package):
+def test_a_plugin_that_is_not_of_its_kind_is_refused_at_load(tiny_scenario, user_package):
     cases = {
         f"{user_package}:Halfway": "is not a controller: expected a class with reset(), step()",
         f"{user_package}:helper": "is not a controller",
@@ -87,21 +67,21 @@ def test_a_plugin_that_is_not_of_its_kind_is_refused_at_load(tmp_path, user_pack
     }
     for name, expected in cases.items():
         with pytest.raises(ConfigError, match="controller\\] name") as caught:
-            load_scenario(write(tmp_path, SCENARIO + f'[controller]\nname = "{name}"\n'))
+            load_scenario(tiny_scenario(f'[controller]\nname = "{name}"\n'))
         assert expected in str(caught.value), (name, str(caught.value))
     with pytest.raises(ConfigError, match="is not a planner"):
-        load_scenario(write(tmp_path, SCENARIO + f'[planner]\nname = "{user_package}:Follower"\n'))
-    assert load_scenario(write(tmp_path, SCENARIO + f'[planner]\nname = "{user_package}:Wanderer"\n')).planner.name.endswith("Wanderer")
+        load_scenario(tiny_scenario(f'[planner]\nname = "{user_package}:Follower"\n'))
+    assert load_scenario(tiny_scenario(f'[planner]\nname = "{user_package}:Wanderer"\n')).planner.name.endswith("Wanderer")
 
 
-def test_a_new_airframe_file_is_accepted_by_scenario_files(tmp_path, monkeypatch):
+def test_a_new_airframe_file_is_accepted_by_scenario_files(tmp_path, tiny_scenario, monkeypatch):
     folder = tmp_path / "airframes"
     shutil.copytree(airframe_module.AIRFRAMES_DIR, folder)
     text = (folder / "aerosonde.toml").read_text().replace('name = "aerosonde"', 'name = "aerosonde_mk2"', 1)
     (folder / "aerosonde_mk2.toml").write_text(text)
     monkeypatch.setattr(airframe_module, "AIRFRAMES_DIR", folder)
     assert "aerosonde_mk2" in registry.names("aircraft")
-    scenario = load_scenario(write(tmp_path, SCENARIO + '[aircraft]\nname = "aerosonde_mk2"\n'))
+    scenario = load_scenario(tiny_scenario(replace={'name = "aerosonde"': 'name = "aerosonde_mk2"'}))
     assert scenario.aircraft.name == "aerosonde_mk2"
     assert airframe_module.load_airframe("aerosonde_mk2").name == "aerosonde_mk2"
 

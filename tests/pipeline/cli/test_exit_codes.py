@@ -2,29 +2,12 @@
 
 from __future__ import annotations
 
-import textwrap
-
 import pytest
 
 import pipeline.planning
 from pipeline.cli import plan as plan_command
 from pipeline.cli.main import main
 from pipeline.errors import EXIT_INTERNAL, EXIT_OK, EXIT_USAGE
-
-SCENARIO = textwrap.dedent("""
-    name = "tiny"
-    [terrain]
-    kind = "gaussian"
-    size_m = [1000.0, 1000.0]
-    ceiling_m = 1500.0
-    peaks = [ { x_m = 500.0, y_m = 500.0, h_m = 100.0, sx_m = 80.0, sy_m = 80.0 } ]
-    [start]
-    position_m = [50.0, 50.0, 200.0]
-    [goal]
-    position_m = [950.0, 950.0, 300.0]
-    [aircraft]
-    name = "aerosonde"
-    """)
 
 
 @pytest.fixture
@@ -55,19 +38,16 @@ def test_out_pointing_at_a_file_is_refused_before_planning(tmp_path, capsys, no_
     assert existing.read_text() == "keep me"
 
 
-def test_nmpc_option_string_false_is_a_configuration_error_before_planning(tmp_path, capsys, no_planning):
-    scenario = tmp_path / "tiny.toml"
-    scenario.write_text(SCENARIO + '[controller]\nname = "nmpc"\noptions = { real_time_iteration = "false" }\n')
+def test_nmpc_option_string_false_is_a_configuration_error_before_planning(tmp_path, tiny_scenario, capsys, no_planning):
+    scenario = tiny_scenario('[controller]\nname = "nmpc"\noptions = { real_time_iteration = "false" }\n')
     code, lines = run(capsys, ["fly", str(scenario), "--seed", "1", "--out", str(tmp_path / "out")])
     assert code == EXIT_USAGE
     assert lines == [f"flightworthy fly: error: {scenario}: [controller.options] real_time_iteration: expected true or false, got string 'false'"]
     assert not (tmp_path / "out").exists()
 
 
-def test_every_problem_of_a_file_is_one_line(tmp_path, capsys, no_planning):
-    scenario = tmp_path / "tiny.toml"
-    scenario.write_text(SCENARIO.replace('name = "aerosonde"', 'name = "aerosonde"\nspeed = 3')
-                        + '[planner]\nwaypoints = 2.5\nname = "ipsoo"\n')
+def test_every_problem_of_a_file_is_one_line(tmp_path, tiny_scenario, capsys, no_planning):
+    scenario = tiny_scenario('[planner]\nwaypoints = 2.5\nname = "ipsoo"\n', replace={'name = "aerosonde"': 'name = "aerosonde"\nspeed = 3'})
     code, lines = run(capsys, ["plan", str(scenario), "--seed", "1", "--out", str(tmp_path / "out")])
     assert code == EXIT_USAGE
     assert len(lines) == 3, lines
