@@ -81,4 +81,16 @@ def run(args: argparse.Namespace) -> int:
     if result.skipped:
         print(f"flightworthy batch: {result.skipped} jobs were already complete (--resume)", file=sys.stderr)
     print(f"flightworthy batch: summary in {Path(args.out) / 'index.html'}", file=sys.stderr)
+    print(f"flightworthy batch: {final_line(result)}", file=sys.stderr)
     return result.exit_code
+
+
+def final_line(result) -> str:
+    """Every verdict's count and what the exit code means, e.g. ``24 jobs: 8 FLYABLE, 16 NOT_FLYABLE,
+    0 ERROR; exit 1 (some verdict NOT_FLYABLE)``."""
+    from pipeline.errors import EXIT_MEANINGS
+    from pipeline.flyability.verdict import VERDICTS
+
+    counts = ", ".join(f"{sum(s.verdict == v for s in result.summaries)} {v}" for v in VERDICTS)
+    code = result.exit_code
+    return f"{len(result.summaries)} of {result.total} jobs: {counts}; exit {code} ({EXIT_MEANINGS[code]})"

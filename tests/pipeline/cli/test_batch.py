@@ -45,3 +45,18 @@ def test_command_inputs_batch_file_scenarios_or_folder(tmp_path, write_batch, ti
     with pytest.raises(ConfigError, match="only argument"):
         config_from_inputs([str(batch), "open_plains"])
     assert config_from_inputs([]).source.endswith("default.toml")
+
+
+def test_the_last_line_counts_every_verdict_and_says_what_the_exit_code_means():
+    from pipeline.batch.runner import BatchResult
+    from pipeline.cli.batch import final_line
+
+    class Done:
+        def __init__(self, verdict):
+            self.verdict = verdict
+
+    done = tuple(Done(v) for v in ("FLYABLE", "NOT_FLYABLE", "NOT_FLYABLE"))
+    line = final_line(BatchResult(summaries=done, total=4, skipped=0, interrupted=False))
+    assert line == "3 of 4 jobs: 1 FLYABLE, 2 NOT_FLYABLE, 0 ERROR; exit 1 (some verdict NOT_FLYABLE)"
+    all_good = BatchResult(summaries=(Done("FLYABLE"),), total=1, skipped=0, interrupted=False)
+    assert final_line(all_good).endswith("exit 0 (every verdict FLYABLE)")
