@@ -1,4 +1,4 @@
-"""Reports (pipeline/reporting.py with pipeline/flyability/report.py and html.py): report.json (the DESIGN §6
+"""Reports (pipeline/reporting.py with pipeline/flyability/report.py and html.py): report.json (the docs/report-schema.md
 contract keys, valid strict JSON), report.html (self-contained), error reports, the plan report of a scenario."""
 
 from __future__ import annotations

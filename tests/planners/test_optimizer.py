@@ -1,4 +1,4 @@
-"""The optimizer seam (planners/optimizer.py): the contract suite over every registered optimizer (DESIGN §9),
+"""The optimizer seam (planners/optimizer.py): the contract suite over every registered optimizer,
 user optimizers by module string, the budgeted fitness, and the bounds' clips."""
 
 from __future__ import annotations
