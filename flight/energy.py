@@ -8,8 +8,8 @@ dives or stalls. So every step bounds the commands by the envelope at the aircra
 * flight-path angle in ``[-max_descent(h), max_climb(h)]``: never more climb than it can sustain;
 * while the plan climbs, never below level: it climbs at the best sustainable angle and re-joins
   the plan instead of diving away from it;
-* airspeed first: below the minimum speed at that altitude it climbs no more (the energy goes into
-  speed), and the airspeed command never goes below that minimum speed.
+* airspeed first: more than ``SLOW_MARGIN_MPS`` below the minimum speed at that altitude it climbs
+  no more (the energy goes into speed), and the airspeed command never goes below that minimum speed.
 """
 
 from __future__ import annotations
@@ -19,6 +19,9 @@ from dataclasses import dataclass
 from aircraft.types import AircraftState, Envelope
 
 CLIMBING_PLAN_RAD = 0.01  # a plan steeper than this (0.6 deg) climbs; shallower is level flight
+# how far below its minimum speed an aircraft must be before it stops climbing: the flight speed is
+# that minimum where the minimum exceeds cruise, and a flight at it jitters around it
+SLOW_MARGIN_MPS = 1.0
 
 
 @dataclass(frozen=True)
@@ -39,7 +42,7 @@ def command_bounds(envelope: Envelope, state: AircraftState, plan_flight_path_ra
     lowest, highest = -here.max_descent_rad, here.max_climb_rad
     if plan_flight_path_rad > CLIMBING_PLAN_RAD:
         lowest = max(lowest, 0.0)
-    if state.airspeed_mps < here.min_speed_mps:
+    if state.airspeed_mps < here.min_speed_mps - SLOW_MARGIN_MPS:
         highest = min(highest, 0.0)
     lowest = min(lowest, highest)
     v_max = max(here.max_speed_mps, here.min_speed_mps)

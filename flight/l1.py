@@ -37,6 +37,13 @@ class L1Options:
     height_time_constant_s: float = 3.0
     bank_margin_rad: float = math.radians(5.0)
 
+    def __post_init__(self) -> None:
+        for key in ("period_s", "damping", "min_l1_m", "height_time_constant_s"):
+            if not getattr(self, key) > 0:
+                raise ValueError(f"L1 option {key} must be > 0, got {getattr(self, key)}")
+        if not 0 <= self.bank_margin_rad < math.pi / 2:
+            raise ValueError(f"L1 option bank_margin must be in [0, 90) deg, got {math.degrees(self.bank_margin_rad):g} deg")
+
 
 def l1_options(options: dict | None = None) -> L1Options:
     """Options from a mapping with keys named like :class:`L1Options` (``bank_margin_deg`` in degrees).
@@ -96,6 +103,9 @@ class L1Controller:
         self.envelope = envelope
         self.envelope_table = envelope_table
         self.options = options if isinstance(options, L1Options) else l1_options(options)
+        if self.options.bank_margin_rad >= envelope.max_bank_rad:
+            raise ValueError(f"L1 option bank_margin ({math.degrees(self.options.bank_margin_rad):g} deg) leaves no bank below "
+                             f"the airframe's limit ({math.degrees(envelope.max_bank_rad):g} deg)")
         self._reference: Reference | None = None
         self._s_m = 0.0
 

@@ -143,6 +143,9 @@ class _Problem:
         self.F = F
 
         bank_bound = envelope.max_bank_rad - o.bank_margin_rad
+        if bank_bound <= 0:
+            raise ValueError(f"NMPC option bank_margin ({math.degrees(o.bank_margin_rad):g} deg) leaves no bank below the "
+                             f"airframe's limit ({math.degrees(envelope.max_bank_rad):g} deg)")
         lbu = np.array([-bank_bound, -envelope.max_descent_rad, envelope.min_speed_mps])
         ubu = np.array([bank_bound, envelope.max_climb_rad, envelope.max_speed_mps])
         lbx = np.full((nx, N + 1), -np.inf)

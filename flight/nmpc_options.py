@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 from pipeline.config.settings import settings_from_mapping
 
+MAX_HORIZON_STEPS = 200  # a 200-stage QP takes tens of ms here; longer horizons would not run in real time
+
 
 @dataclass(frozen=True)
 class NMPCOptions:
@@ -38,11 +40,24 @@ class NMPCOptions:
     inject_failure_steps: tuple[int, ...] = ()  # control steps solved with max_iter = 0 (tests)
 
     def __post_init__(self) -> None:
-        for key in ("horizon_steps", "rk4_substeps"):
+        for key in ("horizon_steps", "rk4_substeps", "max_iter"):
             if getattr(self, key) < 1:
                 raise ValueError(f"NMPC option {key} must be an integer >= 1, got {getattr(self, key)}")
+        # bounds from the machine: one solve must stay a fraction of a control period
+        for key, most in (("horizon_steps", MAX_HORIZON_STEPS), ("rk4_substeps", 20), ("max_iter", 1000)):
+            if getattr(self, key) > most:
+                raise ValueError(f"NMPC option {key} must be at most {most}, got {getattr(self, key)}")
         if not self.dt_s > 0:
             raise ValueError(f"NMPC option dt_s must be > 0, got {self.dt_s}")
+        for key in ("tolerance_primal", "tolerance_dual"):
+            if not getattr(self, key) > 0:
+                raise ValueError(f"NMPC option {key} must be > 0, got {getattr(self, key)}")
+        weights = [f for f in self.__dataclass_fields__ if f.startswith("w_")]
+        negative = [key for key in weights if not getattr(self, key) >= 0]
+        if negative:
+            raise ValueError(f"NMPC option {negative[0]} must be >= 0, got {getattr(self, negative[0])}")
+        if not 0 <= self.bank_margin_rad < math.pi / 2:
+            raise ValueError(f"NMPC option bank_margin must be in [0, 90) deg, got {math.degrees(self.bank_margin_rad):g} deg")
 
 
 def nmpc_options(options: dict | None = None) -> NMPCOptions:

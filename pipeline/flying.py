@@ -21,14 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from aircraft.airframe import UnknownAirframeError, load_airframe
+from aircraft.airframe import load_airframe
 from aircraft.plant import TURBULENCE_LEVELS, Wind
 from aircraft.point_mass import PointMassPlant, lags_of
 from aircraft.types import InitialCondition
 from flight.closed_loop import fly, initial_condition
 from flight.log import FlightLog, flight_csv_text, tracking_summary
 from flight.reference import reference_from_samples
-from pipeline.config.scenario import options_error
+from pipeline.config.scenario import options_error, with_aircraft
 from pipeline.config.settings import SettingsError
 from pipeline.errors import ConfigError
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
@@ -118,10 +118,11 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
     north); ``aircraft``, ``controller``, ``wind`` and ``turbulence`` override the scenario's.
     """
     aircraft_name = aircraft or scenario.aircraft.name
+    scenario = with_aircraft(scenario, aircraft_name)  # its ceiling, and the ends checked against it
     try:
         airframe = load_airframe(aircraft_name)
-    except UnknownAirframeError as error:
-        raise ConfigError(str(error), file=scenario.source, key="aircraft.name") from None
+    except ValueError as error:  # an unknown airframe, or a malformed airframe file
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
     envelope, lags = airframe.envelope, lags_of(airframe)
     speed_mps, from_rad = wind if wind is not None else (scenario.wind.speed_mps, scenario.wind.from_rad)
     turbulence = turbulence or scenario.wind.turbulence

@@ -12,11 +12,11 @@ figures, imported only when figures are drawn).
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from pipeline.config.scenario import with_aircraft
 from pipeline.flyability.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE, CheckResult, check
 from pipeline.flyability.html import render_html
 from pipeline.flyability.limits import Limits
@@ -145,8 +145,8 @@ def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: 
     from flight.log import tracking_summary  # noqa: PLC0415 (keeps plan-only reports light)
     log = getattr(flight, "log", flight)
     aircraft = getattr(flight, "aircraft", None)
-    if aircraft and aircraft != scenario.aircraft.name:
-        scenario = scenario.replace(aircraft=dataclasses.replace(scenario.aircraft, name=aircraft))
+    if aircraft:
+        scenario = with_aircraft(scenario, aircraft)
     limits = limits or judging_limits(scenario)  # the flown airframe's limits
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan) if plan is not None else {}

@@ -19,7 +19,7 @@ from typing import Any
 
 from pipeline import registry
 from pipeline.config.batch_file import BatchConfig, WindCase
-from pipeline.config.scenario import WindConfig, load_scenario
+from pipeline.config.scenario import WindConfig, load_scenario, with_aircraft
 from pipeline.errors import ConfigError
 from pipeline.seeds import derive_seed
 
@@ -86,9 +86,8 @@ def job_scenario(scenario, spec: JobSpec):
     controller = scenario.controller
     if controller.name != spec.controller:
         controller = dataclasses.replace(controller, name=spec.controller, options={})
-    aircraft = dataclasses.replace(scenario.aircraft, name=spec.aircraft)
     wind = WindConfig(speed_mps=spec.wind.speed_mps, from_rad=math.radians(spec.wind.from_deg), turbulence=spec.wind.turbulence)
-    return scenario.replace(planner=planner, controller=controller, aircraft=aircraft, wind=wind)
+    return with_aircraft(scenario, spec.aircraft).replace(planner=planner, controller=controller, wind=wind)
 
 
 def settings_key(resolved_scenario_dict: dict, spec_fields: dict) -> str:

@@ -447,18 +447,43 @@ def _terrain_dict(scenario: Scenario) -> dict[str, Any]:
     return out
 
 
-def _airspace_ceiling_m(file_ceiling_m: float, sections: Mapping[str, Any], reader: Reader) -> float:
+def airspace_ceiling_m(file_ceiling_m: float, limits_mode: str, aircraft_name: str) -> float:
     """The airspace's top: the file's ``ceiling_m``, in aircraft mode capped at the airframe's service
-    ceiling less :data:`SERVICE_CEILING_MARGIN_M` (a plan above it asks for climbs the aircraft cannot make)."""
+    ceiling less :data:`SERVICE_CEILING_MARGIN_M` (a plan above it asks for climbs the aircraft cannot
+    make). Loads (and so validates) the airframe file in every mode: ValueError when it is malformed."""
+    table = load_airframe(aircraft_name).envelope_table
+    if limits_mode != "aircraft":
+        return file_ceiling_m
+    return min(file_ceiling_m, table.service_ceiling_m - SERVICE_CEILING_MARGIN_M)
+
+
+def _airspace_ceiling_m(file_ceiling_m: float, sections: Mapping[str, Any], reader: Reader) -> float:
     limits, aircraft = sections.get("limits"), sections.get("aircraft")
-    if limits is None or limits.mode != "aircraft" or aircraft is None:
+    if limits is None or aircraft is None:
         return file_ceiling_m
     try:
-        table = load_airframe(aircraft.name).envelope_table
+        return airspace_ceiling_m(file_ceiling_m, limits.mode, aircraft.name)
     except ValueError as error:  # a malformed airframe file
         reader.fail("aircraft", "name", str(error))
         return file_ceiling_m
-    return min(file_ceiling_m, table.service_ceiling_m - SERVICE_CEILING_MARGIN_M)
+
+
+def with_aircraft(scenario: Scenario, name: str) -> Scenario:
+    """The scenario flown by the airframe ``name`` (a batch's aircraft, ``fly --aircraft``): its
+    ceiling capped for that airframe and the start and goal checked against it (ConfigError)."""
+    if name == scenario.aircraft.name:
+        return scenario
+    file_ceiling_m = scenario.terrain_config.ceiling_m if scenario.terrain_config else scenario.ceiling_m
+    try:
+        ceiling_m = airspace_ceiling_m(file_ceiling_m, scenario.limits.mode, name)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+    for section, position in (("start", scenario.start_m), ("goal", scenario.goal_m)):
+        if position[2] > ceiling_m:
+            raise ConfigError(f"[{section}] position_m: z = {position[2]:g} m is above the ceiling for {name} "
+                              f"({ceiling_m:g} m: its service ceiling - {SERVICE_CEILING_MARGIN_M:g} m)",
+                              file=scenario.source, key=f"{section}.position_m")
+    return scenario.replace(aircraft=dataclasses.replace(scenario.aircraft, name=name), ceiling_m=ceiling_m)
 
 
 def _check_endpoint(section: str, position, terrain, ceiling_m: float, reader: Reader) -> None:

@@ -339,14 +339,16 @@ def settings_from_mapping(cls, options: Mapping[str, Any] | None, *, section: st
     reader = Reader()
     reader.unknown_keys(options, spec, section)
     values: dict[str, Any] = {}
+    given: dict[str, str] = {}  # settings field -> the key that set it (a *_deg key sets its *_rad twin)
     for key, value in options.items():
         if key not in spec:
             continue
         fld = spec[key]
         target = fld.attr or key
-        if target in values:
-            reader.fail(section, key, f"give either '{key}' or '{target}', not both")
+        if target in given:
+            reader.fail(section, key, f"give either '{given[target]}' or '{key}', not both")
             continue
+        given[target] = key
         checked = reader.value(value, fld, section, key)
         if checked is not INVALID:
             values[target] = fld.inward(checked) if fld.inward else checked

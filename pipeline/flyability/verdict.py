@@ -25,6 +25,7 @@ are in :mod:`pipeline.flyability.kinds`). Every interval stays in the check's ``
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -113,9 +114,11 @@ class ReasonGroup:
 
     @property
     def worst(self) -> Violation:
-        """The interval with the worst value (largest for MAX kinds, smallest for MIN kinds)."""
-        pick = max if kind_of(self.kind).direction == MAX else min
-        return pick(self.violations, key=lambda v: v.worst)
+        """The interval that exceeds its limit the most, relative to that limit (limits vary with
+        altitude, so the largest value is not always the largest excess); for MIN kinds the smallest margin."""
+        if kind_of(self.kind).direction == MAX:
+            return max(self.violations, key=lambda v: v.worst / v.limit if v.limit > 0 else math.inf)
+        return min(self.violations, key=lambda v: v.margin)
 
     @property
     def t_start_s(self) -> float:

@@ -42,6 +42,8 @@ def test_never_below_level_while_the_plan_climbs_and_airspeed_comes_first():
     assert climbing.min_flight_path_rad == 0.0 and climbing.max_flight_path_rad > 0.0
     level = command_bounds(ENVELOPE, state(500.0), 0.0, Table())
     assert math.isclose(level.min_flight_path_rad, -math.radians(6.0))
+    at_the_minimum = command_bounds(ENVELOPE, state(2500.0, 51.5), math.radians(5.0), Table())  # jitter around 52
+    assert at_the_minimum.max_flight_path_rad == math.radians(3.0)
     slow = command_bounds(ENVELOPE, state(2500.0, 45.0), math.radians(5.0), Table())
     assert slow.max_flight_path_rad == 0.0 and slow.min_flight_path_rad == 0.0  # level: the energy goes into speed
     assert command_bounds(ENVELOPE, state(2500.0), 0.0).max_flight_path_rad == ENVELOPE.max_climb_rad  # no table

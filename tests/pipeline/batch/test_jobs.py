@@ -42,3 +42,23 @@ def test_settings_key_follows_the_scenario_contents(write_batch, tiny_scenario):
     tiny_scenario(replace={"h_m = 60.0": "h_m = 61.0"})
     after = expand_jobs(load_batch(path))[0]
     assert before.seed == after.seed and before.settings_key != after.settings_key
+
+
+def test_another_aircraft_is_held_to_its_own_ceiling(tmp_path, write_batch, tiny_scenario):
+    """The scenario's ceiling is capped per airframe: a batch that flies it with a lower-ceiling
+    aircraft is a configuration error before any job, not a plan above that aircraft's ceiling."""
+    import pytest
+
+    from pipeline.batch.jobs import expand_jobs
+    from pipeline.config.batch_file import load_batch
+    from pipeline.errors import ConfigError
+
+    tiny_scenario('[limits]\nmode = "aircraft"\n', name="high", replace={
+        "ceiling_m = 400.0": "ceiling_m = 6000.0", "[100.0, 100.0, 120.0]": "[100.0, 100.0, 4800.0]",
+        "[900.0, 900.0, 120.0]": "[900.0, 900.0, 5200.0]"})
+    batch = tmp_path / "batch.toml"
+    batch.write_text('[batch]\nscenarios = ["high.toml"]\n')
+    assert len(expand_jobs(load_batch(batch))) == 1  # the aerosonde's ceiling is above the search cap
+    batch.write_text('[batch]\nscenarios = ["high.toml"]\naircraft = ["c172p"]\n')
+    with pytest.raises(ConfigError, match=r"\[start\] position_m: z = 4800 m is above the ceiling for c172p"):
+        expand_jobs(load_batch(batch))

@@ -268,3 +268,29 @@ def test_aircraft_mode_caps_the_ceiling_below_the_service_ceiling(tmp_path):
         load_scenario(path)
     path.write_text(text.replace("GOAL", "4500.0").replace('mode = "aircraft"', 'mode = "paper"'))
     assert load_scenario(path).ceiling_m == 6000.0  # paper mode: the paper's airspace, not an airframe's
+
+
+def test_controller_options_out_of_range_are_refused_when_the_scenario_loads(tmp_path):
+    base = (Path(__file__).resolve().parents[3] / "pipeline" / "config" / "scenarios" / "uav_hills.toml").read_text()
+    for options, expected in (('name = "l1"\noptions = { period_s = 0.0 }', "period_s must be > 0"),
+                              ('name = "nmpc"\noptions = { max_iter = -1 }', "max_iter must be an integer >= 1"),
+                              ('name = "nmpc"\noptions = { horizon_steps = 100000000 }', "horizon_steps must be at most 200")):
+        text = base.split("[controller]")[0] + "[controller]\n" + options + "\n"
+        path = tmp_path / "c.toml"
+        path.write_text(text)
+        with pytest.raises(ConfigError, match=expected):
+            load_scenario(path)
+
+
+def test_a_malformed_airframe_file_is_a_configuration_error_in_every_mode(tmp_path, monkeypatch):
+    import aircraft.airframe as airframe_module
+
+    folder = tmp_path / "airframes"
+    shutil.copytree(airframe_module.AIRFRAMES_DIR, folder)
+    (folder / "broken.toml").write_text((folder / "aerosonde.toml").read_text().replace("kp = 3.0", "kp = true"))
+    monkeypatch.setattr(airframe_module, "AIRFRAMES_DIR", folder)
+    base = (Path(__file__).resolve().parents[3] / "pipeline" / "config" / "scenarios" / "paper.toml").read_text()
+    path = tmp_path / "p.toml"
+    path.write_text(base + '\n[aircraft]\nname = "broken"\n' if "[aircraft]" not in base else base.replace('name = "c172p"', 'name = "broken"'))
+    with pytest.raises(ConfigError, match=r"\[aircraft\] name: broken.toml: \[autopilot.roll\] kp"):
+        load_scenario(path)

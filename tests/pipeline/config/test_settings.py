@@ -48,7 +48,8 @@ def problems_of(options) -> list[str]:
         ({"steps": [1, 2.0]}, "[example] steps: expected an array of integers, got array [1, 2.0]"),
         ({"cuont": 1}, "[example] unknown key 'cuont' (did you mean 'count'? known:"),
         ({"count": 0}, "[example] count must be >= 1, got 0"),  # the dataclass's own check
-        ({"bank_deg": 5.0, "bank_rad": 0.1}, "[example] bank_rad: give either 'bank_rad' or 'bank_rad', not both"),
+        ({"bank_deg": 5.0, "bank_rad": 0.1}, "[example] bank_rad: give either 'bank_deg' or 'bank_rad', not both"),
+        ({"bank_deg": "x", "bank_rad": 0.1}, "[example] bank_rad: give either 'bank_deg' or 'bank_rad', not both"),
     ],
 )
 def test_each_rule_gives_its_line(options, expected):
