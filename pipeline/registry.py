@@ -16,11 +16,12 @@ importing this module costs nothing.
 
 from __future__ import annotations
 
-import difflib
 import importlib
 import inspect
 import re
 from collections.abc import Callable
+
+from pipeline.config import settings
 
 PLUGIN_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*")
 PLANTS = ("jsbsim", "point-mass")
@@ -126,8 +127,8 @@ def is_plugin(name: str) -> bool:
 
 def did_you_mean(name: str, known) -> str:
     """`` (did you mean 'x'?)`` for the closest of ``known``, or an empty string."""
-    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    hint = settings.did_you_mean(name, known)  # "did you mean 'x'? " (the engine's one matcher)
+    return f" ({hint.strip()})" if hint else ""
 
 
 def unknown_name(kind: str, name: str, known, *, plugins: bool = False) -> str:

@@ -48,6 +48,3 @@ class AltitudeLimits:
         values = {name: getattr(self, name) for name in QUANTITIES}
         values[quantity] = np.full(len(self.altitude_m), float(value))
         return AltitudeLimits(self.altitude_m, **values)
-
-    def span_m(self) -> tuple[float, float]:
-        return float(self.altitude_m[0]), float(self.altitude_m[-1])

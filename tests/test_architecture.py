@@ -42,23 +42,38 @@ LAYERS = {
 }
 
 
+def _is_leaf(module: str) -> bool:
+    return module == LEAF_FOR_LIBRARIES or module.startswith(LEAF_FOR_LIBRARIES + ".")
+
+
 def imported_modules(path: Path) -> set[str]:
-    """Absolute dotted names imported anywhere in a module (also inside functions)."""
+    """Absolute dotted names imported anywhere in a module (also inside functions).
+
+    ``from a.b import c`` gives ``a.b`` and ``a.b.c``, except that importing the settings leaf
+    from its parent (``from pipeline.config import settings``) gives the leaf alone.
+    """
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     found = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
-            found.add(node.module)
-            found.update(f"{node.module}.{alias.name}" for alias in node.names)
+            names = {f"{node.module}.{alias.name}" for alias in node.names}
+            found.update(names)
+            if not all(_is_leaf(name) for name in names):
+                found.add(node.module)
     return found
+
+
+def relative_imports(path: Path) -> int:
+    """How many relative imports a module has: the layer rules read absolute names, so none are allowed."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    return sum(isinstance(node, ast.ImportFrom) and node.level > 0 for node in ast.walk(tree))
 
 
 def imported_packages(path: Path, package: str) -> set[str]:
     """Top-level project packages imported anywhere in a module, the library leaf excepted."""
-    modules = {m for m in imported_modules(path) if m != LEAF_FOR_LIBRARIES and not m.startswith(LEAF_FOR_LIBRARIES + ".")}
-    modules = {m for m in modules if not LEAF_FOR_LIBRARIES.startswith(m + ".")}  # "pipeline.config" as a parent
+    modules = {m for m in imported_modules(path) if not _is_leaf(m)}
     return ({m.split(".")[0] for m in modules} & set(PACKAGES)) - {package}
 
 
@@ -71,6 +86,8 @@ def _unit(path: Path) -> str:
 def _pipeline_units(path: Path) -> set[str]:
     units = set()
     for module in imported_modules(path):
+        if _is_leaf(module):  # the dependency-free settings engine: every layer may use it
+            continue
         parts = module.split(".")
         if parts[0] == "pipeline" and len(parts) > 1 and (ROOT / "pipeline" / parts[1]).exists() or (
             parts[0] == "pipeline" and len(parts) > 1 and (ROOT / "pipeline" / f"{parts[1]}.py").exists()
@@ -96,6 +113,11 @@ def test_imports_follow_the_dag(package):
         if extra:
             bad[str(path.relative_to(ROOT))] = sorted(extra)
     assert not bad, f"imports outside the DAG: {bad}"
+
+
+def test_no_relative_imports():
+    found = {str(p.relative_to(ROOT)): n for package in PACKAGES for p in _modules(package) if (n := relative_imports(p))}
+    assert not found, f"relative imports (the layer rules need absolute ones): {found}"
 
 
 def test_every_pipeline_unit_has_a_layer():
@@ -145,7 +167,14 @@ def test_the_checker_itself_sees_imports(tmp_path):
     assert imported_packages(module, "planners") == {"pipeline", "aircraft"}
     pkg = ROOT / "pipeline" / "plots" / "m.py"  # a path inside pipeline/plots for _unit; never written
     assert _unit(pkg) == "plots"
-    assert _pipeline_units(module) == {"io", "config", "batch"}
+    assert _pipeline_units(module) == {"io", "batch"}  # the settings leaf counts for no layer
     leaf_only = tmp_path / "leaf.py"
-    leaf_only.write_text("from pipeline.config.settings import Field\nimport pipeline.config.settings\n")
+    leaf_only.write_text("from pipeline.config.settings import Field\nimport pipeline.config.settings\nfrom pipeline.config import settings\n")
     assert imported_packages(leaf_only, "planners") == set()
+    bare = tmp_path / "bare.py"
+    bare.write_text("import pipeline\nfrom pipeline.config import scenario\n")
+    assert imported_packages(bare, "planners") == {"pipeline"}
+    assert _pipeline_units(bare) == {"config"}
+    relative = tmp_path / "rel.py"
+    relative.write_text("from ..flyability import checker\nfrom . import x\n")
+    assert relative_imports(relative) == 2

@@ -88,9 +88,6 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.config.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)  # ConfigError -> exit 2 (before any work)
-    out: Path = args.out
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out} exists and is not a folder", key="--out")
     experiments = []
     if args.compare or not (args.ablation or args.init_study):
         experiments.append("compare")

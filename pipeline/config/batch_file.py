@@ -35,7 +35,6 @@ from pipeline.errors import ConfigError
 DEFAULT_SUITE = Path(__file__).with_name("suites") / "default.toml"
 
 _LABEL = re.compile(r"^[a-z0-9_]+$")
-_PLUGIN = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 
 
 @dataclass(frozen=True)
@@ -109,7 +108,7 @@ def _names_check(plugins: bool):
     expected = "lower-case names [a-z0-9_]" + (" or 'package.module:Name'" if plugins else "")
 
     def check(names) -> str | None:
-        bad = [n for n in names if not (_LABEL.match(n) or (plugins and _PLUGIN.match(n)))]
+        bad = [n for n in names if not (_LABEL.match(n) or (plugins and registry.is_plugin(n)))]
         return f"bad name {bad[0]!r} (expected {expected})" if bad else None
 
     return check
@@ -136,8 +135,6 @@ BATCH_SPEC = {
     "aircraft": Field("strings", default=None, min_length=1, check=_names_check(plugins=False)),
     "winds": Field("tables", default=None, min_length=1, spec=WIND_SPEC, check=_unique_wind_names),
 }
-BATCH_KEYS = tuple(BATCH_SPEC)
-WIND_KEYS = tuple(WIND_SPEC)
 
 
 def parse_batch(table: dict, *, source: str, base_dir: Path) -> BatchConfig:

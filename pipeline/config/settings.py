@@ -207,7 +207,8 @@ def _type_problem(value, fld: Field) -> str | None:
         if not isinstance(value, str):
             return f"expected a string, got {describe(value)}"
         if fld.choices and value not in fld.choices:
-            return f"expected one of {quoted(fld.choices)}, got '{value}'" + _suggest(value, fld.choices)
+            hint = did_you_mean(value, fld.choices)
+            return f"expected one of {quoted(fld.choices)}, got '{value}'" + (f" ({hint.strip()})" if hint else "")
         if fld.max_length is not None and len(value) > fld.max_length:
             return f"expected at most {fld.max_length} characters, got {len(value)}"
     elif kind == "vector":
@@ -238,11 +239,6 @@ def _type_problem(value, fld: Field) -> str | None:
         if kind == "mapping":
             return _plain_problem(value)
     return None
-
-
-def _suggest(value: str, choices) -> str:
-    close = difflib.get_close_matches(value, list(choices), n=1, cutoff=0.6)
-    return f" (did you mean '{close[0]}'?)" if close else ""
 
 
 def _range_problem(value, fld: Field) -> str | None:

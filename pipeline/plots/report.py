@@ -141,6 +141,14 @@ def altitude_profile_figure(*, planned=None, flown=None, title=""):
     return fig
 
 
+def _limit_label(name: str, values: np.ndarray, unit: str, spec: str) -> str:
+    """``max climb 6.2 deg``, or ``max climb 4.6-6.2 deg at the altitudes flown`` when it varies."""
+    low, high = float(np.min(values)), float(np.max(values))
+    if math.isclose(low, high, rel_tol=1e-9):
+        return f"{name} {high:{spec}} {unit}"
+    return f"{name} {low:{spec}}-{high:{spec}} {unit} at the altitudes flown"
+
+
 def _shade(ax, check: CheckResult, kinds: tuple[str, ...]) -> None:
     for v in check.violations:
         if v.kind in kinds:
@@ -162,8 +170,10 @@ def limits_figure(*, planned=None, flown=None, title=""):
         ax_k, ax_g = axes[0, col], axes[1, col]
         kappa = np.where(np.isfinite(check.curvature_per_m), check.curvature_per_m, np.nan)
         ax_k.plot(check.t_s, kappa, color=style["color"], linewidth=1.2, label=f"curvature ({check.derivative_method})")
-        ax_k.axhline(limits.max_curvature_per_m, color="tab:red", linestyle="--", linewidth=1.2,
-                     label=f"limit {limits.max_curvature_per_m:.4g} 1/m (R = {1 / limits.max_curvature_per_m:.4g} m)")
+        z = check.position_m[:, 2]  # limits at each sample's altitude (the checker's own)
+        kappa_limit = limits.at_altitudes("max_curvature_per_m", z)
+        ax_k.plot(check.t_s, kappa_limit, color="tab:red", linestyle="--", linewidth=1.2,
+                  label=_limit_label("limit", kappa_limit, "1/m", ".4g") + f" (R >= {1 / kappa_limit.max():.4g} m)")
         _shade(ax_k, check, ("curvature",))
         positive = kappa[np.isfinite(kappa) & (kappa > 0)]
         if positive.size and limits.max_curvature_per_m / max(positive.min(), 1e-12) > 30:
@@ -171,10 +181,12 @@ def limits_figure(*, planned=None, flown=None, title=""):
         ax_k.set_ylabel("curvature (1/m)")
         ax_k.set_title(f"{check.source}: curvature")
         ax_g.plot(check.t_s, np.degrees(check.climb_rad), color=style["color"], linewidth=1.2, label="flight-path angle")
-        ax_g.axhline(math.degrees(limits.max_climb_rad), color="tab:orange", linestyle="--", linewidth=1.2,
-                     label=f"max climb {math.degrees(limits.max_climb_rad):.1f} deg")
-        ax_g.axhline(-math.degrees(limits.max_descent_rad), color="tab:purple", linestyle="--", linewidth=1.2,
-                     label=f"max descent {math.degrees(limits.max_descent_rad):.1f} deg")
+        climb_deg = np.degrees(limits.at_altitudes("max_climb_rad", z))
+        descent_deg = np.degrees(limits.at_altitudes("max_descent_rad", z))
+        ax_g.plot(check.t_s, climb_deg, color="tab:orange", linestyle="--", linewidth=1.2,
+                  label=_limit_label("max climb", climb_deg, "deg", ".1f"))
+        ax_g.plot(check.t_s, -descent_deg, color="tab:purple", linestyle="--", linewidth=1.2,
+                  label=_limit_label("max descent", descent_deg, "deg", ".1f"))
         _shade(ax_g, check, ("climb", "descent"))
         ax_g.set_ylabel("flight-path angle (deg)")
         ax_g.set_xlabel("time (s)" + (" at cruise speed" if check.source == "planned" else ""))
