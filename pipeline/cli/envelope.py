@@ -20,12 +20,26 @@ TOML_DIGITS = {"altitude_m": 1, "stall_speed_mps": 2, "max_speed_mps": 2, "cruis
                "max_descent_deg": 2}
 
 
+MAX_ALTITUDE_M = 20000.0  # well above any propeller aircraft's ceiling; JSBSim's atmosphere goes higher
+
+
+def _altitude_m(text: str) -> float:
+    """An altitude in metres, sea level to :data:`MAX_ALTITUDE_M` (checked before any trim)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an altitude in metres, got {text!r}") from None
+    if not 0.0 <= value <= MAX_ALTITUDE_M:
+        raise argparse.ArgumentTypeError(f"expected an altitude from 0 to {MAX_ALTITUDE_M:g} m, got {text}")
+    return value
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("aircraft", metavar="AIRCRAFT", help="airframe name (aircraft/airframes/<name>.toml)")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--altitudes-m", type=float, nargs="+", metavar="H", default=None,
+    where.add_argument("--altitudes-m", type=_altitude_m, nargs="+", metavar="H", default=None,
                        help="levels of the table (default: sea level, every 500 m, the service ceiling)")
-    where.add_argument("--altitude-m", type=float, default=None, help="sweep this one altitude instead of a table")
+    where.add_argument("--altitude-m", type=_altitude_m, default=None, help="sweep this one altitude instead of a table")
     parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument("--identify", action="store_true",
                         help="also identify the autopilot's first-order time constants (identify.png), at --altitude-m or the reference altitude")
@@ -125,6 +139,8 @@ def _table(args, airframe) -> tuple[dict, bytes]:
     from aircraft.types import TrimError
     from pipeline.plots.envelope import envelope_table_png
 
+    if args.altitudes_m is not None and len(set(args.altitudes_m)) != len(args.altitudes_m):
+        raise ConfigError(f"--altitudes-m: give each level once, got {' '.join(f'{h:g}' for h in args.altitudes_m)}", key="--altitudes-m")
     try:
         sweep = measure_envelope_table(airframe, args.altitudes_m, progress=_progress)
     except TrimError as error:

@@ -46,3 +46,13 @@ def test_altitude_and_altitudes_exclude_each_other(tmp_path, capsys):
     with pytest.raises(SystemExit) as caught:
         main(["envelope", "aerosonde", "--altitude-m", "1000", "--altitudes-m", "0", "1000", "--out", str(tmp_path)])
     assert caught.value.code == 2 and "not allowed with argument" in capsys.readouterr().err
+
+
+def test_bad_altitudes_are_refused_before_any_trim(tmp_path, capsys):
+    for bad in (["--altitude-m", "-5"], ["--altitudes-m", "0", "1e9"], ["--altitudes-m", "1000", "x"]):
+        with pytest.raises(SystemExit) as caught:
+            main(["envelope", "aerosonde", *bad, "--out", str(tmp_path)])
+        assert caught.value.code == 2 and "expected an altitude" in capsys.readouterr().err
+    assert main(["envelope", "aerosonde", "--altitudes-m", "1000", "1000", "--out", str(tmp_path)]) == 2
+    assert "--altitudes-m: give each level once, got 1000 1000" in capsys.readouterr().err
+    assert not (tmp_path / "envelope.json").exists()
