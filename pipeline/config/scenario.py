@@ -335,14 +335,18 @@ def config_error(file: str, problems) -> ConfigError:
     return ConfigError(first.text, file=file, key=first.dotted_key, problems=[f"{file}: {p.text}" for p in problems])
 
 
-def options_error(error: SettingsError, file: str, section: str) -> ConfigError:
-    """A library's :class:`SettingsError` about ``[section] options`` (or its name) as a ConfigError of ``file``."""
-    problems = [
+def options_problems(error: SettingsError, section: str) -> list[Problem]:
+    """A library's problems with ``[section] options`` (or its ``name``), placed in the scenario's sections."""
+    return [
         Problem(section, p.key, p.message, p.about) if p.key == "name" and p.section == section
         else Problem(f"{section}.options", p.key, p.message, p.about)
         for p in error.problems
     ]
-    return config_error(file, problems)
+
+
+def options_error(error: SettingsError, file: str, section: str) -> ConfigError:
+    """A library's :class:`SettingsError` about ``[section] options`` (or its name) as a ConfigError of ``file``."""
+    return config_error(file, options_problems(error, section))
 
 
 def _section_dict(obj, spec: Mapping[str, Field]) -> dict[str, Any]:
@@ -544,8 +548,7 @@ def _check_options(section: str, config, reader: Reader) -> None:
     try:
         read(config.options.to_dict())
     except SettingsError as error:
-        for p in error.problems:
-            reader.problems.append(Problem(f"{section}.options", p.key, p.message, p.about))
+        reader.problems.extend(options_problems(error, section))
 
 
 def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source: str) -> Scenario:
