@@ -9,6 +9,8 @@ reports a termination (terrain strike, stall, ...), or at ``max_time_s`` (``TIME
 Between two events (a control step, a log row) the plant is advanced in one call
 (:func:`aircraft.plant.advance`: the same steps, without a state object per 120 Hz step), and
 the terrain column of the log is evaluated once for all rows at the end (one vectorized call).
+The log's rows are projected on the path in batches, and the goal test runs on them there
+(:class:`flight.log_rows.LogRows`): the same rows and the same end as a projection per row.
 
 No flight runs without end: it gets a CPU-time budget from its simulated time limit
 (:func:`cpu_budget_s`: the loop must run at least at half of real time, which every controller
@@ -26,7 +28,8 @@ import numpy as np
 from aircraft.plant import advance
 from aircraft.types import Command, InitialCondition, Termination, TrimError
 from flight.controller import ControllerStats
-from flight.log import CONTROLLER_STEP_COLUMNS, FLIGHT_COLUMNS, FlightLog
+from flight.log import CONTROLLER_STEP_COLUMNS, FlightLog
+from flight.log_rows import LogRows
 from flight.reference import Reference
 
 CPU_BUDGET_BASE_S = 30.0  # CPU seconds every flight may take, whatever its length (start-up, trim)
@@ -83,9 +86,10 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
     steps_per_control = max(1, int(round(1.0 / (controller_rate_hz * plant.dt_s))))
     steps_per_log = max(1, int(round(1.0 / (log_rate_hz * plant.dt_s))))
     max_steps = int(math.ceil(max_time_s / plant.dt_s))
-    rows: list[tuple] = []
     control_rows: list[tuple] = []
     clock = time.process_time  # CPU time: the accounting survives a busy machine
+    window = 4.0 * max(initial.airspeed_mps, 1.0) + 50.0
+    rows = LogRows(reference, window_m=window, goal_radius_m=goal_radius_m)
     t0 = clock()
     try:
         state = plant.reset(initial, seed=seed)  # the trim is the plant's work too
@@ -95,16 +99,11 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
     t1 = clock()
     controller.reset(reference, state)
     plant_s, controller_s = t1 - t0, clock() - t1
-    goal = reference.goal_m
-    end_tangent = reference.tangent[-1]
-    window = 4.0 * max(initial.airspeed_mps, 1.0) + 50.0
-    s_m = 0.0
+    log_period_s = steps_per_log * plant.dt_s
     command: Command | None = None
     stats: ControllerStats | None = None
     termination = Termination.TIMEOUT
     step = 0
-    # Below this arc length neither goal condition can hold: the goal test is skipped there.
-    goal_test_from_m = min(reference.length_m - 2.0 * goal_radius_m - window, reference.length_m - 1e-6)
     while True:
         if step % steps_per_control == 0:
             t0 = clock()
@@ -116,17 +115,14 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
                 callback(state, command, stats)
             if t0 > cpu_deadline_s:
                 termination = Termination.CPU_BUDGET
-                s_m = _log_row(rows, state, command, stats, reference, s_m, window, terrain)
+                rows.add(state, command, stats, goal_test=False)
                 break
         if step % steps_per_log == 0:
-            s_m = _log_row(rows, state, command, stats, reference, s_m, window, terrain)
-            if s_m >= goal_test_from_m:
-                offset = state.position_m - goal
-                near_end = s_m >= reference.length_m - 2.0 * goal_radius_m - window  # a loop may pass the goal early
-                if (near_end and float(np.linalg.norm(offset)) <= goal_radius_m) or (
-                        s_m >= reference.length_m - 1e-6 and float(np.dot(offset, end_tangent)) >= 0.0):
-                    termination = Termination.GOAL_REACHED
-                    break
+            rows.add(state, command, stats, goal_test=True)
+            v = state.velocity_mps.tolist()
+            if rows.due(state.position_m, math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), log_period_s) \
+                    and rows.project():
+                break
         if step >= max_steps:
             break
         # Advance to the next event: a control step, a log row or the time-out.
@@ -138,17 +134,21 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
         step += n_steps
         if plant.termination is not None:
             termination = plant.termination
-            s_m = _log_row(rows, state, command, stats, reference, s_m, window, terrain)
+            rows.add(state, command, stats, goal_test=False)
             break
     return _flight_log(rows, control_rows, termination, controller, plant, reference, steps_per_control,
                        steps_per_log, tic, state.position_m, goal_radius_m, terrain, (plant_s, controller_s))
 
 
-def _flight_log(rows, control_rows, termination, controller, plant, reference, steps_per_control, steps_per_log,
-                tic, final_position_m, goal_radius_m, terrain=None, busy_s=(0.0, 0.0)) -> FlightLog:
-    table = np.array(rows, dtype=float).reshape((len(rows), len(FLIGHT_COLUMNS)))  # one conversion for all rows
-    columns = {name: table[:, i] for i, name in enumerate(FLIGHT_COLUMNS)}
-    if terrain is not None and len(rows):  # the terrain column: one vectorized query for every row
+def _flight_log(rows: LogRows, control_rows, termination, controller, plant, reference, steps_per_control,
+                steps_per_log, tic, final_position_m, goal_radius_m, terrain=None, busy_s=(0.0, 0.0)) -> FlightLog:
+    columns, n = rows.columns()  # the rows still waiting are projected here
+    if rows.goal_row is not None:  # a batch held the goal row: the flight ended there
+        termination = Termination.GOAL_REACHED
+        t_goal_s = columns["t_s"][-1]
+        control_rows = [row for row in control_rows if row[0] <= t_goal_s]
+        final_position_m = (columns["x_m"][-1], columns["y_m"][-1], columns["z_m"][-1])
+    if terrain is not None and n:  # the terrain column: one vectorized query for every row
         heights = terrain.height(columns["x_m"], columns["y_m"])
         columns["terrain_m"] = np.broadcast_to(np.asarray(heights, dtype=float), columns["x_m"].shape)
     step_table = np.array(control_rows, dtype=float).reshape((len(control_rows), len(CONTROLLER_STEP_COLUMNS)))
@@ -163,18 +163,3 @@ def _flight_log(rows, control_rows, termination, controller, plant, reference, s
         goal_distance_m=float(np.linalg.norm(np.asarray(final_position_m) - reference.goal_m)),
         goal_radius_m=float(goal_radius_m), plant_cpu_s=float(busy_s[0]), controller_cpu_s=float(busy_s[1]),
     )
-
-
-def _log_row(rows, state, command, stats, reference, s_m, window, terrain) -> float:
-    p, v = state.position_m, state.velocity_mps
-    projection = reference.project(p, s_m, window)
-    ref_p = projection.point_m
-    terrain_m = math.nan if terrain is not None else state.terrain_m  # with a terrain: filled in by _flight_log
-    rows.append((
-        state.t_s, p[0], p[1], p[2], v[0], v[1], v[2], state.roll_rad, state.pitch_rad, state.yaw_rad,
-        state.airspeed_mps, terrain_m, projection.distance_m, projection.lateral_m, projection.vertical_m,
-        projection.s_m, ref_p[0], ref_p[1], ref_p[2],
-        command.bank_rad, command.flight_path_rad, command.airspeed_mps,
-        stats.status, stats.iterations, stats.solve_time_s, stats.fallback,
-    ))
-    return projection.s_m

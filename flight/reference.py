@@ -82,6 +82,8 @@ class Reference:
         xyz = np.ascontiguousarray(self.position_m.T)
         xyz.setflags(write=False)
         object.__setattr__(self, "_xyz", xyz)
+        # The table's points as Python floats for the projection's refinement (numpy on 3-vectors costs more).
+        object.__setattr__(self, "_table", self.position_m.tolist())
 
     @property
     def start_m(self) -> np.ndarray:
@@ -154,6 +156,63 @@ class Reference:
         """The arc length of :meth:`project` alone (a controller's step needs no offsets)."""
         return self._project(position_m, s_prev_m, window_m)[1]
 
+    def project_sequence_s(self, positions_m: np.ndarray, s_prev_m: float, window_m: float) -> np.ndarray:
+        """The arc lengths of :meth:`project_s` called row after row, each from the one before.
+
+        ``s[i] = project_s(positions_m[i], s[i - 1], window_m)`` with ``s[-1] = s_prev_m``: the same
+        numbers, with the squared distances of all rows to the table points they can reach computed
+        in one array operation (a flight log's rows move metres apart, their windows overlap).
+        """
+        positions = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+        n, ds = len(self.s_m), self._spacing_m
+        span = int(window_m / ds) + 3
+        lo = min(max(int(s_prev_m / ds), 0), n - 1)
+        # The table points the rows can reach if each advances by less than a window: computed at once;
+        # a row whose window reaches past them (a jump of more than a window) is projected by itself.
+        hi = min(n, lo + 2 * span)
+        x, y, z = self._xyz[:, lo:hi]
+        d = np.subtract.outer(positions[:, 0], x)
+        d *= d
+        dy = np.subtract.outer(positions[:, 1], y)
+        dy *= dy
+        d += dy
+        dy = np.subtract.outer(positions[:, 2], z)
+        dy *= dy
+        d += dy  # squared distances, summed in the order x, y, z (as _project)
+        out = np.empty(len(positions))
+        s = float(s_prev_m)
+        for i, p in enumerate(positions.tolist()):
+            row_lo = min(max(int(s / ds), 0), n - 1)
+            row_hi = min(n, row_lo + span)
+            if row_hi > hi and hi < n:
+                s = self._project(p, s, window_m)[1]
+            else:
+                j = row_lo + int(d[i, row_lo - lo:row_hi - lo].argmin())
+                s = max(self._refine(p, j, ds), s)
+            out[i] = s
+        return out
+
+    def offsets(self, positions_m: np.ndarray, s_m: np.ndarray) -> dict[str, np.ndarray]:
+        """:class:`Projection`'s offsets for many positions at their arc lengths, vectorized.
+
+        Keys ``distance_m``, ``lateral_m``, ``vertical_m`` and ``point_m`` ``(k, 3)``: the arithmetic of
+        :meth:`project` on arrays.
+        """
+        p = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+        u = np.minimum(np.maximum(np.asarray(s_m, dtype=float), 0.0), self.length_m) / self._spacing_m
+        i = np.minimum(u.astype(int), len(self.s_m) - 2)
+        f = (u - i)[:, None]
+        segment = self._segments[i]
+        point = segment[:, 0:3] + f * segment[:, 9:12]
+        tangent_xy = segment[:, 3:5] + f * segment[:, 12:14]
+        e = p - point
+        norm = np.hypot(tangent_xy[:, 0], tangent_xy[:, 1])
+        flat = norm <= 1e-9
+        lateral = (tangent_xy[:, 0] * e[:, 1] - tangent_xy[:, 1] * e[:, 0]) / np.where(flat, 1.0, norm)
+        lateral = np.where(flat, np.hypot(e[:, 0], e[:, 1]), lateral)
+        distance = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1] + e[:, 2] * e[:, 2])
+        return {"distance_m": distance, "lateral_m": lateral, "vertical_m": e[:, 2], "point_m": point}
+
     def _project(self, position_m, s_prev_m: float, window_m: float | None) -> tuple[list, float]:
         xyz = np.asarray(position_m, dtype=float).tolist()
         n = len(self.s_m)
@@ -176,16 +235,14 @@ class Reference:
     def _refine(self, p: list, j: int, ds: float) -> float:
         # Project onto the two segments next to the nearest table point; keep the closer foot.
         # Plain floats: this runs at every control and log step, where numpy on 3-vectors costs more.
-        table = self.position_m
+        table = self._table
         n = len(table)
         px, py, pz = p
-        rows = table[max(j - 1, 0):min(j + 2, n)].tolist()
-        first = max(j - 1, 0)
         best_s, best_d = j * ds, math.inf
         for a in (j - 1, j):
             if a < 0 or a + 1 >= n:
                 continue
-            (ax, ay, az), (bx, by, bz) = rows[a - first], rows[a + 1 - first]
+            (ax, ay, az), (bx, by, bz) = table[a], table[a + 1]
             sx, sy, sz = bx - ax, by - ay, bz - az
             rx, ry, rz = px - ax, py - ay, pz - az
             t = min(max((sx * rx + sy * ry + sz * rz) / (sx * sx + sy * sy + sz * sz), 0.0), 1.0)

@@ -57,6 +57,32 @@ def test_scalar_reference_lookup_equals_the_vectorized_one():
     assert np.isclose(np.linalg.norm(reference.at(123.4).tangent), 1.0)
 
 
+def test_sequence_projection_equals_one_projection_per_row_even_across_a_jump():
+    reference = reference_from_samples(circle_with_entry(300.0, lead_in_m=50.0, ramp_m=100.0, turns=1.0,
+                                                         start_m=(0, 0, 100)))
+    rng = np.random.default_rng(3)
+    s_true = np.concatenate([np.linspace(0.0, 600.0, 120), np.linspace(900.0, reference.length_m + 20.0, 60)])
+    positions = reference.at(np.minimum(s_true, reference.length_m)).position_m + rng.normal(0.0, 8.0, (180, 3))
+    window_m = 170.0
+    expected, s = [], 0.0
+    for p in positions:  # row 120 lies 300 m ahead of row 119: beyond the window of the batch
+        projection = reference.project(p, s, window_m)
+        expected.append((projection.s_m, projection.distance_m, projection.lateral_m, projection.vertical_m,
+                         *projection.point_m))
+        s = projection.s_m
+    expected = np.array(expected)
+    got, s = [], 0.0
+    for batch in np.array_split(positions, 9):
+        arc = reference.project_sequence_s(batch, s, window_m)
+        offsets = reference.offsets(batch, arc)
+        got.append(np.column_stack([arc, offsets["distance_m"], offsets["lateral_m"], offsets["vertical_m"],
+                                    offsets["point_m"]]))
+        s = arc[-1]
+    got = np.vstack(got)
+    assert np.array_equal(got[:, 0], expected[:, 0])  # the arc lengths bit for bit
+    assert np.allclose(got[:, 1:], expected[:, 1:], rtol=0.0, atol=1e-9)
+
+
 def test_samples_closer_than_5_cm_are_merged_and_a_single_point_is_refused():
     from flight.reference import distinct_samples
 
