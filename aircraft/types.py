@@ -13,6 +13,7 @@ Frame and sign conventions (local ENU, SI, radians):
 
 from __future__ import annotations
 
+import bisect
 import enum
 import math
 from dataclasses import dataclass, field
@@ -65,6 +66,23 @@ def _readonly_levels(values, name: str, count: int | None) -> np.ndarray:
 _TABLE_ARRAYS = ("min_speed_mps", "max_speed_mps", "max_climb_rad", "max_descent_rad", "min_turn_radius_m", "flight_speed_mps")
 
 
+def _interp_levels(levels: list, rows: list, x: float) -> tuple:
+    """``np.interp(x, levels, column)`` for every column of ``rows`` (one row per level), on plain floats.
+
+    numpy's arithmetic, term by term: clamped at the ends, the level's value at a level, else
+    ``slope * (x - x_j) + y_j`` with ``slope = (y_{j+1} - y_j) / (x_{j+1} - x_j)``.
+    """
+    if not x > levels[0]:  # below the table, at its first level (and NaN: as np.interp, NaN out)
+        return tuple(x if x != x else v for v in rows[0])
+    if x >= levels[-1]:
+        return tuple(rows[-1])
+    j = bisect.bisect_right(levels, x) - 1
+    if x == levels[j]:
+        return tuple(rows[j])
+    x0, x1, lower, upper = levels[j], levels[j + 1], rows[j], rows[j + 1]
+    return tuple((b - a) / (x1 - x0) * (x - x0) + a for a, b in zip(lower, upper))
+
+
 @dataclass(frozen=True, eq=False)
 class EnvelopeTable:
     """The envelope as a function of altitude, margins applied: one value per level of ``altitude_m``.
@@ -104,6 +122,11 @@ class EnvelopeTable:
         object.__setattr__(self, "altitude_m", altitude)
         for name in _TABLE_ARRAYS:
             object.__setattr__(self, name, _readonly_levels(getattr(self, name), name, altitude.size))
+        # at()'s columns level by level, as Python floats
+        columns = (self.flight_speed_mps, self.min_speed_mps, self.max_speed_mps,
+                   self.min_turn_radius_m / self.flight_speed_mps**2, self.max_climb_rad, self.max_descent_rad)
+        object.__setattr__(self, "_levels", altitude.tolist())
+        object.__setattr__(self, "_columns", np.column_stack(columns).tolist())
 
     def _interp(self, values: np.ndarray, altitude_m) -> np.ndarray:
         return np.interp(np.asarray(altitude_m, dtype=float), self.altitude_m, values)
@@ -140,15 +163,17 @@ class EnvelopeTable:
         Its ``cruise_speed_mps`` is the flight speed there (what controllers should command), its
         ``min_turn_radius_m`` the radius at that speed and the planning bank.
         """
-        h = float(altitude_m)
+        # Plain floats: controllers ask for it at every control step, where seven np.interp calls on
+        # one altitude cost more than the rest of the bounds (the same numbers: _interp_levels).
+        cruise, low, high, radius_per_speed2, climb, descent = _interp_levels(self._levels, self._columns, float(altitude_m))
         return Envelope(
-            cruise_speed_mps=float(self.flight_speed_mps_at(h)),
-            min_speed_mps=float(self.min_speed_mps_at(h)),
-            max_speed_mps=float(self.max_speed_mps_at(h)),
+            cruise_speed_mps=cruise,
+            min_speed_mps=low,
+            max_speed_mps=high,
             max_bank_rad=self.max_bank_rad,
-            min_turn_radius_m=float(self.min_turn_radius_m_at(h)),
-            max_climb_rad=float(self.max_climb_rad_at(h)),
-            max_descent_rad=float(self.max_descent_rad_at(h)),
+            min_turn_radius_m=radius_per_speed2 * cruise**2,
+            max_climb_rad=climb,
+            max_descent_rad=descent,
             min_clearance_m=self.min_clearance_m,
             max_lateral_deviation_m=self.max_lateral_deviation_m,
             max_vertical_deviation_m=self.max_vertical_deviation_m,

@@ -66,6 +66,20 @@ def test_vectorized_lookups_match_at():
         np.testing.assert_allclose(values, expected, rtol=1e-12, err_msg=method)
 
 
+@pytest.mark.parametrize("name", AIRFRAMES)
+def test_at_gives_the_vectorized_lookups_bit_for_bit(name):
+    table = load_airframe(name).envelope_table
+    levels = table.altitude_m
+    heights = np.concatenate([levels, levels + 0.3, levels - 0.7, np.linspace(-500.0, levels[-1] + 500.0, 101)])
+    for h in heights:
+        env = table.at(float(h))
+        assert (env.cruise_speed_mps, env.min_speed_mps, env.max_speed_mps, env.min_turn_radius_m, env.max_climb_rad,
+                env.max_descent_rad) == (float(table.flight_speed_mps_at(h)), float(table.min_speed_mps_at(h)),
+                                         float(table.max_speed_mps_at(h)), float(table.min_turn_radius_m_at(h)),
+                                         float(table.max_climb_rad_at(h)), float(table.max_descent_rad_at(h))), h
+    assert math.isnan(table.at(math.nan).max_climb_rad)
+
+
 def test_arrays_are_read_only_copies():
     altitude = np.array([0.0, 1000.0, 3000.0])
     table = _table(altitude_m=altitude)
