@@ -150,10 +150,10 @@ class TerrainUnder:
 
     def _evaluate(self, x_m: float, y_m: float) -> float:
         d = self.step_m
-        h = np.broadcast_to(np.asarray(self.terrain.height(np.array([x_m, x_m + d, x_m]),
-                                                           np.array([y_m, y_m, y_m + d])), dtype=float), (3,))
-        self._x0, self._y0, self._h0 = x_m, y_m, float(h[0])
-        self._gx, self._gy = (float(h[1]) - self._h0) / d, (float(h[2]) - self._h0) / d
+        h = self.terrain.height(np.array([x_m, x_m + d, x_m]), np.array([y_m, y_m, y_m + d]))
+        h0, hx, hy = h.tolist() if getattr(h, "shape", None) == (3,) else np.broadcast_to(np.asarray(h, dtype=float), (3,)).tolist()
+        self._x0, self._y0, self._h0 = x_m, y_m, h0
+        self._gx, self._gy = (hx - h0) / d, (hy - h0) / d
         self.exact = True
         return self._h0
 

@@ -13,11 +13,13 @@ hold the goal row (an arc length that jumped ahead), the rows after it are dropp
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from flight.reference import Reference
 
-BATCH_ROWS = 20  # rows projected together while the goal is out of reach (1 s at the 20 Hz log)
+BATCH_ROWS = 50  # rows projected together while the goal is out of reach (2.5 s at the 20 Hz log)
 
 # Row layout while flying: the state, the command and the controller's statistics (the rest of
 # flight.log.FLIGHT_COLUMNS is the projection, filled in by the batches).
@@ -50,6 +52,7 @@ class LogRows:
         self._n_projected = 0
         self.s_m = 0.0  # the arc length of the last projected row
         self.goal_row: int | None = None  # index of the row that reached the goal
+        self._goal_and_tangent = (*reference.goal_m.tolist(), *reference.tangent[-1].tolist())
 
     def __len__(self) -> int:
         return len(self._rows)
@@ -64,27 +67,31 @@ class LogRows:
         self._goal_tests.append(goal_test)
 
     def due(self, position_m, ground_speed_mps: float, log_period_s: float) -> bool:
-        """Whether the rows waiting should be projected now: a batch is full, or the goal may be in reach.
+        """Whether the rows waiting should be projected now: a full batch, or as many rows as the
+        aircraft needs, at twice its ground speed, to come within the goal radius or up to the goal's
+        plane (one row when it is there), once the arc length nears the goal test's start.
 
-        In reach: the aircraft could, within a batch's time at twice its ground speed, be projected
-        near the path's end and either be within the goal radius or past the goal's plane.
+        Only the cost depends on this guess: a batch that holds the goal row ends the log there.
         """
-        if len(self._rows) - self._n_projected >= BATCH_ROWS:
+        waiting = len(self._rows) - self._n_projected
+        if waiting >= BATCH_ROWS:
             return True
-        reach_m = 2.0 * ground_speed_mps * BATCH_ROWS * log_period_s
-        if self.s_m + reach_m + self.window_m < self.goal_test_from_m:
+        step_m = 2.0 * ground_speed_mps * log_period_s  # the farthest the aircraft gets per row, generously
+        if self.s_m + BATCH_ROWS * step_m < self.goal_test_from_m:
             return False
-        reference = self.reference
-        ox, oy, oz = (float(a - b) for a, b in zip(position_m, reference.goal_m))
-        tx, ty, tz = reference.tangent[-1].tolist()
-        return (ox * ox + oy * oy + oz * oz <= (self.goal_radius_m + reach_m) ** 2
-                or ox * tx + oy * ty + oz * tz >= -reach_m)
+        x, y, z = position_m.tolist()
+        gx, gy, gz, tx, ty, tz = self._goal_and_tangent
+        ox, oy, oz = x - gx, y - gy, z - gz
+        to_goal_m = min(math.sqrt(ox * ox + oy * oy + oz * oz) - self.goal_radius_m, -(ox * tx + oy * ty + oz * tz))
+        return waiting * step_m >= to_goal_m
 
     def project(self) -> bool:
         """Project the waiting rows and run the goal test on them; True if one reached the goal."""
         start = self._n_projected
         if start == len(self._rows) or self.goal_row is not None:
             return self.goal_row is not None
+        if start == len(self._rows) - 1:  # one row (near the goal): plain floats cost less than arrays
+            return self._project_one()
         raw = np.array(self._rows[start:], dtype=float)
         positions = raw[:, 1:4]
         s = self.reference.project_sequence_s(positions, self.s_m, self.window_m)
@@ -97,6 +104,26 @@ class LogRows:
         if reached.any():
             self.goal_row = start + int(np.argmax(reached))
         return self.goal_row is not None
+
+    def _project_one(self) -> bool:
+        row = self._rows[-1]
+        position = row[1:4]
+        q = self.reference.project(position, self.s_m, self.window_m)
+        self._projected.append(np.array([[q.distance_m, q.lateral_m, q.vertical_m, q.s_m, *q.point_m]]))
+        self._n_projected, self.s_m = len(self._rows), q.s_m
+        if self._goal_tests[-1] and self._goal_reached_one(position, q.s_m):
+            self.goal_row = len(self._rows) - 1
+        return self.goal_row is not None
+
+    def _goal_reached_one(self, position: tuple, s_m: float) -> bool:
+        """:meth:`_goal_reached` for one row on plain floats."""
+        gx, gy, gz, tx, ty, tz = self._goal_and_tangent
+        ox, oy, oz = position[0] - gx, position[1] - gy, position[2] - gz
+        if s_m < self.goal_test_from_m:
+            return False
+        within = math.sqrt(ox * ox + oy * oy + oz * oz) <= self.goal_radius_m
+        passed = s_m >= self.reference.length_m - 1e-6 and ox * tx + oy * ty + oz * tz >= 0.0
+        return (s_m >= self._near_end_from_m and within) or passed
 
     def _goal_reached(self, positions: np.ndarray, s: np.ndarray) -> np.ndarray:
         reference = self.reference

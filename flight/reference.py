@@ -160,16 +160,17 @@ class Reference:
         """The arc lengths of :meth:`project_s` called row after row, each from the one before.
 
         ``s[i] = project_s(positions_m[i], s[i - 1], window_m)`` with ``s[-1] = s_prev_m``: the same
-        numbers, with the squared distances of all rows to the table points they can reach computed
-        in one array operation (a flight log's rows move metres apart, their windows overlap).
+        numbers. A flight log's rows move metres apart, so their windows overlap: every row's
+        nearest point among all the table points the rows can reach is found at once, refined at
+        once, and chained by a running maximum; where that point lies inside the row's own window
+        (the usual case), it is the window's nearest point too, and the result is exact. Should a
+        row's nearest point lie outside its window, the rows are projected one by one.
         """
         positions = np.asarray(positions_m, dtype=float).reshape(-1, 3)
         n, ds = len(self.s_m), self._spacing_m
         span = int(window_m / ds) + 3
         lo = min(max(int(s_prev_m / ds), 0), n - 1)
-        # The table points the rows can reach if each advances by less than a window: computed at once;
-        # a row whose window reaches past them (a jump of more than a window) is projected by itself.
-        hi = min(n, lo + 2 * span)
+        hi = min(n, lo + 2 * span)  # the table points reachable by rows that advance less than a window in all
         x, y, z = self._xyz[:, lo:hi]
         d = np.subtract.outer(positions[:, 0], x)
         d *= d
@@ -179,18 +180,34 @@ class Reference:
         dy = np.subtract.outer(positions[:, 2], z)
         dy *= dy
         d += dy  # squared distances, summed in the order x, y, z (as _project)
-        out = np.empty(len(positions))
-        s = float(s_prev_m)
+        j = lo + d.argmin(axis=1)  # the first nearest point of the band: a window's too if the window holds it
+        s = np.maximum.accumulate(np.concatenate([[float(s_prev_m)], self._refine_many(positions, j, ds)]))
+        window_lo = np.minimum(np.maximum((s[:-1] / ds).astype(int), 0), n - 1)  # s >= 0: truncation is floor
+        window_hi = np.minimum(window_lo + span, n)
+        if np.all((window_lo <= j) & (j < window_hi)) and (hi == n or window_hi[-1] <= hi):
+            return s[1:]
+        return self._project_one_by_one(positions, s_prev_m, window_m)
+
+    def _project_one_by_one(self, positions: np.ndarray, s_prev_m: float, window_m: float) -> np.ndarray:
+        out, s = np.empty(len(positions)), float(s_prev_m)
         for i, p in enumerate(positions.tolist()):
-            row_lo = min(max(int(s / ds), 0), n - 1)
-            row_hi = min(n, row_lo + span)
-            if row_hi > hi and hi < n:
-                s = self._project(p, s, window_m)[1]
-            else:
-                j = row_lo + int(d[i, row_lo - lo:row_hi - lo].argmin())
-                s = max(self._refine(p, j, ds), s)
-            out[i] = s
+            s = out[i] = self._project(p, s, window_m)[1]
         return out
+
+    def _refine_many(self, p: np.ndarray, j: np.ndarray, ds: float) -> np.ndarray:
+        """:meth:`_refine` for rows ``p`` (k, 3) at nearest table points ``j`` (k,): the same arithmetic on arrays."""
+        n = len(self.s_m)
+        a = np.stack([j - 1, j])  # the segments before and after each nearest point
+        valid = (a >= 0) & (a + 1 < n)
+        a_safe = np.minimum(np.maximum(a, 0), n - 2)
+        start, end = self.position_m[a_safe], self.position_m[a_safe + 1]
+        sx, sy, sz = np.moveaxis(end - start, -1, 0)
+        rx, ry, rz = np.moveaxis(p - start, -1, 0)
+        t = np.minimum(np.maximum((sx * rx + sy * ry + sz * rz) / (sx * sx + sy * sy + sz * sz), 0.0), 1.0)
+        fx, fy, fz = rx - t * sx, ry - t * sy, rz - t * sz
+        d = np.where(valid, fx * fx + fy * fy + fz * fz, np.inf)
+        after = d[1] < d[0]  # the scalar loop keeps the first segment unless the second is strictly closer
+        return np.where(after, (a[1] + t[1]) * ds, (a[0] + t[0]) * ds)
 
     def offsets(self, positions_m: np.ndarray, s_m: np.ndarray) -> dict[str, np.ndarray]:
         """:class:`Projection`'s offsets for many positions at their arc lengths, vectorized.

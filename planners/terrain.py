@@ -292,7 +292,9 @@ class GridTerrain:
 
     def height(self, x_m, y_m) -> np.ndarray:
         """Bilinear height at ``(x_m, y_m)``; inputs broadcast, output has their shape."""
-        x, y = np.broadcast_arrays(np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float))
+        x, y = np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float)
+        if x.shape != y.shape:
+            x, y = np.broadcast_arrays(x, y)
         ix, fx = _cell(self.x_m, x)
         iy, fy = _cell(self.y_m, y)
         z = self.z_m
@@ -305,7 +307,8 @@ class GridTerrain:
 
 def _cell(axis: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Index of the cell holding each query (clamped to the grid) and the fraction across it."""
-    q = np.clip(q, axis[0], axis[-1])
-    i = np.clip(np.searchsorted(axis, q, side="right") - 1, 0, len(axis) - 2)
+    # ufuncs, not np.clip: its wrappers cost more than the look-up on the few points a plant asks for
+    q = np.minimum(np.maximum(q, axis[0]), axis[-1])
+    i = np.minimum(np.maximum(axis.searchsorted(q, side="right") - 1, 0), len(axis) - 2)
     frac = (q - axis[i]) / (axis[i + 1] - axis[i])
     return i, frac
