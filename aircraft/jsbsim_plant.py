@@ -129,35 +129,43 @@ class JSBSimPlant:
         c = autopilot.clamp(command)
         bank_cmd, gamma_cmd, speed_cmd = c.bank_rad, c.flight_path_rad, c.airspeed_mps
         limits, x_bounds, y_bounds = self.airframe.limits, self._x_bounds, self._y_bounds
+        x_low, x_high = x_bounds if x_bounds is not None else (-math.inf, math.inf)
+        y_low, y_high = y_bounds if y_bounds is not None else (-math.inf, math.inf)
+        stall_mps, bank_limit, pitch_limit = limits.stall_airspeed_mps, limits.max_abs_bank_rad, limits.max_abs_pitch_rad
         set_aileron, set_elevator, set_rudder, set_throttle = io.set_aileron, io.set_elevator, io.set_rudder, io.set_throttle
+        read, height, step_values, run = io.read, under.height, autopilot.step_values, fdm.run
         values, terrain_m, termination, written_m = self._values, self._terrain_now_m, None, self._terrain_written_m
         lean_above_z_m, leaned = self._lean_above_z_m, self._leaned
+        (x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed, gamma, alpha, beta, p, q, r) = values
         for _ in range(max(1, int(n_steps))):
-            (_, _, _, _, _, _, roll, pitch, _, airspeed, gamma, alpha, beta, p, q, r) = values
-            aileron, elevator, rudder, throttle = autopilot.step_values(
+            aileron, elevator, rudder, throttle = step_values(
                 bank_cmd, gamma_cmd, speed_cmd, roll, pitch, gamma, airspeed, alpha, beta, p, q, r)
             set_aileron(aileron)
             set_elevator(elevator)
             set_rudder(rudder)
             set_throttle(throttle)
-            fdm.run()
-            values = io.read()
-            x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed = values[:10]
-            terrain_m = under.height(x, y, z)
+            run()
+            values = read()
+            (x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed, gamma, alpha, beta, p, q, r) = values
+            terrain_m = height(x, y, z)
             if terrain_m != written_m:  # AGL follows the map from the next step on (flat ground: written once)
                 io.set_terrain_m(terrain_m)
                 written_m = terrain_m
             if (z > lean_above_z_m) != leaned:
                 leaned = not leaned
                 js.set_mixture(fdm, self.airframe.lean_mixture if leaned else self._rich_mixture)
-            termination = termination_of(
-                x, y, z, x + y + z + roll + pitch + yaw + airspeed + vx + vy + vz, terrain_m, airspeed, roll, pitch,
-                limits=limits, x_bounds_m=x_bounds, y_bounds_m=y_bounds)
-            if termination is not None:
-                break
+            finite_sum = x + y + z + roll + pitch + yaw + airspeed + vx + vy + vz
+            # All clear by every rule of termination_of (NaN fails every comparison): the usual step,
+            # without the call; otherwise termination_of says which rule ends the flight.
+            if not (z > terrain_m and x_low <= x <= x_high and y_low <= y <= y_high and airspeed >= stall_mps
+                    and -bank_limit <= roll <= bank_limit and -pitch_limit <= pitch <= pitch_limit
+                    and -math.inf < finite_sum < math.inf):
+                termination = termination_of(x, y, z, finite_sum, terrain_m, airspeed, roll, pitch, limits=limits,
+                                             x_bounds_m=x_bounds, y_bounds_m=y_bounds)
+                if termination is not None:
+                    break
         self._values, self._terrain_now_m, self.termination, self._leaned = values, terrain_m, termination, leaned
         self._terrain_written_m = written_m
-        x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed = values[:10]
         self.state = AircraftState(t_s=fdm.get_sim_time(), position_m=(x, y, z), velocity_mps=(vx, vy, vz),
                                    roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, airspeed_mps=airspeed,
                                    terrain_m=terrain_m)

@@ -4,6 +4,7 @@ seeds, silence, ``advance`` (many steps in one call) flying the same flight as s
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -241,3 +242,29 @@ def test_the_aerosonde_flies_at_60_hz_within_a_metre_of_its_120_hz_flight():
     (dt_60, at_60), (dt_120, at_120) = flights
     assert dt_60 == pytest.approx(1.0 / 60.0) and dt_120 == pytest.approx(1.0 / 120.0)
     assert np.max(np.linalg.norm(at_60 - at_120, axis=1)) < 1.0
+
+
+class _SmallMap(Flat):
+    x_bounds_m = (-1000.0, 300.0)
+    y_bounds_m = (-1000.0, 1000.0)
+
+
+@pytest.mark.parametrize("case", ["left_map", "stall"])
+def test_jsbsim_advance_ends_a_flight_at_the_first_step_past_a_limit(case):
+    airframe = load_airframe("c172p")
+    cruise = airframe.margins.cruise_speed_mps
+    if case == "stall":  # a stall speed just below cruise: a climb on idle throttle crosses it in seconds
+        airframe = dataclasses.replace(airframe, limits=dataclasses.replace(airframe.limits,
+                                                                            stall_airspeed_mps=0.95 * cruise))
+    plant = JSBSimPlant(airframe, _SmallMap() if case == "left_map" else Flat())
+    plant.reset(InitialCondition(np.array([0.0, 0.0, 800.0]), 0.0, 0.0, cruise), seed=0)
+    command = Command(0.0, 0.0, cruise) if case == "left_map" else Command(0.0, airframe.envelope.max_climb_rad, 5.0)
+    before = state = plant.state
+    while plant.termination is None and state.t_s < 60.0:
+        before, state = state, plant.advance(command, 1)
+    if case == "left_map":
+        assert plant.termination is Termination.LEFT_MAP
+        assert before.position_m[0] <= 300.0 < state.position_m[0]
+    else:
+        assert plant.termination is Termination.STALL
+        assert before.airspeed_mps >= airframe.limits.stall_airspeed_mps > state.airspeed_mps
