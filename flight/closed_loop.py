@@ -9,7 +9,7 @@ reports a termination (terrain strike, stall, ...), or at ``max_time_s`` (``TIME
 Between two events (a control step, a log row) the plant is advanced in one call
 (:func:`aircraft.plant.advance`: the same steps, without a state object per 120 Hz step), and
 the terrain column of the log is evaluated once for all rows at the end (one vectorized call).
-The log's rows are projected on the path in batches, and the goal test runs on them there
+The log's rows are projected on the path after the flight, or when a row could reach the goal
 (:class:`flight.log_rows.LogRows`): the same rows and the same end as a projection per row.
 
 No flight runs without end: it gets a CPU-time budget from its simulated time limit
@@ -99,7 +99,6 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
     t1 = clock()
     controller.reset(reference, state)
     plant_s, controller_s = t1 - t0, clock() - t1
-    log_period_s = steps_per_log * plant.dt_s
     command: Command | None = None
     stats: ControllerStats | None = None
     termination = Termination.TIMEOUT
@@ -115,13 +114,12 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
                 callback(state, command, stats)
             if t0 > cpu_deadline_s:
                 termination = Termination.CPU_BUDGET
-                rows.add(state, command, stats, goal_test=False)
+                rows.add(state, command, stats)
                 break
         if step % steps_per_log == 0:
-            rows.add(state, command, stats, goal_test=True)
-            v = state.velocity_mps.tolist()
-            if rows.due(state.position_m, math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]), log_period_s) \
-                    and rows.project():
+            rows.add(state, command, stats)
+            if rows.may_reach_goal() and rows.goal_reached():
+                termination = Termination.GOAL_REACHED
                 break
         if step >= max_steps:
             break
@@ -134,7 +132,7 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
         step += n_steps
         if plant.termination is not None:
             termination = plant.termination
-            rows.add(state, command, stats, goal_test=False)
+            rows.add(state, command, stats)
             break
     return _flight_log(rows, control_rows, termination, controller, plant, reference, steps_per_control,
                        steps_per_log, tic, state.position_m, goal_radius_m, terrain, (plant_s, controller_s))
@@ -142,13 +140,8 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
 
 def _flight_log(rows: LogRows, control_rows, termination, controller, plant, reference, steps_per_control,
                 steps_per_log, tic, final_position_m, goal_radius_m, terrain=None, busy_s=(0.0, 0.0)) -> FlightLog:
-    columns, n = rows.columns()  # the rows still waiting are projected here
-    if rows.goal_row is not None:  # a batch held the goal row: the flight ended there
-        termination = Termination.GOAL_REACHED
-        t_goal_s = columns["t_s"][-1]
-        control_rows = [row for row in control_rows if row[0] <= t_goal_s]
-        final_position_m = (columns["x_m"][-1], columns["y_m"][-1], columns["z_m"][-1])
-    if terrain is not None and n:  # the terrain column: one vectorized query for every row
+    columns = rows.columns()  # the rows still waiting are projected here
+    if terrain is not None and len(rows):  # the terrain column: one vectorized query for every row
         heights = terrain.height(columns["x_m"], columns["y_m"])
         columns["terrain_m"] = np.broadcast_to(np.asarray(heights, dtype=float), columns["x_m"].shape)
     step_table = np.array(control_rows, dtype=float).reshape((len(control_rows), len(CONTROLLER_STEP_COLUMNS)))

@@ -37,20 +37,26 @@ def _first_goal_row(reference, positions, window_m, goal_radius_m) -> int:
     raise AssertionError("no goal row")
 
 
-def test_a_batch_that_holds_the_goal_row_drops_the_rows_after_it():
+def test_rows_projected_late_have_the_columns_and_the_goal_row_of_a_projection_per_row():
     reference = reference_from_samples(straight_line(1000.0, start_m=(0.0, 0.0, 300.0)))
     x = np.arange(0.0, 1100.0, 2.5)  # 50 m/s at 20 Hz, on past the goal
     points = np.column_stack([x, 3.0 * np.sin(x / 80.0), 300.0 + np.cos(x / 50.0)])
-    rows = LogRows(reference, window_m=250.0, goal_radius_m=20.0)
-    for state in _states(points):
-        rows.add(state, COMMAND, STATS, goal_test=True)  # never projected while flying: one batch at the end
-    columns, n = rows.columns()
     goal = _first_goal_row(reference, points, 250.0, 20.0)
-    assert rows.goal_row == goal and n == goal + 1 < len(points)
-    assert np.array_equal(columns["x_m"], points[:n, 0])
+    rows = LogRows(reference, window_m=250.0, goal_radius_m=20.0)
+    asked = []
+    for k, state in enumerate(_states(points)):
+        rows.add(state, COMMAND, STATS)
+        if rows.may_reach_goal():
+            asked.append(k)
+            if rows.goal_reached():
+                break
+    assert k == goal and 0 < len(asked) < goal / 10  # few rows ask for the projection of those before them
+    columns = rows.columns()
+    assert np.array_equal(columns["x_m"], points[:goal + 1, 0])
     projections = [reference.project(points[0], 0.0, 250.0)]
-    for p in points[1:n]:
+    for p in points[1:goal + 1]:
         projections.append(reference.project(p, projections[-1].s_m, 250.0))
+    assert len(columns["arc_length_m"]) > 2 * BATCH_ROWS
     assert np.array_equal(columns["arc_length_m"], [q.s_m for q in projections])
     assert np.allclose(columns["lateral_cross_track_m"], [q.lateral_m for q in projections], rtol=0, atol=1e-9)
 
