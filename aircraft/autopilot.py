@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from aircraft.airframe import AutopilotGains, PIDGains
+from aircraft.airframe import AutopilotGains
 from aircraft.types import GRAVITY_MPS2, Command, Envelope
 
 
@@ -55,41 +55,19 @@ class Controls:
     throttle: float
 
 
-class _PID:
-    def __init__(self, gains: PIDGains, dt_s: float):
-        self.gains, self.dt_s, self.integral = gains, dt_s, 0.0
-
-    def output(self, error: float, rate: float, *, saturated_sign: float) -> float:
-        """PI on ``error`` minus kd * ``rate``; integrate unless it would push further into saturation."""
-        g = self.gains
-        if saturated_sign == 0.0 or math.copysign(1.0, error) != saturated_sign:
-            self.integral = _clamp(self.integral + error * self.dt_s, -g.integral_limit, g.integral_limit)
-        return g.kp * error + g.ki * self.integral - g.kd * rate
-
-
 def _clip(value: float, low: float, high: float) -> float:
     return min(max(value, low), high)
-
-
-def _clamp(value: float, low: float, high: float) -> float:
-    """``min(max(value, low), high)`` (NaN stays NaN) without two builtin calls."""
-    return low if value < low else (high if value > high else value)
-
-
-def _saturation(value: float, low: float, high: float) -> float:
-    return 1.0 if value >= high else (-1.0 if value <= low else 0.0)
 
 
 class Autopilot:
     """One instance per flight; call :meth:`step` (or :meth:`step_values`) once per simulation step."""
 
     def __init__(self, gains: AutopilotGains, envelope: Envelope, dt_s: float, trim: Controls):
-        self.envelope, self.trim = envelope, trim
-        self._roll = _PID(gains.roll, dt_s)
-        self._sideslip = _PID(gains.sideslip, dt_s)
-        self._flight_path = _PID(gains.flight_path, dt_s)
-        self._pitch = _PID(gains.pitch, dt_s)
-        self._speed = _PID(gains.speed, dt_s)
+        self.envelope, self.trim, self.dt_s = envelope, trim, float(dt_s)
+        loops = (gains.roll, gains.sideslip, gains.flight_path, gains.pitch, gains.speed)
+        # (kp, ki, kd, integral_limit) per loop, unpacked once: the 120 Hz path reads plain floats.
+        self._gains = tuple((g.kp, g.ki, g.kd, g.integral_limit) for g in loops)
+        self._integrals = [0.0] * len(loops)  # roll, sideslip, flight path, pitch, speed
         self._last = trim
         self._last_values = (trim.aileron, trim.elevator, trim.rudder, trim.throttle)
         self._alpha_trim_rad: float | None = None  # angle of attack at trim, the pitch feed-forward
@@ -122,48 +100,50 @@ class Autopilot:
         """
         t = self.trim
         last_aileron, last_elevator, last_rudder, last_throttle = self._last_values
-        roll, sideslip, flight_path, pitch, speed = self._roll, self._sideslip, self._flight_path, self._pitch, self._speed
-        copysign = math.copysign
-        # Each block is _PID.output inlined (same operations in the same order): the conditional
-        # integration, then kp * error + ki * integral - kd * rate.
+        (roll_kp, roll_ki, roll_kd, roll_limit), (slip_kp, slip_ki, slip_kd, slip_limit), \
+            (path_kp, path_ki, path_kd, path_limit), (pitch_kp, pitch_ki, pitch_kd, pitch_limit), \
+            (speed_kp, speed_ki, speed_kd, speed_limit) = self._gains
+        integrals, dt_s, copysign = self._integrals, self.dt_s, math.copysign
+        # Each loop: PI on the error minus kd * rate, its integral clamped to +-limit and frozen while
+        # the output saturates in the error's direction (conditional integration), on plain floats.
         error = bank_cmd_rad - roll_rad
         sign = 1.0 if last_aileron >= 1.0 else (-1.0 if last_aileron <= -1.0 else 0.0)
-        g = roll.gains
         if sign == 0.0 or copysign(1.0, error) != sign:
-            roll.integral = _clamp(roll.integral + error * roll.dt_s, -g.integral_limit, g.integral_limit)
-        aileron = t.aileron + (g.kp * error + g.ki * roll.integral - g.kd * p_radps)
+            v = integrals[0] + error * dt_s
+            integrals[0] = -roll_limit if v < -roll_limit else (roll_limit if v > roll_limit else v)
+        aileron = t.aileron + (roll_kp * error + roll_ki * integrals[0] - roll_kd * p_radps)
 
         cos_roll = math.cos(roll_rad)
         turn_rate_radps = GRAVITY_MPS2 * math.tan(roll_rad) / max(airspeed_mps, 1.0) * cos_roll
         error = beta_rad
         sign = -(1.0 if last_rudder >= 1.0 else (-1.0 if last_rudder <= -1.0 else 0.0))
-        g = sideslip.gains
         if sign == 0.0 or copysign(1.0, error) != sign:
-            sideslip.integral = _clamp(sideslip.integral + error * sideslip.dt_s, -g.integral_limit, g.integral_limit)
-        rudder = t.rudder - (g.kp * error + g.ki * sideslip.integral - g.kd * (r_radps - turn_rate_radps))
+            v = integrals[1] + error * dt_s
+            integrals[1] = -slip_limit if v < -slip_limit else (slip_limit if v > slip_limit else v)
+        rudder = t.rudder - (slip_kp * error + slip_ki * integrals[1] - slip_kd * (r_radps - turn_rate_radps))
 
         if self._alpha_trim_rad is None:
             self._alpha_trim_rad = alpha_rad
         elevator_sign = -(1.0 if last_elevator >= 1.0 else (-1.0 if last_elevator <= -1.0 else 0.0))
         error = flight_path_cmd_rad - flight_path_rad
-        g = flight_path.gains
         if elevator_sign == 0.0 or copysign(1.0, error) != elevator_sign:
-            flight_path.integral = _clamp(flight_path.integral + error * flight_path.dt_s, -g.integral_limit, g.integral_limit)
+            v = integrals[2] + error * dt_s
+            integrals[2] = -path_limit if v < -path_limit else (path_limit if v > path_limit else v)
         pitch_cmd = flight_path_cmd_rad + self._alpha_trim_rad * cos_roll + (
-            g.kp * error + g.ki * flight_path.integral - g.kd * 0.0)
+            path_kp * error + path_ki * integrals[2] - path_kd * 0.0)
 
         error = pitch_cmd - pitch_rad
-        g = pitch.gains
         if elevator_sign == 0.0 or copysign(1.0, error) != elevator_sign:
-            pitch.integral = _clamp(pitch.integral + error * pitch.dt_s, -g.integral_limit, g.integral_limit)
-        elevator = t.elevator - (g.kp * error + g.ki * pitch.integral - g.kd * q_radps)
+            v = integrals[3] + error * dt_s
+            integrals[3] = -pitch_limit if v < -pitch_limit else (pitch_limit if v > pitch_limit else v)
+        elevator = t.elevator - (pitch_kp * error + pitch_ki * integrals[3] - pitch_kd * q_radps)
 
         error = airspeed_cmd_mps - airspeed_mps
         sign = 1.0 if last_throttle >= 1.0 else (-1.0 if last_throttle <= 0.0 else 0.0)
-        g = speed.gains
         if sign == 0.0 or copysign(1.0, error) != sign:
-            speed.integral = _clamp(speed.integral + error * speed.dt_s, -g.integral_limit, g.integral_limit)
-        throttle = t.throttle + (g.kp * error + g.ki * speed.integral - g.kd * 0.0)
+            v = integrals[4] + error * dt_s
+            integrals[4] = -speed_limit if v < -speed_limit else (speed_limit if v > speed_limit else v)
+        throttle = t.throttle + (speed_kp * error + speed_ki * integrals[4] - speed_kd * 0.0)
 
         values = (-1.0 if aileron < -1.0 else (1.0 if aileron > 1.0 else aileron),
                   -1.0 if elevator < -1.0 else (1.0 if elevator > 1.0 else elevator),
