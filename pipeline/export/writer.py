@@ -11,7 +11,6 @@ is checked (:func:`pipeline.export.mission.check_mission`).
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 from collections.abc import Mapping
@@ -210,23 +209,8 @@ def read_track(path, flown=None) -> Track:
     columns = {"t_s": flown.t_s, "x_m": flown.position_m[:, 0], "y_m": flown.position_m[:, 1], "z_m": flown.position_m[:, 2]}
     if flown.velocity_mps is not None:
         columns.update(vx_mps=flown.velocity_mps[:, 0], vy_mps=flown.velocity_mps[:, 1], vz_mps=flown.velocity_mps[:, 2])
-    columns.update(_optional_columns(Path(path), ("roll_rad", "pitch_rad", "yaw_rad", "airspeed_mps"), len(flown.t_s)))
+    columns.update({name: getattr(flown, name) for name in ("roll_rad", "pitch_rad", "yaw_rad", "airspeed_mps")
+                    if getattr(flown, name) is not None})
     return track_from_columns(columns)
 
 
-def _optional_columns(path: Path, names, n: int) -> dict[str, np.ndarray]:
-    text = path.read_text(encoding="utf-8-sig").splitlines()
-    rows = [r for r in csv.reader(text) if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
-    header = [c.strip() for c in rows[0]]
-    out = {}
-    for name in names:
-        if name not in header:
-            continue
-        j = header.index(name)
-        try:
-            values = np.array([float(r[j]) for r in rows[1:]])
-        except (ValueError, IndexError):
-            continue  # an unreadable optional column: derived from the velocity instead
-        if len(values) == n and np.all(np.isfinite(values)):
-            out[name] = values
-    return out

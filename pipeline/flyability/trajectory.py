@@ -32,7 +32,8 @@ from planners.path import SplineBasis
 
 REQUIRED_COLUMNS = ("t_s", "x_m", "y_m", "z_m")
 VELOCITY_COLUMNS = ("vx_mps", "vy_mps", "vz_mps")
-OPTIONAL_COLUMNS = ("terrain_m", "cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m")
+OPTIONAL_COLUMNS = ("terrain_m", "cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m",
+                    "roll_rad", "pitch_rad", "yaw_rad", "airspeed_mps")
 
 
 def _readonly(array) -> np.ndarray | None:
@@ -46,7 +47,8 @@ class Trajectory:
     ``position_m`` (N, 3) ENU; optional ``velocity_mps`` (N, 3) (logged or exact),
     ``acceleration_mps2`` (N, 3) (exact, planned paths only), ``terrain_m`` (N,) (terrain height
     the simulator saw), ``cross_track_m`` (N,) (the distance to the reference path) and its
-    signed ``lateral_`` and ``vertical_`` parts;
+    signed ``lateral_`` and ``vertical_`` parts, the attitude ``roll_rad``, ``pitch_rad``,
+    ``yaw_rad`` and ``airspeed_mps`` (N,) when the log has them;
     ``source_file`` names the CSV it was read from, if any.
     """
 
@@ -58,6 +60,10 @@ class Trajectory:
     cross_track_m: np.ndarray | None = None
     lateral_cross_track_m: np.ndarray | None = None
     vertical_cross_track_m: np.ndarray | None = None
+    roll_rad: np.ndarray | None = None
+    pitch_rad: np.ndarray | None = None
+    yaw_rad: np.ndarray | None = None
+    airspeed_mps: np.ndarray | None = None
     source_file: str | None = None
 
     def __post_init__(self) -> None:
@@ -71,8 +77,7 @@ class Trajectory:
         object.__setattr__(self, "t_s", t)
         object.__setattr__(self, "position_m", position)
         for name, shape in (("velocity_mps", (n, 3)), ("acceleration_mps2", (n, 3)),
-                            ("terrain_m", (n,)), ("cross_track_m", (n,)),
-                            ("lateral_cross_track_m", (n,)), ("vertical_cross_track_m", (n,))):
+                            *((column, (n,)) for column in OPTIONAL_COLUMNS)):
             value = _readonly(getattr(self, name))
             if value is not None and value.shape != shape:
                 raise ValueError(f"{name} must have shape {shape}, got {value.shape}")

@@ -17,7 +17,7 @@ import pytest
 
 from pipeline.config.scenario import load_scenario
 from pipeline.errors import ConfigError
-from pipeline.export.writer import NO_GEO_NOTE, Track, export, frame_of
+from pipeline.export.writer import NO_GEO_NOTE, Track, export, frame_of, read_track
 
 KML = "{http://www.opengis.net/kml/2.2}"
 
@@ -162,3 +162,15 @@ def test_formats_without_their_input_are_refused_before_writing(tmp_path, dem_fr
     with pytest.raises(ConfigError, match="needs a flown track"):
         export("tacview", tmp_path / "x.acmi", scenario=dem_front, planned_m=_planned(dem_front))
     assert not list(tmp_path.iterdir())
+
+
+def test_a_logged_attitude_is_exported_as_logged_and_a_missing_one_derived(tmp_path):
+    t = np.arange(0.0, 5.0, 0.05)
+    columns = {"t_s": t, "x_m": 30.0 * t, "y_m": 0.0 * t, "z_m": 500.0 + 0.0 * t, "vx_mps": 30.0 + 0.0 * t,
+               "vy_mps": 0.0 * t, "vz_mps": 0.0 * t, "roll_rad": 0.2 + 0.0 * t, "airspeed_mps": 31.0 + 0.0 * t}
+    log = tmp_path / "flight.csv"
+    log.write_text(",".join(columns) + "\n" + "\n".join(",".join(f"{columns[k][i]:.10g}" for k in columns)
+                                                        for i in range(len(t))) + "\n", encoding="utf-8")
+    track = read_track(log)
+    assert np.allclose(track.roll_rad, 0.2) and np.allclose(track.airspeed_mps, 31.0)  # as logged
+    assert np.allclose(track.yaw_rad, 0.0) and np.allclose(track.pitch_rad, 0.0)  # derived from the velocity
