@@ -3,6 +3,7 @@
     python -m bench.bench_batch [--scenarios open_plains windy_ridge] [--planners ipso cpso] [--seeds 2]
     python -m bench.bench_batch --split [--workers 2] [--keep DIR]
     python -m bench.bench_batch --split-from DIR
+    python -m bench.bench_batch --replay DIR [--limit N] [--profile FILE]
 
 Throughput (the default): both runs use the process executor (same spawn and import costs), each
 into a fresh folder, and must give the same verdicts; the target on 2 cores is a speed-up of at
@@ -15,14 +16,22 @@ lines each job writes into its ``job.log``; then the suite's total job CPU, the 
 scenario pages and index, and the bytes written. ``--split-from DIR`` reads a batch folder made
 earlier (e.g. by another version: logs without the check/report line give "check + report" in
 one column). Writes ``bench/results/batch_split.json``.
+
+``--replay DIR`` draws the reports of a finished batch folder again, one job after the other in one
+process as a batch worker does (its scenario, path.json, flight.csv and tracking.json read back,
+then the job's :func:`pipeline.reporting.make_check_report` call) and prints each job's check and
+report CPU with the medians; the first job also pays the report modules' imports and is reported
+apart. ``--profile FILE`` writes a ``cProfile`` of the replayed reports (after the first) to FILE.
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import csv
 import io
 import json
+import logging
 import os
 import platform
 import re
@@ -147,6 +156,82 @@ def print_split(split: dict) -> None:
         print(f"scenario pages and index: {split['batch_pages_cpu_s']:.2f} s CPU; batch wall {split['wall_s']:.0f} s")
 
 
+def replay_job(job_dir: Path) -> dict:
+    """The report step of one finished job again (pipeline.batch.job.plan_and_fly's make_check_report
+    call, from the files the job wrote): its check and report CPU and the page's bytes."""
+    from pipeline.batch.job import _refinement_record, has_rows  # noqa: PLC0415
+    from pipeline.batch.jobs import JobSpec, job_scenario  # noqa: PLC0415
+    from pipeline.batch.report import job_page_links  # noqa: PLC0415
+    from pipeline.config.batch_file import WindCase  # noqa: PLC0415
+    from pipeline.config.scenario import load_scenario  # noqa: PLC0415
+    from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415
+    from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
+    from pipeline.planning import read_path_json  # noqa: PLC0415
+    from pipeline.reporting import make_check_report  # noqa: PLC0415
+
+    fields = dict(json.loads((job_dir / "report.json").read_text(encoding="utf-8"))["batch"]["job"])
+    fields.pop("rel_dir", None)
+    spec = JobSpec(**{**fields, "wind": WindCase(**fields["wind"])})
+    scenario = job_scenario(load_scenario(spec.scenario_ref), spec)
+    speed_mps = cruise_speed_mps(scenario)
+    planned_path = read_path_json(job_dir / "path.json")
+    planned = planned_from(planned_path, speed_mps)
+    tracking = json.loads((job_dir / "tracking.json").read_text(encoding="utf-8"))
+    flown = read_flight_csv(job_dir / "flight.csv") if has_rows(job_dir / "flight.csv") else None
+    record = _refinement_record(planned_path, scenario, speed_mps)
+    handler = _LineCatcher()
+    reporting_logger = logging.getLogger("pipeline.reporting")
+    reporting_logger.addHandler(handler)
+    reporting_logger.setLevel(logging.INFO)
+    try:
+        made = make_check_report(
+            terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
+            termination=tracking.get("termination"), tracking=tracking, seed=spec.seed,
+            planner=planner_summary(planned_path), speed_mps=speed_mps, extra={"refinement": record},
+            links=job_page_links(spec.rel_dir),
+        )
+    finally:
+        reporting_logger.removeHandler(handler)
+    found = {name: float(m.group(1)) for name in ("check", "report") if (m := PHASE_LINES[name].search(handler.text))}
+    return {"job": spec.rel_dir, **found, "page_bytes": len(made.html.encode("utf-8"))}
+
+
+class _LineCatcher(logging.Handler):
+    def __init__(self) -> None:
+        super().__init__(level=logging.INFO)
+        self.text = ""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.text += record.getMessage() + "\n"
+
+
+def main_replay(args) -> int:
+    out = Path(args.replay)
+    job_dirs = sorted(p.parent for p in out.glob("*/*/*/flight.csv"))[: args.limit or None]
+    if not job_dirs:
+        print(f"{out}: no finished job folders (*/*/*/flight.csv)", file=sys.stderr)
+        return 2
+    first = replay_job(job_dirs[0])  # pays the imports of matplotlib and the report modules
+    profiler = cProfile.Profile() if args.profile else None
+    if profiler:
+        profiler.enable()
+    rows = [replay_job(d) for d in job_dirs[1:]]
+    if profiler:
+        profiler.disable()
+        profiler.dump_stats(args.profile)
+    print(f"{'job':<58}{'check (s)':>10}{'report (s)':>11}{'page (kB)':>10}")
+    for row in [first, *rows]:
+        print(f"{row['job']:<58}{row.get('check', 0.0):>10.3f}{row.get('report', 0.0):>11.3f}{row['page_bytes'] / 1e3:>10.0f}")
+    measured = rows or [first]
+    medians = {k: statistics.median(r.get(k, 0.0) for r in measured) for k in ("check", "report", "page_bytes")}
+    print(f"median of {len(measured)} jobs{' after the first' if rows else ''}: check {medians['check']:.3f} s, "
+          f"report {medians['report']:.3f} s, check + report "
+          f"{statistics.median(r.get('check', 0.0) + r.get('report', 0.0) for r in measured):.3f} s CPU; "
+          f"page {medians['page_bytes'] / 1e3:.0f} kB; first job's report {first.get('report', 0.0):.3f} s "
+          f"(imports included); load average {os.getloadavg()[0]:.2f}")
+    return 0
+
+
 def main_split(args) -> int:
     if args.split_from:
         split = read_split(Path(args.split_from))
@@ -174,7 +259,12 @@ def main(argv=None) -> int:
     parser.add_argument("--split-from", metavar="DIR", help="the per-job CPU split of an existing batch folder")
     parser.add_argument("--workers", type=int, default=default_workers(), help="--split: worker processes")
     parser.add_argument("--keep", metavar="DIR", help="--split: run into DIR and keep it")
+    parser.add_argument("--replay", metavar="DIR", help="draw the reports of a finished batch folder again, in one process")
+    parser.add_argument("--limit", type=int, default=0, help="--replay: the first N jobs only")
+    parser.add_argument("--profile", metavar="FILE", help="--replay: write a cProfile of the reports to FILE")
     args = parser.parse_args(argv)
+    if args.replay:
+        return main_replay(args)
     if args.split or args.split_from:
         return main_split(args)
     jobs = bench_jobs(args.scenarios, args.planners, args.seeds)

@@ -3,9 +3,13 @@
 Every function takes :class:`~pipeline.flyability.checker.CheckResult` objects (``planned``, ``flown``; either
 may be None) and returns a matplotlib figure; :func:`report_figures` makes all of them as PNG bytes
 for :func:`pipeline.reporting.write_report`. The terrain drawing is :mod:`pipeline.plots.terrain`'s.
+With ``reuse=True`` a figure's axes come from :mod:`pipeline.plots.reuse` (built once per process,
+cleared of the previous report's data): every setting that depends on the data is made on every call.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import matplotlib
 
@@ -13,12 +17,15 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
 from matplotlib.patches import Patch
 from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullLocator
 
 from pipeline.flyability.checker import CheckResult
 from pipeline.flyability.kinds import KIND_NAMES
 from pipeline.flyability.kinds import kind as kind_of
+from pipeline.plots.reuse import Skeleton, agg_figure, skeleton
 from pipeline.plots.terrain import draw_surface, draw_top_view, draw_wind_arrow, figure_png_bytes
 
 PAGE_WIDTH_IN = 11.0  # figure width; at PAGE_DPI it fills the report page (max-width 1180 px) without scaling
@@ -66,21 +73,35 @@ def _violation_legend_handles(checks) -> list:
     ]
 
 
-def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=None, ceiling_m=None, title="",
-                    wind=None):
-    """Top view (left) and 3-D view (right) of the terrain with the planned path and the flight.
-
-    ``wind`` is ``(speed_mps, from_rad, turbulence)`` or None: an arrow in the top view where there is wind.
-    Fixed axes positions (no layout engine: constrained layout cost half of the report's drawing time).
-    """
-    checks = _checks(planned, flown)
-    fig = plt.figure(figsize=(PAGE_WIDTH_IN, 4.9))
+def _overview_skeleton() -> Skeleton:
+    # Fixed axes positions (no layout engine: constrained layout cost half of the report's drawing time).
+    fig = agg_figure(PAGE_WIDTH_IN, 4.9)
     ax_top = fig.add_axes((0.07, 0.09, 0.355, 0.76))
     ax_bar = fig.add_axes((0.435, 0.15, 0.012, 0.64))
     ax_3d = fig.add_axes((0.58, 0.0, 0.42, 0.9), projection="3d")  # room on its left for the z label
+    # the colour bar's own mappable: each report sets its colours and range (_show_colour_scale)
+    colorbar = fig.colorbar(ScalarMappable(norm=Normalize(0.0, 1.0)), cax=ax_bar, label="terrain height (m)")
+    return Skeleton(fig, (ax_top, ax_bar, ax_3d), (ax_top, ax_3d), colorbar)
+
+
+def _show_colour_scale(colorbar, mappable) -> None:
+    colorbar.mappable.set_cmap(mappable.get_cmap())
+    colorbar.mappable.set_clim(*mappable.get_clim())
+    colorbar.locator = MaxNLocator(5)
+
+
+def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=None, ceiling_m=None, title="",
+                    wind=None, reuse: bool = False):
+    """Top view (left) and 3-D view (right) of the terrain with the planned path and the flight.
+
+    ``wind`` is ``(speed_mps, from_rad, turbulence)`` or None: an arrow in the top view where there is wind.
+    """
+    checks = _checks(planned, flown)
+    sk = skeleton("report overview", _overview_skeleton, reuse=reuse)
+    fig, (ax_top, _, ax_3d) = sk.figure, sk.axes
     mappable = draw_top_view(ax_top, terrain, start_m=start_m, goal_m=goal_m, resolution=TOP_VIEW_RESOLUTION,
                              contour_labels=False)  # the colour bar gives the heights; labels cost a fifth of the figure
-    fig.colorbar(mappable, cax=ax_bar, label="terrain height (m)")
+    _show_colour_scale(sk.colorbar, mappable)
     for check, style in checks:
         ax_top.plot(check.position_m[:, 0], check.position_m[:, 1], **style)
         _mark_violations(ax_top, check)
@@ -101,7 +122,6 @@ def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=N
     for axis in (ax_3d.xaxis, ax_3d.yaxis, ax_3d.zaxis):
         axis.set_major_locator(MaxNLocator(4))
     ax_top.locator_params(nbins=5)
-    ax_bar.yaxis.set_major_locator(MaxNLocator(5))
     ax_3d.view_init(elev=28, azim=-125)
     ax_3d.grid(False)  # the 3-D grid lines were a quarter of the view's drawing; the ticks stay
     if title:
@@ -131,11 +151,20 @@ def _z_top(checks, ceiling_m):
     return min(top, ceiling_m) if ceiling_m is not None else top
 
 
-def altitude_profile_figure(*, planned=None, flown=None, title=""):
+def _one_axes_skeleton(height_in: float, **margins) -> Callable[[], Skeleton]:
+    def build() -> Skeleton:
+        fig = agg_figure(PAGE_WIDTH_IN, height_in)
+        ax = fig.subplots()
+        fig.subplots_adjust(**margins)
+        return Skeleton(fig, (ax,), (ax,))
+    return build
+
+
+def altitude_profile_figure(*, planned=None, flown=None, title="", reuse: bool = False):
     """Altitude along the track with the terrain under it and the clearance floor."""
     checks = _checks(planned, flown)
-    fig, ax = plt.subplots(figsize=(PAGE_WIDTH_IN, 3.6))
-    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.13, top=0.84)
+    sk = skeleton("report altitude", _one_axes_skeleton(3.6, left=0.07, right=0.985, bottom=0.13, top=0.84), reuse=reuse)
+    fig, (ax,) = sk.figure, sk.axes
     ground_check = flown if flown is not None else planned
     unit, per_m = _distance_unit(checks)
     longest_m = max(float(c.along_track_m[-1]) for c, _ in checks)
@@ -167,8 +196,7 @@ def altitude_profile_figure(*, planned=None, flown=None, title=""):
     ax.set_ylim(bottom=base)
     ax.locator_params(axis="y", nbins=5)
     ax.grid(alpha=0.3)
-    if title:
-        ax.set_title(title, fontsize=10, y=1.0)
+    ax.set_title(title, fontsize=10, y=1.0)  # also when empty: a reused axes may hold the last one
     return fig
 
 
@@ -212,7 +240,14 @@ def _distance_unit(checks) -> tuple[str, float]:
     return ("km", 1e-3) if longest_m >= 2000.0 else ("m", 1.0)
 
 
-def limits_figure(*, planned=None, flown=None, title=""):
+def _limits_skeleton() -> Skeleton:
+    fig = agg_figure(PAGE_WIDTH_IN, 5.6)
+    axes = tuple(fig.subplots(2, 1, sharex=True))
+    fig.subplots_adjust(left=0.085, right=0.985, bottom=0.09, top=0.87, hspace=0.28)
+    return Skeleton(fig, axes, axes)
+
+
+def limits_figure(*, planned=None, flown=None, title="", reuse: bool = False):
     """Curvature (top) and flight-path angle (bottom) along the track: the planned path and the
     flight on the same axes, the limits at each sample's altitude, violations shaded.
 
@@ -222,8 +257,8 @@ def limits_figure(*, planned=None, flown=None, title=""):
     """
     checks = _checks(planned, flown)
     unit, per_m = _distance_unit(checks)
-    fig, (ax_k, ax_g) = plt.subplots(2, 1, figsize=(PAGE_WIDTH_IN, 5.6), sharex=True)
-    fig.subplots_adjust(left=0.085, right=0.985, bottom=0.09, top=0.87, hspace=0.28)
+    sk = skeleton("report limits", _limits_skeleton, reuse=reuse)
+    fig, (ax_k, ax_g) = sk.figure, sk.axes
     for check, style in checks:
         s = check.along_track_m * per_m
         band = (0.0, 0.06) if check.source == "planned" and flown is not None else (0.0, 1.0)
@@ -245,7 +280,11 @@ def limits_figure(*, planned=None, flown=None, title=""):
     positive = curvature_all[np.isfinite(curvature_all) & (curvature_all > 0)]
     if positive.size and judged.limits.max_curvature_per_m / max(positive.min(), 1e-12) > 30:
         ax_k.set_yscale("log")
-        ax_k.yaxis.set_major_locator(LogLocator(subs=(1.0, 3.0)))  # labels at 1 and 3 x 10^k ...
+        decades = np.log10(max(float(np.max(positive)), judged.limits.max_curvature_per_m) / positive.min())
+        # labels at 1 and 3 x 10^k; over many decades at every few 10^k (given subs, LogLocator gives
+        # no tick at all when it has to skip decades) ...
+        ax_k.yaxis.set_major_locator(LogLocator(subs=(1.0, 3.0), numticks=20) if decades <= 6
+                                     else LogLocator(subs=(1.0,), numticks=8))
         ax_k.yaxis.set_major_formatter(FuncFormatter(_power_of_ten_label))  # plain text: mathtext was 10 % of the drawing
         ax_k.yaxis.set_minor_locator(NullLocator())  # ... and no minor ticks: most of a log axis's drawing cost
     methods = ", ".join(f"{c.source} {c.derivative_method}" for c, _ in checks)
@@ -272,14 +311,14 @@ def limits_figure(*, planned=None, flown=None, title=""):
     return fig
 
 
-def cross_track_figure(t_s, series_m: dict, *, title=""):
+def cross_track_figure(t_s, series_m: dict, *, title="", reuse: bool = False):
     """Tracking error of the flight against time: one line per series (3-D distance, lateral, vertical)."""
     t = np.asarray(t_s, float)
     colours = {"cross_track_m": "black", "lateral_cross_track_m": "tab:blue", "vertical_cross_track_m": "tab:orange"}
     names = {"cross_track_m": "3-D distance to the path", "lateral_cross_track_m": "lateral (signed)",
              "vertical_cross_track_m": "vertical (signed)"}
-    fig, ax = plt.subplots(figsize=(PAGE_WIDTH_IN, 3.2))
-    fig.subplots_adjust(left=0.07, right=0.985, bottom=0.15, top=0.86)
+    sk = skeleton("report cross-track", _one_axes_skeleton(3.2, left=0.07, right=0.985, bottom=0.15, top=0.86), reuse=reuse)
+    fig, (ax,) = sk.figure, sk.axes
     for key, values in series_m.items():
         e = np.asarray(values, float)
         rms = float(np.sqrt(np.mean(e**2)))
@@ -292,25 +331,27 @@ def cross_track_figure(t_s, series_m: dict, *, title=""):
     ax.locator_params(axis="y", nbins=5)
     ax.grid(alpha=0.3)
     ax.legend(loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=len(series_m), fontsize=8, frameon=False)
-    if title:
-        ax.set_title(title, fontsize=10, y=1.0)
+    ax.set_title(title, fontsize=10, y=1.0)
     return fig
 
 
 def report_figures(terrain, *, planned=None, flown=None, cross_track=None, start_m=None, goal_m=None,
-                   ceiling_m=None, wind=None, dpi: int = PAGE_DPI) -> dict[str, bytes]:
+                   ceiling_m=None, wind=None, dpi: int = PAGE_DPI, reuse: bool = True) -> dict[str, bytes]:
     """All figures of a report as ``{caption: PNG bytes}``, in reading order.
 
     ``cross_track`` is ``(t_s, {column name: errors})`` of the flight, if known; ``wind`` as in
     :func:`overview_figure`. Each figure is drawn once at the page's width and written as a
-    256-colour PNG (docs/performance.md, "Reports").
+    256-colour PNG (docs/performance.md, "Jobs and reports"); ``reuse``: on the axes of the
+    process's previous report (:mod:`pipeline.plots.reuse`), the same picture as on new ones.
     """
     makers = {
         "Terrain with the planned path and the flown trajectory (violations marked)": lambda: overview_figure(
-            terrain, planned=planned, flown=flown, start_m=start_m, goal_m=goal_m, ceiling_m=ceiling_m, wind=wind),
-        "Altitude along the track": lambda: altitude_profile_figure(planned=planned, flown=flown),
-        "Curvature and flight-path angle along the track": lambda: limits_figure(planned=planned, flown=flown),
+            terrain, planned=planned, flown=flown, start_m=start_m, goal_m=goal_m, ceiling_m=ceiling_m, wind=wind,
+            reuse=reuse),
+        "Altitude along the track": lambda: altitude_profile_figure(planned=planned, flown=flown, reuse=reuse),
+        "Curvature and flight-path angle along the track": lambda: limits_figure(planned=planned, flown=flown,
+                                                                                  reuse=reuse),
     }
     if cross_track is not None:
-        makers["Cross-track error"] = lambda: cross_track_figure(*cross_track)
+        makers["Cross-track error"] = lambda: cross_track_figure(*cross_track, reuse=reuse)
     return {caption: figure_png_bytes(make(), dpi=dpi, palette=True) for caption, make in makers.items()}
