@@ -77,7 +77,7 @@ def _overview_skeleton() -> Skeleton:
     # Fixed axes positions (no layout engine: constrained layout cost half of the report's drawing time).
     fig = agg_figure(PAGE_WIDTH_IN, 4.9)
     ax_top = fig.add_axes((0.07, 0.09, 0.355, 0.76))
-    ax_bar = fig.add_axes((0.435, 0.15, 0.012, 0.64))
+    ax_bar = fig.add_axes((0.45, 0.15, 0.012, 0.64))  # clear of the top view's last x tick label
     ax_3d = fig.add_axes((0.58, 0.0, 0.42, 0.9), projection="3d")  # room on its left for the z label
     # the colour bar's own mappable: each report sets its colours and range (_show_colour_scale)
     colorbar = fig.colorbar(ScalarMappable(norm=Normalize(0.0, 1.0)), cax=ax_bar, label="terrain height (m)")
