@@ -85,7 +85,8 @@ def _overview_skeleton() -> Skeleton:
 
 
 def _show_colour_scale(colorbar, mappable) -> None:
-    colorbar.mappable.set_cmap(mappable.get_cmap())
+    if colorbar.mappable.get_cmap() != mappable.get_cmap():  # each change redraws the bar
+        colorbar.mappable.set_cmap(mappable.get_cmap())
     colorbar.mappable.set_clim(*mappable.get_clim())
     colorbar.locator = MaxNLocator(5)
 
