@@ -9,8 +9,6 @@ leaves it.
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,12 +18,15 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
 from matplotlib.lines import Line2D
 
 from pipeline.flyability.kinds import KIND_NAMES
 from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.verdict import ERROR, VERDICT_MARKERS
 from pipeline.plots.report import PAGE_DPI, PAGE_WIDTH_IN, TOP_VIEW_RESOLUTION
+from pipeline.plots.reuse import Skeleton, agg_figure, show_colour_scale, skeleton
 from pipeline.plots.terrain import draw_top_view, draw_wind_arrow, figure_png_bytes, mark_endpoints
 
 
@@ -54,14 +55,19 @@ def read_planned(job_dir: Path) -> np.ndarray | None:
 
 
 def _read_flight_columns(job_dir: Path) -> np.ndarray | None:
-    """t, x, y, z of flight.csv, or None."""
+    """t, x, y, z of flight.csv (numeric cells only, as the flight log writes them), or None.
+
+    numpy's C reader: the csv module's rows of dicts were a sixth of a scenario page's CPU."""
     try:
-        text = (job_dir / "flight.csv").read_text(encoding="utf-8")
-        reader = csv.DictReader(io.StringIO(text))
-        rows = [(float(r["t_s"]), float(r["x_m"]), float(r["y_m"]), float(r["z_m"])) for r in reader]
-    except (OSError, ValueError, KeyError, TypeError):
+        header, *lines = (job_dir / "flight.csv").read_text(encoding="utf-8").splitlines()
+        names = header.strip().split(",")
+        columns = [names.index(name) for name in ("t_s", "x_m", "y_m", "z_m")]
+        rows = [line for line in lines if line.strip()]
+        if not rows:
+            return None
+        return np.loadtxt(rows, delimiter=",", usecols=columns, ndmin=2)
+    except (OSError, ValueError, TypeError):  # unreadable, a column missing, a cell not a number
         return None
-    return np.asarray(rows) if rows else None
 
 
 def _decimate(array: np.ndarray, max_points: int) -> np.ndarray:
@@ -137,25 +143,33 @@ def _verdict_point(points: np.ndarray, index: int, count: int) -> np.ndarray:
     return points[int(np.searchsorted(distance, fraction * distance[-1]).clip(0, len(points) - 1))]
 
 
-def scenario_figure(scenario, tracks: list[JobTracks], *, wind=None, dpi: int = PAGE_DPI) -> bytes:
+def _scenario_skeleton() -> Skeleton:
+    fig = agg_figure(PAGE_WIDTH_IN, 4.9)
+    top = fig.add_axes((0.07, 0.1, 0.34, 0.72))
+    bar = fig.add_axes((0.42, 0.16, 0.01, 0.6))
+    side = fig.add_axes((0.555, 0.1, 0.43, 0.66))
+    colorbar = fig.colorbar(ScalarMappable(norm=Normalize(0.0, 1.0)), cax=bar, label="terrain height (m)")
+    return Skeleton(fig, (top, bar, side), (top, side), colorbar)
+
+
+def scenario_figure(scenario, tracks: list[JobTracks], *, wind=None, dpi: int = PAGE_DPI, reuse: bool = True) -> bytes:
     """The scenario's terrain with every job's paths, as PNG bytes (the page embeds them).
 
     Colour = planner; planned dashed, flown solid; the verdict as the marker's shape; the
     flights' sustained violations as thick segments in the kind's colour; ``wind`` as
     ``(speed_mps, from_rad, turbulence)`` draws an arrow; tracks that leave the map widen the view
-    and the map's edge is drawn.
+    and the map's edge is drawn. ``reuse``: on the axes of the process's previous scenario figure
+    (:mod:`pipeline.plots.reuse`), the same picture as on new ones.
     """
     terrain = scenario.terrain
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     planners = sorted({t.planner for t in tracks})
     colours = _planner_colours(planners)
 
-    fig = plt.figure(figsize=(PAGE_WIDTH_IN, 4.9))
-    top = fig.add_axes((0.07, 0.1, 0.34, 0.72))
-    bar = fig.add_axes((0.42, 0.16, 0.01, 0.6))
-    side = fig.add_axes((0.555, 0.1, 0.43, 0.66))
+    sk = skeleton("scenario overview", _scenario_skeleton, reuse=reuse)
+    fig, (top, _, side) = sk.figure, sk.axes
     mappable = draw_top_view(top, terrain, resolution=TOP_VIEW_RESOLUTION, contour_labels=False)
-    fig.colorbar(mappable, cax=bar, label="terrain height (m)")
+    show_colour_scale(sk.colorbar, mappable)
     kinds_seen = []
     for track in tracks:
         for kind, points in track.violations:

@@ -25,7 +25,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullLocato
 from pipeline.flyability.checker import CheckResult
 from pipeline.flyability.kinds import KIND_NAMES
 from pipeline.flyability.kinds import kind as kind_of
-from pipeline.plots.reuse import Skeleton, agg_figure, skeleton
+from pipeline.plots.reuse import Skeleton, agg_figure, show_colour_scale, skeleton
 from pipeline.plots.terrain import draw_surface, draw_top_view, draw_wind_arrow, figure_png_bytes
 
 PAGE_WIDTH_IN = 11.0  # figure width; at PAGE_DPI it fills the report page (max-width 1180 px) without scaling
@@ -79,16 +79,9 @@ def _overview_skeleton() -> Skeleton:
     ax_top = fig.add_axes((0.07, 0.09, 0.355, 0.76))
     ax_bar = fig.add_axes((0.45, 0.15, 0.012, 0.64))  # clear of the top view's last x tick label
     ax_3d = fig.add_axes((0.58, 0.0, 0.42, 0.9), projection="3d")  # room on its left for the z label
-    # the colour bar's own mappable: each report sets its colours and range (_show_colour_scale)
+    # the colour bar's own mappable: each report sets its colours and range (show_colour_scale)
     colorbar = fig.colorbar(ScalarMappable(norm=Normalize(0.0, 1.0)), cax=ax_bar, label="terrain height (m)")
     return Skeleton(fig, (ax_top, ax_bar, ax_3d), (ax_top, ax_3d), colorbar)
-
-
-def _show_colour_scale(colorbar, mappable) -> None:
-    if colorbar.mappable.get_cmap() != mappable.get_cmap():  # each change redraws the bar
-        colorbar.mappable.set_cmap(mappable.get_cmap())
-    colorbar.mappable.set_clim(*mappable.get_clim())
-    colorbar.locator = MaxNLocator(5)
 
 
 def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=None, ceiling_m=None, title="",
@@ -102,7 +95,8 @@ def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=N
     fig, (ax_top, _, ax_3d) = sk.figure, sk.axes
     mappable = draw_top_view(ax_top, terrain, start_m=start_m, goal_m=goal_m, resolution=TOP_VIEW_RESOLUTION,
                              contour_labels=False)  # the colour bar gives the heights; labels cost a fifth of the figure
-    _show_colour_scale(sk.colorbar, mappable)
+    show_colour_scale(sk.colorbar, mappable)
+    sk.colorbar.locator = MaxNLocator(5)
     for check, style in checks:
         ax_top.plot(check.position_m[:, 0], check.position_m[:, 1], **style)
         _mark_violations(ax_top, check)

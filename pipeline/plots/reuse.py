@@ -57,6 +57,13 @@ def skeleton(key: str, build: Callable[[], Skeleton], *, reuse: bool = True) -> 
     return found
 
 
+def show_colour_scale(colorbar, mappable) -> None:
+    """Show ``mappable``'s colours and range on a skeleton's colour bar (built on a mappable of its own)."""
+    if colorbar.mappable.get_cmap() != mappable.get_cmap():  # each change redraws the bar
+        colorbar.mappable.set_cmap(mappable.get_cmap())
+    colorbar.mappable.set_clim(*mappable.get_clim())
+
+
 def forget_skeletons() -> None:
     """Drop this thread's skeletons (the next figures are built fresh)."""
     _LOCAL.__dict__.pop("skeletons", None)

@@ -8,6 +8,7 @@ import numpy as np
 from PIL import Image
 
 from pipeline.plots.batch import JobTracks, _verdict_point, leaves_map, scenario_figure
+from pipeline.plots.reuse import forget_skeletons
 
 
 def _track(planner: str, verdict: str, offset_m: float) -> JobTracks:
@@ -38,3 +39,18 @@ def test_scenario_figure_is_a_page_width_palette_png():
                           wind=(6.0, np.radians(270.0), "moderate"))
     image = Image.open(io.BytesIO(png))
     assert image.mode == "P" and image.width == 1100 and len(png) < 150_000
+
+
+def test_a_scenario_figure_on_reused_axes_is_the_one_on_new_axes():
+    from pipeline.config.scenario import load_scenario
+
+    plains, ridge = load_scenario("open_plains"), load_scenario("windy_ridge")
+    tracks_a = [_track("ipso", "FLYABLE", 0.0), _track("cpso", "NOT_FLYABLE", 300.0)]
+    tracks_b = [_track("abc", "ERROR", 2500.0)]  # leaves the map: a wider view, the map's edge, another title
+    wind = (6.0, np.radians(270.0), "moderate")
+    new_a = scenario_figure(plains, tracks_a, wind=wind, reuse=False)
+    new_b = scenario_figure(ridge, tracks_b, reuse=False)
+    forget_skeletons()
+    drawn = [scenario_figure(plains, tracks_a, wind=wind), scenario_figure(ridge, tracks_b),
+             scenario_figure(plains, tracks_a, wind=wind)]
+    assert drawn == [new_a, new_b, new_a] and new_a != new_b
