@@ -146,8 +146,8 @@ def _verdict_point(points: np.ndarray, index: int, count: int) -> np.ndarray:
 def _scenario_skeleton() -> Skeleton:
     fig = agg_figure(PAGE_WIDTH_IN, 4.9)
     top = fig.add_axes((0.07, 0.1, 0.34, 0.72))
-    bar = fig.add_axes((0.42, 0.16, 0.01, 0.6))
-    side = fig.add_axes((0.555, 0.1, 0.43, 0.66))
+    bar = fig.add_axes((0.435, 0.16, 0.01, 0.6))  # clear of the top view's last x tick label
+    side = fig.add_axes((0.58, 0.1, 0.405, 0.66))
     colorbar = fig.colorbar(ScalarMappable(norm=Normalize(0.0, 1.0)), cax=bar, label="terrain height (m)")
     return Skeleton(fig, (top, bar, side), (top, side), colorbar)
 
