@@ -7,7 +7,7 @@ import io
 import numpy as np
 from PIL import Image
 
-from pipeline.plots.batch import JobTracks, _verdict_point, leaves_map, scenario_figure
+from pipeline.plots.batch import JobTracks, _verdict_point, leaves_map, read_flown, scenario_figure
 from pipeline.plots.reuse import forget_skeletons
 
 
@@ -54,3 +54,12 @@ def test_a_scenario_figure_on_reused_axes_is_the_one_on_new_axes():
     drawn = [scenario_figure(plains, tracks_a, wind=wind), scenario_figure(ridge, tracks_b),
              scenario_figure(plains, tracks_a, wind=wind)]
     assert drawn == [new_a, new_b, new_a] and new_a != new_b
+
+
+def test_a_flight_log_is_read_by_its_column_names_and_a_broken_one_gives_no_track(tmp_path):
+    log = tmp_path / "flight.csv"
+    log.write_text("z_m,t_s,y_m,x_m,solver_status\n3,0,2,1,1\n6,0.5,5,4,1\n")
+    assert read_flown(tmp_path).tolist() == [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [4.0, 5.0, 6.0]]  # the last row kept
+    for text in ("", "t_s,x_m,y_m,z_m\n", "t_s,x_m,y_m\n0,1,2\n", "t_s,x_m,y_m,z_m\n0,1,2,x\n", "t_s,x_m,y_m,z_m\n0,1,2,3\n1,2\n"):
+        log.write_text(text)
+        assert read_flown(tmp_path) is None, repr(text)
