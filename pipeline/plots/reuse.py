@@ -1,8 +1,8 @@
 """Figures reused across the reports one process draws: the skeleton built once, the data redrawn.
 
-A batch worker draws the same four report figures for every job. Building a figure's axes and
-their tick objects was about a third of its CPU (docs/performance.md, "Jobs and reports"), and
-none of it depends on the job: :func:`skeleton` builds a figure's :class:`Skeleton` (figure, axes,
+A batch worker draws the same four report figures for every job (and a batch the same scenario
+figure for every scenario). Building a figure's axes and their tick objects was about 30 % of a
+report's CPU (docs/performance.md, "Jobs and reports"), and none of it depends on the job: :func:`skeleton` builds a figure's :class:`Skeleton` (figure, axes,
 colour bar) on its first use in a thread and, on later uses, hands the same one back with every
 data artist removed (lines, collections, patches, images, texts, legends) and the axes' data
 limits, autoscaling and scales reset, so that what is drawn next gives the same picture as on a
