@@ -5,9 +5,10 @@ radius, half the maximum climb angle), and the IPSO plan (seed 2) of each built-
 (``c172p_valley``, ``uav_hills``). Controllers (:data:`CONTROLLERS`): ``default`` is what scenarios
 and the built-in suite fly (the NMPC with its default options), ``fast`` the real-time-iteration
 NMPC (:data:`FAST`), ``converged`` the sqpmethod reference (:data:`CONVERGED`), ``l1`` the
-baseline. Accuracy: every path at 10 Hz in calm air, the S-curves also in moderate turbulence
-(seed 7 for all). Speed: the calm S-curves at 5 Hz, with the solve times (wall clock, as logged),
-the controller's CPU per step, the CPU real-time factor and the plant-only ceiling of the same
+baseline; every controller gets the airframe's envelope by altitude, as in scenarios. Accuracy:
+every path at 10 Hz in calm air, the S-curves also in moderate turbulence (seed 7 for all). Speed:
+the calm S-curves at 5 Hz, with the solve times (wall clock, as logged), the controller's CPU per
+step, the CPU real-time factor and the plant-only ceiling of the same
 flight (simulated time over the plant's CPU time).
 
 Writes ``bench/results/tracking.json``.
@@ -47,8 +48,8 @@ FLAT = GaussianPeaksTerrain((8000.0, 8000.0), np.array([[4000.0, 4000.0, 0.0, 50
 # The controllers compared: the default (what scenarios and the built-in suite fly: the NMPC with
 # its default options), the fast real-time-iteration NMPC, the converged sqpmethod reference
 # (the default of 2026-12-13: 30 x 0.2 s, iterated to convergence) and L1.
-FAST = {"solver": "rti", "horizon_steps": 15, "dt_s": 0.4, "rk4_substeps": 2}
-CONVERGED = {"solver": "sqpmethod", "horizon_steps": 30, "dt_s": 0.2, "rk4_substeps": 1}
+FAST = {"solver": "rti", "horizon_steps": 15, "dt_s": 0.4, "rk4_substeps": 2, "move_blocks": 8}
+CONVERGED = {"solver": "sqpmethod", "horizon_steps": 30, "dt_s": 0.2, "rk4_substeps": 1, "move_blocks": 0}
 CONTROLLERS = (("default", "nmpc", None), ("fast", "nmpc", FAST), ("converged", "nmpc", CONVERGED), ("l1", "l1", None))
 SPEED_RATE_HZ = 5.0  # most built-in scenarios fly at 5 Hz
 
@@ -63,10 +64,11 @@ def fly_once(airframe, samples, terrain, controller_name, *, plant_kind="jsbsim"
              options=None) -> dict:
     envelope = airframe.envelope
     reference = reference_from_samples(samples)
+    # the airframe's envelope by altitude, as scenarios give it (the command bounds read it every step)
     if controller_name == "nmpc":
-        controller = make_nmpc(envelope, lags_of(airframe), options)
+        controller = make_nmpc(envelope, lags_of(airframe), options, envelope_table=airframe.envelope_table)
     else:
-        controller = L1Controller(envelope)
+        controller = L1Controller(envelope, envelope_table=airframe.envelope_table)
     if plant_kind == "jsbsim":
         plant = JSBSimPlant(airframe, terrain, turbulence=turbulence)
     else:

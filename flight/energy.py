@@ -14,9 +14,11 @@ dives or stalls. So every step bounds the commands by the envelope at the aircra
 
 from __future__ import annotations
 
+import bisect
+import functools
 from dataclasses import dataclass
 
-from aircraft.types import AircraftState, Envelope
+from aircraft.types import AircraftState, Envelope, EnvelopeTable
 
 CLIMBING_PLAN_RAD = 0.01  # a plan steeper than this (0.6 deg) climbs; shallower is level flight
 # how far below its minimum speed an aircraft must be before it stops climbing: the flight speed is
@@ -38,13 +40,42 @@ class CommandBounds:
 def command_bounds(envelope: Envelope, state: AircraftState, plan_flight_path_rad: float,
                    envelope_table=None) -> CommandBounds:
     """The bounds at the aircraft's altitude and airspeed (see the module docstring)."""
-    here = envelope_table.at(float(state.position_m[2])) if envelope_table is not None else envelope
-    lowest, highest = -here.max_descent_rad, here.max_climb_rad
+    if isinstance(envelope_table, EnvelopeTable):  # the four columns needed, on plain floats
+        min_speed, max_speed, max_climb, max_descent = _at(_columns(envelope_table), float(state.position_m[2]))
+    else:  # any object with at(altitude) -> Envelope, or the one-altitude envelope
+        here = envelope_table.at(float(state.position_m[2])) if envelope_table is not None else envelope
+        min_speed, max_speed = here.min_speed_mps, here.max_speed_mps
+        max_climb, max_descent = here.max_climb_rad, here.max_descent_rad
+    lowest, highest = -max_descent, max_climb
     if plan_flight_path_rad > CLIMBING_PLAN_RAD:
         lowest = max(lowest, 0.0)
-    if state.airspeed_mps < here.min_speed_mps - SLOW_MARGIN_MPS:
+    if state.airspeed_mps < min_speed - SLOW_MARGIN_MPS:
         highest = min(highest, 0.0)
     lowest = min(lowest, highest)
-    v_max = max(here.max_speed_mps, here.min_speed_mps)
-    flight_speed = min(max(envelope.cruise_speed_mps, here.min_speed_mps), v_max)
-    return CommandBounds(lowest, highest, here.min_speed_mps, v_max, flight_speed)
+    v_max = max(max_speed, min_speed)
+    flight_speed = min(max(envelope.cruise_speed_mps, min_speed), v_max)
+    return CommandBounds(lowest, highest, min_speed, v_max, flight_speed)
+
+
+@functools.lru_cache(maxsize=16)  # a table hashes by identity; a process flies few airframes
+def _columns(table: EnvelopeTable) -> tuple[list, list]:
+    """The table's levels and, per level, (min speed, max speed, max climb, max descent) as floats."""
+    rows = list(zip(table.min_speed_mps.tolist(), table.max_speed_mps.tolist(), table.max_climb_rad.tolist(),
+                    table.max_descent_rad.tolist()))
+    return table.altitude_m.tolist(), rows
+
+
+def _at(columns: tuple[list, list], h: float) -> tuple[float, ...]:
+    """The columns at altitude ``h``: :meth:`EnvelopeTable.at`'s numbers (``np.interp``'s formula, clamped ends).
+
+    :meth:`EnvelopeTable.at` builds a whole envelope with seven ``np.interp`` calls, about 20 µs:
+    a tenth of a control step of the real-time-iteration NMPC.
+    """
+    levels, rows = columns
+    if h <= levels[0]:
+        return rows[0]
+    if h >= levels[-1]:
+        return rows[-1]
+    j = bisect.bisect_right(levels, h) - 1
+    x0, x1, lower, upper = levels[j], levels[j + 1], rows[j], rows[j + 1]
+    return tuple((b - a) / (x1 - x0) * (h - x0) + a for a, b in zip(lower, upper))

@@ -55,7 +55,7 @@ from flight.controller import (
 )
 from flight.energy import CommandBounds, command_bounds
 from flight.l1 import L1Options, l1_command
-from flight.nmpc_options import NMPCOptions, nmpc_options
+from flight.nmpc_options import NMPCOptions, block_lengths, nmpc_options
 from flight.reference import Reference
 
 QP_MAX_ITER = 200  # qrqp iterations per QP (it needs tens here; its default of 1000 lets a bad QP run long)
@@ -120,6 +120,10 @@ class _Problem:
             if o.terrain_clearance_m is not None:
                 g.append(x_next[2] - h_k - o.terrain_clearance_m + S[k])
                 res.append(o.w_terrain_slack_per_m * S[k])
+        # Move blocking: a stage inside a block flies the command of the stage before (equality rows
+        # after the others, so the terrain rows keep their places).
+        starts = set(np.cumsum((0,) + block_lengths(o)[:-1]).tolist())
+        g += [U[:, k] - U[:, k - 1] for k in range(1, N) if k not in starts]
         w = ca.vertcat(ca.vec(X), ca.vec(U), S)
         r = ca.vertcat(*res)
         f = ca.sumsqr(r)
@@ -239,6 +243,7 @@ class NMPCController:
         self.lags = lags
         self.options = options if isinstance(options, NMPCOptions) else nmpc_options(options)
         self.wind_mps = np.asarray(wind_mps, dtype=float).reshape(3)
+        self._wind = self.wind_mps.tolist()
         self.terrain = terrain
         if self.options.terrain_clearance_m is not None and terrain is None:
             raise ValueError("terrain_clearance_m needs a terrain (an object with height(x, y))")
@@ -263,6 +268,7 @@ class NMPCController:
         self._reference = reference
         self._s_m = reference.project(state0.position_m).s_m
         self._plan_X: np.ndarray | None = None  # last successful plan
+        self._plan_course = None  # its course at the nodes (the unwrap of the measured course)
         self._plan_U: np.ndarray | None = None
         self._plan_t_s = 0.0
         self._w = None
@@ -299,6 +305,7 @@ class NMPCController:
             self._lam_x = sol["lam_x"]  # the next solve's multiplier warm start
             self._lam_g = sol["lam_g"]
             self._plan_X, self._plan_U = pb.split(w)
+            self._plan_course = self._plan_X[3]
             self._plan_t_s = state.t_s
             u = np.clip(self._plan_U[:, 0], self._lbu, self._ubu)
             fallback = FALLBACK_NONE
@@ -336,19 +343,23 @@ class NMPCController:
         return np.array([command.bank_rad, command.flight_path_rad, command.airspeed_mps]), FALLBACK_GUIDANCE_LAW
 
     def _measured_state(self, state: AircraftState) -> np.ndarray:
+        return np.array(self._measured_values(state))
+
+    def _measured_values(self, state: AircraftState) -> list:
+        """The measured state (position, course unwrapped against the last plan, flight-path angle, airspeed, bank)."""
         # Plain floats: this runs at every control step, where numpy on 3-vectors costs more.
-        (vx, vy, vz), (wx, wy, wz) = state.velocity_mps.tolist(), self.wind_mps.tolist()
+        (vx, vy, vz), (wx, wy, wz) = state.velocity_mps.tolist(), self._wind
         ax, ay, az = vx - wx, vy - wy, vz - wz
         chi = math.atan2(ay, ax)
         gamma = math.atan2(az, math.hypot(ax, ay))
-        if self._plan_X is not None:  # unwrap against the prediction for now (its course only)
+        course = self._plan_course
+        if course is not None:  # unwrap against the prediction for now (its course only)
             tau = (state.t_s - self._plan_t_s) / self.options.dt_s
             i = min(int(tau), self.problem.N - 1)
-            course = self._plan_X[3]
             chi_pred = course[i] + min(tau - i, 1.0) * (course[i + 1] - course[i])
             chi += 2.0 * math.pi * round((chi_pred - chi) / (2.0 * math.pi))
         x, y, z = state.position_m.tolist()
-        return np.array([x, y, z, chi, gamma, max(state.airspeed_mps, 1.0), state.roll_rad])
+        return [x, y, z, chi, gamma, max(state.airspeed_mps, 1.0), state.roll_rad]
 
     def _parameters(self, x0: np.ndarray, state: AircraftState, cruise: float) -> np.ndarray:
         """The solver's parameters; ``cruise`` is the airspeed to fly here (``CommandBounds.flight_speed_mps``)."""

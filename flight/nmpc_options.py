@@ -25,6 +25,10 @@ class NMPCOptions:
     horizon_steps: int = 15
     dt_s: float = 0.4
     rk4_substeps: int = 2  # RK4 steps per shooting interval (longer intervals stay accurate)
+    # Move blocking: the commands are held over this many blocks of stages (the first blocks one
+    # stage each, the later ones longer, :func:`block_lengths`); 0 (or >= horizon_steps): one command
+    # per stage. 8 blocks: 24 QP variables instead of 45, the same accuracy (docs/flight.md)
+    move_blocks: int = 8
     bank_margin_rad: float = math.radians(5.0)
     w_lateral_per_m: float = 1.0
     w_vertical_per_m: float = 1.0
@@ -50,6 +54,8 @@ class NMPCOptions:
     max_solve_time_s: float = 0.5  # a solve that takes longer counts as failed (its fallback flies)
 
     def __post_init__(self) -> None:
+        if not 0 <= self.move_blocks <= MAX_HORIZON_STEPS:
+            raise ValueError(f"NMPC option move_blocks must be an integer in [0, {MAX_HORIZON_STEPS}], got {self.move_blocks}")
         for key in ("horizon_steps", "rk4_substeps", "max_iter"):
             if getattr(self, key) < 1:
                 raise ValueError(f"NMPC option {key} must be an integer >= 1, got {getattr(self, key)}")
@@ -75,6 +81,22 @@ class NMPCOptions:
             raise ValueError(f"NMPC option {negative[0]} must be >= 0, got {getattr(self, negative[0])}")
         if not 0 <= self.bank_margin_rad < math.pi / 2:
             raise ValueError(f"NMPC option bank_margin must be in [0, 90) deg, got {math.degrees(self.bank_margin_rad):g} deg")
+
+
+def block_lengths(o: NMPCOptions) -> tuple[int, ...]:
+    """Stages per command block (they sum to ``horizon_steps``; all ones without move blocking).
+
+    Move blocking (Cagienard, Grieder, Kerrigan & Morari, "Move blocking strategies in receding
+    horizon control", J. Process Control 17(6), 2007, doi:10.1016/j.jprocont.2007.01.001): the
+    first half of the blocks are single stages, where the first command is decided; the remaining
+    stages are shared evenly by the other blocks, the longer ones last. At most ``horizon_steps`` blocks.
+    """
+    N = o.horizon_steps
+    blocks = o.move_blocks if 0 < o.move_blocks < N else N
+    singles = blocks // 2
+    rest, later = N - singles, blocks - singles  # later >= 1
+    base, extra = divmod(rest, later)
+    return (1,) * singles + (base,) * (later - extra) + (base + 1,) * extra
 
 
 def nmpc_options(options: dict | None = None) -> NMPCOptions:

@@ -39,8 +39,9 @@ from flight.codegen import c_compiler, cache_dir, compiled_function
 from flight.controller import FALLBACK_NONE, STATUS_FAILED, STATUS_ITERATION_LIMIT, ControllerStats
 from flight.energy import command_bounds
 from flight.nmpc import _STAGE_PARAMS, NMPCController, _interval, _unit_ground_velocity
-from flight.nmpc_options import NMPCOptions
+from flight.nmpc_options import NMPCOptions, block_lengths
 
+_HEAD = N_STATES + 10  # the parameters before the path rows (layout of _CondensedQP)
 _INFINITY = 1e20  # "no bound" for the QP solvers (daqp takes finite numbers)
 _QP_OPTIONS = {  # per solver: silent, bounded iterations (a solve never hangs), warm start where it has one
     "daqp": {"daqp": {"iter_limit": 200}},
@@ -67,29 +68,49 @@ def _stage_functions(lags: InnerLoopLags, o: NMPCOptions):
     return model, residual
 
 
+def _total(terms: list):
+    """The sum of SX terms (no 0 + first term: one stage's sum is that stage's expression itself)."""
+    total = terms[0]
+    for term in terms[1:]:
+        total = total + term
+    return total
+
+
 class _CondensedQP:
-    """The QP-data function ``(p, U_bar, lbu, ubu) -> (h, g, a, lba, uba, lbx, ubx, X, stage)`` and its sizes."""
+    """The QP-data function ``(p, U, lbu, ubu) -> (h, g, a, lba, uba, lbx, ubx, course, stage, U0)`` and its sizes.
+
+    ``U``: the blocks' start commands, ``U0`` the same clamped to ``[lbu, ubu]``, where the QP is
+    linearized (the QP's variables are steps from it); ``course``: the rollout's course at the nodes.
+    """
 
     def __init__(self, lags: InnerLoopLags, envelope: Envelope, o: NMPCOptions):
         N, nx, nu = o.horizon_steps, N_STATES, N_COMMANDS
         self.N = N
         terrain = o.terrain_clearance_m is not None
-        self.n_dU, self.n_s = nu * N, (N if terrain else 0)
+        self.n_s = N if terrain else 0
         bank_bound = envelope.max_bank_rad - o.bank_margin_rad
         if bank_bound <= 0:
             raise ValueError(f"NMPC option bank_margin ({math.degrees(o.bank_margin_rad):g} deg) leaves no bank below the "
                              f"airframe's limit ({math.degrees(envelope.max_bank_rad):g} deg)")
         x0, wind, u_prev, v_ref = ca.SX.sym("x0", nx), ca.SX.sym("wind", 3), ca.SX.sym("u_prev", nu), ca.SX.sym("v_ref")
-        along, rows = ca.SX.sym("along"), ca.SX.sym("rows", _STAGE_PARAMS, N)
-        beyond, terrain_heights = ca.SX.sym("beyond", N), ca.SX.sym("terrain", N)
+        along, s0, length = ca.SX.sym("along"), ca.SX.sym("s0"), ca.SX.sym("length")
+        rows, terrain_heights = ca.SX.sym("rows", _STAGE_PARAMS, N), ca.SX.sym("terrain", N)
         # The parameters: flight.nmpc's first 14 (state, wind, last command, cruise), then the along-path
-        # speed, the path table's rows interpolated at the horizon's arc lengths (Reference.rows_at),
-        # how far each lies past the path's end, and the terrain heights: the stage parameters of
-        # flight.nmpc are computed here, in the compiled function, instead of by numpy at every step.
-        p = ca.vertcat(x0, wind, u_prev, v_ref, along, ca.vec(rows), beyond, terrain_heights)
+        # speed, the arc length of the aircraft's projection, the path's length (_HEAD in all), the
+        # path table's rows interpolated at the horizon's arc lengths (Reference.rows_at) and the
+        # terrain heights: the stage parameters of flight.nmpc are computed here, in the compiled
+        # function, instead of by numpy at every step.
+        p = ca.vertcat(x0, wind, u_prev, v_ref, along, s0, length, ca.vec(rows), terrain_heights)
+        # how far each stage's arc length (RTIController._write_parameters' formula) lies past the path's end
+        beyond = ca.vertcat(*[ca.fmax((k + 1) * (along * o.dt_s) + s0 - length, 0.0) for k in range(N)])
         stage = self._stage_parameters(rows, beyond, terrain_heights, along, v_ref, bank_bound)
         self.n_p = p.numel()
-        U = ca.SX.sym("U", nu, N)
+        self.blocks = block_lengths(o)  # stages per command (move blocking)
+        self.first_stage = np.cumsum((0,) + self.blocks[:-1])  # each block's first stage
+        n_b = self.n_b = len(self.blocks)
+        self.n_dU = nu * n_b
+        V = ca.SX.sym("V", nu, n_b)  # the blocks' commands; stage k flies its block's
+        U = ca.horzcat(*[V[:, b] for b, length in enumerate(self.blocks) for _ in range(length)])
         lbu, ubu = ca.SX.sym("lbu", nu), ca.SX.sym("ubu", nu)
         model, residual = _stage_functions(lags, o)
 
@@ -102,15 +123,15 @@ class _CondensedQP:
             B.append(B_k)
             Q.append(ca.mtimes(C_k.T, C_k))
             q.append(ca.mtimes(C_k.T, r_k))
-        H_uu, g_u = self._condense(A, B, Q, q)
+        H_uu, g_u = self._condense(A, B, Q, q, self.blocks)
         r_u = self._command_residuals(U, stage, u_prev, v_ref, o)
-        J_u = ca.DM(ca.evalf(ca.jacobian(r_u, ca.vec(U))))  # constant: the command residuals are linear
+        J_u = ca.DM(ca.evalf(ca.jacobian(r_u, ca.vec(V))))  # constant: the command residuals are linear
         H_uu = H_uu + 2.0 * ca.mtimes(J_u.T, J_u)
         g_u = g_u + 2.0 * ca.mtimes(J_u.T, r_u)
-        dU_low = ca.repmat(lbu, N, 1) - ca.vec(U)
-        dU_high = ca.repmat(ubu, N, 1) - ca.vec(U)
+        dU_low = ca.repmat(lbu, n_b, 1) - ca.vec(V)
+        dU_high = ca.repmat(ubu, n_b, 1) - ca.vec(V)
         if terrain:
-            z_rows = self._height_rows(A, B)
+            z_rows = self._height_rows(A, B, self.blocks)
             heights = ca.vertcat(*[X[k + 1][2] for k in range(N)])
             h = ca.diagcat(H_uu, 2.0 * o.w_terrain_slack_per_m ** 2 * ca.DM.eye(N))
             g = ca.vertcat(g_u, ca.DM.zeros(N))
@@ -124,9 +145,14 @@ class _CondensedQP:
             lba = uba = ca.SX(0, 1)
             lbx, ubx = dU_low, dU_high
         self.sparsity = {"h": h.sparsity(), "a": a.sparsity()}
-        self.function = ca.Function("nmpc_qp_data", [p, ca.vec(U), lbu, ubu],
-                                    [h, g, a, lba, uba, lbx, ubx, ca.horzcat(*X), stage],
-                                    ["p", "U", "lbu", "ubu"], ["h", "g", "a", "lba", "uba", "lbx", "ubx", "X", "stage"])
+        course = ca.vertcat(*[x[3] for x in X])
+        at_point = ca.Function("at_point", [p, ca.vec(V), lbu, ubu], [h, g, a, lba, uba, lbx, ubx, course, stage])
+        # The linearization point: the start commands clamped to this step's bounds (here, not in numpy).
+        guess = ca.SX.sym("U", self.n_dU)
+        point = ca.fmax(ca.fmin(guess, ca.repmat(ubu, n_b, 1)), ca.repmat(lbu, n_b, 1))
+        self.function = ca.Function("nmpc_qp_data", [p, guess, lbu, ubu], [*at_point(p, point, lbu, ubu), point],
+                                    ["p", "U", "lbu", "ubu"],
+                                    ["h", "g", "a", "lba", "uba", "lbx", "ubx", "course", "stage", "U0"])
         self.n_w = self.n_dU + self.n_s
         self.lbu = np.array([-bank_bound, -envelope.max_descent_rad, envelope.min_speed_mps])
         self.ubu = np.array([bank_bound, envelope.max_climb_rad, envelope.max_speed_mps])
@@ -148,42 +174,69 @@ class _CondensedQP:
         return ca.horzcat(*stages)
 
     @staticmethod
-    def _condense(A, B, Q, q):
-        """Gauss-Newton Hessian and gradient of the state residuals in the commands (backward recursion).
+    def _condense(A, B, Q, q, blocks):
+        """Gauss-Newton Hessian and gradient of the state residuals in the block commands (backward recursion).
 
-        ``x_{k+1}`` depends on ``u_j`` (j <= k) through ``Phi(k, j) B_j``, ``Phi(k, j) = A_k ... A_{j+1}``.
+        ``x_{k+1}`` depends on ``u_j`` (j <= k) through ``Phi(k, j) B_j``, ``Phi(k, j) = A_k ... A_{j+1}``;
+        ``W_j``, ``w_j``: the Hessian and gradient of the residuals from ``x_{j+1}`` on in ``x_{j+1}``.
+        A block's command moves every stage of the block, so its Hessian column is the sum of its
+        stages' columns: ``M_i = sum_{j in b, j >= i} Phi(j, i)^T W_j B_j``, one backward sweep per
+        block, and ``2 B_i^T M_i`` is the sum of the stage Hessian blocks ``(i, j in b, j >= i)``.
         """
-        N, nu = len(B), N_COMMANDS
-        H = [[None] * N for _ in range(N)]
-        g = [None] * N
-        W, w = Q[N - 1], q[N - 1]
-        for j in range(N - 1, -1, -1):
-            if j < N - 1:
-                W = Q[j] + ca.mtimes(ca.mtimes(A[j + 1].T, W), A[j + 1])
-                w = q[j] + ca.mtimes(A[j + 1].T, w)
-            g[j] = 2.0 * ca.mtimes(B[j].T, w)
-            M = ca.mtimes(W, B[j])
-            H[j][j] = 2.0 * ca.mtimes(B[j].T, M)
-            for i in range(j - 1, -1, -1):
-                M = ca.mtimes(A[i + 1].T, M)
-                H[i][j] = 2.0 * ca.mtimes(B[i].T, M)
-                H[j][i] = H[i][j].T
-        zero = ca.SX(nu, nu)
-        return ca.blockcat([[H[i][j] if H[i][j] is not None else zero for j in range(N)] for i in range(N)]), ca.vertcat(*g)
+        N = len(B)
+        W, w = [None] * N, [None] * N
+        W[N - 1], w[N - 1] = Q[N - 1], q[N - 1]
+        for j in range(N - 2, -1, -1):
+            W[j] = Q[j] + ca.mtimes(ca.mtimes(A[j + 1].T, W[j + 1]), A[j + 1])
+            w[j] = q[j] + ca.mtimes(A[j + 1].T, w[j + 1])
+        WB = [ca.mtimes(W[j], B[j]) for j in range(N)]
+        n_b = len(blocks)
+        H = [[None] * n_b for _ in range(n_b)]
+        g = [None] * n_b
+        starts = np.cumsum((0,) + tuple(blocks))
+        block_of = [b for b, length in enumerate(blocks) for _ in range(length)]
+        for b in range(n_b - 1, -1, -1):
+            first, last = int(starts[b]), int(starts[b + 1]) - 1
+            g[b] = _total([2.0 * ca.mtimes(B[i].T, w[i]) for i in range(first, last + 1)])
+            sums = [None] * n_b  # row block a: sum over its stages of 2 B_i^T M_i
+            M = None
+            for i in range(last, -1, -1):
+                if M is None:
+                    M = WB[i]
+                else:
+                    M = ca.mtimes(A[i + 1].T, M)
+                    if i >= first:
+                        M = M + WB[i]
+                term = 2.0 * ca.mtimes(B[i].T, M)
+                a = block_of[i]
+                sums[a] = term if sums[a] is None else sums[a] + term
+            for a in range(b):
+                H[a][b] = sums[a]
+                H[b][a] = sums[a].T
+            if first == last:
+                H[b][b] = sums[b]  # one stage: 2 B^T W B, as without blocking
+            else:  # the upper sum T (j >= i) counts each stage pair once: T + T^T less the diagonal
+                diagonal = _total([2.0 * ca.mtimes(B[i].T, WB[i]) for i in range(first, last + 1)])
+                full = sums[b] + sums[b].T - diagonal
+                H[b][b] = 0.5 * (full + full.T)
+        return ca.blockcat(H), ca.vertcat(*g)
 
     @staticmethod
-    def _height_rows(A, B):
-        """d z_{k+1} / d U for every stage (lower block triangular, N x 3 N)."""
+    def _height_rows(A, B, blocks):
+        """d z_{k+1} / d V for every stage (N x 3 n_b; the blocks' columns sum their stages')."""
         N, nu = len(B), N_COMMANDS
+        block_of = [b for b, length in enumerate(blocks) for _ in range(length)]
         rows = []
         for k in range(N):
             v = ca.SX(ca.DM([[0, 0, 1, 0, 0, 0, 0]]))
-            blocks = [None] * N
+            columns = [None] * len(blocks)
             for j in range(k, -1, -1):
-                blocks[j] = ca.mtimes(v, B[j])
+                term = ca.mtimes(v, B[j])
+                a = block_of[j]
+                columns[a] = term if columns[a] is None else columns[a] + term
                 if j:
                     v = ca.mtimes(v, A[j])
-            rows.append(ca.horzcat(*[b if b is not None else ca.SX(1, nu) for b in blocks]))
+            rows.append(ca.horzcat(*[c if c is not None else ca.SX(1, nu) for c in columns]))
         return ca.vertcat(*rows)
 
     @staticmethod
@@ -252,18 +305,23 @@ class RTIController(NMPCController):
         self._qp = _Buffered(ca.conic("nmpc_qp", o.qp_solver, qp.sparsity, self._qp_options(o)), shared)
         self._failing_qp = None  # the QP solver with no iterations allowed (injected failures): built on use
         self._bank_bound_rad = float(qp.ubu[0])
-        self._lbu, self._ubu = qp.lbu.copy(), qp.ubu.copy()
         self._n_dU = qp.n_dU
-        N = qp.N  # per-step scratch and views, allocated once
-        self._lbU, self._ubU = np.tile(self._lbu, N), np.tile(self._ubu, N)
-        self._lbU_stages, self._ubU_stages = self._lbU.reshape((N, N_COMMANDS)), self._ubU.reshape((N, N_COMMANDS))
+        N, n_b, inputs, outputs = qp.N, qp.n_b, self._data.inputs, self._data.outputs
+        # This step's command bounds are written straight into the QP data's inputs (the bank's never change).
+        self._lbu, self._ubu = inputs["lbu"], inputs["ubu"]
+        self._lbu[:], self._ubu[:] = qp.lbu, qp.ubu
+        self._block_of = np.repeat(np.arange(n_b), qp.blocks)  # stage k flies block _block_of[k]
+        self._solution = np.empty(qp.n_dU)  # the last solution's commands, block by block (self._U once solved)
+        self._guess_blocks = inputs["U"].reshape((n_b, N_COMMANDS))  # per-step views, allocated once
+        self._solution_blocks = self._solution.reshape((n_b, N_COMMANDS))
+        self._step_dU = self._qp.outputs["x"][:qp.n_dU]  # the QP step's commands (a view)
         self._stage_s = np.empty(N)
-        p = self._data.inputs["p"]  # views of its blocks (the layout of _CondensedQP)
-        self._rows_view = p[N_STATES + 8:N_STATES + 8 + N * _STAGE_PARAMS].reshape((N, _STAGE_PARAMS))
-        self._beyond_view = p[N_STATES + 8 + N * _STAGE_PARAMS:N_STATES + 8 + N * (_STAGE_PARAMS + 1)]
-        self._terrain_view = p[N_STATES + 8 + N * (_STAGE_PARAMS + 1):]
-        self._stage_out = self._data.outputs["stage"].reshape((N, _STAGE_PARAMS))  # row k: stage k's parameters
-        self._shift_one = np.minimum(1 + np.arange(N), N - 1)
+        p = inputs["p"]
+        self._rows_view = p[_HEAD:_HEAD + N * _STAGE_PARAMS].reshape((N, _STAGE_PARAMS))
+        self._terrain_view = p[_HEAD + N * _STAGE_PARAMS:]
+        self._stage_out = outputs["stage"].reshape((N, _STAGE_PARAMS))  # row k: stage k's parameters
+        # A shift by one stage: each block starts from the command the old plan flew one stage after its start.
+        self._shift_one = self._block_of[np.minimum(1 + qp.first_stage, N - 1)]
 
     @staticmethod
     def _qp_options(o: NMPCOptions, *, failing: bool = False) -> dict:
@@ -283,24 +341,22 @@ class RTIController(NMPCController):
 
     def reset(self, reference, state0: AircraftState) -> None:
         super().reset(reference, state0)
-        self._U: np.ndarray | None = None  # the last solution's commands, (3 N) stage by stage
+        self._U: np.ndarray | None = None  # the last solution's commands, (3 n_b) block by block
+        self._u_prev = self._u_prev.tolist()
 
     def step(self, state: AircraftState) -> tuple[Command, ControllerStats]:
-        o, N, data = self.options, self.problem.N, self._data.inputs
+        o, reference = self.options, self._reference
         vx, vy, vz = state.velocity_mps.tolist()
         window = 4.0 * max(math.sqrt(vx * vx + vy * vy + vz * vz), 1.0) + 50.0
-        self._s_m = self._reference.project_s(state.position_m, self._s_m, window)
-        tangent_now = self._reference.tangent_at(self._s_m)
+        self._s_m = reference.project_s(state.position_m, self._s_m, window)
+        tangent_now = reference.tangent_at(self._s_m)
         flight_path_rad = math.asin(min(max(tangent_now[2], -1.0), 1.0))  # as Reference.at computes it
         bounds = command_bounds(self.envelope, state, flight_path_rad, self.envelope_table)
-        lbu, ubu = self._lbu, self._ubu
+        lbu, ubu = self._lbu, self._ubu  # the QP data's inputs: over the whole horizon, clamped there
         lbu[1], ubu[1] = bounds.min_flight_path_rad, bounds.max_flight_path_rad
         lbu[2], ubu[2] = bounds.min_airspeed_mps, bounds.max_airspeed_mps
-        self._write_parameters(data["p"], state, tangent_now, bounds.flight_speed_mps)
-        self._lbU_stages[:], self._ubU_stages[:] = lbu, ubu  # the bounds over the horizon (views of _lbU, _ubU)
-        np.maximum(np.minimum(self._shifted_commands(state.t_s), self._ubU, out=data["U"]), self._lbU,
-                   out=data["U"])
-        data["lbu"][:], data["ubu"][:] = lbu, ubu
+        self._write_parameters(state, (vx, vy, vz), tangent_now, bounds.flight_speed_mps)
+        self._write_start(state.t_s)
         qp = self.failing_qp if self._steps in o.inject_failure_steps else self._qp
         self._steps += 1
         tic, tic_cpu = time.perf_counter(), time.thread_time()
@@ -309,62 +365,73 @@ class RTIController(NMPCController):
         if status != STATUS_FAILED and solve_time_s > o.max_solve_time_s:
             status, detail = STATUS_FAILED, f"solve took {solve_time_s:.3g} s > max_solve_time_s {o.max_solve_time_s:g} s"
         if status != STATUS_FAILED:
-            U = data["U"] + qp.outputs["x"][: self._n_dU]
-            self._U = U
-            self._plan_U = U.reshape((N, N_COMMANDS)).T
-            self._plan_X = self._data.outputs["X"].reshape((N + 1, N_STATES)).T.copy()
+            outputs = self._data.outputs
+            step_dU = self._step_dU if qp is self._qp else qp.outputs["x"][: self._n_dU]
+            self._U = np.add(outputs["U0"], step_dU, out=self._solution)
+            self._plan_course = outputs["course"].tolist()
             self._plan_t_s = state.t_s
-            self._w = U  # a solution exists: the next start is a shift of it
-            u = np.maximum(np.minimum(self._plan_U[:, 0], ubu), lbu)
+            self._w = self._U  # a solution exists: the next start is a shift of it
+            bank, gamma, speed = self._U[0:3].tolist()  # the first command, within this step's bounds
+            bank = min(max(bank, -self._bank_bound_rad), self._bank_bound_rad)
+            gamma = min(max(gamma, bounds.min_flight_path_rad), bounds.max_flight_path_rad)
+            speed = min(max(speed, bounds.min_airspeed_mps), bounds.max_airspeed_mps)
             fallback = FALLBACK_NONE
         else:
             u, fallback = self._fallback(state)
-        self._u_prev = u
-        bank, gamma, speed = u.tolist()
+            bank, gamma, speed = u.tolist()
+        self._u_prev = [bank, gamma, speed]
         return Command(bank, gamma, speed), ControllerStats(status, iterations, solve_time_s, fallback, detail,
                                                                    solve_cpu_s)
 
-    def _write_parameters(self, p: np.ndarray, state: AircraftState, tangent_now: list, cruise: float) -> None:
-        """The QP data's parameters (layout of :class:`_CondensedQP`) written in place into ``p``.
+    def _write_parameters(self, state: AircraftState, velocity: tuple, tangent_now: tuple, cruise: float) -> None:
+        """The QP data's parameters (layout of :class:`_CondensedQP`) written in place.
 
         Python only samples the path: the horizon's arc lengths advanced at the along-path ground
         speed (as :meth:`NMPCController._parameters`) and the table rows there, one gather; the stage
         parameters are computed from them inside the compiled function.
         """
-        o, reference = self.options, self._reference
-        p[0:N_STATES] = self._measured_state(state)
-        p[N_STATES:N_STATES + 3] = self.wind_mps
-        p[N_STATES + 3:N_STATES + 6] = self._u_prev
-        p[N_STATES + 6] = cruise
-        vx, vy, vz = state.velocity_mps.tolist()
+        o, reference, p = self.options, self._reference, self._data.inputs["p"]
+        vx, vy, vz = velocity
         along = vx * tangent_now[0] + vy * tangent_now[1] + vz * tangent_now[2]
-        p[N_STATES + 7] = along = min(max(along, 0.5 * cruise), 1.5 * cruise + self._wind_speed_mps)
-        s, beyond = self._stage_s, self._beyond_view
-        np.multiply(self._stage_index, along * o.dt_s, out=s)
+        along = min(max(along, 0.5 * cruise), 1.5 * cruise + self._wind_speed_mps)
+        length = reference.length_m
+        p[0:_HEAD] = [*self._measured_values(state), *self._wind, *self._u_prev, cruise, along, self._s_m, length]
+        s = np.multiply(self._stage_index, along * o.dt_s, out=self._stage_s)
         s += self._s_m
-        np.subtract(s, reference.length_m, out=beyond)
-        np.maximum(beyond, 0.0, out=beyond)
-        np.minimum(s, reference.length_m, out=s)  # s >= 0: it starts at the projection, along > 0
+        if s[-1] > length:  # past the path's end (the compiled function continues the path straight)
+            np.minimum(s, length, out=s)  # s >= 0: it starts at the projection, along > 0
         self._rows_view[:] = reference.rows_at(s)
         if self.terrain is not None and o.terrain_clearance_m is not None:
             self._data.evaluate()  # the horizon's reference points, then the terrain under them
             stage = self._stage_out
             self._terrain_view[:] = np.asarray(self.terrain.height(stage[:, 0], stage[:, 1]), dtype=float).reshape(-1)
 
-    def _shifted_commands(self, t_s: float) -> np.ndarray:
-        """The last solution shifted by the elapsed time (its last command held); feed-forward on the first step."""
-        N = self.problem.N
+    def _write_start(self, t_s: float) -> None:
+        """The QP data's start commands: the last solution shifted by the elapsed time (its last command
+        held), feed-forward on the first step; the QP data clamp them to this step's bounds.
+
+        With move blocking each block takes the shifted plan's command at the block's first stage.
+        """
+        qp, guess = self.problem, self._data.inputs["U"]
         if self._U is None:
             self._data.evaluate()  # the stage parameters for these parameters (the commands do not matter)
-            stage = self._stage_out
-            U = np.empty((N, N_COMMANDS))
-            U[:, 0], U[:, 1], U[:, 2] = stage[:, 6], stage[:, 7], self._data.inputs["p"][N_STATES + 6]
-            return U.ravel()
+            stage = self._stage_out[qp.first_stage]
+            blocks = self._guess_blocks
+            blocks[:, 0], blocks[:, 1], blocks[:, 2] = stage[:, 6], stage[:, 7], self._data.inputs["p"][N_STATES + 6]
+            return
         shift = math.floor(max((t_s - self._plan_t_s) / self.options.dt_s, 0.0) + 1e-9)
-        if shift == 1:  # the usual case (a control period of dt_s): its index precomputed
-            return self._U.reshape((N, N_COMMANDS))[self._shift_one].ravel()
-        index = np.minimum(shift + np.arange(N), N - 1)
-        return self._U.reshape((N, N_COMMANDS))[index].ravel()
+        if shift == 0:  # a control period shorter than dt_s: the last solution as it is
+            guess[:] = self._U
+        elif shift == 1:  # a control period of dt_s: its index precomputed
+            np.take(self._solution_blocks, self._shift_one, axis=0, out=self._guess_blocks)
+        else:
+            index = self._block_of[np.minimum(shift + qp.first_stage, qp.N - 1)]
+            np.take(self._solution_blocks, index, axis=0, out=self._guess_blocks)
+
+    def _fallback(self, state: AircraftState) -> tuple[np.ndarray, int]:
+        if self._U is not None:  # the last plan stage by stage (only a fallback needs it)
+            self._plan_U = self._solution_blocks[self._block_of].T
+        return super()._fallback(state)
 
     def _iterate(self, qp: _Buffered) -> tuple[int, int, str]:
         """One Gauss-Newton step (a second one when the first moves a command by more than the threshold)."""
@@ -382,6 +449,6 @@ class RTIController(NMPCController):
             if (iteration == 2 or o.second_iteration_bank_rad == math.inf
                     or float(np.max(np.abs(dU[0::3]))) <= o.second_iteration_bank_rad):
                 return STATUS_ITERATION_LIMIT, iteration, ""
-            self._data.inputs["U"] += dU  # re-linearize at the first step's solution
-            np.clip(self._data.inputs["U"], self._lbU, self._ubU, out=self._data.inputs["U"])
+            # re-linearize at the first step's solution (the QP data clamp it to the bounds)
+            np.add(self._data.outputs["U0"], dU, out=self._data.inputs["U"])
         raise AssertionError("unreachable")
