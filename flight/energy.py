@@ -40,21 +40,29 @@ class CommandBounds:
 def command_bounds(envelope: Envelope, state: AircraftState, plan_flight_path_rad: float,
                    envelope_table=None) -> CommandBounds:
     """The bounds at the aircraft's altitude and airspeed (see the module docstring)."""
+    return CommandBounds(*command_bound_values(envelope, float(state.position_m[2]), state.airspeed_mps,
+                                               plan_flight_path_rad, envelope_table))
+
+
+def command_bound_values(envelope: Envelope, altitude_m: float, airspeed_mps: float, plan_flight_path_rad: float,
+                         envelope_table=None) -> tuple[float, float, float, float, float]:
+    """:func:`command_bounds`' numbers as a tuple in :class:`CommandBounds`' order (a controller's step
+    needs no dataclass: building one costs about 2 µs, a third of this function)."""
     if isinstance(envelope_table, EnvelopeTable):  # the four columns needed, on plain floats
-        min_speed, max_speed, max_climb, max_descent = _at(_columns(envelope_table), float(state.position_m[2]))
+        min_speed, max_speed, max_climb, max_descent = _at(_columns(envelope_table), altitude_m)
     else:  # any object with at(altitude) -> Envelope, or the one-altitude envelope
-        here = envelope_table.at(float(state.position_m[2])) if envelope_table is not None else envelope
+        here = envelope_table.at(altitude_m) if envelope_table is not None else envelope
         min_speed, max_speed = here.min_speed_mps, here.max_speed_mps
         max_climb, max_descent = here.max_climb_rad, here.max_descent_rad
     lowest, highest = -max_descent, max_climb
     if plan_flight_path_rad > CLIMBING_PLAN_RAD:
         lowest = max(lowest, 0.0)
-    if state.airspeed_mps < min_speed - SLOW_MARGIN_MPS:
+    if airspeed_mps < min_speed - SLOW_MARGIN_MPS:
         highest = min(highest, 0.0)
     lowest = min(lowest, highest)
     v_max = max(max_speed, min_speed)
     flight_speed = min(max(envelope.cruise_speed_mps, min_speed), v_max)
-    return CommandBounds(lowest, highest, min_speed, v_max, flight_speed)
+    return lowest, highest, min_speed, v_max, flight_speed
 
 
 @functools.lru_cache(maxsize=16)  # a table hashes by identity; a process flies few airframes

@@ -37,7 +37,7 @@ from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLag
 from aircraft.types import AircraftState, Command, Envelope
 from flight.codegen import c_compiler, cache_dir, compiled_function
 from flight.controller import FALLBACK_NONE, STATUS_FAILED, STATUS_ITERATION_LIMIT, ControllerStats
-from flight.energy import command_bounds
+from flight.energy import command_bound_values
 from flight.nmpc import _STAGE_PARAMS, NMPCController, _interval, _unit_ground_velocity
 from flight.nmpc_options import NMPCOptions, block_lengths
 
@@ -351,11 +351,11 @@ class RTIController(NMPCController):
         self._s_m = reference.project_s(state.position_m, self._s_m, window)
         tangent_now = reference.tangent_at(self._s_m)
         flight_path_rad = math.asin(min(max(tangent_now[2], -1.0), 1.0))  # as Reference.at computes it
-        bounds = command_bounds(self.envelope, state, flight_path_rad, self.envelope_table)
+        gamma_low, gamma_high, speed_low, speed_high, cruise = command_bound_values(
+            self.envelope, state.position_m[2].item(), state.airspeed_mps, flight_path_rad, self.envelope_table)
         lbu, ubu = self._lbu, self._ubu  # the QP data's inputs: over the whole horizon, clamped there
-        lbu[1], ubu[1] = bounds.min_flight_path_rad, bounds.max_flight_path_rad
-        lbu[2], ubu[2] = bounds.min_airspeed_mps, bounds.max_airspeed_mps
-        self._write_parameters(state, (vx, vy, vz), tangent_now, bounds.flight_speed_mps)
+        lbu[1], ubu[1], lbu[2], ubu[2] = gamma_low, gamma_high, speed_low, speed_high
+        self._write_parameters(state, (vx, vy, vz), tangent_now, cruise)
         self._write_start(state.t_s)
         qp = self.failing_qp if self._steps in o.inject_failure_steps else self._qp
         self._steps += 1
@@ -373,8 +373,8 @@ class RTIController(NMPCController):
             self._w = self._U  # a solution exists: the next start is a shift of it
             bank, gamma, speed = self._U[0:3].tolist()  # the first command, within this step's bounds
             bank = min(max(bank, -self._bank_bound_rad), self._bank_bound_rad)
-            gamma = min(max(gamma, bounds.min_flight_path_rad), bounds.max_flight_path_rad)
-            speed = min(max(speed, bounds.min_airspeed_mps), bounds.max_airspeed_mps)
+            gamma = min(max(gamma, gamma_low), gamma_high)
+            speed = min(max(speed, speed_low), speed_high)
             fallback = FALLBACK_NONE
         else:
             u, fallback = self._fallback(state)
