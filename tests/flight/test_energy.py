@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from aircraft.airframe import load_airframe
 from aircraft.types import AircraftState, Envelope
 from flight.energy import command_bounds
 
@@ -47,3 +48,25 @@ def test_never_below_level_while_the_plan_climbs_and_airspeed_comes_first():
     slow = command_bounds(ENVELOPE, state(2500.0, 45.0), math.radians(5.0), Table())
     assert slow.max_flight_path_rad == 0.0 and slow.min_flight_path_rad == 0.0  # level: the energy goes into speed
     assert command_bounds(ENVELOPE, state(2500.0), 0.0).max_flight_path_rad == ENVELOPE.max_climb_rad  # no table
+
+
+class Duck:
+    """The same table seen only through ``at()`` (the general path)."""
+
+    def __init__(self, table):
+        self.table = table
+
+    def at(self, altitude_m: float) -> Envelope:
+        return self.table.at(altitude_m)
+
+
+def test_an_envelope_table_gives_the_numbers_of_its_at_on_plain_floats():
+    for name in ("c172p", "aerosonde"):
+        airframe = load_airframe(name)
+        table = airframe.envelope_table
+        altitudes = np.concatenate([np.linspace(-300.0, table.altitude_m[-1] + 300.0, 401), table.altitude_m])
+        for z in altitudes:
+            for airspeed in (0.6 * airframe.envelope.min_speed_mps, airframe.envelope.cruise_speed_mps):
+                for plan in (0.0, 0.05):
+                    fast = command_bounds(airframe.envelope, state(float(z), airspeed), plan, table)
+                    assert fast == command_bounds(airframe.envelope, state(float(z), airspeed), plan, Duck(table)), z

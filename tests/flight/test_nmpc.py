@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import copy
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from flight.controller import FALLBACK_GUIDANCE_LAW, FALLBACK_NONE, FALLBACK_SHI
 from flight.l1 import L1Controller
 from flight.log import FLIGHT_COLUMNS, tracking_summary
 from flight.nmpc import NMPCController, _interval, nmpc_options
+from flight.nmpc_options import block_lengths
 from flight.paths import circle_with_entry, s_curve_climb, straight_line
 from flight.reference import reference_from_samples
 from tests.helpers.tracking import ENVELOPE, LAGS, fly_point_mass
@@ -175,3 +177,23 @@ def test_nmpc_with_long_intervals_and_substeps_tracks_a_circle_in_real_time_iter
     assert math.isclose(shares, 1.0, rel_tol=1e-9)
     assert 0.0 < summary["solver_cpu_share"] <= summary["controller_cpu_share"]
     assert summary["plant_only_cpu_real_time_factor"] > summary["cpu_real_time_factor"]
+
+
+def test_move_blocking_holds_each_command_over_its_block_in_the_converged_solve():
+    def lengths(horizon_steps, move_blocks):
+        return block_lengths(nmpc_options({"horizon_steps": horizon_steps, "move_blocks": move_blocks}))
+
+    assert lengths(15, 8) == (1, 1, 1, 1, 2, 3, 3, 3) and lengths(30, 8) == (1, 1, 1, 1, 6, 6, 7, 7)
+    assert lengths(15, 1) == (15,) and lengths(15, 0) == lengths(15, 15) == lengths(15, 40) == (1,) * 15
+    for bad in (-1, 201):
+        with pytest.raises(ValueError, match="move_blocks"):
+            nmpc_options({"move_blocks": bad})
+    reference = reference_from_samples(s_curve_climb(650.0))
+    controller = NMPCController(ENVELOPE, LAGS, {"solver": "sqpmethod", "horizon_steps": 6, "move_blocks": 3})
+    state0 = PointMassPlant(LAGS).reset(initial_condition(reference, 50.0), seed=0)
+    off_path = replace(state0, position_m=state0.position_m + np.array([0.0, 30.0, -10.0]))  # commands that vary
+    controller.reset(reference, off_path)
+    controller.step(off_path)
+    U = controller.problem.split(controller._w)[1]  # blocks of 1, 2 and 3 stages
+    assert np.allclose(U[:, 1], U[:, 2], rtol=0, atol=1e-8) and np.allclose(U[:, 3:], U[:, 3:4], rtol=0, atol=1e-8)
+    assert not np.allclose(U[:, 0], U[:, 1], rtol=0, atol=1e-6)  # different blocks are free

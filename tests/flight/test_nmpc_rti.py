@@ -18,7 +18,8 @@ from tests.helpers.tracking import ENVELOPE, LAGS, fly_point_mass
 
 UNCOMPILED = {"solver": "rti", "compile": False}
 # Largest first-command differences from the converged reference along the S-curve below (measured
-# 2026-12-17: 5.5e-5 rad bank, 3.5e-7 rad climb, 6.3e-5 m/s over 225 steps), with room for rounding.
+# 2026-12-17 over 225 steps: 6.9e-5 rad bank, 4.3e-7 rad climb, 1.1e-4 m/s with the default move blocking;
+# 5.5e-5 rad, 3.5e-7 rad, 6.3e-5 m/s with one command per stage), with room for rounding.
 BANK_TOLERANCE_RAD = 1e-3
 CLIMB_TOLERANCE_RAD = 1e-4
 AIRSPEED_TOLERANCE_MPS = 1e-3
@@ -47,9 +48,10 @@ def _differences(pairs) -> np.ndarray:
                       abs(a.airspeed_mps - b.airspeed_mps)] for a, b in pairs])
 
 
-def test_first_command_matches_the_converged_reference_on_recorded_closed_loop_problems():
-    reference = NMPCController(ENVELOPE, LAGS, {"solver": "sqpmethod"})
-    twin = _Twin(reference, RTIController(ENVELOPE, LAGS, UNCOMPILED))
+@pytest.mark.parametrize("blocking", [{}, {"move_blocks": 0}], ids=["default blocks", "one command per stage"])
+def test_first_command_matches_the_converged_reference_on_recorded_closed_loop_problems(blocking):
+    reference = NMPCController(ENVELOPE, LAGS, {"solver": "sqpmethod", **blocking})
+    twin = _Twin(reference, RTIController(ENVELOPE, LAGS, {**UNCOMPILED, **blocking}))
     log = fly_point_mass(s_curve_climb(650.0, turn_rad=np.pi / 3), twin, rate_hz=5.0)
     assert log.termination is Termination.GOAL_REACHED
     worst = _differences(twin.pairs).max(axis=0)
@@ -132,3 +134,11 @@ def test_a_second_controller_with_the_same_options_reuses_the_built_qp_and_flies
     twin = _Twin(first, second)
     fly_point_mass(straight_line(400.0, flight_path_rad=0.03), twin, rate_hz=5.0)
     assert _differences(twin.pairs).max() == 0.0
+
+
+def test_move_blocking_gives_the_qp_one_command_per_block():
+    blocked = RTIController(ENVELOPE, LAGS, UNCOMPILED)  # 15 stages in 8 blocks
+    per_stage = RTIController(ENVELOPE, LAGS, {**UNCOMPILED, "move_blocks": 0})
+    assert blocked.problem.blocks == (1, 1, 1, 1, 2, 3, 3, 3)
+    assert (blocked.problem.n_dU, per_stage.problem.n_dU) == (24, 45)
+    assert blocked.problem.sparsity["h"].size() == (24, 24)
