@@ -66,24 +66,28 @@ def command_bound_values(envelope: Envelope, altitude_m: float, airspeed_mps: fl
 
 
 @functools.lru_cache(maxsize=16)  # a table hashes by identity; a process flies few airframes
-def _columns(table: EnvelopeTable) -> tuple[list, list]:
-    """The table's levels and, per level, (min speed, max speed, max climb, max descent) as floats."""
+def _columns(table: EnvelopeTable) -> tuple[list, list, list]:
+    """The table's levels; per level (min speed, max speed, max climb, max descent); per interval their slopes."""
+    levels = table.altitude_m.tolist()
     rows = list(zip(table.min_speed_mps.tolist(), table.max_speed_mps.tolist(), table.max_climb_rad.tolist(),
                     table.max_descent_rad.tolist()))
-    return table.altitude_m.tolist(), rows
+    slopes = [tuple((b - a) / (levels[j + 1] - levels[j]) for a, b in zip(rows[j], rows[j + 1]))
+              for j in range(len(levels) - 1)]
+    return levels, rows, slopes
 
 
-def _at(columns: tuple[list, list], h: float) -> tuple[float, ...]:
+def _at(columns: tuple[list, list, list], h: float) -> tuple[float, float, float, float]:
     """The columns at altitude ``h``: :meth:`EnvelopeTable.at`'s numbers (``np.interp``'s formula, clamped ends).
 
     :meth:`EnvelopeTable.at` builds a whole envelope with seven ``np.interp`` calls, about 20 µs:
     a tenth of a control step of the real-time-iteration NMPC.
     """
-    levels, rows = columns
+    levels, rows, slopes = columns
     if h <= levels[0]:
         return rows[0]
     if h >= levels[-1]:
         return rows[-1]
     j = bisect.bisect_right(levels, h) - 1
-    x0, x1, lower, upper = levels[j], levels[j + 1], rows[j], rows[j + 1]
-    return tuple((b - a) / (x1 - x0) * (h - x0) + a for a, b in zip(lower, upper))
+    d = h - levels[j]
+    (a0, a1, a2, a3), (s0, s1, s2, s3) = rows[j], slopes[j]
+    return s0 * d + a0, s1 * d + a1, s2 * d + a2, s3 * d + a3
