@@ -9,6 +9,8 @@ Prediction model: the airframe's point-mass model (:func:`aircraft.point_mass.po
 first-order lags), discretized by one RK4 step per interval, multiple shooting over ``N`` intervals
 of ``dt_s``. Inputs: bank, flight-path-angle and airspeed commands, bounded by the envelope, the
 bank bound kept ``bank_margin`` below the envelope's limit because real inner loops overshoot.
+With move blocking (``move_blocks``, :func:`flight.nmpc_options.block_lengths`) the stages of a
+block share one command (equality rows here, one variable per block in the RTI).
 
 Cost: only squared residuals, so the Gauss-Newton Hessian ``2 J^T J`` is a good, positive
 semi-definite approximation (Bock's generalized Gauss-Newton; Diehl et al., "Real-time

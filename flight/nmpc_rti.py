@@ -10,10 +10,12 @@ The states are eliminated (condensing, single shooting from the measured state):
 Jacobians ``A_k, B_k`` of the model and ``C_k`` of the state residuals, the Hessian blocks are
 ``H_ij = B_i^T Phi(j, i)^T W_j B_j`` with ``W_j = Q_j + A_{j+1}^T W_{j+1} A_{j+1}`` (``Q_k = C_k^T C_k``),
 a backward recursion in O(N^2) (Frison & Jørgensen, "A fast condensing method for solution of
-linear-quadratic control problems", IEEE CDC 2013). The command residuals
-are linear in the commands, so their Hessian is a constant. Variables: the command steps ``dU``
-(3 N) and, with terrain clearance, the absolute slacks (N); the only general constraints are the
-linearized clearance rows. One SX :class:`casadi.Function` returns every QP input (Hessian,
+linear-quadratic control problems", IEEE CDC 2013). With move blocking (``move_blocks``, Cagienard
+et al. 2007, doi:10.1016/j.jprocont.2007.01.001) a block's command moves all its stages, so its
+Hessian column is the sum of its stages' (one backward sweep per block, :meth:`_CondensedQP._condense`).
+The command residuals are linear in the commands, so their Hessian is a constant. Variables: the
+command steps ``dU`` (3 per block) and, with terrain clearance, the absolute slacks (N); the only
+general constraints are the linearized clearance rows. One SX :class:`casadi.Function` returns every QP input (Hessian,
 gradient, constraint matrix and bounds) for the current parameters, written straight into the
 arrays the QP solver reads (CasADi's function buffers: only small vectors cross from Python).
 It also computes the horizon's stage parameters (unit tangents, the reference continued past the
