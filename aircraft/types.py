@@ -66,21 +66,27 @@ def _readonly_levels(values, name: str, count: int | None) -> np.ndarray:
 _TABLE_ARRAYS = ("min_speed_mps", "max_speed_mps", "max_climb_rad", "max_descent_rad", "min_turn_radius_m", "flight_speed_mps")
 
 
-def _interp_levels(levels: list, rows: list, x: float) -> tuple:
-    """``np.interp(x, levels, column)`` for every column of ``rows`` (one row per level), on plain floats.
+def _interp_levels(levels: list, rows: list, slopes: list, x: float) -> tuple:
+    """``np.interp(x, levels, column)`` for every column of ``rows`` (one tuple per level), on plain floats.
 
-    numpy's arithmetic, term by term: clamped at the ends, the level's value at a level, else
-    ``slope * (x - x_j) + y_j`` with ``slope = (y_{j+1} - y_j) / (x_{j+1} - x_j)``.
+    numpy's arithmetic, term by term: clamped at the ends (NaN in, NaN out), the level's value at a
+    level, else ``slope * (x - x_j) + y_j`` with ``slope = (y_{j+1} - y_j) / (x_{j+1} - x_j)``
+    (``slopes``: one tuple per interval, computed once).
     """
-    if not x > levels[0]:  # below the table, at its first level (and NaN: as np.interp, NaN out)
-        return tuple(x if x != x else v for v in rows[0])
+    if not x > levels[0]:
+        return rows[0] if x == x else tuple(x for _ in rows[0])
     if x >= levels[-1]:
-        return tuple(rows[-1])
+        return rows[-1]
     j = bisect.bisect_right(levels, x) - 1
-    if x == levels[j]:
-        return tuple(rows[j])
-    x0, x1, lower, upper = levels[j], levels[j + 1], rows[j], rows[j + 1]
-    return tuple((b - a) / (x1 - x0) * (x - x0) + a for a, b in zip(lower, upper))
+    d = x - levels[j]
+    return tuple(slope * d + value for value, slope in zip(rows[j], slopes[j]))
+
+
+def _levels_and_slopes(altitude: list, columns) -> tuple[list, list]:
+    rows = list(zip(*(column.tolist() for column in columns)))
+    slopes = [tuple((b - a) / (altitude[j + 1] - altitude[j]) for a, b in zip(rows[j], rows[j + 1]))
+              for j in range(len(altitude) - 1)]
+    return rows, slopes
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,11 +128,13 @@ class EnvelopeTable:
         object.__setattr__(self, "altitude_m", altitude)
         for name in _TABLE_ARRAYS:
             object.__setattr__(self, name, _readonly_levels(getattr(self, name), name, altitude.size))
-        # at()'s columns level by level, as Python floats
-        columns = (self.flight_speed_mps, self.min_speed_mps, self.max_speed_mps,
-                   self.min_turn_radius_m / self.flight_speed_mps**2, self.max_climb_rad, self.max_descent_rad)
-        object.__setattr__(self, "_levels", altitude.tolist())
-        object.__setattr__(self, "_columns", np.column_stack(columns).tolist())
+        # The columns of at() and bounds_at() level by level as Python floats, with their slopes.
+        levels = altitude.tolist()
+        object.__setattr__(self, "_levels", levels)
+        object.__setattr__(self, "_bounds", _levels_and_slopes(
+            levels, (self.min_speed_mps, self.max_speed_mps, self.max_climb_rad, self.max_descent_rad)))
+        object.__setattr__(self, "_speeds", _levels_and_slopes(
+            levels, (self.flight_speed_mps, self.min_turn_radius_m / self.flight_speed_mps**2)))
 
     def _interp(self, values: np.ndarray, altitude_m) -> np.ndarray:
         return np.interp(np.asarray(altitude_m, dtype=float), self.altitude_m, values)
@@ -157,15 +165,21 @@ class EnvelopeTable:
     def max_speed_mps_at(self, altitude_m) -> np.ndarray:
         return self._interp(self.max_speed_mps, altitude_m)
 
+    def bounds_at(self, altitude_m: float) -> tuple[float, float, float, float]:
+        """``(min_speed_mps, max_speed_mps, max_climb_rad, max_descent_rad)`` at ``altitude_m``: :meth:`at`'s
+        numbers on plain floats without an :class:`Envelope` (a controller asks at every control step,
+        where seven ``np.interp`` calls cost about a tenth of the step; the same numbers as they give)."""
+        return _interp_levels(self._levels, *self._bounds, float(altitude_m))
+
     def at(self, altitude_m: float) -> Envelope:
         """The envelope at ``altitude_m``: linear interpolation between levels, clamped at the table's ends.
 
         Its ``cruise_speed_mps`` is the flight speed there (what controllers should command), its
         ``min_turn_radius_m`` the radius at that speed and the planning bank.
         """
-        # Plain floats: controllers ask for it at every control step, where seven np.interp calls on
-        # one altitude cost more than the rest of the bounds (the same numbers: _interp_levels).
-        cruise, low, high, radius_per_speed2, climb, descent = _interp_levels(self._levels, self._columns, float(altitude_m))
+        h = float(altitude_m)
+        low, high, climb, descent = self.bounds_at(h)
+        cruise, radius_per_speed2 = _interp_levels(self._levels, *self._speeds, h)
         return Envelope(
             cruise_speed_mps=cruise,
             min_speed_mps=low,

@@ -14,8 +14,6 @@ dives or stalls. So every step bounds the commands by the envelope at the aircra
 
 from __future__ import annotations
 
-import bisect
-import functools
 from dataclasses import dataclass
 
 from aircraft.types import AircraftState, Envelope, EnvelopeTable
@@ -49,7 +47,7 @@ def command_bound_values(envelope: Envelope, altitude_m: float, airspeed_mps: fl
     """:func:`command_bounds`' numbers as a tuple in :class:`CommandBounds`' order (a controller's step
     needs no dataclass: building one costs about 2 µs, a third of this function)."""
     if isinstance(envelope_table, EnvelopeTable):  # the four columns needed, on plain floats
-        min_speed, max_speed, max_climb, max_descent = _at(_columns(envelope_table), altitude_m)
+        min_speed, max_speed, max_climb, max_descent = envelope_table.bounds_at(altitude_m)
     else:  # any object with at(altitude) -> Envelope, or the one-altitude envelope
         here = envelope_table.at(altitude_m) if envelope_table is not None else envelope
         min_speed, max_speed = here.min_speed_mps, here.max_speed_mps
@@ -63,31 +61,3 @@ def command_bound_values(envelope: Envelope, altitude_m: float, airspeed_mps: fl
     v_max = max(max_speed, min_speed)
     flight_speed = min(max(envelope.cruise_speed_mps, min_speed), v_max)
     return lowest, highest, min_speed, v_max, flight_speed
-
-
-@functools.lru_cache(maxsize=16)  # a table hashes by identity; a process flies few airframes
-def _columns(table: EnvelopeTable) -> tuple[list, list, list]:
-    """The table's levels; per level (min speed, max speed, max climb, max descent); per interval their slopes."""
-    levels = table.altitude_m.tolist()
-    rows = list(zip(table.min_speed_mps.tolist(), table.max_speed_mps.tolist(), table.max_climb_rad.tolist(),
-                    table.max_descent_rad.tolist()))
-    slopes = [tuple((b - a) / (levels[j + 1] - levels[j]) for a, b in zip(rows[j], rows[j + 1]))
-              for j in range(len(levels) - 1)]
-    return levels, rows, slopes
-
-
-def _at(columns: tuple[list, list, list], h: float) -> tuple[float, float, float, float]:
-    """The columns at altitude ``h``: :meth:`EnvelopeTable.at`'s numbers (``np.interp``'s formula, clamped ends).
-
-    :meth:`EnvelopeTable.at` builds a whole envelope with seven ``np.interp`` calls, about 20 µs:
-    a tenth of a control step of the real-time-iteration NMPC.
-    """
-    levels, rows, slopes = columns
-    if h <= levels[0]:
-        return rows[0]
-    if h >= levels[-1]:
-        return rows[-1]
-    j = bisect.bisect_right(levels, h) - 1
-    d = h - levels[j]
-    (a0, a1, a2, a3), (s0, s1, s2, s3) = rows[j], slopes[j]
-    return s0 * d + a0, s1 * d + a1, s2 * d + a2, s3 * d + a3
