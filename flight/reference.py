@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+_ADD_REDUCE = np.add.reduce
+
 
 def _readonly(array) -> np.ndarray:
     array = np.array(array, dtype=float, copy=True)
@@ -84,6 +86,7 @@ class Reference:
         object.__setattr__(self, "_xyz", xyz)
         # The table's points as Python floats for the projection's refinement (numpy on 3-vectors costs more).
         object.__setattr__(self, "_table", self.position_m.tolist())
+        object.__setattr__(self, "_tangents", self.tangent.tolist())  # tangent_at's rows, as Python floats
 
     @property
     def start_m(self) -> np.ndarray:
@@ -115,7 +118,7 @@ class Reference:
         """
         u = s_m / self._spacing_m
         i = np.minimum(u.astype(int), len(self.s_m) - 2)  # u >= 0, so truncation is the floor
-        segment = self._segments[i]
+        segment = self._segments.take(i, axis=0)  # take: a third of fancy indexing's cost on a few rows
         return segment[..., :9] + segment[..., 9:] * (u - i)[..., None]  # every column in one interpolation
 
     def tangent_at(self, s_m: float) -> tuple[float, float, float]:
@@ -124,8 +127,8 @@ class Reference:
         u = s / self._spacing_m
         i = min(int(u), len(self.s_m) - 2)
         f = u - i
-        lower, upper = self._stacked[i:i + 2, 3:6].tolist()
-        tx, ty, tz = (a + (b - a) * f for a, b in zip(lower, upper))
+        (ax, ay, az), (bx, by, bz) = self._tangents[i], self._tangents[i + 1]
+        tx, ty, tz = ax + (bx - ax) * f, ay + (by - ay) * f, az + (bz - az) * f
         norm = math.sqrt(tx * tx + ty * ty + tz * tz)
         return tx / norm, ty / norm, tz / norm
 
@@ -231,19 +234,17 @@ class Reference:
         return {"distance_m": distance, "lateral_m": lateral, "vertical_m": e[:, 2], "point_m": point}
 
     def _project(self, position_m, s_prev_m: float, window_m: float | None) -> tuple[list, float]:
-        xyz = np.asarray(position_m, dtype=float).tolist()
+        column = np.array(position_m, dtype=float).reshape(3, 1)
+        xyz = column.ravel().tolist()
         n = len(self.s_m)
         ds = self._spacing_m
         lo = min(max(int(s_prev_m / ds), 0), n - 1)
         hi = n if window_m is None else min(n, lo + int(window_m / ds) + 3)
-        x, y, z = self._xyz[:, lo:hi]
-        dx, dy, dz = x - xyz[0], y - xyz[1], z - xyz[2]
-        dx *= dx
-        dy *= dy
-        dz *= dz
-        dx += dy
-        dx += dz  # squared distances, summed in the order x, y, z
-        j = lo + int(dx.argmin())  # the method: np.argmin's wrappers cost more here
+        d = np.subtract(self._xyz[:, lo:hi], column)
+        np.multiply(d, d, out=d)
+        # Squared distances: a reduction over the three rows adds them in the order x, y, z; the
+        # method and the ufunc's reduce, not the wrappers, which cost more than the scan here.
+        j = lo + int(_ADD_REDUCE(d, axis=0).argmin())
         s = self._refine(xyz, j, ds)
         if window_m is not None:
             s = max(s, float(s_prev_m))
