@@ -37,7 +37,9 @@ from flight.log import tracking_summary
 from flight.nmpc import make_nmpc
 from flight.paths import s_curve_climb
 from flight.reference import reference_from_samples
+from pipeline.config.batch_file import default_suite
 from pipeline.config.scenario import load_scenario
+from pipeline.flying import fly_scenario
 from pipeline.planning import plan
 from planners.terrain import GaussianPeaksTerrain
 
@@ -163,6 +165,31 @@ def speed(rows: list) -> None:
           "   ceiling with a free controller and free logging, in the same flight; of ceiling = cpuRTF / plant-only)")
 
 
+SUITE_SEED = 0  # the planners' seed of these flights (the suite's own seeds come from its root seed)
+
+
+def suite_speed(rows: list, quick: bool) -> None:
+    """The built-in suite's scenarios as users fly them: each scenario's default controller, rate, plant,
+    wind and turbulence (``pipeline.flying.fly_scenario``), on its IPSO plan (refined, as the suite)."""
+    names = default_suite().scenarios
+    print(f"\nthe built-in suite's flights (ipso seed {SUITE_SEED}, each scenario's own settings): where the CPU time goes")
+    print(f"  {'scenario':15s} {'aircraft':9s} {'Hz':>3s} {'solve med':>9s} {'p95 ms':>7s} {'step ms':>7s} {'cpuRTF':>6s} "
+          f"{'plant':>6s} {'ctrl':>6s} {'rest':>6s} {'plant-only':>10s} {'of ceiling':>10s}")
+    for name in names[:2] if quick else names:
+        scenario = load_scenario(name)
+        samples = plan(scenario, planner="ipso", seed=SUITE_SEED).result.best_path.samples_m
+        t = fly_scenario(scenario, samples, seed=SUITE_SEED).tracking
+        step_ms = 1e3 * t["controller_cpu_s"] / max(t["controller_steps"], 1)
+        ceiling = t["plant_only_cpu_real_time_factor"]
+        fraction = t["cpu_real_time_factor"] / ceiling if ceiling else 0.0
+        rows.append({"table": "suite_speed", "path": name, "controller_step_mean_s": step_ms / 1e3,
+                     "fraction_of_plant_only": fraction, **t})
+        print(f"  {name:15s} {scenario.aircraft.name:9s} {t['controller_rate_hz']:3.0f} "
+              f"{1e3 * t['solve_time_median_s']:9.3f} {1e3 * t['solve_time_p95_s']:7.3f} {step_ms:7.3f} "
+              f"{t['cpu_real_time_factor']:6.0f} {100 * t['plant_cpu_share']:5.0f}% {100 * t['controller_cpu_share']:5.0f}% "
+              f"{100 * t['loop_cpu_share']:5.0f}% {ceiling:10.0f} {fraction:10.2f}", flush=True)
+
+
 def _load_average() -> list:
     """The 1, 5 and 15 minute load averages when the run ends (empty where the system has none)."""
     try:
@@ -180,6 +207,7 @@ def main(argv=None) -> int:
     if not args.speed_only:
         accuracy(args.quick, rows)
     speed(rows)
+    suite_speed(rows, args.quick)
     print(f"  load average at the end (1, 5, 15 min): {', '.join(f'{x:g}' for x in _load_average())} "
           f"on {os.cpu_count()} cores")
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
