@@ -284,8 +284,9 @@ def write_died_report(spec: JobSpec, out_root: str | Path, message: str) -> JobS
     return finish_job(spec, out_root, error_result(spec, message), log_lines=lines, wall_s=0.0)
 
 
-def read_complete_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | None:
-    """The summary of a completed job with the same settings, or None (missing, broken, other settings, ERROR)."""
+def read_job_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | None:
+    """The summary in the job's ``report.json`` if it was written with the same settings, else None
+    (missing, broken, other settings, an unknown verdict)."""
     path = job_dir_of(spec, out_root) / REPORT_JSON
     try:
         report = json.loads(path.read_text(encoding="utf-8"))
@@ -295,7 +296,13 @@ def read_complete_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | N
         summary = JobSummary.from_dict(batch["summary"])
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    if summary.verdict not in VERDICTS or summary.verdict == ERROR:
+    return summary if summary.verdict in VERDICTS else None
+
+
+def read_complete_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | None:
+    """The summary of a completed job with the same settings, or None (missing, broken, other settings, ERROR)."""
+    summary = read_job_summary(spec, out_root)
+    if summary is None or summary.verdict == ERROR:
         return None  # errors may be transient (a worker killed by the OOM killer): run them again
     return summary
 

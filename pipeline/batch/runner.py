@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from pipeline.batch.job import JobSummary, error_result, finish_job, read_complete_summary, read_phase, run_job, write_died_report
+from pipeline.batch.job import JobSummary, error_result, finish_job, read_complete_summary, read_job_summary, read_phase, run_job, write_died_report
 from pipeline.batch.jobs import JobSpec
 from pipeline.errors import EXIT_INTERRUPTED
 from pipeline.executors import WorkerDied, make_executor, run_supervised
@@ -156,6 +156,14 @@ def run_batch(
             )
     except KeyboardInterrupt:
         interrupted = True
+        # A job can finish while the interrupt stops the workers: its files swapped in, its result
+        # never received. The workers are gone now; the summary lists every report on disk.
+        with lock:
+            unreported = list(running.values())
+        for spec in unreported:
+            landed = read_job_summary(spec, out)
+            if landed is not None:
+                finished[spec.rel_dir] = landed
     finally:
         ticker.stop()
     summaries = tuple(sorted(finished.values(), key=lambda s: order[s.rel_dir]))

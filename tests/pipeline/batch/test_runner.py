@@ -153,6 +153,22 @@ def test_ctrl_c_keeps_finished_reports_and_writes_the_summary(tmp_path):
     assert "Interrupted" in (tmp_path / "index.html").read_text()
 
 
+def test_a_job_that_lands_during_the_interrupt_is_in_the_summary(tmp_path):
+    jobs = toy_jobs(planners=("good", "bad"), scenarios=("alpha",), seeds=2)
+
+    def interrupted_after_the_third(spec, out_root):
+        summary = toy_job(spec, out_root)  # its files are written, swapped in whole
+        if spec.rel_dir == jobs[2].rel_dir:  # ... and Ctrl-C arrives before its result is received
+            raise KeyboardInterrupt
+        return summary
+
+    result = run_batch(jobs, tmp_path, job_function=interrupted_after_the_third, scenario_reports=False,
+                       progress=Progress(len(jobs), stream=io.StringIO(), tty=False))
+    assert result.interrupted and [s.rel_dir for s in result.summaries] == [j.rel_dir for j in jobs[:3]]
+    rows = (tmp_path / "summary.csv").read_text().splitlines()
+    assert len(rows) - 1 == len(list(tmp_path.glob("*/*/seed-*/report.json"))) == 3
+
+
 @pytest.mark.slow
 def test_a_two_worker_dask_cluster_gives_the_same_reports(tmp_path, report_set):
     pytest.importorskip("distributed")
