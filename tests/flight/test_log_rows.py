@@ -10,7 +10,8 @@ from aircraft.types import AircraftState, Command, Termination
 from flight.closed_loop import fly, initial_condition
 from flight.controller import ControllerStats
 from flight.l1 import L1Controller
-from flight.log_rows import BATCH_ROWS, LogRows
+from flight.log import FLIGHT_COLUMNS
+from flight.log_rows import BATCH_ROWS, PROJECTION_COLUMNS, RAW_COLUMNS, LogRows
 from flight.paths import s_curve_climb, straight_line
 from flight.reference import reference_from_samples
 from tests.helpers.tracking import ENVELOPE, LAGS
@@ -71,3 +72,7 @@ def test_a_flight_ends_at_the_first_row_a_per_row_goal_test_would_end_it():
     assert len(positions) > 3 * BATCH_ROWS
     assert _first_goal_row(reference, positions, 4.0 * 50.0 + 50.0, 25.0) == len(positions) - 1
     assert log.controller_steps["t_s"][-1] <= c["t_s"][-1]
+
+
+def test_the_raw_and_projected_columns_are_the_flight_logs_columns():
+    assert sorted(RAW_COLUMNS + PROJECTION_COLUMNS) == sorted(FLIGHT_COLUMNS)
