@@ -132,28 +132,38 @@ class TerrainUnder:
     A terrain query costs tens of microseconds (several JSBSim steps), so the height is evaluated
     exactly together with its local gradient (one vectorized 3-point call) and extrapolated on
     that plane until the aircraft has moved ``refresh_m`` horizontally (the error is
-    ``curvature * d^2 / 2``: millimetres to centimetres for 5 m on any real terrain). Within
+    ``curvature * d^2 / 2``: millimetres to centimetres for 5 m on any real terrain), or, high
+    above the ground, a twentieth of its height above ``exact_below_m`` (to come that much closer
+    to the ground over that distance, terrain and descent together would need a slope of 20, 87 deg;
+    the error, decimetres there, only moves the AGL that JSBSim's ground effect and gear never
+    use that high: four scenario flights were bit-identical to a refresh every 5 m). Within
     ``exact_below_m`` of the (extrapolated) ground every step is exact, so a terrain strike is
     detected, and reported, at exactly the height ``terrain.height`` gives. ``refresh_m = 0``
     evaluates exactly at every step.
     """
 
+    HIGH_REFRESH_FRACTION = 1.0 / 20.0  # of the height above exact_below_m, travelled between refreshes
+
     def __init__(self, terrain: HeightField, *, refresh_m: float = 5.0, exact_below_m: float = 25.0,
                  gradient_step_m: float = 1.0):
         self.terrain = terrain
-        self.refresh_sq_m2 = float(refresh_m) ** 2
+        self.refresh_m = float(refresh_m)
+        self.refresh_sq_m2 = self.refresh_m ** 2  # of the plane in use
         self.exact_below_m = float(exact_below_m)
         self.step_m = float(gradient_step_m)
         self._x0 = self._y0 = math.nan  # nothing evaluated yet: the first query is exact
         self._h0 = self._gx = self._gy = 0.0
         self.exact = False  # whether the last height returned was an exact evaluation
 
-    def _evaluate(self, x_m: float, y_m: float) -> float:
+    def _evaluate(self, x_m: float, y_m: float, z_m: float = -math.inf) -> float:
         d = self.step_m
         h = self.terrain.height(np.array([x_m, x_m + d, x_m]), np.array([y_m, y_m, y_m + d]))
         h0, hx, hy = h.tolist() if getattr(h, "shape", None) == (3,) else np.broadcast_to(np.asarray(h, dtype=float), (3,)).tolist()
         self._x0, self._y0, self._h0 = x_m, y_m, h0
         self._gx, self._gy = (hx - h0) / d, (hy - h0) / d
+        if self.refresh_m > 0.0:
+            reach_m = max(self.refresh_m, (z_m - h0 - self.exact_below_m) * self.HIGH_REFRESH_FRACTION)
+            self.refresh_sq_m2 = reach_m * reach_m
         self.exact = True
         return self._h0
 
@@ -168,9 +178,9 @@ class TerrainUnder:
             if not (math.isfinite(x_m) and math.isfinite(y_m)):
                 self.exact = True
                 return math.nan
-            return self._evaluate(x_m, y_m)
+            return self._evaluate(x_m, y_m, z_m)
         h = self._h0 + self._gx * dx + self._gy * dy
         if z_m - h < self.exact_below_m:
-            return self._evaluate(x_m, y_m)
+            return self._evaluate(x_m, y_m, z_m)
         self.exact = False
         return h

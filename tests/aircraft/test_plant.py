@@ -72,3 +72,26 @@ def test_terrain_under_is_exact_near_the_ground_and_close_elsewhere():
     always.height(1000.0, 0.0, 1e4)
     assert always.height(1000.4, 0.1, 1e4) == pytest.approx(float(hill.height(1000.4, 0.1)), abs=1e-9)
     assert math.isnan(always.height(math.nan, 0.0, 100.0))
+
+
+def test_terrain_under_refreshes_less_often_high_above_the_ground_and_stays_close():
+    hill = Hill()
+    calls = []
+
+    class Counting:
+        def height(self, x_m, y_m):
+            calls.append(1)
+            return hill.height(x_m, y_m)
+
+    worst = {}
+    for above_m in (30.0, 300.0):
+        calls.clear()
+        under = TerrainUnder(Counting(), refresh_m=5.0, exact_below_m=25.0)
+        errors = []
+        for x in np.arange(500.0, 2500.0, 0.45):  # 2 km at 54 m/s and 120 Hz, over the hill's top
+            exact = float(hill.height(x, 200.0))
+            errors.append(abs(under.height(x, 200.0, exact + above_m) - exact))
+        worst[above_m] = (len(calls), max(errors))
+    assert worst[30.0][0] >= 2000.0 / 5.5  # low: a plane every 5 m of travel (steps of 0.45 m: 5.4 m)
+    assert worst[300.0][0] < 0.45 * worst[30.0][0]  # high: 1/20 of the height above 25 m, 13.75 m here
+    assert worst[300.0][1] < 1.0  # within decimetres 300 m above a 400 m hill (curvature x d^2 / 2: 0.47 m)
