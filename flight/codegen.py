@@ -18,8 +18,6 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-import casadi as ca
-
 COMPILE_FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: most of -O2's speed at a fraction of its compile time
 COMPILE_TIMEOUT_S = 600.0
 # Larger functions stay uncompiled: gcc's time grows faster than the function (measured 2026-12-17:
@@ -44,8 +42,12 @@ def cache_dir() -> Path:
     return Path(base) / "flightworthy"
 
 
-def compiled_function(function: ca.Function) -> tuple[ca.Function, bool]:
-    """``(compiled, True)``, or ``(function, False)`` when it cannot be (or is too large to be) compiled here."""
+def compiled_function(function):
+    """``(compiled, True)``, or ``(function, False)`` when it cannot be (or is too large to be) compiled here
+    (``function``: a :class:`casadi.Function`; CasADi is imported here, so that the compiler and cache
+    helpers of this module cost no CasADi import)."""
+    import casadi as ca  # noqa: PLC0415
+
     compiler = c_compiler()
     if compiler is None or function.n_instructions() > MAX_COMPILED_INSTRUCTIONS:
         return function, False
@@ -56,21 +58,33 @@ def compiled_function(function: ca.Function) -> tuple[ca.Function, bool]:
         return function, False
 
 
-def _library(function: ca.Function, compiler: str) -> Path:
-    folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    with tempfile.TemporaryDirectory(dir=folder) as work:
+def _library(function, compiler: str) -> Path:
+    import casadi as ca  # noqa: PLC0415
+
+    with tempfile.TemporaryDirectory() as work:
         source = Path(work) / f"{function.name()}.c"
         generator = ca.CodeGenerator(source.name, {"with_header": False})
         generator.add(function)
         generator.generate(str(Path(work)) + os.sep)
-        text = source.read_bytes()
-        key = hashlib.sha256(text + compiler.encode() + " ".join(COMPILE_FLAGS).encode() + ca.__version__.encode())
-        library = folder / f"{function.name()}_{key.hexdigest()[:24]}.so"
-        if library.exists():
-            return library
+        return compiled_library(function.name(), source.read_bytes(), compiler, salt=ca.__version__)
+
+
+def compiled_library(name: str, source: bytes, compiler: str, *, flags: tuple[str, ...] = COMPILE_FLAGS,
+                     salt: str = "") -> Path:
+    """The shared library built from C ``source`` with ``compiler`` and ``flags``, in the cache folder,
+    named by the SHA-256 of all of them (built once per machine; raises OSError or
+    :class:`subprocess.SubprocessError` when it cannot be built)."""
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    key = hashlib.sha256(source + compiler.encode() + " ".join(flags).encode() + salt.encode())
+    library = folder / f"{name}_{key.hexdigest()[:24]}.so"
+    if library.exists():
+        return library
+    with tempfile.TemporaryDirectory(dir=folder) as work:
+        path = Path(work) / f"{name}.c"
+        path.write_bytes(source)
         partial = Path(work) / library.name
-        subprocess.run([compiler, *COMPILE_FLAGS, str(source), "-o", str(partial), "-lm"], check=True,
+        subprocess.run([compiler, *flags, str(path), "-o", str(partial), "-lm"], check=True,
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=COMPILE_TIMEOUT_S)
-        os.replace(partial, library)
+        os.replace(partial, library)  # parallel processes never see a half-written library
     return library

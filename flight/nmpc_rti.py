@@ -402,7 +402,7 @@ class RTIController(NMPCController):
         s += self._s_m
         if s[-1] > length:  # past the path's end (the compiled function continues the path straight)
             np.minimum(s, length, out=s)  # s >= 0: it starts at the projection, along > 0
-        self._rows_view[:] = reference.rows_at(s)
+        reference.rows_at(s, out=self._rows_view)
         if self.terrain is not None and o.terrain_clearance_m is not None:
             self._data.evaluate()  # the horizon's reference points, then the terrain under them
             stage = self._stage_out

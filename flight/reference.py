@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from flight import nearest
+
 _ADD_REDUCE = np.add.reduce
 
 
@@ -88,6 +90,24 @@ class Reference:
         object.__setattr__(self, "_table", self.position_m.tolist())
         object.__setattr__(self, "_tangents", self.tangent.tolist())  # tangent_at's rows, as Python floats
 
+    def _compiled(self):
+        """``(library, x, y, z, table)`` addresses for :mod:`flight.nearest`, or None without a compiler."""
+        c = self.__dict__.get("_nearest")
+        if c is None:
+            lib = nearest.library()
+            # the library and the addresses of this table's arrays (kept alive by this reference)
+            c = False if lib is None else (lib, self._xyz[0].ctypes.data, self._xyz[1].ctypes.data,
+                                           self._xyz[2].ctypes.data, self.position_m.ctypes.data)
+            object.__setattr__(self, "_nearest", c)
+            object.__setattr__(self, "_segments_address", self._segments.ctypes.data)
+        return c or None
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_nearest", None)  # a library handle and addresses: found again where it is unpickled
+        state.pop("_segments_address", None)
+        return state
+
     @property
     def start_m(self) -> np.ndarray:
         return self.position_m[0]
@@ -110,12 +130,22 @@ class Reference:
             flight_path_rad=np.arcsin(np.clip(tangent[..., 2], -1.0, 1.0)), course_rad=row[..., 8],
         )
 
-    def rows_at(self, s_m: np.ndarray) -> np.ndarray:
+    def rows_at(self, s_m: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """The table's columns (position, raw tangent, curvature, horizontal curvature, course) at
         arc lengths ``s_m`` already inside ``[0, length]``, linearly interpolated: ``(..., 9)``.
 
-        The cheap core of :meth:`at` for callers that need only some columns (the NMPC's horizon).
+        The cheap core of :meth:`at` for callers that need only some columns (the NMPC's horizon,
+        which passes ``out``, a C-contiguous ``(k, 9)`` array for a 1-D ``s_m`` of floats, written in place).
         """
+        c = self._compiled()
+        if out is not None and c is not None and out.flags.c_contiguous and s_m.flags.c_contiguous \
+                and out.dtype == s_m.dtype == np.float64 and out.shape == (len(s_m), 9):  # in C (flight.nearest)
+            c[0].fw_rows_at(self._segments_address, len(self._table), self._spacing_m, s_m.ctypes.data, len(s_m),
+                            out.ctypes.data)
+            return out
+        if out is not None:
+            out[:] = self.rows_at(s_m)
+            return out
         u = s_m / self._spacing_m
         i = np.minimum(u.astype(int), len(self.s_m) - 2)  # u >= 0, so truncation is the floor
         segment = self._segments.take(i, axis=0)  # take: a third of fancy indexing's cost on a few rows
@@ -169,7 +199,14 @@ class Reference:
         (the usual case), it is the window's nearest point too, and the result is exact. Should a
         row's nearest point lie outside its window, the rows are projected one by one.
         """
-        positions = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+        positions = np.ascontiguousarray(positions_m, dtype=float).reshape(-1, 3)
+        c = self._compiled()
+        if c is not None:  # one projection per row, in C (flight.nearest)
+            lib, x, y, z, table = c
+            out = np.empty(len(positions))
+            lib.fw_project_sequence(x, y, z, table, len(self._table), self._spacing_m, positions.ctypes.data,
+                                    len(positions), float(s_prev_m), float(window_m), out.ctypes.data)
+            return out
         n, ds = len(self.s_m), self._spacing_m
         span = int(window_m / ds) + 3
         lo = min(max(int(s_prev_m / ds), 0), n - 1)
@@ -234,6 +271,13 @@ class Reference:
         return {"distance_m": distance, "lateral_m": lateral, "vertical_m": e[:, 2], "point_m": point}
 
     def _project(self, position_m, s_prev_m: float, window_m: float | None) -> tuple[list, float]:
+        c = self._compiled()
+        if c is not None:  # the same search in C (flight.nearest)
+            lib, x, y, z, table = c
+            px, py, pz = xyz = [float(v) for v in position_m]
+            s = lib.fw_project(x, y, z, table, len(self._table), self._spacing_m, px, py, pz, float(s_prev_m),
+                               0.0 if window_m is None else float(window_m), window_m is not None)
+            return xyz, s
         column = np.array(position_m, dtype=float).reshape(3, 1)
         xyz = column.ravel().tolist()
         n = len(self.s_m)

@@ -8,8 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from flight import nearest
 from flight.paths import circle_with_entry, s_curve_climb, straight_line
-from flight.reference import reference_from_samples
+from flight.reference import Reference, reference_from_samples
 
 FIELDS = ("s_m", "position_m", "tangent", "curvature_per_m", "horizontal_curvature_per_m", "flight_path_rad",
           "course_rad")
@@ -97,3 +98,39 @@ def test_samples_closer_than_5_cm_are_merged_and_a_single_point_is_refused():
     assert np.all(legs >= 0.05) and np.all(legs < 0.07) and legs.sum() > 9.9
     with pytest.raises(ValueError, match="at least two distinct samples"):
         distinct_samples(np.tile([1.0, 2.0, 3.0], (5, 1)) + 1e-3 * np.arange(5)[:, None])
+
+
+def test_the_compiled_search_gives_the_numpy_searchs_numbers(monkeypatch):
+    if nearest.library() is None:
+        pytest.skip("no C compiler here: the numpy search is the only one")
+    reference = reference_from_samples(circle_with_entry(300.0, lead_in_m=50.0, ramp_m=100.0, turns=1.0,
+                                                         start_m=(0, 0, 100)))
+    rng = np.random.default_rng(5)
+    positions = reference.at(rng.uniform(-20.0, reference.length_m + 20.0, 400)).position_m + rng.normal(0, 15, (400, 3))
+    starts = rng.uniform(0.0, reference.length_m, 400)
+    compiled = [(reference.project_s(p, s0, 170.0), reference.project_s(p, s0), reference.project(p, s0, 90.0))
+                for p, s0 in zip(positions, starts)]
+    sequence = reference.project_sequence_s(positions, 12.0, 170.0)
+    arc = np.concatenate([[0.0, reference.length_m], rng.uniform(0.0, reference.length_m, 40)])
+    rows = reference.rows_at(arc, out=np.empty((len(arc), 9)))
+    monkeypatch.setattr(Reference, "_compiled", lambda self: None)  # the numpy and Python code
+    assert np.array_equal(rows, reference.rows_at(arc))
+    plain = [(reference.project_s(p, s0, 170.0), reference.project_s(p, s0), reference.project(p, s0, 90.0))
+             for p, s0 in zip(positions, starts)]
+    assert [(a, b, c.s_m, c.lateral_m, c.point_m) for a, b, c in compiled] == \
+        [(a, b, c.s_m, c.lateral_m, c.point_m) for a, b, c in plain]  # bit for bit
+    assert np.array_equal(sequence, reference.project_sequence_s(positions, 12.0, 170.0))
+
+
+def test_without_a_c_compiler_the_search_runs_in_numpy(monkeypatch):
+    nearest.library.cache_clear()
+    monkeypatch.setattr(nearest, "c_compiler", lambda: None)
+    try:
+        assert nearest.library() is None
+        reference = reference_from_samples(straight_line(1000.0, start_m=(0, 0, 100)))
+        assert reference._compiled() is None
+        assert reference.project_s((300.0, 5.0, 98.0), 290.0, 170.0) == pytest.approx(300.0)
+        assert reference.project_sequence_s(np.array([[300.0, 5.0, 98.0], [310.0, 5.0, 98.0]]), 290.0, 170.0) \
+            == pytest.approx([300.0, 310.0])
+    finally:
+        nearest.library.cache_clear()  # the next user builds (or finds) the compiled one again
