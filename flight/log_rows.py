@@ -20,7 +20,7 @@ import numpy as np
 
 from flight.reference import Reference
 
-BATCH_ROWS = 50  # rows projected together (the nearest-point search of a batch spans twice a window)
+BATCH_ROWS = 50  # rows projected and offset together (bounds the arrays of one batch)
 _SLACK_M = 1e-6  # the position test's margin over the goal test's own rounding
 
 # Row layout while flying: the state, the command and the controller's statistics (the rest of

@@ -52,8 +52,8 @@ double fw_project(const double *x, const double *y, const double *z, const doubl
     for (long k = lo; k < hi; ++k) {
         double dx = x[k] - px, dy = y[k] - py, dz = z[k] - pz;
         double d = (dx * dx + dy * dy) + dz * dz;
-        if (k == lo || d < best || (d != d && best == best)) { best = d; j = k; }  /* numpy: the first NaN, else the first minimum */
-        if (d != d) break;
+        if (d != d) { j = k; break; }  /* numpy's argmin: the first NaN, else the first minimum */
+        if (k == lo || d < best) { best = d; j = k; }
     }
     double s = fw_refine(table, n, px, py, pz, j, ds);
     if (windowed && s_prev > s) s = s_prev;  /* Python's max(s, s_prev) */

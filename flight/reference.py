@@ -91,21 +91,20 @@ class Reference:
         object.__setattr__(self, "_tangents", self.tangent.tolist())  # tangent_at's rows, as Python floats
 
     def _compiled(self):
-        """``(library, x, y, z, table)`` addresses for :mod:`flight.nearest`, or None without a compiler."""
+        """``(library, x, y, z, table, segments)``: :mod:`flight.nearest` and the addresses of this table's
+        arrays (kept alive by this reference), or None without a compiler."""
         c = self.__dict__.get("_nearest")
         if c is None:
             lib = nearest.library()
-            # the library and the addresses of this table's arrays (kept alive by this reference)
             c = False if lib is None else (lib, self._xyz[0].ctypes.data, self._xyz[1].ctypes.data,
-                                           self._xyz[2].ctypes.data, self.position_m.ctypes.data)
+                                           self._xyz[2].ctypes.data, self.position_m.ctypes.data,
+                                           self._segments.ctypes.data)
             object.__setattr__(self, "_nearest", c)
-            object.__setattr__(self, "_segments_address", self._segments.ctypes.data)
         return c or None
 
     def __getstate__(self):
         state = dict(self.__dict__)
         state.pop("_nearest", None)  # a library handle and addresses: found again where it is unpickled
-        state.pop("_segments_address", None)
         return state
 
     @property
@@ -140,7 +139,7 @@ class Reference:
         c = self._compiled()
         if out is not None and c is not None and out.flags.c_contiguous and s_m.flags.c_contiguous \
                 and out.dtype == s_m.dtype == np.float64 and out.shape == (len(s_m), 9):  # in C (flight.nearest)
-            c[0].fw_rows_at(self._segments_address, len(self._table), self._spacing_m, s_m.ctypes.data, len(s_m),
+            c[0].fw_rows_at(c[5], len(self._table), self._spacing_m, s_m.ctypes.data, len(s_m),
                             out.ctypes.data)
             return out
         if out is not None:
@@ -193,39 +192,16 @@ class Reference:
         """The arc lengths of :meth:`project_s` called row after row, each from the one before.
 
         ``s[i] = project_s(positions_m[i], s[i - 1], window_m)`` with ``s[-1] = s_prev_m``: the same
-        numbers. A flight log's rows move metres apart, so their windows overlap: every row's
-        nearest point among all the table points the rows can reach is found at once, refined at
-        once, and chained by a running maximum; where that point lies inside the row's own window
-        (the usual case), it is the window's nearest point too, and the result is exact. Should a
-        row's nearest point lie outside its window, the rows are projected one by one.
+        numbers, in one call of the compiled search (:mod:`flight.nearest`), else row by row.
         """
         positions = np.ascontiguousarray(positions_m, dtype=float).reshape(-1, 3)
         c = self._compiled()
         if c is not None:  # one projection per row, in C (flight.nearest)
-            lib, x, y, z, table = c
+            lib, x, y, z, table, _ = c
             out = np.empty(len(positions))
             lib.fw_project_sequence(x, y, z, table, len(self._table), self._spacing_m, positions.ctypes.data,
                                     len(positions), float(s_prev_m), float(window_m), out.ctypes.data)
             return out
-        n, ds = len(self.s_m), self._spacing_m
-        span = int(window_m / ds) + 3
-        lo = min(max(int(s_prev_m / ds), 0), n - 1)
-        hi = min(n, lo + 2 * span)  # the table points reachable by rows that advance less than a window in all
-        x, y, z = self._xyz[:, lo:hi]
-        d = np.subtract.outer(positions[:, 0], x)
-        d *= d
-        dy = np.subtract.outer(positions[:, 1], y)
-        dy *= dy
-        d += dy
-        dy = np.subtract.outer(positions[:, 2], z)
-        dy *= dy
-        d += dy  # squared distances, summed in the order x, y, z (as _project)
-        j = lo + d.argmin(axis=1)  # the first nearest point of the band: a window's too if the window holds it
-        s = np.maximum.accumulate(np.concatenate([[float(s_prev_m)], self._refine_many(positions, j, ds)]))
-        window_lo = np.minimum(np.maximum((s[:-1] / ds).astype(int), 0), n - 1)  # s >= 0: truncation is floor
-        window_hi = np.minimum(window_lo + span, n)
-        if np.all((window_lo <= j) & (j < window_hi)) and (hi == n or window_hi[-1] <= hi):
-            return s[1:]
         return self._project_one_by_one(positions, s_prev_m, window_m)
 
     def _project_one_by_one(self, positions: np.ndarray, s_prev_m: float, window_m: float) -> np.ndarray:
@@ -233,21 +209,6 @@ class Reference:
         for i, p in enumerate(positions.tolist()):
             s = out[i] = self._project(p, s, window_m)[1]
         return out
-
-    def _refine_many(self, p: np.ndarray, j: np.ndarray, ds: float) -> np.ndarray:
-        """:meth:`_refine` for rows ``p`` (k, 3) at nearest table points ``j`` (k,): the same arithmetic on arrays."""
-        n = len(self.s_m)
-        a = np.stack([j - 1, j])  # the segments before and after each nearest point
-        valid = (a >= 0) & (a + 1 < n)
-        a_safe = np.minimum(np.maximum(a, 0), n - 2)
-        start, end = self.position_m[a_safe], self.position_m[a_safe + 1]
-        sx, sy, sz = np.moveaxis(end - start, -1, 0)
-        rx, ry, rz = np.moveaxis(p - start, -1, 0)
-        t = np.minimum(np.maximum((sx * rx + sy * ry + sz * rz) / (sx * sx + sy * sy + sz * sz), 0.0), 1.0)
-        fx, fy, fz = rx - t * sx, ry - t * sy, rz - t * sz
-        d = np.where(valid, fx * fx + fy * fy + fz * fz, np.inf)
-        after = d[1] < d[0]  # the scalar loop keeps the first segment unless the second is strictly closer
-        return np.where(after, (a[1] + t[1]) * ds, (a[0] + t[0]) * ds)
 
     def offsets(self, positions_m: np.ndarray, s_m: np.ndarray) -> dict[str, np.ndarray]:
         """:class:`Projection`'s offsets for many positions at their arc lengths, vectorized.
@@ -273,7 +234,7 @@ class Reference:
     def _project(self, position_m, s_prev_m: float, window_m: float | None) -> tuple[list, float]:
         c = self._compiled()
         if c is not None:  # the same search in C (flight.nearest)
-            lib, x, y, z, table = c
+            lib, x, y, z, table, _ = c
             px, py, pz = xyz = [float(v) for v in position_m]
             s = lib.fw_project(x, y, z, table, len(self._table), self._spacing_m, px, py, pz, float(s_prev_m),
                                0.0 if window_m is None else float(window_m), window_m is not None)
