@@ -129,9 +129,6 @@ class JSBSimPlant:
         c = autopilot.clamp(command)
         bank_cmd, gamma_cmd, speed_cmd = c.bank_rad, c.flight_path_rad, c.airspeed_mps
         limits, x_bounds, y_bounds = self.airframe.limits, self._x_bounds, self._y_bounds
-        x_low, x_high = x_bounds if x_bounds is not None else (-math.inf, math.inf)
-        y_low, y_high = y_bounds if y_bounds is not None else (-math.inf, math.inf)
-        stall_mps, bank_limit, pitch_limit = limits.stall_airspeed_mps, limits.max_abs_bank_rad, limits.max_abs_pitch_rad
         set_aileron, set_elevator, set_rudder, set_throttle = io.set_aileron, io.set_elevator, io.set_rudder, io.set_throttle
         read, height, step_values, run = io.read, under.height, autopilot.step_values, fdm.run
         values, terrain_m, termination, written_m = self._values, self._terrain_now_m, None, self._terrain_written_m
@@ -154,16 +151,10 @@ class JSBSimPlant:
             if (z > lean_above_z_m) != leaned:
                 leaned = not leaned
                 js.set_mixture(fdm, self.airframe.lean_mixture if leaned else self._rich_mixture)
-            finite_sum = x + y + z + roll + pitch + yaw + airspeed + vx + vy + vz
-            # All clear by every rule of termination_of (NaN fails every comparison): the usual step,
-            # without the call; otherwise termination_of says which rule ends the flight.
-            if not (z > terrain_m and x_low <= x <= x_high and y_low <= y <= y_high and airspeed >= stall_mps
-                    and -bank_limit <= roll <= bank_limit and -pitch_limit <= pitch <= pitch_limit
-                    and -math.inf < finite_sum < math.inf):
-                termination = termination_of(x, y, z, finite_sum, terrain_m, airspeed, roll, pitch, limits=limits,
-                                             x_bounds_m=x_bounds, y_bounds_m=y_bounds)
-                if termination is not None:
-                    break
+            termination = termination_of(x, y, z, x + y + z + roll + pitch + yaw + airspeed + vx + vy + vz, terrain_m,
+                                         airspeed, roll, pitch, limits=limits, x_bounds_m=x_bounds, y_bounds_m=y_bounds)
+            if termination is not None:
+                break
         self._values, self._terrain_now_m, self.termination, self._leaned = values, terrain_m, termination, leaned
         self._terrain_written_m = written_m
         self.state = AircraftState(t_s=fdm.get_sim_time(), position_m=(x, y, z), velocity_mps=(vx, vy, vz),
