@@ -1,7 +1,8 @@
 """A CasADi function compiled to a shared library with the system C compiler, cached; else the function itself.
 
 CasADi generates C code for the function (``Function.generate``); the compiler named by ``CC``
-(else ``cc``, ``gcc`` or ``clang`` on ``PATH``) builds it with ``-O1`` into a cache folder
+(else ``cc``, ``gcc`` or ``clang`` on ``PATH``) builds it (``-O2`` up to :data:`MAX_O2_INSTRUCTIONS`,
+else ``-O1``; never fused multiply-adds, so that compiled and uncompiled agree) into a cache folder
 (``$FLIGHTWORTHY_CACHE``, else ``$XDG_CACHE_HOME/flightworthy``, else ``~/.cache/flightworthy``),
 named by the SHA-256 of the source and the compiler, so each function is compiled once per machine
 and parallel processes never see a half-written library (written under a temporary name, then
@@ -18,10 +19,16 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-COMPILE_FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: most of -O2's speed at a fraction of its compile time
+COMPILE_FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: fast to compile, for functions too large for -O2
+# -O2 halves the default 15-step RTI QP data's evaluation (31 -> 17 us, same bits) for about 10 % more
+# compile time at its size (36 k instructions, about 17 s); beyond 40 k gcc's -O2 time grows to 3-5
+# times -O1's (20 steps, 48 k: 31 against 8 s; 25 steps, 59 k: 43 against 9 s; measured 2026-12-17).
+MAX_O2_INSTRUCTIONS = 40_000
+O2_FLAGS = ("-O2", "-fPIC", "-shared")
 COMPILE_TIMEOUT_S = 600.0
-# Larger functions stay uncompiled: gcc's time grows faster than the function (measured 2026-12-17:
-# the 15-step RTI QP data, 46 k instructions, 15 s of CPU at -O1; the 30-step one, 113 k, over 2.5 minutes).
+# Larger functions stay uncompiled: gcc's time grows faster than the function (measured 2026-12-17
+# without move blocking: the 15-step RTI QP data, 46 k instructions, 15 s of CPU at -O1; the 30-step
+# one, 113 k, over 2.5 minutes).
 MAX_COMPILED_INSTRUCTIONS = 60_000
 
 
@@ -66,7 +73,9 @@ def _library(function, compiler: str) -> Path:
         generator = ca.CodeGenerator(source.name, {"with_header": False})
         generator.add(function)
         generator.generate(str(Path(work)) + os.sep)
-        return compiled_library(function.name(), source.read_bytes(), compiler, salt=ca.__version__)
+        flags = O2_FLAGS if function.n_instructions() <= MAX_O2_INSTRUCTIONS else COMPILE_FLAGS
+        return compiled_library(function.name(), source.read_bytes(), compiler, flags=(*flags, "-ffp-contract=off"),
+                                salt=ca.__version__)
 
 
 def compiled_library(name: str, source: bytes, compiler: str, *, flags: tuple[str, ...] = COMPILE_FLAGS,
