@@ -171,6 +171,11 @@ class EnvelopeTable:
         where seven ``np.interp`` calls cost about a tenth of the step; the same numbers as they give)."""
         return _interp_levels(self._levels, *self._bounds, float(altitude_m))
 
+    def bound_levels(self) -> tuple[list, list, list]:
+        """``(levels, rows, slopes)`` behind :meth:`bounds_at`: the altitudes, each level's four bounds
+        and each interval's slopes, as Python floats (for compiled code that interpolates the same way)."""
+        return self._levels, *self._bounds
+
     def at(self, altitude_m: float) -> Envelope:
         """The envelope at ``altitude_m``: linear interpolation between levels, clamped at the table's ends.
 

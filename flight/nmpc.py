@@ -347,13 +347,15 @@ class NMPCController:
     def _measured_state(self, state: AircraftState) -> np.ndarray:
         return np.array(self._measured_values(state))
 
+    _horizontal_norm = staticmethod(math.hypot)  # the airspeed's horizontal part from its x and y
+
     def _measured_values(self, state: AircraftState) -> list:
         """The measured state (position, course unwrapped against the last plan, flight-path angle, airspeed, bank)."""
         # Plain floats: this runs at every control step, where numpy on 3-vectors costs more.
         (vx, vy, vz), (wx, wy, wz) = state.velocity_mps.tolist(), self._wind
         ax, ay, az = vx - wx, vy - wy, vz - wz
         chi = math.atan2(ay, ax)
-        gamma = math.atan2(az, math.hypot(ax, ay))
+        gamma = math.atan2(az, self._horizontal_norm(ax, ay))
         course = self._plan_course
         if course is not None:  # unwrap against the prediction for now (its course only)
             tau = (state.t_s - self._plan_t_s) / self.options.dt_s

@@ -36,10 +36,11 @@ import casadi as ca
 import numpy as np
 
 from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLags
-from aircraft.types import AircraftState, Command, Envelope
+from aircraft.types import AircraftState, Command, Envelope, EnvelopeTable
+from flight import rti_step
 from flight.codegen import c_compiler, cache_dir, compiled_function
 from flight.controller import FALLBACK_NONE, STATUS_FAILED, STATUS_ITERATION_LIMIT, ControllerStats
-from flight.energy import command_bound_values
+from flight.energy import CLIMBING_PLAN_RAD, SLOW_MARGIN_MPS, command_bound_values
 from flight.nmpc import _STAGE_PARAMS, NMPCController, _interval, _unit_ground_velocity
 from flight.nmpc_options import NMPCOptions, block_lengths
 
@@ -298,6 +299,12 @@ class RTIController(NMPCController):
 
     name = "nmpc"
 
+    @staticmethod
+    def _horizontal_norm(x: float, y: float) -> float:
+        # Not math.hypot: its rounding differs from C's hypot (and between Python versions), and the
+        # compiled step (flight.rti_step) computes this same square root.
+        return math.sqrt(x * x + y * y)
+
     def _build(self) -> None:
         o = self.options
         qp, data, self.compiled = _built_qp(self.lags, self.envelope, o)
@@ -345,9 +352,92 @@ class RTIController(NMPCController):
         super().reset(reference, state0)
         self._U: np.ndarray | None = None  # the last solution's commands, (3 n_b) block by block
         self._u_prev = self._u_prev.tolist()
+        self._compiled_step = self._compiled_step_for(reference)
+
+    def _compiled_step_for(self, reference) -> tuple | None:
+        """``(library, pointers, sizes, scalars, scalar array)`` of :mod:`flight.rti_step` for this flight,
+        or None (no compiler, or an envelope table that is not an :class:`EnvelopeTable`): Python then."""
+        lib, table = rti_step.library(), self.envelope_table
+        addresses = reference.compiled_tables()
+        if lib is None or addresses is None or not (table is None or isinstance(table, EnvelopeTable)):
+            return None
+        e = self.envelope
+        if table is None:  # one level: the envelope itself at every altitude
+            levels, rows, slopes = [0.0], [(e.min_speed_mps, e.max_speed_mps, e.max_climb_rad, e.max_descent_rad)], []
+        else:
+            levels, rows, slopes = table.bound_levels()
+        qp, inputs, outputs = self.problem, self._data.inputs, self._data.outputs
+        owned = {  # arrays C reads or writes besides the QP's buffers, kept alive by the controller
+            "tangents": reference.tangent, "plan_course": np.zeros(qp.N + 1), "levels": np.array(levels, dtype=float),
+            "level_rows": np.array(rows, dtype=float).reshape(-1), "level_slopes": np.array(slopes, dtype=float).reshape(-1),
+            "block_of": self._block_of.astype(float), "first_stage": qp.first_stage.astype(float)}
+        self._compiled_arrays = owned
+        buffers = {"params": inputs["p"], "guess": inputs["U"], "lbu": self._lbu, "ubu": self._ubu,
+                   "solution": self._solution, "start": outputs["U0"], "step": self._qp.outputs["x"],
+                   "course": outputs["course"], "stage_s": self._stage_s, **owned}
+        x, y, z, table_xyz, segments = addresses
+        found = {"x": x, "y": y, "z": z, "table": table_xyz, "segments": segments,
+                 **{name: array.ctypes.data for name, array in buffers.items()}}
+        pointers = np.array([found[name] for name in rti_step.POINTERS], dtype=np.uintp)
+        sizes = np.array([len(reference.s_m), qp.N, qp.n_b, len(levels), _HEAD], dtype=rti_step.LONG)
+        values = {"spacing": reference.spacing_m, "length": reference.length_m, "dt": self.options.dt_s,
+                  "wind_x": self._wind[0], "wind_y": self._wind[1], "wind_z": self._wind[2],
+                  "wind_speed": self._wind_speed_mps, "bank_bound": self._bank_bound_rad,
+                  "design_cruise": e.cruise_speed_mps, "climbing_plan": CLIMBING_PLAN_RAD,
+                  "slow_margin": SLOW_MARGIN_MPS, "s": self._s_m}
+        scalars = np.zeros(len(rti_step.SCALARS))
+        for name, value in values.items():
+            scalars[rti_step.SCALAR[name]] = value
+        scalars[rti_step.U_PREV] = self._u_prev
+        self._compiled_keep = (pointers, sizes, scalars)
+        return lib, pointers.ctypes.data, sizes.ctypes.data, scalars.ctypes.data, scalars
 
     def step(self, state: AircraftState) -> tuple[Command, ControllerStats]:
-        o, reference = self.options, self._reference
+        compiled = self._compiled_step
+        if compiled is None:
+            bounds = self._prepare(state)
+        else:  # the same arithmetic in C (flight.rti_step)
+            lib, pointers, sizes, scalars_at, _ = compiled
+            (px, py, pz), (vx, vy, vz) = state.position_m.tolist(), state.velocity_mps.tolist()
+            lib.fw_rti_prepare(pointers, sizes, scalars_at, px, py, pz, vx, vy, vz, state.airspeed_mps,
+                               state.roll_rad, state.t_s)
+            self._write_terrain_heights()
+            if self._U is None:
+                self._write_start(state.t_s)  # the first step's feed-forward start (Python's)
+        o = self.options
+        qp = self.failing_qp if self._steps in o.inject_failure_steps else self._qp
+        self._steps += 1
+        tic, tic_cpu = time.perf_counter(), time.thread_time()
+        status, iterations, detail = self._iterate(qp)
+        solve_time_s, solve_cpu_s = time.perf_counter() - tic, time.thread_time() - tic_cpu
+        if status != STATUS_FAILED and solve_time_s > o.max_solve_time_s:
+            status, detail = STATUS_FAILED, f"solve took {solve_time_s:.3g} s > max_solve_time_s {o.max_solve_time_s:g} s"
+        if status != STATUS_FAILED:
+            if qp is not self._qp:  # the step is read from the QP's own solution
+                self._step_dU[:] = qp.outputs["x"][: self._n_dU]
+            if compiled is None:
+                bank, gamma, speed = self._finish(state, bounds)
+            else:
+                lib.fw_rti_finish(pointers, sizes, scalars_at, state.t_s)
+                bank, gamma, speed = compiled[4][rti_step.COMMAND].tolist()
+                self._plan_t_s = state.t_s
+            self._U = self._w = self._solution  # a solution exists: the next start is a shift of it
+            fallback = FALLBACK_NONE
+        else:
+            if compiled is not None:
+                self._s_m = compiled[4][rti_step.SCALAR["s"]].item()  # where the fallback's guidance law starts
+            u, fallback = self._fallback(state)
+            bank, gamma, speed = u.tolist()
+            if compiled is not None:
+                compiled[4][rti_step.U_PREV] = bank, gamma, speed
+        self._u_prev = [bank, gamma, speed]
+        return Command(bank, gamma, speed), ControllerStats(status, iterations, solve_time_s, fallback, detail,
+                                                                   solve_cpu_s)
+
+    def _prepare(self, state: AircraftState) -> tuple[float, float, float, float]:
+        """The QP's inputs for this step (projection, command bounds, parameters, start) in Python;
+        returns this step's flight-path and airspeed bounds."""
+        reference = self._reference
         vx, vy, vz = state.velocity_mps.tolist()
         window = 4.0 * max(math.sqrt(vx * vx + vy * vy + vz * vz), 1.0) + 50.0
         self._s_m = reference.project_s(state.position_m, self._s_m, window)
@@ -359,31 +449,18 @@ class RTIController(NMPCController):
         lbu[1], ubu[1], lbu[2], ubu[2] = gamma_low, gamma_high, speed_low, speed_high
         self._write_parameters(state, (vx, vy, vz), tangent_now, cruise)
         self._write_start(state.t_s)
-        qp = self.failing_qp if self._steps in o.inject_failure_steps else self._qp
-        self._steps += 1
-        tic, tic_cpu = time.perf_counter(), time.thread_time()
-        status, iterations, detail = self._iterate(qp)
-        solve_time_s, solve_cpu_s = time.perf_counter() - tic, time.thread_time() - tic_cpu
-        if status != STATUS_FAILED and solve_time_s > o.max_solve_time_s:
-            status, detail = STATUS_FAILED, f"solve took {solve_time_s:.3g} s > max_solve_time_s {o.max_solve_time_s:g} s"
-        if status != STATUS_FAILED:
-            outputs = self._data.outputs
-            step_dU = self._step_dU if qp is self._qp else qp.outputs["x"][: self._n_dU]
-            self._U = np.add(outputs["U0"], step_dU, out=self._solution)
-            self._plan_course = outputs["course"].tolist()
-            self._plan_t_s = state.t_s
-            self._w = self._U  # a solution exists: the next start is a shift of it
-            bank, gamma, speed = self._U[0:3].tolist()  # the first command, within this step's bounds
-            bank = min(max(bank, -self._bank_bound_rad), self._bank_bound_rad)
-            gamma = min(max(gamma, gamma_low), gamma_high)
-            speed = min(max(speed, speed_low), speed_high)
-            fallback = FALLBACK_NONE
-        else:
-            u, fallback = self._fallback(state)
-            bank, gamma, speed = u.tolist()
-        self._u_prev = [bank, gamma, speed]
-        return Command(bank, gamma, speed), ControllerStats(status, iterations, solve_time_s, fallback, detail,
-                                                                   solve_cpu_s)
+        return gamma_low, gamma_high, speed_low, speed_high
+
+    def _finish(self, state: AircraftState, bounds: tuple) -> list:
+        """The new plan from the solved QP, and its first command within this step's bounds."""
+        gamma_low, gamma_high, speed_low, speed_high = bounds
+        outputs = self._data.outputs
+        U = np.add(outputs["U0"], self._step_dU, out=self._solution)
+        self._plan_course = outputs["course"].tolist()
+        self._plan_t_s = state.t_s
+        bank, gamma, speed = U[0:3].tolist()
+        return [min(max(bank, -self._bank_bound_rad), self._bank_bound_rad), min(max(gamma, gamma_low), gamma_high),
+                min(max(speed, speed_low), speed_high)]
 
     def _write_parameters(self, state: AircraftState, velocity: tuple, tangent_now: tuple, cruise: float) -> None:
         """The QP data's parameters (layout of :class:`_CondensedQP`) written in place.
@@ -403,7 +480,10 @@ class RTIController(NMPCController):
         if s[-1] > length:  # past the path's end (the compiled function continues the path straight)
             np.minimum(s, length, out=s)  # s >= 0: it starts at the projection, along > 0
         reference.rows_at(s, out=self._rows_view)
-        if self.terrain is not None and o.terrain_clearance_m is not None:
+        self._write_terrain_heights()
+
+    def _write_terrain_heights(self) -> None:
+        if self.terrain is not None and self.options.terrain_clearance_m is not None:
             self._data.evaluate()  # the horizon's reference points, then the terrain under them
             stage = self._stage_out
             self._terrain_view[:] = np.asarray(self.terrain.height(stage[:, 0], stage[:, 1]), dtype=float).reshape(-1)

@@ -102,6 +102,18 @@ class Reference:
             object.__setattr__(self, "_nearest", c)
         return c or None
 
+    def compiled_tables(self) -> tuple[int, int, int, int, int] | None:
+        """The addresses of the table's arrays as :mod:`flight.nearest`'s C code reads them (x, y and z
+        rows, positions ``(m, 3)``, segments ``(m - 1, 18)``), or None without a compiler; valid while
+        this reference lives."""
+        c = self._compiled()
+        return None if c is None else c[1:]
+
+    @property
+    def spacing_m(self) -> float:
+        """The table's arc-length spacing."""
+        return self._spacing_m
+
     def __getstate__(self):
         state = dict(self.__dict__)
         state.pop("_nearest", None)  # a library handle and addresses: found again where it is unpickled
