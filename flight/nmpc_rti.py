@@ -25,6 +25,9 @@ at the horizon's arc lengths: per step Python samples the path and the solver do
 ``compile``: the QP-data function is code-generated and compiled with the system C compiler
 (:mod:`flight.codegen`, cached by the hash of its source): 0.05 against 0.32 ms in CasADi's virtual
 machine (measured 2026-12-17, docs/performance.md); without a compiler it runs uncompiled, with the same numbers.
+The arithmetic around the QP (projection, command bounds, parameters, start commands, the clamped
+first command) runs in C too when there is a compiler (:mod:`flight.rti_step`, the same numbers as
+the Python code of :meth:`RTIController._prepare` and :meth:`RTIController._finish`).
 """
 
 from __future__ import annotations
