@@ -316,6 +316,7 @@ class RTIController(NMPCController):
         shared = {name: self._data.outputs[name] for name in ("h", "g", "a", "lba", "uba", "lbx", "ubx")}
         self._qp = _Buffered(ca.conic("nmpc_qp", o.qp_solver, qp.sparsity, self._qp_options(o)), shared)
         self._failing_qp = None  # the QP solver with no iterations allowed (injected failures): built on use
+        self._step_library = rti_step.library()  # the step around the QP in C, or None (Python)
         self._bank_bound_rad = float(qp.ubu[0])
         self._n_dU = qp.n_dU
         N, n_b, inputs, outputs = qp.N, qp.n_b, self._data.inputs, self._data.outputs
@@ -360,7 +361,7 @@ class RTIController(NMPCController):
     def _compiled_step_for(self, reference) -> tuple | None:
         """``(library, pointers, sizes, scalars, scalar array)`` of :mod:`flight.rti_step` for this flight,
         or None (no compiler, or an envelope table that is not an :class:`EnvelopeTable`): Python then."""
-        lib, table = rti_step.library(), self.envelope_table
+        lib, table = self._step_library, self.envelope_table
         addresses = reference.compiled_tables()
         if lib is None or addresses is None or not (table is None or isinstance(table, EnvelopeTable)):
             return None

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from aircraft.types import Termination
+from flight import rti_step
 from flight.codegen import c_compiler
 from flight.controller import FALLBACK_GUIDANCE_LAW, FALLBACK_SHIFTED_PLAN, STATUS_FAILED
 from flight.log import tracking_summary
@@ -75,10 +76,15 @@ def test_without_a_c_compiler_the_uncompiled_qp_data_give_the_same_flight(tmp_pa
     monkeypatch.delenv("CC", raising=False)
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))  # no cc, gcc or clang to be found
     assert c_compiler() is None
-    uncompiled = RTIController(ENVELOPE, LAGS, small)
-    assert compiled.compiled and not uncompiled.compiled
-    twin = _Twin(compiled, uncompiled)
-    fly_point_mass(straight_line(600.0, flight_path_rad=0.03), twin, rate_hz=5.0)
+    rti_step.library.cache_clear()  # the step around the QP is found again: in Python now
+    try:
+        uncompiled = RTIController(ENVELOPE, LAGS, small)
+        assert compiled.compiled and not uncompiled.compiled
+        twin = _Twin(compiled, uncompiled)
+        fly_point_mass(straight_line(600.0, flight_path_rad=0.03), twin, rate_hz=5.0)
+        assert compiled._compiled_step is not None and uncompiled._compiled_step is None
+    finally:
+        rti_step.library.cache_clear()  # the next user builds (or finds) the compiled one again
     assert _differences(twin.pairs).max() < 1e-9
 
 
