@@ -358,50 +358,40 @@ class RTIController(NMPCController):
         self._u_prev = self._u_prev.tolist()
         self._compiled_step = self._compiled_step_for(reference)
 
-    def _compiled_step_for(self, reference) -> tuple | None:
-        """``(library, pointers, sizes, scalars, scalar array)`` of :mod:`flight.rti_step` for this flight,
-        or None (no compiler, or an envelope table that is not an :class:`EnvelopeTable`): Python then."""
-        lib, table = self._step_library, self.envelope_table
-        addresses = reference.compiled_tables()
-        if lib is None or addresses is None or not (table is None or isinstance(table, EnvelopeTable)):
+    def _compiled_step_for(self, reference) -> rti_step.Bound | None:
+        """This flight's arrays bound to :mod:`flight.rti_step`, or None (no compiler, or an envelope
+        table that is not an :class:`EnvelopeTable`): the step runs in Python then."""
+        table, tables = self.envelope_table, reference.compiled_tables()
+        if self._step_library is None or tables is None or not (table is None or isinstance(table, EnvelopeTable)):
             return None
-        e = self.envelope
+        e, qp, inputs, outputs = self.envelope, self.problem, self._data.inputs, self._data.outputs
         if table is None:  # one level: the envelope itself at every altitude
             levels, rows, slopes = [0.0], [(e.min_speed_mps, e.max_speed_mps, e.max_climb_rad, e.max_descent_rad)], []
         else:
             levels, rows, slopes = table.bound_levels()
-        qp, inputs, outputs = self.problem, self._data.inputs, self._data.outputs
-        owned = {  # arrays C reads or writes besides the QP's buffers, kept alive by the controller
-            "tangents": reference.tangent, "plan_course": np.zeros(qp.N + 1), "levels": np.array(levels, dtype=float),
-            "level_rows": np.array(rows, dtype=float).reshape(-1), "level_slopes": np.array(slopes, dtype=float).reshape(-1),
-            "block_of": self._block_of.astype(float), "first_stage": qp.first_stage.astype(float)}
-        self._compiled_arrays = owned
-        buffers = {"params": inputs["p"], "guess": inputs["U"], "lbu": self._lbu, "ubu": self._ubu,
-                   "solution": self._solution, "start": outputs["U0"], "step": self._qp.outputs["x"],
-                   "course": outputs["course"], "stage_s": self._stage_s, **owned}
-        x, y, z, table_xyz, segments = addresses
-        found = {"x": x, "y": y, "z": z, "table": table_xyz, "segments": segments,
-                 **{name: array.ctypes.data for name, array in buffers.items()}}
-        pointers = np.array([found[name] for name in rti_step.POINTERS], dtype=np.uintp)
-        sizes = np.array([len(reference.s_m), qp.N, qp.n_b, len(levels), _HEAD], dtype=rti_step.LONG)
-        values = {"spacing": reference.spacing_m, "length": reference.length_m, "dt": self.options.dt_s,
-                  "wind_x": self._wind[0], "wind_y": self._wind[1], "wind_z": self._wind[2],
-                  "wind_speed": self._wind_speed_mps, "bank_bound": self._bank_bound_rad,
-                  "design_cruise": e.cruise_speed_mps, "climbing_plan": CLIMBING_PLAN_RAD,
-                  "slow_margin": SLOW_MARGIN_MPS, "s": self._s_m}
-        scalars = np.zeros(len(rti_step.SCALARS))
-        for name, value in values.items():
-            scalars[rti_step.SCALAR[name]] = value
-        scalars[rti_step.U_PREV] = self._u_prev
-        self._compiled_keep = (pointers, sizes, scalars)
-        return lib, pointers.ctypes.data, sizes.ctypes.data, scalars.ctypes.data, scalars
+        arrays = {**dict(zip(("x", "y", "z", "table", "segments"), tables)), "tangents": reference.tangent,
+                  "params": inputs["p"], "guess": inputs["U"], "lbu": self._lbu, "ubu": self._ubu,
+                  "solution": self._solution, "start": outputs["U0"], "step": self._qp.outputs["x"],
+                  "course": outputs["course"], "plan_course": np.zeros(qp.N + 1), "levels": np.array(levels, dtype=float),
+                  "level_rows": np.array(rows, dtype=float).ravel(), "level_slopes": np.array(slopes, dtype=float).ravel(),
+                  "block_of": self._block_of.astype(float), "first_stage": qp.first_stage.astype(float),
+                  "stage_s": self._stage_s}
+        sizes = {"table": len(reference.s_m), "stages": qp.N, "blocks": qp.n_b, "levels": len(levels), "head": _HEAD}
+        bank, gamma, speed = self._u_prev
+        scalars = {"spacing": reference.spacing_m, "length": reference.length_m, "dt": self.options.dt_s,
+                   "wind_x": self._wind[0], "wind_y": self._wind[1], "wind_z": self._wind[2],
+                   "wind_speed": self._wind_speed_mps, "bank_bound": self._bank_bound_rad,
+                   "design_cruise": e.cruise_speed_mps, "climbing_plan": CLIMBING_PLAN_RAD,
+                   "slow_margin": SLOW_MARGIN_MPS, "s": self._s_m,
+                   "u_prev_bank": bank, "u_prev_gamma": gamma, "u_prev_speed": speed}
+        return rti_step.bind(self._step_library, arrays, sizes, scalars)
 
     def step(self, state: AircraftState) -> tuple[Command, ControllerStats]:
         compiled = self._compiled_step
         if compiled is None:
             bounds = self._prepare(state)
         else:  # the same arithmetic in C (flight.rti_step)
-            lib, pointers, sizes, scalars_at, _ = compiled
+            lib, pointers, sizes, scalars_at, scalars, _ = compiled
             (px, py, pz), (vx, vy, vz) = state.position_m.tolist(), state.velocity_mps.tolist()
             lib.fw_rti_prepare(pointers, sizes, scalars_at, px, py, pz, vx, vy, vz, state.airspeed_mps,
                                state.roll_rad, state.t_s)
@@ -423,17 +413,17 @@ class RTIController(NMPCController):
                 bank, gamma, speed = self._finish(state, bounds)
             else:
                 lib.fw_rti_finish(pointers, sizes, scalars_at, state.t_s)
-                bank, gamma, speed = compiled[4][rti_step.COMMAND].tolist()
+                bank, gamma, speed = scalars[rti_step.COMMAND].tolist()
                 self._plan_t_s = state.t_s
             self._U = self._w = self._solution  # a solution exists: the next start is a shift of it
             fallback = FALLBACK_NONE
         else:
             if compiled is not None:
-                self._s_m = compiled[4][rti_step.SCALAR["s"]].item()  # where the fallback's guidance law starts
+                self._s_m = scalars[rti_step.SCALAR["s"]].item()  # where the fallback's guidance law starts
             u, fallback = self._fallback(state)
             bank, gamma, speed = u.tolist()
             if compiled is not None:
-                compiled[4][rti_step.U_PREV] = bank, gamma, speed
+                scalars[rti_step.U_PREV] = bank, gamma, speed
         self._u_prev = [bank, gamma, speed]
         return Command(bank, gamma, speed), ControllerStats(status, iterations, solve_time_s, fallback, detail,
                                                                    solve_cpu_s)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import ctypes
 import functools
 import subprocess
+from typing import NamedTuple
 
 import numpy as np
 
@@ -182,6 +183,31 @@ void fw_rti_finish(double *const *ptr, const long *n, double *sc, double t) {
 """
 # No fused multiply-adds: each product rounded before its sum, as Python rounds it.
 FLAGS = nearest.FLAGS
+
+
+class Bound(NamedTuple):
+    """One flight's arrays bound to the compiled step: call ``prepare``/``finish`` with these addresses."""
+
+    lib: ctypes.CDLL
+    pointers_at: int  # the address of ``pointers`` (POINTERS' order)
+    sizes_at: int
+    scalars_at: int
+    scalars: np.ndarray  # SCALARS' order, read and written by both C and Python
+    keep: tuple  # the arrays whose addresses C holds, alive as long as this
+
+
+def bind(lib: ctypes.CDLL, arrays: dict, sizes: dict, scalars: dict) -> Bound:
+    """``arrays``: every name of :data:`POINTERS` to a C-contiguous float64 array (or an address
+    already kept alive elsewhere); ``sizes``: every name of :data:`SIZES`; ``scalars``: the inputs
+    among :data:`SCALARS` (the rest start at 0)."""
+    addresses = [array if isinstance(array, int) else array.ctypes.data for array in (arrays[n] for n in POINTERS)]
+    pointers = np.array(addresses, dtype=np.uintp)
+    size_array = np.array([sizes[name] for name in SIZES], dtype=LONG)
+    values = np.zeros(len(SCALARS))
+    for name, value in scalars.items():
+        values[SCALAR[name]] = value
+    return Bound(lib, pointers.ctypes.data, size_array.ctypes.data, values.ctypes.data, values,
+                 (pointers, size_array, tuple(arrays.values())))
 
 
 @functools.lru_cache(maxsize=1)
