@@ -70,23 +70,26 @@ class LogRows:
     def may_reach_goal(self) -> bool:
         """Whether the last row is within the goal radius of the goal or past the goal's plane (else it
         cannot end the flight, whatever its projection)."""
-        _, x, y, z = self._rows[-1][:4]
-        gx, gy, gz, tx, ty, tz = self._goal_and_tangent
-        ox, oy, oz = x - gx, y - gy, z - gz
-        return ox * ox + oy * oy + oz * oz <= self._reach_sq_m2 or ox * tx + oy * ty + oz * tz >= -_SLACK_M
+        distance_sq_m2, along_m = self._goal_offset()
+        return distance_sq_m2 <= self._reach_sq_m2 or along_m >= -_SLACK_M
 
     def goal_reached(self) -> bool:
         """The goal test on the last row (every row before it projected first)."""
         self._project()
-        _, x, y, z = self._rows[-1][:4]
         s_m = self._s_m
         if s_m < self._goal_test_from_m:
             return False
+        distance_sq_m2, along_m = self._goal_offset()
+        within = math.sqrt(distance_sq_m2) <= self.goal_radius_m
+        passed = s_m >= self.reference.length_m - 1e-6 and along_m >= 0.0
+        return (s_m >= self._near_end_from_m and within) or passed
+
+    def _goal_offset(self) -> tuple[float, float]:
+        """The last row's squared distance to the goal, and its offset from the goal along the path's last tangent."""
+        _, x, y, z = self._rows[-1][:4]
         gx, gy, gz, tx, ty, tz = self._goal_and_tangent
         ox, oy, oz = x - gx, y - gy, z - gz
-        within = math.sqrt(ox * ox + oy * oy + oz * oz) <= self.goal_radius_m
-        passed = s_m >= self.reference.length_m - 1e-6 and ox * tx + oy * ty + oz * tz >= 0.0
-        return (s_m >= self._near_end_from_m and within) or passed
+        return ox * ox + oy * oy + oz * oz, ox * tx + oy * ty + oz * tz
 
     def _project(self) -> None:
         """Project every row not projected yet, a batch at a time."""
