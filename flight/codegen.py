@@ -12,6 +12,7 @@ renamed). No compiler, a failing compiler, an unwritable cache or a function of 
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import shutil
@@ -97,3 +98,19 @@ def compiled_library(name: str, source: bytes, compiler: str, *, flags: tuple[st
                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=COMPILE_TIMEOUT_S)
         os.replace(partial, library)  # parallel processes never see a half-written library
     return library
+
+
+def c_library(name: str, source: bytes, signatures: dict, *, flags: tuple[str, ...] = COMPILE_FLAGS) -> ctypes.CDLL | None:
+    """Hand-written C ``source`` built by :func:`compiled_library` and loaded with :mod:`ctypes`, each
+    function of ``signatures`` (``name: (argtypes, restype)``) declared; None without a working compiler."""
+    compiler = c_compiler()
+    if compiler is None:
+        return None
+    try:
+        lib = ctypes.CDLL(str(compiled_library(name, source, compiler, flags=flags)))
+    except (OSError, subprocess.SubprocessError):
+        return None
+    for function, (argtypes, restype) in signatures.items():
+        getattr(lib, function).argtypes = argtypes
+        getattr(lib, function).restype = restype
+    return lib

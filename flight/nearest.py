@@ -16,9 +16,8 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import subprocess
 
-from flight.codegen import COMPILE_FLAGS, c_compiler, compiled_library
+from flight.codegen import COMPILE_FLAGS, c_library
 
 SOURCE = b"""
 static double fw_refine(const double *table, long n, double px, double py, double pz, long j, double ds) {
@@ -86,21 +85,15 @@ void fw_project_sequence(const double *x, const double *y, const double *z, cons
 FLAGS = (*COMPILE_FLAGS, "-ffp-contract=off")
 
 
+_POINTER, _SIZE, _REAL = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
+SIGNATURES = {
+    "fw_project": ([_POINTER] * 4 + [_SIZE] + [_REAL] * 6 + [ctypes.c_int], _REAL),
+    "fw_project_sequence": ([_POINTER] * 4 + [_SIZE, _REAL, _POINTER, _SIZE, _REAL, _REAL, _POINTER], None),
+    "fw_rows_at": ([_POINTER, _SIZE, _REAL, _POINTER, _SIZE, _POINTER], None),
+}
+
+
 @functools.lru_cache(maxsize=1)
 def library() -> ctypes.CDLL | None:
     """The compiled search (built on first use), or None without a working C compiler."""
-    compiler = c_compiler()
-    if compiler is None:
-        return None
-    try:
-        lib = ctypes.CDLL(str(compiled_library("fw_nearest", SOURCE, compiler, flags=FLAGS)))
-    except (OSError, subprocess.SubprocessError):
-        return None
-    pointer, size, real = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
-    lib.fw_project.argtypes = [pointer, pointer, pointer, pointer, size, real, real, real, real, real, real, ctypes.c_int]
-    lib.fw_project.restype = real
-    lib.fw_project_sequence.argtypes = [pointer, pointer, pointer, pointer, size, real, pointer, size, real, real, pointer]
-    lib.fw_project_sequence.restype = None
-    lib.fw_rows_at.argtypes = [pointer, size, real, pointer, size, pointer]
-    lib.fw_rows_at.restype = None
-    return lib
+    return c_library("fw_nearest", SOURCE, SIGNATURES, flags=FLAGS)

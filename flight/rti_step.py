@@ -23,13 +23,12 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import subprocess
 from typing import NamedTuple
 
 import numpy as np
 
 from flight import nearest
-from flight.codegen import c_compiler, compiled_library
+from flight.codegen import c_library
 
 POINTERS = ("x", "y", "z", "table", "tangents", "segments", "params", "guess", "lbu", "ubu", "solution", "start",
             "step", "course", "plan_course", "levels", "level_rows", "level_slopes", "block_of", "first_stage",
@@ -210,19 +209,13 @@ def bind(lib: ctypes.CDLL, arrays: dict, sizes: dict, scalars: dict) -> Bound:
                  (pointers, size_array, tuple(arrays.values())))
 
 
+SIGNATURES = {
+    "fw_rti_prepare": ([ctypes.c_void_p] * 3 + [ctypes.c_double] * 9, None),
+    "fw_rti_finish": ([ctypes.c_void_p] * 3 + [ctypes.c_double], None),
+}
+
+
 @functools.lru_cache(maxsize=1)
 def library() -> ctypes.CDLL | None:
     """The compiled step (built on first use), or None without a working C compiler."""
-    compiler = c_compiler()
-    if compiler is None:
-        return None
-    try:
-        lib = ctypes.CDLL(str(compiled_library("fw_rti_step", SOURCE, compiler, flags=FLAGS)))
-    except (OSError, subprocess.SubprocessError):
-        return None
-    pointer, real = ctypes.c_void_p, ctypes.c_double
-    lib.fw_rti_prepare.argtypes = [pointer, pointer, pointer, *[real] * 9]
-    lib.fw_rti_prepare.restype = None
-    lib.fw_rti_finish.argtypes = [pointer, pointer, pointer, real]
-    lib.fw_rti_finish.restype = None
-    return lib
+    return c_library("fw_rti_step", SOURCE, SIGNATURES, flags=FLAGS)

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from flight import nearest
+from flight import codegen, nearest
 from flight.paths import circle_with_entry, s_curve_climb, straight_line
 from flight.reference import Reference, reference_from_samples
 
@@ -124,7 +124,7 @@ def test_the_compiled_search_gives_the_numpy_searchs_numbers(monkeypatch):
 
 def test_without_a_c_compiler_the_search_runs_in_numpy(monkeypatch):
     nearest.library.cache_clear()
-    monkeypatch.setattr(nearest, "c_compiler", lambda: None)
+    monkeypatch.setattr(codegen, "c_compiler", lambda: None)
     try:
         assert nearest.library() is None
         reference = reference_from_samples(straight_line(1000.0, start_m=(0, 0, 100)))
