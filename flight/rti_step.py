@@ -1,7 +1,7 @@
 """The real-time-iteration NMPC's arithmetic around its QP in C: the same numbers as its Python code.
 
 A control step of :class:`flight.nmpc_rti.RTIController` is, besides the QP (compiled CasADi
-code and daqp), a few hundred lines of Python: the projection on the path, the tangent there,
+code and daqp), a few dozen lines of Python: the projection on the path, the tangent there,
 the command bounds at the altitude (:func:`flight.energy.command_bound_values`), the measured
 state, the horizon's arc lengths and table rows, the shifted start commands, and after the solve
 the new plan and the clamped first command. Between JSBSim steps, which evict the interpreter's
@@ -9,13 +9,13 @@ code and data from the caches, that Python cost twice the QP (about 95 of 160 us
 measured 2026-12-17, docs/performance.md). Here the same arithmetic, operation by operation
 (products rounded before sums, as Python rounds them: ``-ffp-contract=off``; Python's
 ``min(max(x, lo), hi)`` with its NaN rules; ``round`` half to even), in two C calls per step:
-:func:`prepare` before the QP and :func:`finish` after a solved one. Python keeps what is rare
+``fw_rti_prepare`` before the QP and ``fw_rti_finish`` after a solved one. Python keeps what is rare
 (the first step's feed-forward start, terrain clearance's look-ups, fallbacks).
 
 The controller's state lives in three arrays shared with C: ``pointers`` (the addresses of the
 reference table, the QP's inputs and outputs and the controller's buffers, :data:`POINTERS`),
 ``sizes`` (:data:`SIZES`) and ``scalars`` (:data:`SCALARS`, read and written by both).
-Built once per machine with the system compiler (:func:`flight.codegen.compiled_library`); without
+Built once per machine with the system compiler (:func:`flight.codegen.c_library`); without
 one :func:`library` is None and the controller runs its Python code.
 """
 
@@ -199,7 +199,12 @@ def bind(lib: ctypes.CDLL, arrays: dict, sizes: dict, scalars: dict) -> Bound:
     """``arrays``: every name of :data:`POINTERS` to a C-contiguous float64 array (or an address
     already kept alive elsewhere); ``sizes``: every name of :data:`SIZES`; ``scalars``: the inputs
     among :data:`SCALARS` (the rest start at 0)."""
-    addresses = [array if isinstance(array, int) else array.ctypes.data for array in (arrays[n] for n in POINTERS)]
+    addresses = []
+    for name in POINTERS:
+        array = arrays[name]
+        if not isinstance(array, int) and not (array.dtype == np.float64 and array.flags.c_contiguous):
+            raise TypeError(f"rti_step.bind: {name} must be a C-contiguous float64 array, got {array.dtype}")
+        addresses.append(array if isinstance(array, int) else array.ctypes.data)
     pointers = np.array(addresses, dtype=np.uintp)
     size_array = np.array([sizes[name] for name in SIZES], dtype=LONG)
     values = np.zeros(len(SCALARS))
