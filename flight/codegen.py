@@ -20,12 +20,14 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-COMPILE_FLAGS = ("-O1", "-fPIC", "-shared")  # -O1: fast to compile, for functions too large for -O2
+# No fused multiply-adds anywhere: each product rounded before its sum, as numpy and Python round it
+# (the hand-written C of flight.nearest and flight.rti_step gives their Python code's numbers bit for bit).
+COMPILE_FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")  # -O1: fast to compile, for functions too large for -O2
 # -O2 halves the default 15-step RTI QP data's evaluation (31 -> 17 us, same bits) for about 10 % more
 # compile time at its size (36 k instructions, about 17 s); beyond 40 k gcc's -O2 time grows to 3-5
 # times -O1's (20 steps, 48 k: 31 against 8 s; 25 steps, 59 k: 43 against 9 s; measured 2026-12-17).
 MAX_O2_INSTRUCTIONS = 40_000
-O2_FLAGS = ("-O2", "-fPIC", "-shared")
+O2_FLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off")
 COMPILE_TIMEOUT_S = 600.0
 # Larger functions stay uncompiled: gcc's time grows faster than the function (measured 2026-12-17
 # without move blocking: the 15-step RTI QP data, 46 k instructions, 15 s of CPU at -O1; the 30-step
@@ -75,8 +77,7 @@ def _library(function, compiler: str) -> Path:
         generator.add(function)
         generator.generate(str(Path(work)) + os.sep)
         flags = O2_FLAGS if function.n_instructions() <= MAX_O2_INSTRUCTIONS else COMPILE_FLAGS
-        return compiled_library(function.name(), source.read_bytes(), compiler, flags=(*flags, "-ffp-contract=off"),
-                                salt=ca.__version__)
+        return compiled_library(function.name(), source.read_bytes(), compiler, flags=flags, salt=ca.__version__)
 
 
 def compiled_library(name: str, source: bytes, compiler: str, *, flags: tuple[str, ...] = COMPILE_FLAGS,

@@ -17,7 +17,7 @@ from __future__ import annotations
 import ctypes
 import functools
 
-from flight.codegen import COMPILE_FLAGS, c_library
+from flight.codegen import c_library
 
 SOURCE = b"""
 static double fw_refine(const double *table, long n, double px, double py, double pz, long j, double ds) {
@@ -81,8 +81,6 @@ void fw_project_sequence(const double *x, const double *y, const double *z, cons
     }
 }
 """
-# No fused multiply-adds: each product rounded before its sum, as numpy and Python round it.
-FLAGS = (*COMPILE_FLAGS, "-ffp-contract=off")
 
 
 _POINTER, _SIZE, _REAL = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
@@ -96,4 +94,4 @@ SIGNATURES = {
 @functools.lru_cache(maxsize=1)
 def library() -> ctypes.CDLL | None:
     """The compiled search (built on first use), or None without a working C compiler."""
-    return c_library("fw_nearest", SOURCE, SIGNATURES, flags=FLAGS)
+    return c_library("fw_nearest", SOURCE, SIGNATURES)

@@ -35,7 +35,7 @@ POINTERS = ("x", "y", "z", "table", "tangents", "segments", "params", "guess", "
             "stage_s")
 SIZES = ("table", "stages", "blocks", "levels", "head")
 SCALARS = ("spacing", "length", "dt", "wind_x", "wind_y", "wind_z", "wind_speed", "bank_bound", "design_cruise",
-           "climbing_plan", "slow_margin", "s", "plan_t", "has_plan", "has_solution", "u_prev_bank", "u_prev_gamma",
+           "climbing_plan", "slow_margin", "s", "plan_t", "has_plan", "u_prev_bank", "u_prev_gamma",
            "u_prev_speed", "gamma_low", "gamma_high", "speed_low", "speed_high", "cruise", "bank", "gamma", "speed")
 
 
@@ -160,7 +160,7 @@ void fw_rti_prepare(double *const *ptr, const long *n, double *sc, double px, do
     if (stage_s[N - 1] > length)  /* past the path's end: np.minimum(s, length), NaN kept */
         for (long k = 0; k < N; ++k) stage_s[k] = stage_s[k] > length ? length : stage_s[k];
     fw_rows_at(ptr[P_SEGMENTS], n[N_TABLE], sc[S_SPACING], stage_s, N, p + n[N_HEAD]);
-    if (sc[S_HAS_SOLUTION] != 0.0) fw_start(ptr, n, sc, t);
+    if (sc[S_HAS_PLAN] != 0.0) fw_start(ptr, n, sc, t);
 }
 
 void fw_rti_finish(double *const *ptr, const long *n, double *sc, double t) {
@@ -170,7 +170,7 @@ void fw_rti_finish(double *const *ptr, const long *n, double *sc, double t) {
     for (long k = 0; k < 3 * n[N_BLOCKS]; ++k) solution[k] = start[k] + step[k];
     for (long k = 0; k <= n[N_STAGES]; ++k) plan_course[k] = course[k];
     sc[S_PLAN_T] = t;
-    sc[S_HAS_PLAN] = sc[S_HAS_SOLUTION] = 1.0;
+    sc[S_HAS_PLAN] = 1.0;  /* a solution, its course and its time */
     double bound = sc[S_BANK_BOUND];
     double bank = PY_MIN(PY_MAX(solution[0], -bound), bound);
     double gamma = PY_MIN(PY_MAX(solution[1], sc[S_GAMMA_LOW]), sc[S_GAMMA_HIGH]);
@@ -180,8 +180,6 @@ void fw_rti_finish(double *const *ptr, const long *n, double *sc, double t) {
     sc[S_SPEED] = sc[S_U_PREV_SPEED] = speed;
 }
 """
-# No fused multiply-adds: each product rounded before its sum, as Python rounds it.
-FLAGS = nearest.FLAGS
 
 
 class Bound(NamedTuple):
@@ -223,4 +221,4 @@ SIGNATURES = {
 @functools.lru_cache(maxsize=1)
 def library() -> ctypes.CDLL | None:
     """The compiled step (built on first use), or None without a working C compiler."""
-    return c_library("fw_rti_step", SOURCE, SIGNATURES, flags=FLAGS)
+    return c_library("fw_rti_step", SOURCE, SIGNATURES)
