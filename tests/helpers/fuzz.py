@@ -31,7 +31,9 @@ NASTY_VALUES = (
 
 
 def nasty(rng: np.random.Generator):
-    return NASTY_VALUES[int(rng.integers(len(NASTY_VALUES)))]
+    # A copy: a mutation that puts the shared ``{}`` into a document and later adds to it would grow the
+    # module's own value across examples, until a document contained itself.
+    return copy.deepcopy(NASTY_VALUES[int(rng.integers(len(NASTY_VALUES)))])
 
 
 # ------------------------------------------------------------------------------------------ TOML
