@@ -93,6 +93,16 @@ def planner_names() -> tuple[str, ...]:
     return tuple(OPTIMIZERS)
 
 
+def planner_available(name: str) -> bool:
+    """Whether a registered planner's optional extra (``planners.optimizer.PLANNER_EXTRAS``) is installed; plug-ins: True."""
+    import importlib.util  # noqa: PLC0415
+
+    from planners.optimizer import PLANNER_EXTRAS  # noqa: PLC0415
+
+    extra = PLANNER_EXTRAS.get(name)
+    return extra is None or importlib.util.find_spec(extra) is not None
+
+
 def airframe_names() -> tuple[str, ...]:
     from aircraft.airframe import airframe_names as names  # noqa: PLC0415
 

@@ -376,6 +376,8 @@ OPTIMIZERS: dict[str, Callable[[Mapping[str, Any] | None], Optimizer]] = {
     "cmaes": _factory("planners.cmaes", "CMAES"),  # a reference beside the paper's four (docs/reference-planners.md)
     "ompl": _optional_factory("planners.ompl_dubins", "OMPLPlanner", "ompl"),  # Dubins-airplane RRT*: flightworthy[ompl]
 }
+# planners whose library is an optional extra: name -> the extra's top-level module (and pip extra)
+PLANNER_EXTRAS = {"ompl": "ompl"}
 # planners that search the aircraft's state space, not the spline fitness: outside the optimizers'
 # contract suite (they return the fitness of their own path; docs/reference-planners.md)
 STATE_SPACE_PLANNERS = frozenset({"ompl"})

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from pipeline.cli.args import output_dir
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
-from pipeline.config.batch_file import BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
+from pipeline.config.batch_file import BatchConfig, default_suite, is_batch_file, load_batch, load_suite, scenario_batch
 from pipeline.errors import ConfigError
 from pipeline.executors import EXECUTOR_KINDS, default_workers
 from pipeline.registry import REFINEMENTS
@@ -27,6 +27,8 @@ from pipeline.registry import REFINEMENTS
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("inputs", nargs="*", metavar="BATCH.toml | SCENARIO... | DIR",
                         help="a batch file, scenario files or built-in names, or a folder of scenario files; none = the built-in suite")
+    parser.add_argument("--suite", default=None, metavar="NAME",
+                        help="a built-in suite instead of inputs: default (the one run without inputs) or hard (docs/batch.md)")
     parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument("--executor", choices=EXECUTOR_KINDS, default="process", help="where jobs run (default: process)")
     parser.add_argument("--workers", type=int, default=None, help="parallel workers (default: the number of cores)")
@@ -61,6 +63,19 @@ def config_from_inputs(inputs: list[str]) -> BatchConfig:
     return scenario_batch(list(inputs))
 
 
+def config_of(args: argparse.Namespace, say) -> BatchConfig:
+    """The batch of ``--suite`` or of the positional inputs (not both); a suite's planner whose extra is
+    missing is left out, and ``say`` tells so."""
+    if args.suite is None:
+        return config_from_inputs(args.inputs)
+    if args.inputs:
+        raise ConfigError("--suite runs a built-in suite: give it without batch files or scenarios", key="suite")
+    config, missing = load_suite(args.suite)
+    for planner in missing:
+        say(f"suite {args.suite!r}: planner {planner!r} left out (pip install 'flightworthy[{planner}]' adds it)")
+    return config
+
+
 def apply_overrides(config: BatchConfig, args: argparse.Namespace) -> BatchConfig:
     changes = {}
     if args.seeds is not None:
@@ -88,9 +103,9 @@ def run(args: argparse.Namespace) -> int:
     if args.dask_address and args.executor != "dask":
         raise ConfigError("--dask-address needs --executor dask", key="dask-address")
     check_export_args(args, have_plan=True, have_flight=True)
-    config = apply_overrides(config_from_inputs(args.inputs), args)
-    jobs = expand_jobs(config)  # validates the batch and every scenario before any job starts
     say = (lambda text: None) if args.quiet else (lambda text: print(f"flightworthy batch: {text}", file=sys.stderr))
+    config = apply_overrides(config_of(args, say), args)
+    jobs = expand_jobs(config)  # validates the batch and every scenario before any job starts
     parallel = 1 if args.executor == "serial" else workers
     say(f"{len(jobs)} jobs from {config.source} on {args.executor} x{parallel} -> {args.out}")
     progress = None if args.quiet else make_progress(len(jobs), workers=parallel)

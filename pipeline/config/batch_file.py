@@ -30,10 +30,11 @@ from typing import Any
 from pipeline import registry
 from pipeline.config import bounds
 from pipeline.config.scenario import DEFAULT_WIND_FROM_DEG, config_error, read_toml
-from pipeline.config.settings import Field, Reader
+from pipeline.config.settings import Field, Reader, did_you_mean
 from pipeline.errors import ConfigError
 
-DEFAULT_SUITE = Path(__file__).with_name("suites") / "default.toml"
+SUITES_DIR = Path(__file__).with_name("suites")
+DEFAULT_SUITE = SUITES_DIR / "default.toml"
 
 _LABEL = re.compile(r"^[a-z0-9_]+$")
 
@@ -194,6 +195,27 @@ def scenario_batch(refs: list[str], *, source: str = "command line", root_seed: 
 def default_suite() -> BatchConfig:
     """The built-in suite (``pipeline/config/suites/default.toml``): what ``flightworthy batch`` runs by default."""
     return load_batch(DEFAULT_SUITE)
+
+
+def suite_names() -> list[str]:
+    """The built-in suites (``pipeline/config/suites/<name>.toml``): ``default``, ``hard``."""
+    return sorted(path.stem for path in SUITES_DIR.glob("*.toml"))
+
+
+def load_suite(name: str) -> tuple[BatchConfig, tuple[str, ...]]:
+    """A built-in suite by name, without the planners whose optional extra is not installed.
+
+    Returns the batch and the planners left out (a suite names every planner, the OMPL reference
+    included; a user's batch file that names a missing extra is an error instead)."""
+    names = suite_names()
+    if name not in names:
+        raise ConfigError(f"--suite: unknown suite {name!r} ({did_you_mean(name, names)}built-in: {', '.join(names)})", key="suite")
+    config = load_batch(SUITES_DIR / f"{name}.toml")
+    if config.planners is None:
+        return config, ()
+    missing = tuple(p for p in config.planners if not registry.planner_available(p))
+    kept = tuple(p for p in config.planners if p not in missing)
+    return config.replace(planners=kept), missing
 
 
 def resolve_scenario_ref(ref: str, base_dir: Path) -> str:

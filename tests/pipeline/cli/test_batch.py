@@ -24,6 +24,9 @@ def test_usage_errors_exit_2(tmp_path, capsys):
     assert main(["batch", "--out", str(tmp_path), "--workers", "0"]) == 2
     assert main(["batch", "--out", str(tmp_path), "--seeds", "0"]) == 2
     assert main(["batch", str(tmp_path / "nope.toml"), "--out", str(tmp_path)]) == 2
+    assert main(["batch", "--suite", "hrd", "--out", str(tmp_path)]) == 2
+    assert main(["batch", "open_plains", "--suite", "hard", "--out", str(tmp_path)]) == 2
+    assert "--suite" in capsys.readouterr().err
     with pytest.raises(SystemExit) as caught:
         main(["batch", "--out", str(tmp_path), "--executor", "cloud"])
     assert caught.value.code == 2

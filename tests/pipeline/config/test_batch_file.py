@@ -48,3 +48,25 @@ def test_the_builtin_suite_expands(tmp_path):
     assert len(scenarios) >= 6
     assert {j.planner for j in jobs} == {"ipso", "cpso", "abc", "afsa", "cmaes"}  # ompl needs its extra: not in the suite
     assert len(jobs) == len(scenarios) * 5 * suite.seeds
+
+
+def test_the_hard_suite_expands_to_its_eight_scenarios_and_every_available_planner(monkeypatch):
+    from pipeline import registry
+    from pipeline.config.batch_file import load_suite, suite_names
+
+    assert {"default", "hard"} <= set(suite_names())
+    suite, missing = load_suite("hard")
+    jobs = expand_jobs(suite)
+    assert len({j.scenario for j in jobs}) == 8
+    assert missing == () and "ompl" in suite.planners  # the test extra installs OMPL
+    monkeypatch.setattr(registry, "planner_available", lambda name: name != "ompl")
+    suite, missing = load_suite("hard")
+    assert missing == ("ompl",) and "ompl" not in suite.planners and len(suite.planners) == 5
+
+
+def test_an_unknown_suite_names_the_option_and_the_suites():
+    from pipeline.config.batch_file import load_suite
+
+    with pytest.raises(ConfigError) as caught:
+        load_suite("hrd")
+    assert "--suite" in str(caught.value) and "did you mean 'hard'" in str(caught.value)
