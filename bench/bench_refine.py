@@ -12,6 +12,7 @@ refinements that removed every violation and the share
 of paths whose flown length is at most the raw one.
 
 Run: ``python -m bench.bench_refine`` (prints a table, writes ``bench/results/refine.json``);
+``--suite hard`` measures the hard suite (``bench/results/refine-hard.json``), ``--seeds`` more seeds;
 ``--scenarios`` / ``--planners`` narrow it.
 """
 
@@ -29,7 +30,7 @@ if __package__ in (None, ""):  # allow `python bench/bench_refine.py`
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.machine import cpu_ticks, steal_share
-from pipeline.config.batch_file import default_suite
+from pipeline.config.batch_file import default_suite, load_suite
 from pipeline.config.scenario import load_scenario
 from pipeline.flyability.limits import scenario_limits
 from pipeline.io import write_json_atomic
@@ -62,6 +63,9 @@ def measure(name: str, planner: str, seed: int, first: bool) -> dict:
         "raw_violations": violated_limits(raw, problem), "flown_violations": violated_limits(result.path, problem),
         "raw_length_ratio": raw.length_m / straight_m, "flown_length_ratio": result.length_m / straight_m,
         "first_in_scenario": first,
+        "start": next((a.start for a in result.attempts if a.feasible and a.length_m == result.refined_length_m), "-"),
+        "attempts": [{"start": a.start, "feasible": a.feasible, "iterations": a.iterations, "message": a.message} for a in result.attempts],
+        "cause": result.cause,
     }
 
 
@@ -83,29 +87,35 @@ def summary(rows: list[dict]) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    suite = default_suite()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scenarios", nargs="+", default=list(suite.scenarios))
-    parser.add_argument("--planners", nargs="+", default=list(suite.planners or ()))
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--out", type=Path, default=RESULTS)
+    parser.add_argument("--suite", default="default", help="the built-in suite whose scenarios and planners are measured")
+    parser.add_argument("--scenarios", nargs="+", default=None)
+    parser.add_argument("--planners", nargs="+", default=None)
+    parser.add_argument("--seed", type=int, default=1, help="the first seed")
+    parser.add_argument("--seeds", type=int, default=1, help="seeds per scenario and planner")
+    parser.add_argument("--out", type=Path, default=None)
     args = parser.parse_args(argv)
+    suite = default_suite() if args.suite == "default" else load_suite(args.suite)[0]
+    scenarios = args.scenarios or list(suite.scenarios)
+    planners = args.planners or list(suite.planners or ())
+    out = args.out or (RESULTS if args.suite == "default" else RESULTS.with_name(f"refine-{args.suite}.json"))
     before = cpu_ticks()
     rows = []
-    print(f"{'scenario':15s} {'planner':8s} {'status':14s} {'it':>4s} {'plan s':>7s} {'refine s':>8s} {'cpu s':>6s} "
+    print(f"{'scenario':16s} {'planner':8s} {'seed':>4s} {'status':14s} {'it':>4s} {'plan s':>7s} {'refine s':>8s} {'cpu s':>6s} "
           f"{'raw L/D':>7s} {'L/D':>6s}  raw violations -> after")
-    for name in args.scenarios:
-        for planner in args.planners:
-            r = measure(name, planner, args.seed, first=planner == args.planners[0])
-            rows.append(r)
-            print(f"{r['scenario']:15s} {r['planner']:8s} {r['status']:14s} {r['iterations']:4d} {r['plan_wall_s']:7.2f} "
-                  f"{r['refine_wall_s']:8.2f} {r['refine_cpu_s']:6.2f} {r['raw_length_ratio']:7.3f} {r['flown_length_ratio']:6.3f}  "
-                  f"{len(r['raw_violations'])} -> {len(r['flown_violations'])}", flush=True)
+    for name in scenarios:
+        for planner in planners:
+            for seed in range(args.seed, args.seed + args.seeds):
+                r = measure(name, planner, seed, first=planner == planners[0] and seed == args.seed)
+                rows.append(r)
+                print(f"{r['scenario']:16s} {r['planner']:8s} {seed:4d} {r['status']:14s} {r['iterations']:4d} {r['plan_wall_s']:7.2f} "
+                      f"{r['refine_wall_s']:8.2f} {r['refine_cpu_s']:6.2f} {r['raw_length_ratio']:7.3f} {r['flown_length_ratio']:6.3f}  "
+                      f"{len(r['raw_violations'])} -> {len(r['flown_violations'])}  {r['start']}", flush=True)
     result = {"rows": rows, "summary": summary(rows), "cpu_steal_share": steal_share(before, cpu_ticks())}
     for key, value in result["summary"].items():
         print(f"{key:36s} {value:.3f}" if isinstance(value, float) else f"{key:36s} {value}")
-    write_json_atomic(args.out, result)
-    print(args.out)
+    write_json_atomic(out, result)
+    print(out)
     return 0
 
 

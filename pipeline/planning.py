@@ -31,7 +31,15 @@ from pipeline.io import write_json_atomic
 from pipeline.registry import REFINEMENTS
 from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer
 from planners.path import Path as SampledPath
-from planners.path import SplineBasis
+from planners.path import SplineBasis, resample
+from planners.resolution import (
+    FITNESS_STRETCH,
+    MAX_FITNESS_SAMPLES,
+    MAX_PATH_SAMPLES,
+    aircraft_spacing_m,
+    samples_for,
+    terrain_spacing_m,
+)
 
 # 2: the path to fly at the top level, the planner's own path under "raw", the "refinement" record
 PATH_SCHEMA_VERSION = 2
@@ -41,8 +49,21 @@ FITNESS_TERMS = ("total", "length", "curvature", "climb", "collision")
 
 
 def scenario_basis(scenario) -> SplineBasis:
-    """The spline basis of the scenario's ``[planner] waypoints`` and ``samples``."""
-    return SplineBasis(scenario.planner.waypoints, scenario.planner.samples)
+    """The spline basis the planners' fitness samples: the scenario's ``[planner] waypoints`` and
+    ``samples``; in aircraft mode at least enough samples to put one every half terrain detail over 1.5
+    times the straight distance (:func:`fitness_samples`), so no ridge fits between two of them."""
+    return SplineBasis(scenario.planner.waypoints, fitness_samples(scenario))
+
+
+def fitness_samples(scenario) -> int:
+    """The fitness's sample count: ``[planner] samples``, raised in aircraft mode by the terrain's detail
+    (:func:`planners.resolution.terrain_spacing_m`, capped at MAX_FITNESS_SAMPLES); paper mode keeps the paper's."""
+    samples = int(scenario.planner.samples)
+    if scenario.limits.mode != "aircraft":
+        return samples
+    spacing = terrain_spacing_m(scenario.terrain)
+    distance = math.dist(scenario.start_m, scenario.goal_m)
+    return samples_for(FITNESS_STRETCH * distance, spacing, minimum=samples, maximum=MAX_FITNESS_SAMPLES)
 
 
 def decision_bounds(scenario, basis: SplineBasis | None = None) -> Bounds:
@@ -87,13 +108,42 @@ class PlanOutcome:
     limits: Limits
     refinement: Any = None  # a planners.refine.RefineResult, None when not refined
     refine_method: str = "none"
+    # the path to fly and the planner's own, as written to path.json (resampled to written_spacing_m);
+    # None: as the planner and the refinement gave them
+    written: tuple[SampledPath, SampledPath] | None = None
 
     @property
     def path_to_fly(self) -> SampledPath:
-        """The refined path when the refinement converged, else the planner's own."""
+        """The refined path when the refinement converged, else the planner's own (as written, when resampled)."""
+        if self.written is not None:
+            return self.written[0]
         if self.refinement is not None:
             return self.refinement.path
         return self.result.best_path
+
+    @property
+    def raw_path(self) -> SampledPath:
+        """The planner's own path (as written, when resampled)."""
+        return self.result.best_path if self.written is None else self.written[1]
+
+
+def written_spacing_m(limits: Limits) -> float | None:
+    """The widest gap between two samples of a written path: in aircraft mode the spacing at which a
+    chord of the tightest turn the limits allow sags 0.25 m (:func:`planners.resolution.aircraft_spacing_m`);
+    paper mode keeps the paper's samples (None)."""
+    if limits.mode != "aircraft":
+        return None
+    kappa = limits.max_curvature_per_m if limits.along is None else float(np.max(limits.along.max_curvature_per_m))
+    return aircraft_spacing_m(max(kappa, limits.max_curvature_per_m))
+
+
+def written_paths(outcome: PlanOutcome) -> PlanOutcome:
+    """``outcome`` with its path to fly and the planner's own resampled for path.json (:func:`written_spacing_m`)."""
+    spacing = written_spacing_m(outcome.limits)
+    if spacing is None or outcome.result.best_path is None:
+        return outcome
+    dense = tuple(resample(path, spacing, max_samples=MAX_PATH_SAMPLES) for path in (outcome.path_to_fly, outcome.result.best_path))
+    return dataclasses.replace(outcome, written=dense)
 
 
 def refine_method(scenario, override: str | None = None) -> str:
@@ -109,16 +159,28 @@ def refine_problem(scenario, limits: Limits):
     """The :class:`planners.refine.RefineProblem` of a scenario: its terrain, ends, airspace and limits."""
     from planners.refine import RefineProblem  # noqa: PLC0415 (CasADi only when refining)
 
+    vertical_m, lateral_m = flight_margins(limits)
     return RefineProblem(
         terrain=scenario.terrain, start_m=scenario.start_m, goal_m=scenario.goal_m,
         max_curvature_per_m=limits.max_curvature_per_m, max_climb_rad=limits.max_climb_rad,
         max_descent_rad=limits.max_descent_rad, min_clearance_m=limits.min_clearance_m,
         ceiling_m=float(scenario.ceiling_m), margin=limits.planning_margin, altitude_limits=limits.along,
+        vertical_margin_m=vertical_m, lateral_inset_m=lateral_m,
     )
 
 
+def flight_margins(limits: Limits) -> tuple[float, float]:
+    """The margins a plan keeps for the flight that follows it: vertical (above the clearance, below the
+    ceiling) and lateral (inside the map's edge), metres. Vertical: the clearance over the planning
+    margin less the clearance; lateral: the corridor around the plan (docs/algorithms.md, "Margins")."""
+    vertical = limits.min_clearance_m * (1.0 / limits.planning_margin - 1.0)
+    lateral = limits.max_lateral_deviation_m if math.isfinite(limits.max_lateral_deviation_m) else 0.0
+    return vertical, lateral
+
+
 def refine_settings(scenario):
-    """The refinement's settings for a scenario: its ``[planner] samples``, the measured defaults otherwise."""
+    """The refinement's settings for a scenario: its ``[planner] samples`` as the fewest constraint samples,
+    the measured defaults otherwise."""
     from planners.refine import RefineSettings  # noqa: PLC0415
 
     return RefineSettings(samples=int(scenario.planner.samples))
@@ -178,7 +240,7 @@ def plan(
         if on_refine is not None:
             on_refine()
         refinement = refine_path(result.best_path, refine_problem(scenario, problem.limits), refine_settings(scenario))
-    return PlanOutcome(scenario.name, name, int(seed), evaluations, result, problem.limits, refinement, method)
+    return written_paths(PlanOutcome(scenario.name, name, int(seed), evaluations, result, problem.limits, refinement, method))
 
 
 # --- path.json ----------------------------------------------------------------------------------
@@ -192,10 +254,9 @@ def _finite(value: float) -> float | None:
 def path_json(outcome: PlanOutcome) -> dict[str, Any]:
     """The ``path.json`` payload (JSON-safe; a non-finite best-so-far before the first success is null)."""
     result = outcome.result
-    raw = result.best_path
-    if raw is None:
+    if result.best_path is None:
         raise ValueError("the optimizer's fitness gave no path")
-    path = outcome.path_to_fly
+    raw, path = outcome.raw_path, outcome.path_to_fly
     fitness = {key: float(result.best_terms[key]) for key in FITNESS_TERMS}
     return {
         "schema_version": PATH_SCHEMA_VERSION,
@@ -223,7 +284,7 @@ def path_json(outcome: PlanOutcome) -> dict[str, Any]:
 
 def refinement_record(outcome: PlanOutcome) -> dict[str, Any]:
     """The ``refinement`` entry of ``path.json`` (docs/report-schema.md); ``method = "none"``: not refined."""
-    raw_length_m = float(outcome.result.best_path.length_m)
+    raw_length_m = float(outcome.raw_path.length_m)
     refined = outcome.refinement
     if refined is None:
         return {"method": "none", "status": "off", "converged": False, "iterations": 0, "wall_time_s": 0.0,
@@ -231,7 +292,7 @@ def refinement_record(outcome: PlanOutcome) -> dict[str, Any]:
     return {
         "method": outcome.refine_method, "status": refined.status, "converged": bool(refined.converged),
         "iterations": int(refined.iterations), "wall_time_s": float(refined.wall_time_s), "message": refined.message,
-        "length_m": float(refined.length_m), "raw_length_m": raw_length_m,
+        "length_m": float(outcome.path_to_fly.length_m), "raw_length_m": raw_length_m,
         "refined_length_m": None if refined.refined_length_m is None else float(refined.refined_length_m),
     }
 

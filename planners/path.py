@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import BSpline, CubicSpline
 
 from planners.arrays import readonly as _readonly
 from planners.geometry import arc_length
@@ -131,3 +131,95 @@ class SplineBasis:
             d1_m=self.B1 @ controls,
             d2_m=self.B2 @ controls,
         )
+
+
+@dataclass(frozen=True)
+class BSplineBasis:
+    """A clamped, uniform cubic B-spline with ``k`` inner control points sampled at ``n`` points of ``u`` in [0, 1].
+
+    The refinement's path form (:mod:`planners.refine`): its first and last control points are the
+    start and the goal (a clamped B-spline passes through both); each sample depends on four
+    neighbouring control points only (de Boor, *A Practical Guide to Splines*, 1978, ch. IX), so the
+    basis matrices are sparse and a path of many control points (a spiral, a long route) costs the
+    NLP about what one of few does. The inner control points are not on the curve. Same interface as
+    :class:`SplineBasis` where the refinement uses it (``B0``, ``B1``, ``B2``, ``path``).
+    """
+
+    inner_waypoints: int = 8
+    samples: int = 100
+    B0: np.ndarray = field(init=False, repr=False)
+    B1: np.ndarray = field(init=False, repr=False)
+    B2: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.inner_waypoints < 2:
+            raise ValueError("a cubic B-spline basis needs inner_waypoints >= 2")
+        if self.samples < 3:
+            raise ValueError("samples must be >= 3")
+        knots = np.concatenate([np.zeros(4), np.linspace(0.0, 1.0, self.inner_waypoints)[1:-1], np.ones(4)])
+        spline = BSpline(knots, np.eye(self.inner_waypoints + 2), 3)
+        u = np.linspace(0.0, 1.0, self.samples)
+        for name, order in (("B0", 0), ("B1", 1), ("B2", 2)):
+            matrix = spline(u, order)
+            matrix[np.abs(matrix) < 1e-14] = 0.0  # outside a control point's four spans: structurally zero
+            object.__setattr__(self, name, _readonly(matrix))
+
+    @property
+    def dimension(self) -> int:
+        return 3 * self.inner_waypoints
+
+    def path(self, x: np.ndarray, start_m, goal_m) -> Path:
+        """The :class:`Path` of inner control points ``x`` (flattened ``[x1, y1, z1, ...]``)."""
+        inner = np.asarray(x, dtype=float).reshape(self.inner_waypoints, 3)
+        controls = np.vstack([np.asarray(start_m, float), inner, np.asarray(goal_m, float)])
+        return Path(waypoints_m=controls, samples_m=self.B0 @ controls, d1_m=self.B1 @ controls, d2_m=self.B2 @ controls)
+
+
+def is_bspline_path(path: Path, atol_m: float = 1e-6) -> bool:
+    """Whether ``path``'s samples are its control points' :class:`BSplineBasis` curve at uniform parameter."""
+    controls, samples = path.waypoints_m, path.samples_m
+    if len(controls) < 4 or len(samples) < 3:
+        return False
+    basis = BSplineBasis(len(controls) - 2, len(samples))
+    return bool(np.allclose(basis.B0 @ controls, samples, rtol=0.0, atol=atol_m))
+
+
+def is_spline_path(path: Path, atol_m: float = 1e-6) -> bool:
+    """Whether ``path``'s samples are its waypoints' spline sampled at uniform parameter (the planners' own form)."""
+    waypoints, samples = path.waypoints_m, path.samples_m
+    if len(waypoints) < 2 or len(samples) < 3:
+        return False
+    basis = SplineBasis(len(waypoints) - 2, len(samples))
+    return bool(np.allclose(basis.B0 @ waypoints, samples, rtol=0.0, atol=atol_m))
+
+
+def resample(path: Path, spacing_m: float, *, max_samples: int) -> Path:
+    """``path`` with no two neighbouring samples more than ``spacing_m`` apart (never fewer samples than it has).
+
+    A spline path (:func:`is_spline_path`, or a refined B-spline path, :func:`is_bspline_path`) is
+    sampled from its own spline at uniform parameter, with exact derivatives: ``n`` is set by the spline's largest speed ``|dr/du|``, so the widest gap is at
+    most ``spacing_m``. Any other path (a reference planner's) is resampled uniformly in arc length
+    through a not-a-knot cubic spline of its samples; one whose gaps are already short enough is kept.
+    At most ``max_samples`` samples: a path too long for that is sampled as densely as they allow.
+    """
+    n = len(path.samples_m)
+    kind = SplineBasis if is_spline_path(path) else BSplineBasis if is_bspline_path(path) else None
+    if kind is not None:
+        probe = kind(len(path.waypoints_m) - 2, max(4 * n, 2000))
+        top_speed = float(np.max(np.linalg.norm(probe.B1 @ path.waypoints_m, axis=1)))
+        wanted = min(max(int(np.ceil(top_speed / spacing_m)) + 1, n), max_samples)
+        if wanted == n:
+            return path
+        basis = kind(len(path.waypoints_m) - 2, wanted)
+        return Path(waypoints_m=path.waypoints_m, samples_m=basis.B0 @ path.waypoints_m,
+                    d1_m=basis.B1 @ path.waypoints_m, d2_m=basis.B2 @ path.waypoints_m)
+    gaps = np.linalg.norm(np.diff(path.samples_m, axis=0), axis=1)
+    if gaps.max(initial=0.0) <= spacing_m:
+        return path
+    keep = np.concatenate([[True], gaps > 0])  # repeated samples have no chord length of their own
+    points = path.samples_m[keep]
+    s = np.concatenate([[0.0], np.cumsum(gaps[gaps > 0])])
+    wanted = min(max(int(np.ceil(s[-1] / spacing_m)) + 1, n), max_samples)
+    spline = CubicSpline(s, points, axis=0, bc_type="not-a-knot")
+    at = np.linspace(0.0, s[-1], wanted)
+    return Path(waypoints_m=path.waypoints_m, samples_m=spline(at), d1_m=spline(at, 1), d2_m=spline(at, 2))

@@ -16,6 +16,8 @@ Only numpy and casadi: ``planners`` imports no other project package.
 
 from __future__ import annotations
 
+import hashlib
+
 import casadi as ca
 import numpy as np
 
@@ -24,12 +26,28 @@ import numpy as np
 RAMP_WIDTH_M = 10.0
 
 
+_HEIGHT_FUNCTIONS: dict[bytes, ca.Function] = {}  # by terrain content: a DEM's B-spline takes ~1.7 s to fit
+_HEIGHT_FUNCTIONS_KEPT = 4
+
+
 def terrain_height(terrain) -> ca.Function:
-    """``h(x_m, y_m) -> z_m`` of ``terrain`` as a CasADi function of two scalars (SX for peaks)."""
-    peaks = getattr(terrain, "peaks", None)
-    if peaks is not None:
-        return _peaks_height(np.asarray(peaks, dtype=float))
-    return _grid_height(terrain)
+    """``h(x_m, y_m) -> z_m`` of ``terrain`` as a CasADi function of two scalars (SX for peaks).
+
+    Built once per terrain (by its content) and kept: every solver of the refinement on that terrain
+    (other sample counts, waypoint counts, the feasibility phase) shares it."""
+    digest = hashlib.sha256(type(terrain).__name__.encode())
+    for name in ("peaks", "x_m", "y_m", "z_m"):
+        array = getattr(terrain, name, None)
+        digest.update(b"-" if array is None else np.ascontiguousarray(array, dtype=float).tobytes())
+    key = digest.digest()
+    function = _HEIGHT_FUNCTIONS.pop(key, None)
+    if function is None:
+        peaks = getattr(terrain, "peaks", None)
+        function = _peaks_height(np.asarray(peaks, dtype=float)) if peaks is not None else _grid_height(terrain)
+    _HEIGHT_FUNCTIONS[key] = function
+    while len(_HEIGHT_FUNCTIONS) > _HEIGHT_FUNCTIONS_KEPT:
+        _HEIGHT_FUNCTIONS.pop(next(iter(_HEIGHT_FUNCTIONS)))
+    return function
 
 
 def _peaks_height(peaks: np.ndarray) -> ca.Function:

@@ -9,9 +9,12 @@ mean what they mean in the planner's fitness:
 * flight-path angle ``atan2(vz, |v_xy|)`` (:func:`planners.geometry.velocity_climb_angles`): above
   ``max_climb_rad`` is a ``climb`` violation, below ``-max_descent_rad`` a ``descent`` violation
   (its own kind: the limits differ and "worst" is then the descent magnitude);
-* clearance ``z - terrain(x, y)`` (:func:`planners.geometry.clearance`) below ``min_clearance_m``
-  is a ``clearance`` violation; if it goes below zero the interval is a terrain strike
-  (``terrain_strike_t_s`` is the first sample below ground);
+* clearance ``z - terrain(x, y)`` below ``min_clearance_m`` is a ``clearance`` violation; if it goes
+  below zero the interval is a terrain strike (``terrain_strike_t_s`` is the first sample below
+  ground). The trajectory is judged as the polyline through its samples: each sample's clearance is
+  the least of its own and of the two segments beside it (:func:`planners.clearance.polyline_clearance_m`,
+  exact between samples on a grid, within 5 cm on peaks), so a ridge between two samples is seen
+  however far apart they are;
 * the corridor around the plan (flown trajectories only): the absolute lateral and vertical
   distance of the flown position from the planned path against ``max_lateral_deviation_m`` and
   ``max_vertical_deviation_m`` (``lateral_deviation`` / ``vertical_deviation``). The distances are
@@ -62,7 +65,8 @@ from pipeline.flyability.limits import Limits
 from pipeline.flyability.savgol import savgol_filter
 from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
 from planners.arrays import readonly as _readonly
-from planners.geometry import clearance, cumulative_arc_length, curvature, velocity_climb_angles
+from planners.clearance import polyline_clearance_m
+from planners.geometry import cumulative_arc_length, curvature, velocity_climb_angles
 
 DEFAULT_WINDOW_S = 2.0
 DEFAULT_MIN_DURATION_S = 1.0
@@ -263,7 +267,7 @@ def check(
     gamma = velocity_climb_angles(velocity)
     if terrain is not None:
         ground = np.asarray(terrain.height(position[:, 0], position[:, 1]), dtype=float)
-        clear = clearance(position, terrain)
+        clear = polyline_clearance_m(position, terrain)
     elif trajectory.terrain_m is not None:
         ground = trajectory.terrain_m
         clear = position[:, 2] - ground

@@ -62,7 +62,7 @@ def test_path_json_round_trip_version_2_and_version_1(tmp_path):
     file = write_path_json(tmp_path, outcome)
     read = read_path_json(file)
     assert read.schema_version == PATH_SCHEMA_VERSION == 2
-    raw = outcome.result.best_path
+    raw = outcome.raw_path  # the planner's own path, as written (resampled in aircraft mode)
     np.testing.assert_array_equal(read.raw_samples_m, raw.samples_m)
     np.testing.assert_array_equal(read.samples_m, outcome.path_to_fly.samples_m)
     assert read.refinement["status"] == outcome.refinement.status

@@ -17,7 +17,7 @@ from pipeline.flyability.limits import Limits, scenario_limits
 from pipeline.flyability.trajectory import planned_trajectory
 from pipeline.planning import refine_problem
 from planners.path import SplineBasis
-from planners.refine import CONVERGED, NOT_CONVERGED, RefineProblem, RefineSettings, refine, straight_path, violated_limits
+from planners.refine import CHECK_FAILED, CONVERGED, NOT_CONVERGED, RefineProblem, RefineSettings, refine, straight_path, violated_limits
 from planners.terrain import GridTerrain
 
 SPEED_MPS = 25.0
@@ -87,14 +87,19 @@ def test_warm_start_from_the_straight_line():
     assert line.length_m <= result.length_m < 1.1 * line.length_m
 
 
-def test_a_refinement_that_does_not_converge_returns_the_raw_path_and_says_so():
-    scenario = load_scenario("uav_hills")
-    problem = refine_problem(scenario, scenario_limits(scenario))
-    raw = _zigzag(scenario.start_m, scenario.goal_m, z_m=40.0, offset_m=150.0, basis=SplineBasis(4, 100))
-    result = refine(raw, problem, RefineSettings(max_iterations=2))
-    assert result.status == NOT_CONVERGED and not result.converged
+def test_a_refinement_that_does_not_converge_returns_the_raw_path_and_says_why():
+    # a wall across the whole map, above the ceiling: no path exists
+    x, y = np.arange(0.0, 2001.0, 50.0), np.arange(0.0, 1501.0, 50.0)
+    xx, _ = np.meshgrid(x, y)
+    wall = GridTerrain(x_m=x, y_m=y, z_m=20.0 + 500.0 * np.exp(-(((xx - 1000.0) / 100.0) ** 2)))
+    problem = RefineProblem(wall, (100.0, 700.0, 80.0), (1900.0, 700.0, 90.0), 1 / 140.0, math.radians(10.0),
+                            math.radians(6.0), 30.0, ceiling_m=300.0)
+    raw = _zigzag(problem.start_m, problem.goal_m, z_m=70.0, offset_m=120.0, basis=SplineBasis(4, 100))
+    result = refine(raw, problem, RefineSettings(max_iterations=20, race_iterations=10))
+    assert result.status in (NOT_CONVERGED, CHECK_FAILED) and not result.converged
     assert result.path is raw and result.refined_length_m is None
-    assert "raw path is kept" in result.message and "Maximum_Iterations_Exceeded" in result.message
+    assert "raw path is kept" in result.message and "closes every way" in result.cause
+    assert result.attempts and not any(a.feasible for a in result.attempts)
 
 
 def test_settings_and_margin_are_validated():

@@ -320,7 +320,11 @@ def random_population(scenario, rng, count):
     return rng.uniform(lower, upper, size=(count, 12))
 
 
-def test_clearance_violation_iff_paper_collision_term(paper):
+def test_clearance_violation_iff_paper_collision_term_or_a_dip_between_samples(paper):
+    # the paper's fitness judges collision at its samples (paper mode keeps it as written); the checker
+    # judges the polyline between them too, so it also sees a dip into the terrain no sample shows
+    from planners.clearance import segment_min_clearance_m
+
     scenario, fitness = paper
     X = random_population(scenario, np.random.default_rng(2026), 400)
     terms = fitness.terms(X)
@@ -332,7 +336,8 @@ def test_clearance_violation_iff_paper_collision_term(paper):
         assert len(trajectory) == samples.points_m.shape[1]  # the same samples, none dropped
         result = check(trajectory, PAPER_LIMITS, scenario.terrain, source="planned")
         clearance = [v for v in result.violations if v.kind == "clearance"]
-        assert bool(clearance) == bool(collides[i]), f"path {i}"
+        between = segment_min_clearance_m(samples.points_m[i], scenario.terrain).min() < 0
+        assert bool(clearance) == bool(collides[i] or between), f"path {i}"
         assert all(v.terrain_strike for v in clearance)  # zero clearance: below the floor is below ground
 
 
