@@ -18,6 +18,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from aircraft.airframe import HardLimits
+from aircraft.types import TURBULENCE_LEVELS as TURBULENCE_LEVELS  # re-exported: the plants and the CLI read it here
 from aircraft.types import AircraftState, Command, InitialCondition, Termination
 
 
@@ -38,9 +39,6 @@ class Wind:
     def east_north_mps(self) -> tuple[float, float]:
         """The air-mass velocity (where the wind blows TO) in ENU (east, north)."""
         return (-self.speed_mps * math.sin(self.from_rad), -self.speed_mps * math.cos(self.from_rad))
-
-
-TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 
 
 @runtime_checkable

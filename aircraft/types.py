@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 GRAVITY_MPS2 = 9.80665  # standard gravity, the one value every module uses
+TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")  # the plants' levels; airframe files key margins by them
 
 
 def _readonly_vector(values) -> np.ndarray:

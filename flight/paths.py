@@ -2,7 +2,11 @@
 
 A path is integrated from its horizontal curvature ``kappa(s)`` and flight-path angle
 ``gamma(s)`` over arc length, so turns can be entered through clothoids (curvature ramps), as
-an aircraft with a finite roll rate must fly them. Used by the tests and the tracking benchmark.
+an aircraft with a finite roll rate must fly them. Used by the tests and the tracking benchmarks.
+
+``radius_m`` is ``1 / kappa`` with ``kappa`` the course's rate per metre of (3-D) arc length: at a
+climb angle ``gamma`` the horizontal radius is ``radius_m * cos(gamma)`` and the 3-D curvature
+``cos(gamma) / radius_m``.
 """
 
 from __future__ import annotations
@@ -61,3 +65,20 @@ def s_curve_climb(radius_m: float, *, turn_rad: float = np.pi / 2, climb_rad: fl
     kappa = (bump(lead_in_m, turn_len) - bump(lead_in_m + turn_len, turn_len)) / radius_m
     gamma = climb_rad * bump(lead_in_m, 2.0 * turn_len)
     return integrate_profile(s, kappa, gamma, start_m=start_m)
+
+
+def helix(radius_m: float, *, flight_path_rad: float, turns: float = 1.5, lead_in_m: float = 200.0,
+          ramp_m: float = 250.0, start_m=(0.0, 0.0, 500.0), left: bool = True, spacing_m: float = 2.0) -> np.ndarray:
+    """Lead-in, then ``turns`` full turns climbing (``flight_path_rad`` > 0) or descending, then a lead-out.
+
+    The curvature and the climb angle ramp in together over ``ramp_m`` (a clothoid entering a
+    climbing turn) and out again over ``ramp_m`` at the end; ``turns`` counts the constant part.
+    """
+    circle_m = turns * 2.0 * np.pi * radius_m
+    total = 2.0 * lead_in_m + 2.0 * ramp_m + circle_m
+    s = np.linspace(0.0, total, int(total / spacing_m) + 1)
+    up = np.clip((s - lead_in_m) / ramp_m, 0.0, 1.0)
+    down = np.clip((total - lead_in_m - s) / ramp_m, 0.0, 1.0)
+    bump = np.minimum(up, down)
+    kappa = bump / radius_m * (1.0 if left else -1.0)
+    return integrate_profile(s, kappa, flight_path_rad * bump, start_m=start_m)
