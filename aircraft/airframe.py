@@ -38,6 +38,8 @@ Format (all keys required unless marked optional; degrees only in keys named ``_
     kp, ki, kd, integral_limit       # see aircraft.autopilot for what each loop reads and drives
     [time_constants]                 # first-order lags of the autopilot, identified from step responses
     roll_s, flight_path_s, airspeed_s, roll_fit_rms, flight_path_fit_rms, airspeed_fit_rms
+    [tracking]                       # measured margins for planning (bench/bench_tracking_margins.py), m >= 0
+    vertical_error_m, lateral_error_m   # tables keyed by every turbulence level: { none = ., light = ., moderate = ., severe = . }
 """
 
 from __future__ import annotations
@@ -49,6 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
+from aircraft.tracking_margins import TrackingMargins
 from aircraft.types import GRAVITY_MPS2, Envelope, EnvelopeTable
 from pipeline.config.settings import INVALID, Field, Reader, SettingsError
 
@@ -178,6 +181,7 @@ class Airframe:
     limits: HardLimits
     autopilot: AutopilotGains
     time_constants: TimeConstants
+    tracking: TrackingMargins  # the measured tracking error the planner keeps as margins
     source: Path
 
     @property
@@ -299,6 +303,8 @@ AIRFRAME_SPEC: dict[str, Field] = {
     "envelope_table": Field("table", spec=ENVELOPE_TABLE_SPEC),
     "corridor": Field("table", spec={k: Field("number", low=0.0, open_low=True)
                                      for k in ("max_lateral_deviation_m", "max_vertical_deviation_m")}),
+    "tracking": Field("table", spec={k: Field("table", spec={level: Field("number", low=0.0) for level in TrackingMargins.levels})
+                                     for k in ("vertical_error_m", "lateral_error_m")}),
 }
 
 
@@ -403,5 +409,6 @@ def load_airframe(name: str) -> Airframe:
         time_constants=TimeConstants(
             *(tc[k] for k in ("roll_s", "flight_path_s", "airspeed_s", "roll_fit_rms", "flight_path_fit_rms", "airspeed_fit_rms"))
         ),
+        tracking=TrackingMargins.from_tables(root["tracking"]["vertical_error_m"], root["tracking"]["lateral_error_m"]),
         source=file,
     )
