@@ -41,8 +41,9 @@ the largest maximum and its flight, the p99 of all rows, the start window's maxi
 height above the ground); the largest errors per path; and the margins for the airframe files: the
 maximum over ``calm`` and ``wind_limits`` (:data:`MARGIN_CASES`) rounded up to :data:`ROUND_TO_M`,
 beside the airframe file's ``[tracking]`` values and the maximum of ``wind``. Writes
-``bench/results/tracking_margins.json`` (every flight, every row, the margins). About 10 minutes
-on a loaded 2-core machine; ``--quick`` (2 seeds, wind from 0, 90 and 225 deg) about 1.5 minutes.
+``bench/results/tracking_margins.json`` (every flight, every row, the margins). 2176 flights, 6 CPU
+minutes: 14 minutes wall on 2 cores at load average 4-5 (2026-12-24); ``--quick`` (2 seeds, wind
+from 0, 90 and 225 deg, 392 flights) 2 minutes.
 
     python -m bench.bench_tracking_margins [--quick] [--seeds N] [--airframe NAME]
 """
@@ -249,8 +250,9 @@ def _print_cell(airframe: str, turbulence: str, case: str, s: dict) -> None:
           f"{_cell_text(s['vertical_p99_m']):>6s} {s['vertical_start_max_m']:5.2f} {s['vertical_worst']:23s} | "
           f"{_cell_text(s['lateral_max_m']):>7s} {_cell_text(s['lateral_p99_m']):>6s} {s['lateral_start_max_m']:5.2f} "
           f"{s['lateral_worst']:23s} | {_cell_text(s['min_clearance_m']):>7s}", flush=True)
-    for text in s["ended_at_start"]:
-        print(f"{'':33s} ! ended in the start window, left out: {text}", flush=True)
+    if s["ended_at_start"]:
+        print(f"{'':33s} ! {len(s['ended_at_start'])} flights ended in the start window, left out: "
+              f"{'; '.join(s['ended_at_start'][:3])}{'; ...' if len(s['ended_at_start']) > 3 else ''}", flush=True)
     for text in s["ended_early"]:
         print(f"{'':33s} ! ended early (counted): {text}", flush=True)
 
