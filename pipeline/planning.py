@@ -26,7 +26,7 @@ import numpy as np
 from pipeline.config.bounds import MAX_COORDINATE_M
 from pipeline.config.scenario import options_error
 from pipeline.errors import ConfigError
-from pipeline.flyability.limits import Limits, make_fitness, scenario_limits
+from pipeline.flyability.limits import Limits, flight_margins, make_fitness, scenario_limits
 from pipeline.io import write_json_atomic
 from pipeline.registry import REFINEMENTS
 from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer
@@ -159,7 +159,7 @@ def refine_problem(scenario, limits: Limits):
     """The :class:`planners.refine.RefineProblem` of a scenario: its terrain, ends, airspace and limits."""
     from planners.refine import RefineProblem  # noqa: PLC0415 (CasADi only when refining)
 
-    vertical_m, lateral_m = flight_margins(limits)
+    vertical_m, lateral_m = flight_margins(scenario, limits)
     return RefineProblem(
         terrain=scenario.terrain, start_m=scenario.start_m, goal_m=scenario.goal_m,
         max_curvature_per_m=limits.max_curvature_per_m, max_climb_rad=limits.max_climb_rad,
@@ -168,14 +168,6 @@ def refine_problem(scenario, limits: Limits):
         vertical_margin_m=vertical_m, lateral_inset_m=lateral_m,
     )
 
-
-def flight_margins(limits: Limits) -> tuple[float, float]:
-    """The margins a plan keeps for the flight that follows it: vertical (above the clearance, below the
-    ceiling) and lateral (inside the map's edge), metres. Vertical: the clearance over the planning
-    margin less the clearance; lateral: the corridor around the plan (docs/algorithms.md, "Margins")."""
-    vertical = limits.min_clearance_m * (1.0 / limits.planning_margin - 1.0)
-    lateral = limits.max_lateral_deviation_m if math.isfinite(limits.max_lateral_deviation_m) else 0.0
-    return vertical, lateral
 
 
 def refine_settings(scenario):

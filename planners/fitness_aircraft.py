@@ -20,17 +20,20 @@ in ``(0, 1]``)::
 * ``gamma_j = atan2(dz, horizontal)`` per segment (signed: climbs and descents have their own
   limits), weight = the segment's length;
 * ``floor_i = terrain(x_i, y_i) + c`` at the samples between the (fixed) start and goal, with the
-  planned clearance ``c = min_clearance / m``, ``h_ref = max(c, 0.01 D)``: a penetration of one
-  clearance (or 1 % of the trip when the clearance is 0) counts as a relative violation of 1;
-* ``out_i`` = horizontal distance of sample ``i`` outside the map inset by ``c`` (the map's edge is a
-  wall kept at the same clearance as the ground; the inset is reduced to the start's and goal's own
-  distance from the edge when they are closer), ``ceiling`` = the airspace's upper bound (``inf``
-  when not given): leaving the map or the airspace is graded like a penetration of the ground.
+  planned clearance ``c = min_clearance + e_v`` (``vertical_margin_m``: the airframe's expected
+  vertical tracking error), ``h_ref = max(c, 0.01 D)``: a penetration of one clearance (or 1 % of
+  the trip when the clearance is 0) counts as a relative violation of 1; the samples are as dense
+  as the terrain's detail asks (``pipeline.planning.fitness_samples``), so no ridge fits between two;
+* ``out_i`` = horizontal distance of sample ``i`` outside the map inset by ``d`` (``lateral_inset_m``,
+  the corridor around the plan; reduced to the start's and goal's own distance from the edge when
+  they are closer) plus the height above ``ceiling - e_v`` (``ceiling``: the airspace's upper bound,
+  ``inf`` when not given): leaving the map or the airspace is graded like a penetration of the ground.
 
-The planning margin plans to ``m`` times the turn, climb and descent limits and to ``1 / m`` times
-the clearance, while a checker judges the flown path by the limits themselves: a path tracked at
-exactly its limit overshoots it slightly (a controller riding a saturated command), so with
-``m < 1`` the flown path keeps the limit. ``m = 1`` is the plain fitness.
+The planning margin plans to ``m`` times the turn, climb and descent limits, while a checker judges
+the flown path by the limits themselves: a path tracked at exactly its limit overshoots it slightly
+(a controller riding a saturated command), so with ``m < 1`` the flown path keeps the limit; the
+margins ``e_v`` and ``d`` leave the flight room to stray from its plan (docs/algorithms.md,
+"Margins for the flight"). ``m = 1`` and zero margins are the plain fitness.
 
 Why this shape: the bracket ``C [any r > 0]`` makes any violated limit cost at least ``C = 10``
 start-goal distances, more than the length of any sensible path, so a feasible path always beats
@@ -86,12 +89,14 @@ class AircraftFitness:
     ceiling_m: float = math.inf
     planning_margin: float = 1.0
     altitude_limits: AltitudeLimits | None = None  # limits along the path by altitude (replace the three above)
+    vertical_margin_m: float = 0.0  # above the clearance and below the ceiling
+    lateral_inset_m: float = 0.0  # inside the map's edge
 
     def __post_init__(self) -> None:
         if not (self.max_curvature_per_m > 0 and self.max_climb_rad > 0 and self.max_descent_rad > 0):
             raise ValueError("curvature, climb and descent limits must be positive")
-        if self.min_clearance_m < 0:
-            raise ValueError("min_clearance_m must be >= 0")
+        if self.min_clearance_m < 0 or self.vertical_margin_m < 0 or self.lateral_inset_m < 0:
+            raise ValueError("min_clearance_m, vertical_margin_m and lateral_inset_m must be >= 0")
         if not 0 < self.planning_margin <= 1:
             raise ValueError(f"planning_margin must be in (0, 1], got {self.planning_margin}")
         if self.distance_m <= 0:
@@ -107,8 +112,8 @@ class AircraftFitness:
 
     @property
     def planned_clearance_m(self) -> float:
-        """The clearance the fitness plans to: ``min_clearance_m / planning_margin``."""
-        return self.min_clearance_m / self.planning_margin
+        """The clearance the fitness plans to: ``min_clearance_m + vertical_margin_m``."""
+        return self.min_clearance_m + self.vertical_margin_m
 
     @property
     def depth_scale_m(self) -> float:
@@ -116,12 +121,17 @@ class AircraftFitness:
 
     @property
     def map_inset_m(self) -> float:
-        """How far inside the map's edge the path must stay: the planned clearance, or less when the
-        start or the goal is closer to the edge than that (the fixed ends must stay feasible)."""
+        """How far inside the map's edge the path must stay: the lateral inset, or less when the start
+        or the goal is closer to the edge than that (the fixed ends must stay feasible)."""
         (x0, x1), (y0, y1) = self.terrain.x_bounds_m, self.terrain.y_bounds_m
         ends = np.array([self.start_m[:2], self.goal_m[:2]], dtype=float)
         room = np.min(np.concatenate([ends[:, 0] - x0, x1 - ends[:, 0], ends[:, 1] - y0, y1 - ends[:, 1]]))
-        return float(max(0.0, min(self.planned_clearance_m, room)))
+        return float(max(0.0, min(self.lateral_inset_m, room)))
+
+    @property
+    def planned_ceiling_m(self) -> float:
+        """The ceiling the fitness plans below: ``ceiling_m - vertical_margin_m`` (never below the ends)."""
+        return max(self.ceiling_m - self.vertical_margin_m, self.start_m[2], self.goal_m[2])
 
     def outside_m(self, points_m: np.ndarray) -> np.ndarray:
         """Distance of each point outside the inset map (horizontally) plus above the ceiling, metres."""
@@ -130,7 +140,7 @@ class AircraftFitness:
         x, y, z = points_m[..., 0], points_m[..., 1], points_m[..., 2]
         dx = np.maximum(np.maximum(x0 + inset - x, x - (x1 - inset)), 0.0)
         dy = np.maximum(np.maximum(y0 + inset - y, y - (y1 - inset)), 0.0)
-        above = np.maximum(z - self.ceiling_m, 0.0) if math.isfinite(self.ceiling_m) else np.zeros_like(z)
+        above = np.maximum(z - self.planned_ceiling_m, 0.0) if math.isfinite(self.ceiling_m) else np.zeros_like(z)
         return np.hypot(dx, dy) + above
 
     def sample(self, X: np.ndarray) -> PathSamples:

@@ -144,8 +144,8 @@ class RefineSettings:
     smoothness: float = 1e-4  # weight mu of the mean squared second derivative (scaled units)
     max_iterations: int = 300  # per solve, measured on the hard suite (docs/algorithms.md, "Refinement")
     race_iterations: int = 60  # every start's first solve: the starts that do not converge in it wait their turn
-    max_cpu_time_s: float = 6.0  # per solve
-    max_total_cpu_time_s: float = 20.0  # per refinement, every start and phase together
+    max_total_iterations: int = 1500  # per refinement, every start and phase together: the effort, machine-independent
+    max_cpu_time_s: float = 60.0  # per solve: a safety net only (a time limit makes results depend on the machine)
     tolerance: float = 1e-5
     acceptable_tolerance: float = 1e-3
     detour_ratio: float = 1.2  # a solution longer than this times the shortest conceivable path: try the next start
@@ -198,11 +198,12 @@ def refine(raw: Path, problem: RefineProblem, settings: RefineSettings = RefineS
     ``settings.detour_ratio`` times the shortest conceivable one (the straight distance, or the
     distance a spiral needs to gain the height); the shortest feasible solution is kept.
     """
-    t0, c0 = time.perf_counter(), time.process_time()
+    t0 = time.perf_counter()
+    budget = _Budget(settings.max_total_iterations)
     scale_m = max(straight_distance_m(problem), 1.0)
     corridor = corridor_start(problem)
     shortest_m = shortest_conceivable_m(problem, corridor)
-    runs = [_StartRun(name, w, problem, settings, scale_m, c0) for name, w in _starts(raw, problem, settings, corridor, shortest_m)]
+    runs = [_StartRun(name, w, problem, settings, scale_m, budget) for name, w in _starts(raw, problem, settings, corridor, shortest_m)]
     best = None
     # round one: every start in turn for a few iterations, until one is short enough; round two, only
     # when none was feasible: the ones left, nearest to feasible first, with the full budget and the
@@ -321,6 +322,21 @@ def _detours(points_m: np.ndarray, problem: RefineProblem) -> bool:
     return horizontal > 1.02 * math.dist(problem.start_m[:2], problem.goal_m[:2])
 
 
+class _Budget:
+    """IPOPT iterations left for one refinement, shared by its starts."""
+
+    def __init__(self, iterations: int) -> None:
+        self.left = iterations
+
+    def take(self, wanted: int) -> int:
+        """``wanted`` iterations while any are left, else 0 (the last solve may overrun the budget: a cap
+        of its own would build another solver)."""
+        return wanted if self.left > 0 else 0
+
+    def spend(self, used: int) -> None:
+        self.left -= used
+
+
 class _StartRun:
     """One start's solves (module docstring): a first short one, then, if it did not converge, the rest.
 
@@ -330,8 +346,8 @@ class _StartRun:
     solved again for its length, and is itself the result when that second solve does not converge
     (feasible, if not the shortest)."""
 
-    def __init__(self, name: str, w0_m: np.ndarray, problem: RefineProblem, settings: RefineSettings, scale_m: float, c0: float):
-        self.name, self.problem, self.settings, self.scale_m, self.c0 = name, problem, settings, scale_m, c0
+    def __init__(self, name: str, w0_m: np.ndarray, problem: RefineProblem, settings: RefineSettings, scale_m: float, budget: _Budget):
+        self.name, self.problem, self.settings, self.scale_m, self.budget = name, problem, settings, scale_m, budget
         self.w_m = np.asarray(w0_m, float)
         self.k = len(self.w_m)
         spacing = NLP_SPACING_FACTOR * terrain_spacing_m(problem.terrain, problem.min_clearance_m)
@@ -361,13 +377,14 @@ class _StartRun:
         self.started = True
         problem, settings = self.problem, self.settings
         while True:
-            if time.process_time() - self.c0 > settings.max_total_cpu_time_s:
+            cap = self.budget.take(min(settings.race_iterations, settings.max_iterations) if quick else settings.max_iterations)
+            if cap == 0:
                 kept = "; the feasibility phase's point is kept" if self.fallback is not None else ""
-                return self._close(self.fallback, "the refinement's CPU budget is spent" + kept)
+                return self._close(self.fallback, f"the refinement's {settings.max_total_iterations} iterations are spent" + kept)
             basis = BSplineBasis(self.k, self.n)
-            cap = min(settings.race_iterations, settings.max_iterations) if quick else settings.max_iterations
             solved, used, status, w_new = _solve(self.w_m, basis, problem, settings, self.scale_m, elastic=False, max_iterations=cap)
             self.iterations += used
+            self.budget.spend(used)
             if not solved:
                 self.w_m = w_new if np.all(np.isfinite(w_new)) else self.w_m  # continue from where IPOPT stopped
                 iterate = basis.path(self.w_m.ravel(), problem.start_m, problem.goal_m)
@@ -382,9 +399,12 @@ class _StartRun:
                 if self.rescued:
                     return self._close(None, f"IPOPT: {status} after {used} iterations")
                 self.rescued = True
-                feasible, used, slack, w_feas = _solve(self.w_m, basis, problem, settings, self.scale_m, elastic=True,
-                                                       max_iterations=settings.max_iterations)
+                cap = self.budget.take(settings.max_iterations)
+                if cap == 0:
+                    return self._close(None, f"the refinement's {settings.max_total_iterations} iterations are spent")
+                feasible, used, slack, w_feas = _solve(self.w_m, basis, problem, settings, self.scale_m, elastic=True, max_iterations=cap)
                 self.iterations += used
+                self.budget.spend(used)
                 self.notes.append(f"IPOPT: {status}; feasibility phase {'reached' if feasible else 'did not reach'} "
                                   f"a feasible point (slack {slack:.2g}) in {used} iterations")
                 if not feasible:
@@ -530,8 +550,14 @@ ITERATE_ROOM = 0.5
 _ENDS = 7
 
 
+# the least parametric speed |dr/du| in scaled units (a straight line's is 1): with the curvature limit
+# written as |v x a|^2 <= kappa^2 |v|^6, a sample where the curve stops (v = 0, a cusp) would keep it
+MIN_SCALED_SPEED = 0.25
+
+
 def _sample_constraints(problem: RefineProblem) -> ca.Function:
-    """One sample's four constraints ``g <= 0`` from its scaled point, velocity and acceleration and the ends."""
+    """One sample's five constraints ``g <= 0`` (curvature, climb, descent, speed, clearance) from its
+    scaled point, velocity and acceleration and the ends."""
     q, v, a, ends = ca.SX.sym("q", 3), ca.SX.sym("v", 3), ca.SX.sym("a", 3), ca.SX.sym("ends", _ENDS)
     start_m, scale_m = ends[0:3], ends[6]
     p_m = q * scale_m + start_m
@@ -549,7 +575,8 @@ def _sample_constraints(problem: RefineProblem) -> ca.Function:
     floor_m = problem.planned_clearance_m
     reference_m = ca.fmax(floor_m, 0.01 * scale_m)
     g_clearance = (floor_m - (p_m[2] - terrain_height(problem.terrain)(p_m[0], p_m[1]))) / reference_m
-    return ca.Function("sample_constraints", [q, v, a, ends], [ca.vertcat(g_curvature, g_climb, g_descent, g_clearance)])
+    g_speed = 1.0 - speed2 / MIN_SCALED_SPEED**2
+    return ca.Function("sample_constraints", [q, v, a, ends], [ca.vertcat(g_curvature, g_climb, g_descent, g_speed, g_clearance)])
 
 
 def _limit(problem: RefineProblem, quantity: str, z_m):
@@ -618,11 +645,11 @@ def _build_solver(problem: RefineProblem, basis: SplineBasis, settings: RefineSe
     linked = ca.vertcat(*(ca.mtimes(ca.DM(csc_matrix(B)), controls).T for B in (basis.B0, basis.B1, basis.B2)))  # (9, n)
     per_sample = _sample_constraints(problem)
     q, v, a = s[0:3, :], s[3:6, :], s[6:9, :]
-    g = per_sample.map(n)(q, v, a, ca.repmat(ends, 1, n))  # (4, n)
+    g = per_sample.map(n)(q, v, a, ca.repmat(ends, 1, n))  # (5, n)
     steps = q[:, 1:] - q[:, :-1]
     length = ca.sum2(ca.sqrt(ca.sum1(steps * steps) + 1e-12))
     smooth = settings.smoothness * ca.sumsqr(a) / n
-    nonlinear = ca.vertcat(ca.vec(g[0:3, :]), ca.vec(g[3, 1:-1]))
+    nonlinear = ca.vertcat(ca.vec(g[0:4, :]), ca.vec(g[4, 1:-1]))
     x = ca.vertcat(w, ca.vec(s))
     lifted = ca.vec(linked)
     if elastic:
@@ -631,7 +658,7 @@ def _build_solver(problem: RefineProblem, basis: SplineBasis, settings: RefineSe
         objective = ca.sum1(sigma) + 1e-3 * length
         constraints = ca.vertcat(ca.vec(s - linked), nonlinear - sigma)
         lifted_g = per_sample.map(n)(linked[0:3, :], linked[3:6, :], linked[6:9, :], ca.repmat(ends, 1, n))
-        lifted = ca.vertcat(lifted, ca.fmax(ca.vertcat(ca.vec(lifted_g[0:3, :]), ca.vec(lifted_g[3, 1:-1])), 0.0))
+        lifted = ca.vertcat(lifted, ca.fmax(ca.vertcat(ca.vec(lifted_g[0:4, :]), ca.vec(lifted_g[4, 1:-1])), 0.0))
     else:
         objective = length + smooth
         constraints = ca.vertcat(ca.vec(s - linked), nonlinear)
@@ -654,7 +681,7 @@ def _bounds(problem: RefineProblem, basis: SplineBasis, scale_m: float, elastic:
     """IPOPT's bounds in scaled units: the linked samples' equalities, ``g <= 0`` (``g <= sigma``, ``sigma >= 0``
     in the feasibility phase), the map inset and the planned ceiling."""
     k, n = basis.inner_waypoints, basis.samples
-    constraints = 4 * n - 2
+    constraints = 5 * n - 2
     lower = np.concatenate([np.zeros(9 * n), np.full(constraints, -np.inf)])
     upper = np.zeros(9 * n + constraints)
     start = np.asarray(problem.start_m)

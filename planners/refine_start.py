@@ -185,8 +185,9 @@ def _tangent_angle(point: np.ndarray, centre: np.ndarray, radius_m: float, direc
         return None
     spread = math.acos(radius_m / distance)
     base = math.atan2(offset[1], offset[0])
-    # arriving on a left (counter-clockwise) turn, the tangent point is clockwise of the point's bearing
-    sign = -direction if not leaving else direction
+    # arriving on a left (counter-clockwise) turn the tangent point lies counter-clockwise of the point's
+    # bearing from the centre, leaving it clockwise (the motion along the line and the circle agree)
+    sign = direction if not leaving else -direction
     return base + sign * spread
 
 

@@ -13,6 +13,7 @@ from planners.altitude_limits import QUANTITIES, AltitudeLimits
 from planners.fitness import PaperFitness
 from planners.fitness_aircraft import AircraftFitness
 from planners.path import SplineBasis
+from planners.resolution import SAG_TOLERANCE_M
 
 DEFAULT_PLANNING_MARGIN = 0.9
 
@@ -168,14 +169,30 @@ def scenario_limits(scenario) -> Limits:
     return resolve_limits(scenario.limits, envelope, file=scenario.source, table=table)
 
 
+def flight_margins(scenario, limits: Limits) -> tuple[float, float]:
+    """The margins a plan keeps for the flight that will follow it, metres (docs/algorithms.md, "Margins
+    for the flight"): vertical, above the clearance and below the ceiling: the airframe's measured vertical
+    tracking error in the scenario's turbulence (its ``[tracking]`` table) plus the 0.25 m a written
+    polyline may lie off its curve (:data:`planners.resolution.SAG_TOLERANCE_M`); lateral, inside the
+    map's edge: the corridor around the plan or the measured lateral tracking error, whichever is wider.
+    Paper mode keeps none (the paper's fitness)."""
+    if limits.mode != "aircraft":
+        return 0.0, 0.0
+    tracking = load_airframe(scenario.aircraft.name).tracking
+    turbulence = scenario.wind.turbulence
+    vertical = tracking.vertical_error_m(turbulence) + SAG_TOLERANCE_M
+    corridor = limits.max_lateral_deviation_m if math.isfinite(limits.max_lateral_deviation_m) else 0.0
+    return vertical, max(corridor, tracking.lateral_error_m(turbulence))
+
+
 def make_fitness(scenario, limits: Limits, basis=None):
     """The planner's fitness: the paper's in paper mode, the scale-free aircraft fitness otherwise.
 
     Paper mode uses the paper's formula with ``limits.max_curvature_per_m`` and
     ``limits.max_climb_rad`` as kappa_max and theta_max (its climb penalty is symmetric, and it has
     no clearance). Aircraft mode: :class:`planners.fitness_aircraft.AircraftFitness` with the
-    limits, ``limits.planning_margin`` and the scenario's ``ceiling_m`` (the map's edge and the
-    ceiling bound the airspace). ``basis`` defaults to the scenario's ``[planner] waypoints`` and
+    limits, ``limits.planning_margin``, the margins for the flight (:func:`flight_margins`) and the
+    scenario's ``ceiling_m`` (the map's edge and the ceiling bound the airspace). ``basis`` defaults to the scenario's ``[planner] waypoints`` and
     ``samples``.
     """
     if basis is None:
@@ -186,6 +203,7 @@ def make_fitness(scenario, limits: Limits, basis=None):
             kappa_max=limits.max_curvature_per_m, theta_max_rad=limits.max_climb_rad,
             curvature_reading=scenario.fitness.curvature_reading,
         )
+    vertical_m, lateral_m = flight_margins(scenario, limits)
     return AircraftFitness(
         scenario.terrain, scenario.start_m, scenario.goal_m, basis,
         max_curvature_per_m=limits.max_curvature_per_m,
@@ -195,4 +213,6 @@ def make_fitness(scenario, limits: Limits, basis=None):
         ceiling_m=float(scenario.ceiling_m),
         planning_margin=limits.planning_margin,
         altitude_limits=limits.along,
+        vertical_margin_m=vertical_m,
+        lateral_inset_m=lateral_m,
     )

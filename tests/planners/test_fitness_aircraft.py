@@ -94,8 +94,8 @@ def _line_x(x_m: float, z_m: float = 100.0) -> np.ndarray:
 
 
 def test_leaving_the_map_is_a_collision_graded_by_the_distance_outside():
-    fitness = _flat_fitness()
-    assert fitness.map_inset_m == pytest.approx(20.0)  # the clearance: the start is 100 m from the edge
+    fitness = _flat_fitness(lateral_inset_m=20.0)
+    assert fitness.map_inset_m == pytest.approx(20.0)  # the inset: the start is 100 m from the edge
     inside = fitness.terms(_line_x(60.0))
     assert inside.collision[0] == 0.0
     costs = [fitness.terms(_line_x(x)).collision[0] for x in (10.0, 0.0, -30.0, -100.0)]
@@ -119,22 +119,23 @@ def test_above_the_ceiling_is_a_collision_and_no_ceiling_means_none():
 def test_map_inset_shrinks_to_the_ends_distance_from_the_edge():
     terrain = GaussianPeaksTerrain((1000.0, 1000.0), np.zeros((0, 5)))
     fitness = AircraftFitness(terrain, (5.0, 100.0, 100.0), (900.0, 900.0, 100.0), BASIS, max_curvature_per_m=0.1,
-                              max_climb_rad=1.0, max_descent_rad=1.0, min_clearance_m=50.0)
+                              max_climb_rad=1.0, max_descent_rad=1.0, min_clearance_m=50.0, lateral_inset_m=50.0)
     assert fitness.map_inset_m == pytest.approx(5.0)
+    assert dataclasses.replace(fitness, lateral_inset_m=0.0).map_inset_m == 0.0
 
 
-def test_planning_margin_tightens_the_turn_climb_and_clearance_limits():
-    plain, margin = _flat_fitness(max_climb_rad=math.radians(10.0)), _flat_fitness(max_climb_rad=math.radians(10.0), planning_margin=0.8)
+def test_planning_margin_tightens_the_turn_and_climb_limits_and_the_vertical_margin_the_clearance():
+    plain, margin = _flat_fitness(max_climb_rad=math.radians(10.0)), _flat_fitness(max_climb_rad=math.radians(10.0), vertical_margin_m=5.0)
     # a straight climb of ~9.5 deg: within the limit, beyond 80 % of it
     ramp = np.array([[100.0, 100.0 + 160.0 * j, 100.0 + 160.0 * j * math.tan(math.radians(9.5))] for j in range(1, 5)]).reshape(1, -1)
     fit = AircraftFitness(plain.terrain, (100.0, 100.0, 100.0), (100.0, 900.0, 100.0 + 800.0 * math.tan(math.radians(9.5))),
                           BASIS, max_curvature_per_m=0.1, max_climb_rad=math.radians(10.0), max_descent_rad=1.0)
     tight = dataclasses.replace(fit, planning_margin=0.8)
     assert fit.terms(ramp).climb[0] == 0.0 and tight.terms(ramp).climb[0] >= tight.violation_weight
-    # clearance: planned at min_clearance / margin
+    # clearance: planned at min_clearance + the vertical margin
     assert margin.planned_clearance_m == pytest.approx(25.0) and plain.planned_clearance_m == 20.0
     low_plain, low_margin = (dataclasses.replace(f, start_m=(100.0, 100.0, 22.0), goal_m=(100.0, 900.0, 22.0)) for f in (plain, margin))
-    level = _line_x(100.0, 22.0)  # 22 m over flat ground: beyond 20 m, below 20 / 0.8 = 25 m
+    level = _line_x(100.0, 22.0)  # 22 m over flat ground: beyond 20 m, below 20 + 5 = 25 m
     assert low_plain.terms(level).collision[0] == 0.0 and low_margin.terms(level).collision[0] >= margin.violation_weight
     with pytest.raises(ValueError, match="planning_margin"):
         _flat_fitness(planning_margin=0.0)
