@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from aircraft.types import GRAVITY_MPS2, Envelope, EnvelopeTable
-from pipeline.config.settings import INVALID, Field, Reader, SettingsError
+from flightworthy.settings import INVALID, Field, Reader, SettingsError
 
 AIRFRAMES_DIR = Path(__file__).resolve().parent / "airframes"
 BUNDLED = "jsbsim-bundled"

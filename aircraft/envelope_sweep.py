@@ -32,7 +32,7 @@ from aircraft import jsbsim_adapter as js
 from aircraft.airframe import Airframe, MeasuredEnvelope, MeasuredTable, flight_speed_mps
 from aircraft.types import GRAVITY_MPS2, InitialCondition, TrimError
 
-SERVICE_CEILING_CLIMB_MPS = 100.0 * 0.3048 / 60.0  # 100 ft/min, the usual definition of a service ceiling
+SERVICE_CEILING_CLIMB_MPS = 100.0 * js.FT_M / 60.0  # 100 ft/min, the usual definition of a service ceiling
 CEILING_CAP_M = 8000.0  # the search goes no higher: an airframe still climbing there is reported at the cap
 TABLE_STEP_M = 500.0  # default table levels: sea level, every 500 m below the ceiling, the ceiling
 MIN_TABLE_LEVELS = 6

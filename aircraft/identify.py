@@ -18,6 +18,7 @@ from scipy.optimize import minimize_scalar
 
 from aircraft.airframe import Airframe
 from aircraft.types import Command, InitialCondition
+from flightworthy.arrays import readonly
 
 
 @dataclass(frozen=True)
@@ -34,9 +35,7 @@ class StepResponse:
 
     def __post_init__(self) -> None:
         for name in ("t_s", "response"):
-            array = np.array(getattr(self, name), dtype=float)
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
+            object.__setattr__(self, name, readonly(getattr(self, name)))
 
     def first_order(self, tau_s: float) -> np.ndarray:
         return first_order_response(self.t_s, self.initial, self.commanded, tau_s)

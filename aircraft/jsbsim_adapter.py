@@ -19,11 +19,10 @@ import jsbsim
 
 from aircraft.autopilot import Controls, Measurements
 from aircraft.types import AircraftState, InitialCondition, TrimError
+from flightworthy.geodesy import DEFAULT_LON_LAT_DEG, radii_of_curvature_m
 
 FT_M = 0.3048
 KT_MPS = 1852.0 / 3600.0
-_WGS84_A_M = 6378137.0
-_WGS84_E2 = 6.69437999014e-3
 
 # MIL-F-8785C turbulence: probability-of-exceedance index and wind speed at 20 ft (kt) per level.
 _TURBULENCE = {"light": (3, 15.0), "moderate": (4, 30.0), "severe": (6, 45.0)}
@@ -35,8 +34,8 @@ _TURB_TUSTIN = 4
 class GeodeticReference:
     """The geodetic point the local ENU origin sits at; ENU z = altitude above sea level - alt_m."""
 
-    lat_deg: float = 45.0
-    lon_deg: float = 7.0
+    lat_deg: float = DEFAULT_LON_LAT_DEG[1]
+    lon_deg: float = DEFAULT_LON_LAT_DEG[0]
     alt_m: float = 0.0
 
     def radii_m(self) -> tuple[float, float]:
@@ -46,11 +45,8 @@ class GeodeticReference:
 
 @functools.lru_cache(maxsize=64)
 def _radii_m(lat_deg: float, alt_m: float) -> tuple[float, float]:
-    lat = math.radians(lat_deg)
-    w = 1.0 - _WGS84_E2 * math.sin(lat) ** 2
-    meridian = _WGS84_A_M * (1.0 - _WGS84_E2) / w**1.5 + alt_m
-    prime = (_WGS84_A_M / math.sqrt(w) + alt_m) * math.cos(lat)
-    return meridian, prime
+    meridian, normal = radii_of_curvature_m(lat_deg)
+    return meridian + alt_m, (normal + alt_m) * math.cos(math.radians(lat_deg))
 
 
 def enu_to_geodetic(x_m: float, y_m: float, z_m: float, ref: GeodeticReference) -> tuple[float, float, float]:

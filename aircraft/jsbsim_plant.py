@@ -25,8 +25,9 @@ import math
 from aircraft import jsbsim_adapter as js
 from aircraft.airframe import Airframe, load_airframe
 from aircraft.autopilot import Autopilot
-from aircraft.plant import TURBULENCE_LEVELS, HeightField, TerrainUnder, Wind, termination_of
+from aircraft.plant import TURBULENCE_LEVELS, TerrainUnder, Wind, termination_of
 from aircraft.types import AircraftState, Command, InitialCondition, Termination
+from flightworthy.protocols import HeightField
 
 DEFAULT_RATE_HZ = 120.0
 # Airframes whose 60 s manoeuvring flight at 60 Hz stays within 1 m of the same flight at 120 Hz

@@ -1,6 +1,6 @@
-"""The plant seam: what every simulated aircraft offers the closed loop, and terminal conditions.
+"""The plant seam's helpers: stepping a plant, wind, turbulence levels and terminal conditions.
 
-A plant is reset to a trimmed initial condition, then stepped one ``dt_s`` at a time with a
+A plant (:class:`flightworthy.protocols.Plant`) is reset to a trimmed initial condition, then stepped one ``dt_s`` at a time with a
 guidance-level :class:`~aircraft.types.Command`. When it detects a terminal condition it sets
 ``termination``; the closed loop (``flight/``) stops then. Time-out is the closed loop's call.
 
@@ -13,18 +13,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from aircraft.airframe import HardLimits
-from aircraft.types import AircraftState, Command, InitialCondition, Termination
-
-
-class HeightField(Protocol):
-    """Any terrain: ``height(x_m, y_m)`` in local ENU metres (e.g. ``planners.terrain.*``)."""
-
-    def height(self, x_m, y_m): ...
+from aircraft.types import AircraftState, Command, Termination
+from flightworthy.protocols import HeightField, Plant
 
 
 @dataclass(frozen=True)
@@ -43,25 +37,7 @@ class Wind:
 TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 
 
-@runtime_checkable
-class Plant(Protocol):
-    """A simulated aircraft under its autopilot."""
-
-    dt_s: float
-    termination: Termination | None
-
-    def reset(self, initial: InitialCondition, *, seed: int) -> AircraftState:
-        """Start a new flight trimmed at ``initial``; raises :class:`~aircraft.types.TrimError`."""
-        ...
-
-    def step(self, command: Command) -> AircraftState:
-        """Advance one ``dt_s`` with ``command`` held; sets ``termination`` on a terminal condition."""
-        ...
-
-    def close(self) -> None: ...
-
-
-def advance(plant, command: Command, n_steps: int) -> AircraftState:
+def advance(plant: Plant, command: Command, n_steps: int) -> AircraftState:
     """``n_steps`` plant steps holding ``command``, stopping at a termination; the last state.
 
     Uses the plant's own ``advance`` when it has one (the JSBSim and point-mass plants do: no state

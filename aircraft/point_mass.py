@@ -24,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.airframe import HardLimits
-from aircraft.plant import HeightField, TerrainUnder, termination_of
+from aircraft.plant import TerrainUnder, termination_of
 from aircraft.types import GRAVITY_MPS2, AircraftState, Command, InitialCondition, Termination
+from flightworthy.protocols import HeightField
 
 STATE_NAMES = ("x_m", "y_m", "z_m", "course_rad", "flight_path_rad", "airspeed_mps", "bank_rad")
 N_STATES = 7

@@ -20,13 +20,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flightworthy.arrays import readonly
+
 GRAVITY_MPS2 = 9.80665  # standard gravity, the one value every module uses
 
 
 def _readonly_vector(values) -> np.ndarray:
-    array = np.array(values, dtype=float, copy=True).reshape(3)
-    array.setflags(write=False)
-    return array
+    return readonly(np.reshape(values, 3))
 
 
 @dataclass(frozen=True)
@@ -56,10 +56,9 @@ class Envelope:
 
 
 def _readonly_levels(values, name: str, count: int | None) -> np.ndarray:
-    array = np.array(values, dtype=float, copy=True)
+    array = readonly(values)
     if array.ndim != 1 or (count is not None and array.size != count) or not np.all(np.isfinite(array)):
         raise ValueError(f"EnvelopeTable.{name}: expected {count or 'at least 2'} finite values, got {values!r}")
-    array.setflags(write=False)
     return array
 
 

@@ -31,6 +31,7 @@ from flight.controller import ControllerStats
 from flight.log import CONTROLLER_STEP_COLUMNS, FlightLog
 from flight.log_rows import LogRows
 from flight.reference import Reference
+from flightworthy.protocols import Controller, HeightField, Plant
 
 CPU_BUDGET_BASE_S = 30.0  # CPU seconds every flight may take, whatever its length (start-up, trim)
 CPU_BUDGET_PER_SIMULATED_S = 0.5  # and per simulated second: at least 2x real time
@@ -69,9 +70,9 @@ def initial_condition(reference: Reference, airspeed_mps: float, wind_mps=(0.0, 
     )
 
 
-def fly(plant, controller, reference: Reference, *, initial: InitialCondition, seed: int | None,
+def fly(plant: Plant, controller: Controller, reference: Reference, *, initial: InitialCondition, seed: int | None,
         controller_rate_hz: float, goal_radius_m: float, max_time_s: float,
-        terrain=None, log_rate_hz: float = 20.0,
+        terrain: HeightField | None = None, log_rate_hz: float = 20.0,
         callback: Callable | None = None, cpu_budget: float | None = None) -> FlightLog:
     """Fly ``reference`` with ``controller`` on ``plant`` and return the :class:`FlightLog`.
 
@@ -139,7 +140,7 @@ def fly(plant, controller, reference: Reference, *, initial: InitialCondition, s
 
 
 def _flight_log(rows: LogRows, control_rows, termination, controller, plant, reference, steps_per_control,
-                steps_per_log, tic, final_position_m, goal_radius_m, terrain=None, busy_s=(0.0, 0.0)) -> FlightLog:
+                steps_per_log, tic, final_position_m, goal_radius_m, terrain: HeightField | None = None, busy_s=(0.0, 0.0)) -> FlightLog:
     columns = rows.columns()  # the rows still waiting are projected here
     if terrain is not None and len(rows):  # the terrain column: one vectorized query for every row
         heights = terrain.height(columns["x_m"], columns["y_m"])

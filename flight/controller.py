@@ -1,4 +1,5 @@
-"""The controller seam: ``reset(reference, state0)`` then ``step(state) -> (Command, ControllerStats)``.
+"""The controller seam (:class:`flightworthy.protocols.Controller`): ``reset(reference, state0)`` then
+``step(state) -> (Command, ControllerStats)``; the per-step statistics and their codes.
 
 Every controller (the NMPC, the L1 baseline, user classes named ``"package.module:Name"``) returns
 the same per-step statistics so the flight log and the tracking summary treat them alike.
@@ -7,9 +8,6 @@ the same per-step statistics so the flight log and the tracking summary treat th
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
-
-from aircraft.types import AircraftState, Command
 
 # Solver status codes carried by the flight log (numeric so flight.csv stays all-numbers).
 STATUS_NOT_APPLICABLE = -1  # closed-form law, no solver
@@ -35,13 +33,3 @@ class ControllerStats:
     # The solve's CPU time (this thread's): unlike the wall-clock solve_time_s, it leaves out the
     # time the process waited for a core, which dominates the tail of solve_time_s on a busy machine.
     solve_cpu_time_s: float = 0.0
-
-
-class Controller(Protocol):
-    """A tracking controller."""
-
-    name: str
-
-    def reset(self, reference, state0: AircraftState) -> None: ...
-
-    def step(self, state: AircraftState) -> tuple[Command, ControllerStats]: ...

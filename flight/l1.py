@@ -24,7 +24,7 @@ from aircraft.types import AircraftState, Command, Envelope
 from flight.controller import FALLBACK_NONE, STATUS_NOT_APPLICABLE, ControllerStats
 from flight.energy import command_bounds
 from flight.reference import Reference
-from pipeline.config.settings import settings_from_mapping
+from flightworthy.settings import settings_from_mapping
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.types import Termination
+from flightworthy.arrays import readonly
 
 FLIGHT_COLUMNS = (
     "t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "roll_rad", "pitch_rad", "yaw_rad",
@@ -27,12 +28,7 @@ CONTROLLER_STEP_COLUMNS = ("t_s", "solver_status", "solver_iterations", "solve_t
 
 
 def _readonly_columns(columns: Mapping[str, np.ndarray], names) -> Mapping[str, np.ndarray]:
-    out = {}
-    for name in names:
-        array = np.array(columns[name], dtype=float, copy=True)
-        array.setflags(write=False)
-        out[name] = array
-    return types.MappingProxyType(out)
+    return types.MappingProxyType({name: readonly(columns[name]) for name in names})
 
 
 @dataclass(frozen=True)

@@ -59,6 +59,7 @@ from flight.energy import CommandBounds, command_bounds
 from flight.l1 import L1Options, l1_command
 from flight.nmpc_options import NMPCOptions, block_lengths, nmpc_options
 from flight.reference import Reference
+from flightworthy.protocols import HeightField
 
 QP_MAX_ITER = 200  # qrqp iterations per QP (it needs tens here; its default of 1000 lets a bad QP run long)
 _STAGE_PARAMS = 9  # reference point (3), tangent (3), bank feed-forward, flight-path angle, terrain height
@@ -239,7 +240,7 @@ class NMPCController:
     name = "nmpc"
 
     def __init__(self, envelope: Envelope, lags: InnerLoopLags, options: dict | NMPCOptions | None = None, *,
-                 wind_mps=(0.0, 0.0, 0.0), terrain=None, l1_options: L1Options | None = None, envelope_table=None):
+                 wind_mps=(0.0, 0.0, 0.0), terrain: HeightField | None = None, l1_options: L1Options | None = None, envelope_table=None):
         self.envelope = envelope
         self.envelope_table = envelope_table  # the envelope by altitude: command bounds where it flies
         self.lags = lags

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from pipeline.config.settings import settings_from_mapping
+from flightworthy.settings import settings_from_mapping
 
 SOLVERS = ("rti", "sqpmethod")
 QP_SOLVERS = ("daqp", "qpoases", "osqp", "proxqp", "qrqp")

@@ -20,14 +20,9 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from flight import nearest
+from flightworthy.arrays import frozen, readonly
 
 _ADD_REDUCE = np.add.reduce
-
-
-def _readonly(array) -> np.ndarray:
-    array = np.array(array, dtype=float, copy=True)
-    array.setflags(write=False)
-    return array
 
 
 @dataclass(frozen=True)
@@ -70,22 +65,18 @@ class Reference:
     def __post_init__(self) -> None:
         for name in ("s_m", "position_m", "tangent", "curvature_per_m", "horizontal_curvature_per_m",
                      "flight_path_rad", "course_rad"):
-            object.__setattr__(self, name, _readonly(getattr(self, name)))
+            object.__setattr__(self, name, readonly(getattr(self, name)))
         object.__setattr__(self, "length_m", float(self.s_m[-1]))
         # All columns side by side, so that at() interpolates once instead of once per column.
         stacked = np.column_stack([self.position_m, self.tangent, self.curvature_per_m,
                                    self.horizontal_curvature_per_m, self.course_rad])
-        stacked.setflags(write=False)
-        object.__setattr__(self, "_stacked", stacked)
+        object.__setattr__(self, "_stacked", frozen(stacked))
         # Each table segment as its lower row and its difference to the next: one gather per interpolation.
         segments = np.hstack([stacked[:-1], stacked[1:] - stacked[:-1]])
-        segments.setflags(write=False)
-        object.__setattr__(self, "_segments", segments)
+        object.__setattr__(self, "_segments", frozen(segments))
         object.__setattr__(self, "_spacing_m", float(self.s_m[1] - self.s_m[0]))
         # x, y and z of the table as contiguous rows: the projection's window scan runs on 1-D slices.
-        xyz = np.ascontiguousarray(self.position_m.T)
-        xyz.setflags(write=False)
-        object.__setattr__(self, "_xyz", xyz)
+        object.__setattr__(self, "_xyz", frozen(np.ascontiguousarray(self.position_m.T)))
         # The table's points as Python floats for the projection's refinement (numpy on 3-vectors costs more).
         object.__setattr__(self, "_table", self.position_m.tolist())
         object.__setattr__(self, "_tangents", self.tangent.tolist())  # tangent_at's rows, as Python floats

@@ -28,12 +28,14 @@ from aircraft.types import InitialCondition
 from flight.closed_loop import check_rates, fly, initial_condition
 from flight.log import FlightLog, flight_csv_text, tracking_summary
 from flight.reference import distinct_samples, reference_from_samples
+from flightworthy.arrays import readonly
+from flightworthy.geodesy import DEFAULT_LON_LAT_DEG
+from flightworthy.protocols import Terrain
+from flightworthy.settings import SettingsError
 from pipeline.config.scenario import options_error, with_aircraft
-from pipeline.config.settings import SettingsError
 from pipeline.errors import ConfigError
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
 from pipeline.registry import CONTROLLERS, PLANTS, PluginError, is_plugin, load_plugin, unknown_name
-from planners.georef import DEFAULT_LON_LAT_DEG
 
 TRACKING_SCHEMA_VERSION = 1
 PATH_END_TOLERANCE_M = 0.01  # a path's ends are the scenario's start and goal, to rounding
@@ -56,9 +58,7 @@ class FlightOutcome:
     tracking: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        samples = np.array(self.path_samples_m, dtype=float, copy=True)
-        samples.setflags(write=False)
-        object.__setattr__(self, "path_samples_m", samples)
+        object.__setattr__(self, "path_samples_m", readonly(self.path_samples_m))
 
     def settings(self) -> dict:
         return {
@@ -96,7 +96,7 @@ def check_path_belongs(planned, scenario, file: str) -> None:
                           file=file, key="waypoints_m")
 
 
-def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, terrain, source: str | None = None,
+def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, terrain: Terrain, source: str | None = None,
                     envelope_table=None):
     """A controller from the registry or a ``"package.module:Name"`` string; ConfigError if unknown or bad options.
 
@@ -232,7 +232,7 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
     return outcome
 
 
-def plant_reference(terrain, *, source: str | None = None):
+def plant_reference(terrain: Terrain, *, source: str | None = None):
     """JSBSim's geodetic reference (the ENU origin's latitude and longitude) and what the report says of it
     (flat ``jsbsim_reference*`` keys, so that the report's tracking table shows them).
 
@@ -260,7 +260,7 @@ def plant_reference(terrain, *, source: str | None = None):
                        "jsbsim_reference": f"the terrain's geo-reference, {crs}", "jsbsim_reference_offset_max_m": offset_m}
 
 
-def _ltp_offset_max_m(terrain, geo, reference, js) -> float:
+def _ltp_offset_max_m(terrain: Terrain, geo, reference, js) -> float:
     """The largest distance, over the map's corners and edge midpoints, between the true geodetic
     position of a map point and the one JSBSim's local tangent plane gives it (metres)."""
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
@@ -279,7 +279,7 @@ def write_flight_csv(path: str | Path, log: FlightLog) -> Path:
     return write_text_atomic(path, flight_csv_text(log))
 
 
-def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terrain=None, plot: bool = True) -> dict:
+def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terrain: Terrain | None = None, plot: bool = True) -> dict:
     """Write ``flight.csv``, ``tracking.json`` and (with ``terrain``) ``flight.png``; returns their paths."""
     directory = Path(directory)
     files = {

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from flightworthy.arrays import readonly
 from pipeline.config.bounds import MAX_COORDINATE_M
 from pipeline.config.scenario import options_error
 from pipeline.errors import ConfigError
@@ -267,9 +268,7 @@ class PlannedPath:
         if self.raw_samples_m is None:
             object.__setattr__(self, "raw_samples_m", self.samples_m)
         for name in ("waypoints_m", "samples_m", "history_evaluations", "history_best", "raw_waypoints_m", "raw_samples_m"):
-            array = np.array(getattr(self, name), dtype=float, copy=True)
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
+            object.__setattr__(self, name, readonly(getattr(self, name)))
 
     @property
     def raw(self) -> PlannedPath:

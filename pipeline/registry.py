@@ -21,7 +21,8 @@ import inspect
 import re
 from collections.abc import Callable
 
-from pipeline.config import settings
+from flightworthy import settings
+from flightworthy.protocols import Terrain
 
 PLUGIN_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*")
 PLANTS = ("jsbsim", "point-mass")
@@ -35,14 +36,14 @@ class PluginError(ValueError):
     """A plug-in reference that cannot be loaded or is not of its kind; the message says why."""
 
 
-def _nmpc(*, envelope, lags, options, wind_mps, terrain, envelope_table=None):
+def _nmpc(*, envelope, lags, options, wind_mps, terrain: Terrain, envelope_table=None):
     from flight.nmpc import make_nmpc  # noqa: PLC0415 (CasADi only when a controller is built)
 
     # options.solver picks the real-time iteration (flight.nmpc_rti) or the converged sqpmethod
     return make_nmpc(envelope, lags, options, wind_mps=wind_mps, terrain=terrain, envelope_table=envelope_table)
 
 
-def _l1(*, envelope, lags, options, wind_mps, terrain, envelope_table=None):
+def _l1(*, envelope, lags, options, wind_mps, terrain: Terrain, envelope_table=None):
     from flight.l1 import L1Controller  # noqa: PLC0415
 
     return L1Controller(envelope, options, envelope_table=envelope_table)

@@ -18,6 +18,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from flightworthy.protocols import Terrain
 from pipeline.config.scenario import with_aircraft
 from pipeline.flyability.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE, CheckResult, check
 from pipeline.flyability.html import render_html
@@ -78,7 +79,7 @@ class CheckedReport:
 
 def make_check_report(
     *,
-    terrain,
+    terrain: Terrain,
     limits: Limits,
     planned: Trajectory | None = None,
     flown: Trajectory | None = None,

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planners.arrays import readonly
+from flightworthy.arrays import readonly
 
 QUANTITIES = ("max_curvature_per_m", "max_climb_rad", "max_descent_rad")
 

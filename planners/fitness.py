@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flightworthy.protocols import Terrain
 from planners.geometry import curvature_components
 from planners.path import Path, PathSamples, SplineBasis
 
@@ -155,7 +156,7 @@ def _climb_cost(horizontal2: np.ndarray, dz: np.ndarray, dz2: np.ndarray, theta_
     return _row_sums(penalty.reshape(shape))
 
 
-def collision_penalty(points_m: np.ndarray, terrain, length: np.ndarray) -> np.ndarray:
+def collision_penalty(points_m: np.ndarray, terrain: Terrain, length: np.ndarray) -> np.ndarray:
     """Paper's step collision cost ``1000 (1 + F_length / 1000)`` if any sample is underground."""
     ground = terrain.height(points_m[..., 0], points_m[..., 1])
     hit = np.any(points_m[..., 2] < ground, axis=-1)
@@ -207,7 +208,7 @@ def _curvature_squared(v: np.ndarray, a: np.ndarray) -> np.ndarray:
     return kappa2
 
 
-def _any_below_terrain(terrain, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+def _any_below_terrain(terrain: Terrain, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
     """Per path, whether any sample is strictly below the terrain (the terrain's faster exact test if it has one)."""
     any_below = getattr(terrain, "any_below", None)
     if any_below is not None:

@@ -12,6 +12,7 @@ import math
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from flightworthy.protocols import Terrain
 from planners.fitness import PAPER_KAPPA_MAX, PAPER_THETA_MAX_RAD
 
 
@@ -19,7 +20,7 @@ def oracle_terms(
     x,
     start_m,
     goal_m,
-    terrain,
+    terrain: Terrain,
     *,
     inner_waypoints: int = 4,
     samples: int = 100,
@@ -93,6 +94,6 @@ def _curvature(v: list[float], a: list[float]) -> float:
     return math.sqrt(cx * cx + cy * cy + cz * cz) / speed**3
 
 
-def oracle_population(X: np.ndarray, start_m, goal_m, terrain, **options) -> np.ndarray:
+def oracle_population(X: np.ndarray, start_m, goal_m, terrain: Terrain, **options) -> np.ndarray:
     """Totals of a population, one path at a time."""
     return np.array([oracle_terms(x, start_m, goal_m, terrain, **options)["total"] for x in np.atleast_2d(X)])

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from flightworthy.protocols import Terrain
+
 
 def _norm3(vectors: np.ndarray) -> np.ndarray:
     # sqrt of the sum of squares written out: several times faster than np.linalg.norm(axis=-1)
@@ -90,6 +92,6 @@ def velocity_climb_angles(velocity: np.ndarray) -> np.ndarray:
     return np.arctan2(velocity[..., 2], np.hypot(velocity[..., 0], velocity[..., 1]))
 
 
-def clearance(points_m: np.ndarray, terrain) -> np.ndarray:
+def clearance(points_m: np.ndarray, terrain: Terrain) -> np.ndarray:
     """Height of each sample above the terrain under it (m; negative below ground): ``(..., n)``."""
     return points_m[..., 2] - terrain.height(points_m[..., 0], points_m[..., 1])

@@ -23,12 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flightworthy.geodesy import DEFAULT_LON_LAT_DEG, radii_of_curvature_m
+
 WGS84_LONLAT = "EPSG:4326"
-# Where a terrain without geo-reference is placed: JSBSim's default point in this project
-# (aircraft.jsbsim_adapter.GeodeticReference), so exports and logs agree with the flights.
-DEFAULT_LON_LAT_DEG = (7.0, 45.0)
-_WGS84_A_M = 6378137.0
-_WGS84_E2 = 6.69437999014e-3
 
 
 @dataclass(frozen=True)
@@ -110,9 +107,7 @@ def default_reference() -> GeoReference:
 
 def metres_per_degree(lat_deg: float) -> tuple[float, float]:
     """Metres per degree of longitude (east) and latitude (north) at ``lat_deg`` on WGS 84."""
-    s2 = math.sin(math.radians(lat_deg)) ** 2
-    meridional = _WGS84_A_M * (1 - _WGS84_E2) / (1 - _WGS84_E2 * s2) ** 1.5
-    normal = _WGS84_A_M / math.sqrt(1 - _WGS84_E2 * s2)
+    meridional, normal = radii_of_curvature_m(lat_deg)
     to_m = math.pi / 180.0
     return normal * math.cos(math.radians(lat_deg)) * to_m, meridional * to_m
 

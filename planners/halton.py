@@ -29,6 +29,8 @@ import functools
 
 import numpy as np
 
+from flightworthy.arrays import frozen
+from flightworthy.protocols import Terrain
 from planners.optimizer import Bounds
 
 
@@ -104,9 +106,7 @@ def _halton_places(start: int, count: int, dimension: int) -> tuple[np.ndarray, 
     n = np.arange(start, start + count, dtype=np.int64).reshape(-1, 1)
     bases = first_primes(dimension)
     places, scales = _digit_places(n, bases, int(bases[-1]))
-    places.setflags(write=False)
-    scales.setflags(write=False)
-    return places, scales
+    return frozen(places), frozen(scales)
 
 
 def _flat_table(permutations: np.ndarray) -> np.ndarray:
@@ -155,7 +155,7 @@ def permuted_halton(count: int, dimension: int, rng: np.random.Generator, *, sta
 
 
 def terrain_safe_heights(
-    X: np.ndarray, terrain, alpha: float, z_ceiling_m: np.ndarray | float, *, min_margin_m: float = 0.0
+    X: np.ndarray, terrain: Terrain, alpha: float, z_ceiling_m: np.ndarray | float, *, min_margin_m: float = 0.0
 ) -> np.ndarray:
     """Raise each waypoint's ``z`` to ``terrain + H_safe``, capped at the ceiling.
 
@@ -175,7 +175,7 @@ def terrain_safe_heights(
 def terrain_aware_halton(
     count: int,
     bounds: Bounds,
-    terrain,
+    terrain: Terrain,
     rng: np.random.Generator,
     *,
     alpha: float,

@@ -54,7 +54,8 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from pipeline.config.settings import Problem, SettingsError
+from flightworthy.protocols import Terrain
+from flightworthy.settings import Problem, SettingsError
 from planners.optimizer import MAX_EVALUATIONS, Bounds, OptimizeResult, Progress, require, settings_from_mapping
 from planners.path import Path, PathSamples, SplineBasis
 
@@ -291,7 +292,7 @@ def flight_box(fitness, settings: OMPLSettings) -> FlightBox:
     )
 
 
-def _terrain_grid(terrain) -> tuple[np.ndarray, tuple[float, float]]:
+def _terrain_grid(terrain: Terrain) -> tuple[np.ndarray, tuple[float, float]]:
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     step = min(max(x1 - x0, y1 - y0) / SLOPE_GRID_CELLS, 20.0)
     x = np.linspace(x0, x1, int(math.ceil((x1 - x0) / step)) + 1)

@@ -34,13 +34,14 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
-from pipeline.config.settings import Problem, SettingsError
-from pipeline.config.settings import settings_from_mapping as _settings_from_mapping
-from planners.arrays import readonly as _readonly
+from flightworthy.arrays import readonly as _readonly
+from flightworthy.protocols import Optimizer
+from flightworthy.settings import Problem, SettingsError
+from flightworthy.settings import settings_from_mapping as _settings_from_mapping
 from planners.path import Path
 
 
@@ -136,14 +137,6 @@ class OptimizeResult:
         object.__setattr__(self, "history_evaluations", _readonly(self.history_evaluations, dtype=np.int64))
         object.__setattr__(self, "history_best", _readonly(self.history_best))
         object.__setattr__(self, "best_terms", dict(self.best_terms))
-
-
-class Optimizer(Protocol):
-    """What :func:`make_optimizer` returns."""
-
-    name: str
-
-    def minimize(self, fitness, bounds: Bounds, *, rng: np.random.Generator, budget: int | None = None, callback=None) -> OptimizeResult: ...
 
 
 class BudgetedFitness:
@@ -304,7 +297,7 @@ def clip_to_bounds(X: np.ndarray, V: np.ndarray, bounds: Bounds) -> tuple[np.nda
 
 def settings_from_mapping(cls, options: Mapping[str, Any] | None, *, owner: str):
     """Build the frozen settings dataclass ``cls`` from ``options`` with the project's one settings
-    engine (:func:`pipeline.config.settings.settings_from_mapping`): unknown keys, wrong types
+    engine (:func:`flightworthy.settings.settings_from_mapping`): unknown keys, wrong types
     (a bool is not a number, a float is not an int) and ``__post_init__`` checks are all reported
     at once in one :class:`SettingsError`, under the section ``owner``.
     """

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from planners.arrays import readonly as _readonly
+from flightworthy.arrays import readonly as _readonly
 from planners.geometry import arc_length
 
 

@@ -19,12 +19,14 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from flightworthy.protocols import Terrain
+
 # Width of the soft corner of each ramp (m): small beside the hundreds of metres between the
 # envelope table's altitudes, large enough that IPOPT's Newton steps see a smooth curve.
 RAMP_WIDTH_M = 10.0
 
 
-def terrain_height(terrain) -> ca.Function:
+def terrain_height(terrain: Terrain) -> ca.Function:
     """``h(x_m, y_m) -> z_m`` of ``terrain`` as a CasADi function of two scalars (SX for peaks)."""
     peaks = getattr(terrain, "peaks", None)
     if peaks is not None:
@@ -40,7 +42,7 @@ def _peaks_height(peaks: np.ndarray) -> ca.Function:
     return ca.Function("terrain_height", [x, y], [z])
 
 
-def _grid_height(terrain) -> ca.Function:
+def _grid_height(terrain: Terrain) -> ca.Function:
     x_axis, y_axis = np.asarray(terrain.x_m, dtype=float), np.asarray(terrain.y_m, dtype=float)
     # values run over the first grid axis fastest: the (n_y, n_x) array in C order
     spline = ca.interpolant("terrain_grid", "bspline", [x_axis, y_axis], np.asarray(terrain.z_m, dtype=float).ravel())

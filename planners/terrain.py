@@ -1,6 +1,7 @@
 """Terrain models in local ENU metres (x east, y north, z up above the terrain datum).
 
-Two kinds share one small interface (``height``, ``max_height_m``, ``x_bounds_m``, ``y_bounds_m``):
+Two kinds share one small interface (:class:`flightworthy.protocols.Terrain`: ``height``, ``max_height_m``,
+``x_bounds_m``, ``y_bounds_m``):
 
 * :class:`GaussianPeaksTerrain` -- the superposition of Gaussian peaks of the IPSO paper, §1.1:
   ``z(x, y) = sum_i h_i exp(-((x - x_i)/xs_i)^2 - ((y - y_i)/ys_i)^2)``.
@@ -16,27 +17,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
-from planners.arrays import readonly as _readonly
+from flightworthy.arrays import readonly as _readonly
 from planners.georef import GeoReference
-
-
-class Terrain(Protocol):
-    """What every terrain offers: vectorized heights, the map bounds and the highest point."""
-
-    @property
-    def x_bounds_m(self) -> tuple[float, float]: ...
-
-    @property
-    def y_bounds_m(self) -> tuple[float, float]: ...
-
-    @property
-    def max_height_m(self) -> float: ...
-
-    def height(self, x_m, y_m) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)

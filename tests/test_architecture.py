@@ -1,8 +1,8 @@
 """The packages import each other as a DAG (README, "Architecture"), checked by parsing every module's imports.
 
-Between packages: planners and aircraft import no sibling; flight imports only aircraft; pipeline
-may import all of them. Library packages may reach into pipeline only through the dependency-free
-settings engine ``pipeline.config.settings``.
+The ground floor ``flightworthy`` (settings engine, geodesy, read-only arrays, protocols) imports
+nothing of the project, and every package may import it. Above it: planners and aircraft import no
+sibling; flight imports only aircraft; pipeline may import all of them. Nothing reaches upwards.
 
 Inside pipeline: the foundation modules (errors, io, seeds, progress, executors, registry) import no
 sub-package; config imports only the foundation; flyability adds config; reproduce adds the
@@ -18,14 +18,15 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("planners", "aircraft", "flight", "pipeline")
+FLOOR = "flightworthy"
+PACKAGES = (FLOOR, "planners", "aircraft", "flight", "pipeline")
 ALLOWED = {
-    "planners": set(),
-    "aircraft": set(),
-    "flight": {"aircraft"},
-    "pipeline": {"planners", "aircraft", "flight"},
+    FLOOR: set(),
+    "planners": {FLOOR},
+    "aircraft": {FLOOR},
+    "flight": {FLOOR, "aircraft"},
+    "pipeline": {FLOOR, "planners", "aircraft", "flight"},
 }
-LEAF_FOR_LIBRARIES = "pipeline.config.settings"
 
 FOUNDATION = {"errors", "io", "seeds", "progress", "executors", "registry"}
 GLUE = {"planning", "flying", "reporting"}
@@ -43,15 +44,10 @@ LAYERS = {
 }
 
 
-def _is_leaf(module: str) -> bool:
-    return module == LEAF_FOR_LIBRARIES or module.startswith(LEAF_FOR_LIBRARIES + ".")
-
-
 def imported_modules(path: Path) -> set[str]:
     """Absolute dotted names imported anywhere in a module (also inside functions).
 
-    ``from a.b import c`` gives ``a.b`` and ``a.b.c``, except that importing the settings leaf
-    from its parent (``from pipeline.config import settings``) gives the leaf alone.
+    ``from a.b import c`` gives ``a.b`` and ``a.b.c``.
     """
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
     found = set()
@@ -59,10 +55,8 @@ def imported_modules(path: Path) -> set[str]:
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
-            names = {f"{node.module}.{alias.name}" for alias in node.names}
-            found.update(names)
-            if not all(_is_leaf(name) for name in names):
-                found.add(node.module)
+            found.update(f"{node.module}.{alias.name}" for alias in node.names)
+            found.add(node.module)
     return found
 
 
@@ -73,9 +67,8 @@ def relative_imports(path: Path) -> int:
 
 
 def imported_packages(path: Path, package: str) -> set[str]:
-    """Top-level project packages imported anywhere in a module, the library leaf excepted."""
-    modules = {m for m in imported_modules(path) if not _is_leaf(m)}
-    return ({m.split(".")[0] for m in modules} & set(PACKAGES)) - {package}
+    """Top-level project packages imported anywhere in a module."""
+    return ({m.split(".")[0] for m in imported_modules(path)} & set(PACKAGES)) - {package}
 
 
 def _unit(path: Path) -> str:
@@ -87,8 +80,6 @@ def _unit(path: Path) -> str:
 def _pipeline_units(path: Path) -> set[str]:
     units = set()
     for module in imported_modules(path):
-        if _is_leaf(module):  # the dependency-free settings engine: every layer may use it
-            continue
         parts = module.split(".")
         if parts[0] == "pipeline" and len(parts) > 1 and (ROOT / "pipeline" / parts[1]).exists() or (
             parts[0] == "pipeline" and len(parts) > 1 and (ROOT / "pipeline" / f"{parts[1]}.py").exists()
@@ -150,28 +141,22 @@ def _unit_or_none(path: Path) -> str | None:
     return _unit(path) if path.is_relative_to(ROOT / "pipeline") else None
 
 
-def test_the_settings_leaf_imports_nothing_from_the_project():
-    leaf = ROOT / "pipeline" / "config" / "settings.py"
-    assert leaf.is_file()
-    assert not imported_packages(leaf, "") & set(PACKAGES)
-    assert not any(m.split(".")[0] in PACKAGES for m in imported_modules(leaf))
-    # importing the leaf runs these two files first: they must stay empty
-    for init in (ROOT / "pipeline" / "__init__.py", ROOT / "pipeline" / "config" / "__init__.py"):
-        assert not init.read_text(encoding="utf-8").strip(), init
+def test_the_ground_floor_imports_nothing_from_the_project():
+    modules = _modules(FLOOR)
+    assert {p.name for p in modules} >= {"__init__.py", "settings.py", "geodesy.py", "arrays.py", "protocols.py"}
+    bad = {str(p.relative_to(ROOT)): sorted(m for m in imported_modules(p) if m.split(".")[0] in PACKAGES) for p in modules}
+    assert not {k: v for k, v in bad.items() if v}, f"the ground floor imports the project: {bad}"
 
 
 def test_the_checker_itself_sees_imports(tmp_path):
     # the parser must find plain, from- and function-local imports, else the tests above cannot fail
     module = tmp_path / "m.py"
     module.write_text("import numpy\nfrom pipeline.io import write_json_atomic\ndef f():\n    import aircraft.types\n"
-                      "from pipeline.config.settings import Field\nfrom pipeline import batch\n")
-    assert imported_packages(module, "planners") == {"pipeline", "aircraft"}
+                      "from flightworthy.settings import Field\nfrom pipeline import batch\n")
+    assert imported_packages(module, "planners") == {"pipeline", "aircraft", "flightworthy"}
     pkg = ROOT / "pipeline" / "plots" / "m.py"  # a path inside pipeline/plots for _unit; never written
     assert _unit(pkg) == "plots"
-    assert _pipeline_units(module) == {"io", "batch"}  # the settings leaf counts for no layer
-    leaf_only = tmp_path / "leaf.py"
-    leaf_only.write_text("from pipeline.config.settings import Field\nimport pipeline.config.settings\nfrom pipeline.config import settings\n")
-    assert imported_packages(leaf_only, "planners") == set()
+    assert _pipeline_units(module) == {"io", "batch"}  # the ground floor counts for no pipeline layer
     bare = tmp_path / "bare.py"
     bare.write_text("import pipeline\nfrom pipeline.config import scenario\n")
     assert imported_packages(bare, "planners") == {"pipeline"}

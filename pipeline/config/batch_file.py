@@ -12,7 +12,7 @@ A batch file is TOML with one ``[batch]`` table::
     aircraft = ["aerosonde"]                  # optional; default: each scenario's own
     winds = [ { name = "calm", speed_mps = 0.0, from_deg = 270.0, turbulence = "none" } ]  # optional
 
-The table is read by the one settings engine (:mod:`pipeline.config.settings`): every problem of
+The table is read by the one settings engine (:mod:`flightworthy.settings`): every problem of
 the file at once, the same coercion rules as scenario files, and the same defaults (a wind's
 ``from_deg`` is 270 in both). Names are checked against :mod:`pipeline.registry` and every
 scenario is loaded when the jobs are expanded (:mod:`pipeline.batch.jobs`), before any job starts.
@@ -27,10 +27,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from flightworthy.settings import Field, Reader
 from pipeline import registry
 from pipeline.config import bounds
 from pipeline.config.scenario import DEFAULT_WIND_FROM_DEG, config_error, read_toml
-from pipeline.config.settings import Field, Reader
 from pipeline.errors import ConfigError
 
 DEFAULT_SUITE = Path(__file__).with_name("suites") / "default.toml"

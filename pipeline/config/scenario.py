@@ -1,7 +1,7 @@
 """Scenario files (TOML): validated at load into frozen, typed settings (schema: README, "Scenarios").
 
-Validation is table-driven on the one settings engine (:mod:`pipeline.config.settings`). Each
-section is a dict of :class:`~pipeline.config.settings.Field` specs (type, default, range, choices,
+Validation is table-driven on the one settings engine (:mod:`flightworthy.settings`). Each
+section is a dict of :class:`~flightworthy.settings.Field` specs (type, default, range, choices,
 and the conversion between the file's units and the internal ones, e.g. degrees to radians) plus
 the frozen dataclass it builds; :data:`SECTIONS` lists the optional sections. A new section is one
 spec, one dataclass and one line in :data:`SECTIONS`; ``to_dict`` runs the same table backwards.
@@ -26,9 +26,8 @@ from typing import Any
 import numpy as np
 
 from aircraft.airframe import load_airframe
-from pipeline import registry
-from pipeline.config import bounds
-from pipeline.config.settings import (
+from flightworthy.protocols import Terrain
+from flightworthy.settings import (
     INVALID,
     Field,
     Problem,
@@ -42,6 +41,8 @@ from pipeline.config.settings import (
     nesting_depth,
     to_mapping,
 )
+from pipeline import registry
+from pipeline.config import bounds
 from pipeline.errors import ConfigError
 from planners import dem as dem_io
 from planners.fitness import CURVATURE_READINGS
@@ -441,7 +442,7 @@ def _peak_centres_near(peaks, size_m, reader: Reader) -> bool:
     return fine
 
 
-def _dem_extent_problem(terrain) -> str | None:
+def _dem_extent_problem(terrain: Terrain) -> str | None:
     """A DEM whose extent or heights are beyond the bounds a Gaussian map has (None when fine)."""
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     sides = (x1 - x0, y1 - y0)
@@ -594,7 +595,7 @@ def with_aircraft(scenario: Scenario, name: str) -> Scenario:
     return scenario.replace(aircraft=dataclasses.replace(scenario.aircraft, name=name), ceiling_m=ceiling_m)
 
 
-def _endpoint(section: str, values, terrain, reader: Reader) -> tuple[tuple[float, float, float], str] | None:
+def _endpoint(section: str, values, terrain: Terrain, reader: Reader) -> tuple[tuple[float, float, float], str] | None:
     """The one position of ``[start]`` / ``[goal]`` in ENU metres and the key it was given by."""
     given = [key for key in POSITION_SPEC if values[key] is not None]
     if len(given) != 1:
@@ -631,7 +632,7 @@ def _geo_position(key: str, value, geo) -> tuple[float, float, float]:
     return float(x), float(y), float(alt_m)
 
 
-def _check_endpoint(section: str, position, terrain, ceiling_m: float, reader: Reader, key: str = "position_m") -> None:
+def _check_endpoint(section: str, position, terrain: Terrain, ceiling_m: float, reader: Reader, key: str = "position_m") -> None:
     x, y, z = position
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     if not (x0 <= x <= x1 and y0 <= y <= y1):

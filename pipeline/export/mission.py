@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flightworthy.protocols import Terrain
 from pipeline.export.formats import DEFAULT_TOLERANCE_M
 from pipeline.flyability.checker import FLOWN_TOLERANCE, CheckResult, check
 from pipeline.flyability.trajectory import plan_deviation_m, trajectory_from_path
@@ -186,7 +187,7 @@ def _altitude(xy: np.ndarray, w: np.ndarray, horizontal: np.ndarray) -> tuple[np
     return z, rise[leg]
 
 
-def check_mission(waypoints_m, terrain, limits, *, planned_m=None, speed_mps: float,
+def check_mission(waypoints_m, terrain: Terrain, limits, *, planned_m=None, speed_mps: float,
                   tolerance_m: float = DEFAULT_TOLERANCE_M, min_duration_s: float = 1.0) -> MissionCheck:
     """Fly the mission's fly-by path through the checker against ``terrain`` and ``limits``."""
     waypoints = np.asarray(waypoints_m, dtype=float)

@@ -56,12 +56,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flightworthy.arrays import readonly as _readonly
+from flightworthy.protocols import Terrain
 from pipeline.flyability.kinds import KIND_NAMES, KINDS, MAX, SOURCES
 from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.limits import Limits
 from pipeline.flyability.savgol import savgol_filter
 from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
-from planners.arrays import readonly as _readonly
 from planners.geometry import clearance, cumulative_arc_length, curvature, velocity_climb_angles
 
 DEFAULT_WINDOW_S = 2.0
@@ -222,7 +223,7 @@ class CheckResult:
 def check(
     trajectory: Trajectory,
     limits: Limits,
-    terrain,
+    terrain: Terrain,
     *,
     source: str = "planned",
     min_duration_s: float = DEFAULT_MIN_DURATION_S,

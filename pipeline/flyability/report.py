@@ -20,6 +20,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from aircraft.airframe import load_airframe
+from flightworthy.protocols import Terrain
 from pipeline.errors import ConfigError
 from pipeline.flyability.checker import CheckResult, Violation
 from pipeline.flyability.kinds import metres
@@ -207,7 +208,7 @@ def cruise_speed_mps(scenario) -> float:
         raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
 
 
-def outside_map(position_m, terrain) -> dict | None:
+def outside_map(position_m, terrain: Terrain) -> dict | None:
     """How far a trajectory leaves the map: ``{"samples", "of", "max_distance_m"}``, None if it stays on it.
 
     Outside the map the terrain is not part of the scenario (a DEM has no data there), so a path
@@ -224,7 +225,7 @@ def outside_map(position_m, terrain) -> dict | None:
     return {"samples": int(outside.sum()), "of": int(len(xy)), "max_distance_m": float(distance_m.max())}
 
 
-def outside_map_record(terrain, *, planned: CheckResult | None = None, flown: CheckResult | None = None) -> dict:
+def outside_map_record(terrain: Terrain, *, planned: CheckResult | None = None, flown: CheckResult | None = None) -> dict:
     """``report.json``'s ``outside_map``: :func:`outside_map` of the planned path and of the flight."""
     return {source: outside_map(c.position_m, terrain) if c is not None else None
             for source, c in (("planned", planned), ("flown", flown))}

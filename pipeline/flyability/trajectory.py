@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from flightworthy.arrays import readonly
+from flightworthy.protocols import Terrain
 from pipeline.config import bounds
 from pipeline.errors import ConfigError
-from planners.arrays import readonly
 from planners.geometry import cumulative_arc_length
 from planners.path import SplineBasis
 
@@ -350,7 +351,7 @@ def check_log_physics(values: dict[str, np.ndarray], numbers: np.ndarray, name: 
                           file=name, key="x_m")
 
 
-def check_terrain_column(trajectory: Trajectory, terrain, *, file: str | None = None) -> None:
+def check_terrain_column(trajectory: Trajectory, terrain: Terrain, *, file: str | None = None) -> None:
     """ConfigError when the log's ``terrain_m`` disagrees with ``terrain`` (the scenario's) under the
     flown positions by more than :data:`bounds.MIN_TERRAIN_TOLERANCE_M` or
     :data:`bounds.TERRAIN_TOLERANCE_FRACTION` of the terrain's relief: the log was flown over other terrain."""

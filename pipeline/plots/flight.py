@@ -17,12 +17,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
 from pipeline.plots.terrain import draw_top_view, figure_png_bytes
 from planners.geometry import cumulative_arc_length
 
 
-def flight_figure(outcome, terrain):
+def flight_figure(outcome, terrain: Terrain):
     """The figure of one :class:`pipeline.flying.FlightOutcome`."""
     c = outcome.log.columns
     t = outcome.tracking
@@ -77,6 +78,6 @@ def flight_figure(outcome, terrain):
     return fig
 
 
-def write_flight_png(path: str | Path, outcome, terrain) -> Path:
+def write_flight_png(path: str | Path, outcome, terrain: Terrain) -> Path:
     """Write ``flight.png`` atomically."""
     return write_bytes_atomic(path, figure_png_bytes(flight_figure(outcome, terrain)))

@@ -16,6 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.ticker import FormatStrFormatter, MaxNLocator
 
+from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
 from pipeline.plots.terrain import draw_top_view, figure_png_bytes
 
@@ -36,7 +37,7 @@ def read_kml(path) -> tuple[list[tuple[str, np.ndarray]], list[tuple[str, np.nda
     return lines, points
 
 
-def kml_map_figure(terrain, geo, kml_file, *, title: str = ""):
+def kml_map_figure(terrain: Terrain, geo, kml_file, *, title: str = ""):
     lines, points = read_kml(kml_file)
     fig, ax = plt.subplots(figsize=(7.0, 5.6), constrained_layout=True)
     mappable = draw_top_view(ax, terrain, resolution=220, contours=8)
@@ -55,7 +56,7 @@ def kml_map_figure(terrain, geo, kml_file, *, title: str = ""):
     return fig
 
 
-def _lon_lat_axes(ax, terrain, geo) -> None:
+def _lon_lat_axes(ax, terrain: Terrain, geo) -> None:
     """Longitude on top and latitude on the right, along the map's middle lines (linear fits: a
     map of tens of km is linear in them to well under a tick's width)."""
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
@@ -81,7 +82,7 @@ def _palette_png(png: bytes, colours: int = 192) -> bytes:
     return out.getvalue()
 
 
-def write_kml_map_png(path: str | Path, terrain, geo, kml_file, *, title: str = "") -> Path:
+def write_kml_map_png(path: str | Path, terrain: Terrain, geo, kml_file, *, title: str = "") -> Path:
     fig = kml_map_figure(terrain, geo, kml_file, title=title)
     try:
         return write_bytes_atomic(path, _palette_png(figure_png_bytes(fig, dpi=100)))

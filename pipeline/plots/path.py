@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
 from pipeline.plots.terrain import Z_LABEL_ROOM, draw_surface, draw_top_view, figure_png_bytes
 
@@ -18,7 +19,7 @@ PATH_STYLE = {"color": "tab:blue", "linewidth": 2.2, "label": "planned path"}
 WAYPOINT_STYLE = {"marker": "s", "color": "white", "markeredgecolor": "tab:blue", "markersize": 6, "linestyle": "none", "label": "inner waypoints"}
 
 
-def path_figure(terrain, samples_m, waypoints_m, *, ceiling_m=None, title: str = "", subtitle: str = ""):
+def path_figure(terrain: Terrain, samples_m, waypoints_m, *, ceiling_m=None, title: str = "", subtitle: str = ""):
     """Top view (left, colorbar) and 3-D view (right) of the path ``samples_m`` (n, 3) with its waypoints."""
     samples = np.asarray(samples_m, dtype=float)
     waypoints = np.asarray(waypoints_m, dtype=float)
@@ -60,6 +61,6 @@ def _include(ax, samples: np.ndarray) -> None:
         ax.set_facecolor("0.92")  # outside the map
 
 
-def write_path_png(file: str | Path, terrain, samples_m, waypoints_m, **kwargs) -> Path:
+def write_path_png(file: str | Path, terrain: Terrain, samples_m, waypoints_m, **kwargs) -> Path:
     """Write :func:`path_figure` to ``file`` atomically; returns the path."""
     return write_bytes_atomic(file, figure_png_bytes(path_figure(terrain, samples_m, waypoints_m, **kwargs)))

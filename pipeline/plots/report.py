@@ -22,6 +22,7 @@ from matplotlib.colors import Normalize
 from matplotlib.patches import Patch
 from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullLocator
 
+from flightworthy.protocols import Terrain
 from pipeline.flyability.checker import CheckResult
 from pipeline.flyability.kinds import KIND_NAMES
 from pipeline.flyability.kinds import kind as kind_of
@@ -84,7 +85,7 @@ def _overview_skeleton() -> Skeleton:
     return Skeleton(fig, (ax_top, ax_bar, ax_3d), (ax_top, ax_3d), colorbar)
 
 
-def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=None, ceiling_m=None, title="",
+def overview_figure(terrain: Terrain, *, planned=None, flown=None, start_m=None, goal_m=None, ceiling_m=None, title="",
                     wind=None, reuse: bool = False):
     """Top view (left) and 3-D view (right) of the terrain with the planned path and the flight.
 
@@ -124,7 +125,7 @@ def overview_figure(terrain, *, planned=None, flown=None, start_m=None, goal_m=N
     return fig
 
 
-def _include_tracks(ax, terrain, checks) -> None:
+def _include_tracks(ax, terrain: Terrain, checks) -> None:
     """Widen the top view beyond the map when a path or flight leaves it (that is worth seeing)."""
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     xs = np.concatenate([[x0, x1]] + [c.position_m[:, 0] for c, _ in checks])
@@ -330,7 +331,7 @@ def cross_track_figure(t_s, series_m: dict, *, title="", reuse: bool = False):
     return fig
 
 
-def report_figures(terrain, *, planned=None, flown=None, cross_track=None, start_m=None, goal_m=None,
+def report_figures(terrain: Terrain, *, planned=None, flown=None, cross_track=None, start_m=None, goal_m=None,
                    ceiling_m=None, wind=None, dpi: int = PAGE_DPI, reuse: bool = True) -> dict[str, bytes]:
     """All figures of a report as ``{caption: PNG bytes}``, in reading order.
 

@@ -24,6 +24,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
 from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes
 from pipeline.reproduce.runner import display_name
@@ -125,7 +126,7 @@ def boxplot_figure(groups: Mapping[str, Sequence], *, title: str, seed: int = 0)
     return fig
 
 
-def paths_figure(best: Mapping[str, object], terrain, *, start_m, goal_m, ceiling_m: float, title: str):
+def paths_figure(best: Mapping[str, object], terrain: Terrain, *, start_m, goal_m, ceiling_m: float, title: str):
     """Best path of each algorithm over the terrain, top view (left) and 3-D (right)."""
     fig = plt.figure(figsize=(14, 6.2), layout="constrained")
     ax_top = fig.add_subplot(1, 2, 1)

@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LightSource
 
+from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
 
 TERRAIN_CMAP = "terrain"
@@ -37,7 +38,7 @@ class TerrainGrid:
     z_m: np.ndarray
 
 
-def sample_grid(terrain, resolution: int = 200) -> TerrainGrid:
+def sample_grid(terrain: Terrain, resolution: int = 200) -> TerrainGrid:
     """Heights on a ``resolution``-node grid along the longer side (about square cells)."""
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     longer = max(x1 - x0, y1 - y0)
@@ -48,7 +49,7 @@ def sample_grid(terrain, resolution: int = 200) -> TerrainGrid:
     return TerrainGrid(x, y, z)
 
 
-def draw_top_view(ax, terrain, *, start_m=None, goal_m=None, resolution: int = 300, contours: int = 12,
+def draw_top_view(ax, terrain: Terrain, *, start_m=None, goal_m=None, resolution: int = 300, contours: int = 12,
                   contour_labels: bool = True):
     """Hillshade + colour by height + contour lines on 2-D axes; returns the mappable for a colorbar.
 
@@ -83,7 +84,7 @@ def draw_top_view(ax, terrain, *, start_m=None, goal_m=None, resolution: int = 3
     return mappable
 
 
-def draw_surface(ax3d, terrain, *, start_m=None, goal_m=None, ceiling_m=None, resolution: int = 60):
+def draw_surface(ax3d, terrain: Terrain, *, start_m=None, goal_m=None, ceiling_m=None, resolution: int = 60):
     """Shaded 3-D surface on 3-D axes (``projection="3d"``); returns the surface."""
     grid = sample_grid(terrain, resolution)
     xx, yy = np.meshgrid(grid.x_m, grid.y_m)
@@ -132,7 +133,7 @@ def draw_wind_arrow(ax, speed_mps: float, from_rad: float, turbulence: str | Non
             bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.75})
 
 
-def mark_endpoints(ax, start_m=None, goal_m=None, *, three_d: bool = False, terrain=None) -> None:
+def mark_endpoints(ax, start_m=None, goal_m=None, *, three_d: bool = False, terrain: Terrain | None = None) -> None:
     """Mark start and goal (3-D points; only x, y are used on 2-D axes).
 
     On 3-D axes with ``terrain`` given, a dashed stem drops from each point to the ground.
@@ -150,7 +151,7 @@ def mark_endpoints(ax, start_m=None, goal_m=None, *, three_d: bool = False, terr
             ax.plot([x], [y], linestyle="none", **style)
 
 
-def terrain_figure(terrain, *, start_m=None, goal_m=None, ceiling_m=None, title: str = ""):
+def terrain_figure(terrain: Terrain, *, start_m=None, goal_m=None, ceiling_m=None, title: str = ""):
     """Figure with the top view (left, with colorbar) and the 3-D surface (right)."""
     fig = plt.figure(figsize=(13, 5.8), layout="constrained")
     fig.get_layout_engine().set(rect=Z_LABEL_ROOM)
@@ -194,7 +195,7 @@ def _palette_png(rgba: np.ndarray) -> bytes:
     return buffer.getvalue()
 
 
-def write_terrain_png(path: str | Path, terrain, *, start_m=None, goal_m=None, ceiling_m=None, title: str = "") -> Path:
+def write_terrain_png(path: str | Path, terrain: Terrain, *, start_m=None, goal_m=None, ceiling_m=None, title: str = "") -> Path:
     """Write the terrain figure to ``path`` atomically; returns the path."""
     fig = terrain_figure(terrain, start_m=start_m, goal_m=goal_m, ceiling_m=ceiling_m, title=title)
     return write_bytes_atomic(path, figure_png_bytes(fig))

@@ -25,11 +25,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flightworthy.arrays import readonly as _readonly
 from pipeline.config.scenario import load_scenario
 from pipeline.executors import make_executor
 from pipeline.planning import build_problem
 from pipeline.seeds import derive_seed
-from planners.arrays import readonly as _readonly
 from planners.optimizer import make_optimizer
 
 ALGORITHMS = ("ipso", "cpso", "abc", "afsa")

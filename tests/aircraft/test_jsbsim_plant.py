@@ -12,8 +12,9 @@ import pytest
 
 from aircraft.airframe import AIRFRAMES, load_airframe
 from aircraft.jsbsim_plant import JSBSimPlant
-from aircraft.plant import Plant, Wind
+from aircraft.plant import Wind
 from aircraft.types import Command, InitialCondition, Termination, TrimError
+from flightworthy.protocols import Plant
 from tests.helpers.plants import Flat, Hill, state_row
 
 pytestmark = pytest.mark.jsbsim

@@ -1,4 +1,4 @@
-"""pipeline.config.settings: one set of coercion rules, every problem at once, one message style."""
+"""flightworthy.settings: one set of coercion rules, every problem at once, one message style."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from flight.l1 import l1_options
 from flight.nmpc_options import nmpc_options
-from pipeline.config.settings import Field, Reader, SettingsError, settings_from_mapping
+from flightworthy.settings import Field, Reader, SettingsError, settings_from_mapping
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,8 @@ Two ways in:
   options): the fields' defaults and annotations give the types, the dataclass's own
   ``__post_init__`` checks the values.
 
-A dependency-free leaf: it imports only the standard library, so the library packages
-(``planners``, ``flight``, ``aircraft``) may use it (the import-DAG test allows exactly this module).
+Part of the ground floor (:mod:`flightworthy`): it imports only the standard library, so every
+package may use it (``tests/test_architecture.py`` checks both).
 """
 
 from __future__ import annotations
