@@ -2,8 +2,9 @@
 
 * :func:`make_check_report` checks the planned and/or flown trajectory, decides the verdict and
   draws the figures (returns report, HTML, checks, verdict, not yet written);
-* :func:`write_check_report` also writes; the ``plan`` and ``fly`` commands' ``--report`` call
-  :func:`write_plan_report` and :func:`write_flight_report`;
+* :func:`check_plan` and :func:`check_flight` make the report of a plan, or of a plan and its
+  flight; :func:`write_check_report` also writes; the ``plan`` and ``fly`` commands' ``--report``
+  call :func:`write_plan_report` and :func:`write_flight_report`;
 * :func:`write_report` writes ``report.json`` and ``report.html`` atomically.
 
 It sits above :mod:`pipeline.flyability` (the report's content) and :mod:`pipeline.plots` (its
@@ -19,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from flightworthy.protocols import Terrain
-from pipeline.config.scenario import with_aircraft
+from pipeline.config.scenario import Scenario, with_aircraft
 from pipeline.flyability.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE, CheckResult, check
 from pipeline.flyability.html import render_html
 from pipeline.flyability.limits import Limits
@@ -148,9 +149,9 @@ def write_check_report(out_dir: str | Path, **kwargs) -> dict:
     return made.report
 
 
-def write_plan_report(out_dir: str | Path, scenario, plan, *, limits: Limits | None = None,
-                      speed_mps: float | None = None, figures: bool = True) -> dict:
-    """``flightworthy plan --report``: check the planned path (at cruise speed) and write the report.
+def check_plan(scenario: Scenario, plan, *, limits: Limits | None = None, speed_mps: float | None = None,
+               figures: bool = True) -> CheckedReport:
+    """Check the planned path (at cruise speed): the report, not yet written.
 
     ``plan`` as in :func:`planned_from`. Without a flight, the verdict is judged on the plan,
     against :func:`judging_limits` (the airframe's).
@@ -158,15 +159,15 @@ def write_plan_report(out_dir: str | Path, scenario, plan, *, limits: Limits | N
     limits = limits or judging_limits(scenario)
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan)
-    return write_check_report(
-        out_dir, terrain=scenario.terrain, limits=limits, planned=planned_from(plan, speed_mps), scenario=scenario,
+    return make_check_report(
+        terrain=scenario.terrain, limits=limits, planned=planned_from(plan, speed_mps), scenario=scenario,
         seed=info.get("seed"), planner=info, speed_mps=speed_mps, figures=figures,
     )
 
 
-def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: Limits | None = None,
-                        speed_mps: float | None = None, seed: int | None = None, figures: bool = True) -> dict:
-    """``flightworthy fly --report``: check the plan and the flight, write the report; returns it.
+def check_flight(scenario: Scenario, plan, flight, *, limits: Limits | None = None, speed_mps: float | None = None,
+                 seed: int | None = None, figures: bool = True) -> CheckedReport:
+    """Check the plan and the flight: the report, not yet written.
 
     ``flight`` is a :class:`pipeline.flying.FlightOutcome` (its log, tracking summary, seed and
     aircraft: when the flight used another airframe than the scenario's, the limits and the
@@ -185,11 +186,25 @@ def write_flight_report(out_dir: str | Path, scenario, plan, flight, *, limits: 
         seed = getattr(flight, "seed", None)
     tracking = dict(getattr(flight, "tracking", None) or tracking_summary(log))
     termination = getattr(log.termination, "value", log.termination)
-    return write_check_report(
-        out_dir, terrain=scenario.terrain, limits=limits,
+    return make_check_report(
+        terrain=scenario.terrain, limits=limits,
         planned=planned_from(plan, speed_mps) if plan is not None else None,
         flown=trajectory_from_flight_log(log) if len(log.columns["t_s"]) else None,
         scenario=scenario, termination=termination,
         tracking=tracking, seed=seed if seed is not None else info.get("seed"),
         planner=info, speed_mps=speed_mps, figures=figures,
     )
+
+
+def write_plan_report(out_dir: str | Path, scenario: Scenario, plan, **kwargs) -> dict:
+    """``flightworthy plan --report``: :func:`check_plan` (same keyword arguments), written into ``out_dir``; returns the report."""
+    made = check_plan(scenario, plan, **kwargs)
+    made.write(out_dir)
+    return made.report
+
+
+def write_flight_report(out_dir: str | Path, scenario: Scenario, plan, flight, **kwargs) -> dict:
+    """``flightworthy fly --report``: :func:`check_flight` (same keyword arguments), written into ``out_dir``; returns the report."""
+    made = check_flight(scenario, plan, flight, **kwargs)
+    made.write(out_dir)
+    return made.report

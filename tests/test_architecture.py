@@ -3,6 +3,9 @@
 The ground floor ``flightworthy`` (settings engine, geodesy, read-only arrays, protocols) imports
 nothing of the project, and every package may import it. Above it: planners and aircraft import no
 sibling; flight imports only aircraft; pipeline may import all of them. Nothing reaches upwards.
+The face, ``flightworthy.api`` and ``flightworthy.__main__`` (the public API and ``python -m
+flightworthy``), sits on top: it may import anything and nothing imports it but
+``flightworthy/__init__.py``, and that only when a name of the API is first used.
 
 Inside pipeline: the foundation modules (errors, io, seeds, progress, executors, registry) import no
 sub-package; config imports only the foundation; flyability adds config; reproduce adds the
@@ -19,6 +22,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 FLOOR = "flightworthy"
+FACE = {"flightworthy/api.py": "flightworthy.api", "flightworthy/__main__.py": "flightworthy.__main__"}
 PACKAGES = (FLOOR, "planners", "aircraft", "flight", "pipeline")
 ALLOWED = {
     FLOOR: set(),
@@ -92,6 +96,27 @@ def _modules(package: str) -> list[Path]:
     return sorted((ROOT / package).rglob("*.py"))
 
 
+def _is_face(path: Path) -> bool:
+    return str(path.relative_to(ROOT)) in FACE
+
+
+def _floor_modules() -> list[Path]:
+    return [p for p in _modules(FLOOR) if not _is_face(p)]
+
+
+def _top_level_imports(path: Path) -> set[str]:
+    """The names imported by a module's own statements at import time (not inside a function or class)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    found = set()
+    for node in tree.body:
+        for inner in ast.walk(node) if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) else ():
+            if isinstance(inner, ast.Import):
+                found.update(alias.name for alias in inner.names)
+            elif isinstance(inner, ast.ImportFrom) and inner.module:
+                found.add(inner.module)
+    return found
+
+
 def test_every_package_exists_and_has_modules():
     for package in PACKAGES:
         assert (ROOT / package / "__init__.py").is_file(), package
@@ -101,6 +126,8 @@ def test_every_package_exists_and_has_modules():
 def test_imports_follow_the_dag(package):
     bad = {}
     for path in _modules(package):
+        if _is_face(path):  # the public API: above every package (test_the_face_is_imported_by_nobody)
+            continue
         extra = imported_packages(path, package) - ALLOWED[package]
         if extra:
             bad[str(path.relative_to(ROOT))] = sorted(extra)
@@ -142,10 +169,28 @@ def _unit_or_none(path: Path) -> str | None:
 
 
 def test_the_ground_floor_imports_nothing_from_the_project():
-    modules = _modules(FLOOR)
+    modules = _floor_modules()
     assert {p.name for p in modules} >= {"__init__.py", "settings.py", "geodesy.py", "arrays.py", "protocols.py"}
-    bad = {str(p.relative_to(ROOT)): sorted(m for m in imported_modules(p) if m.split(".")[0] in PACKAGES) for p in modules}
-    assert not {k: v for k, v in bad.items() if v}, f"the ground floor imports the project: {bad}"
+    init = ROOT / FLOOR / "__init__.py"
+    bad = {}
+    for path in modules:
+        # __init__ may name the face, lazily: its __getattr__ imports flightworthy.api on first use
+        allowed = set(FACE.values()) | {FLOOR} if path == init else set()
+        project = {m for m in imported_modules(path) if m.split(".")[0] in PACKAGES} - allowed
+        if project:
+            bad[str(path.relative_to(ROOT))] = sorted(project)
+    assert not bad, f"the ground floor imports the project: {bad}"
+    assert not {m for m in _top_level_imports(init) if m.split(".")[0] in PACKAGES}, "flightworthy/__init__.py must import the API lazily"
+
+
+def test_the_face_is_imported_by_nobody():
+    face = set(FACE.values())
+    importers = sorted(
+        str(p.relative_to(ROOT)) for package in PACKAGES for p in _modules(package)
+        if p != ROOT / FLOOR / "__init__.py" and not _is_face(p) and imported_modules(p) & face
+    )
+    assert not importers, f"project modules import the public API: {importers}"
+    assert all((ROOT / path).is_file() for path in FACE)
 
 
 def test_the_checker_itself_sees_imports(tmp_path):
@@ -161,6 +206,9 @@ def test_the_checker_itself_sees_imports(tmp_path):
     bare.write_text("import pipeline\nfrom pipeline.config import scenario\n")
     assert imported_packages(bare, "planners") == {"pipeline"}
     assert _pipeline_units(bare) == {"config"}
+    lazy = tmp_path / "lazy.py"
+    lazy.write_text("import os\nfrom a import b\ndef f():\n    import pipeline.io\nclass C:\n    import planners\nif True:\n    import flight\n")
+    assert _top_level_imports(lazy) == {"os", "a", "flight"}
     relative = tmp_path / "rel.py"
     relative.write_text("from ..flyability import checker\nfrom . import x\n")
     assert relative_imports(relative) == 2
