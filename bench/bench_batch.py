@@ -161,7 +161,7 @@ def replay_job(job_dir: Path) -> dict:
     call, from the files the job wrote): its check and report CPU and the page's bytes."""
     from pipeline.batch.job import _refinement_record, has_rows  # noqa: PLC0415
     from pipeline.batch.jobs import JobSpec, job_scenario  # noqa: PLC0415
-    from pipeline.batch.report import job_page_links  # noqa: PLC0415
+    from pipeline.batch.links import job_page_links  # noqa: PLC0415
     from pipeline.config.batch_file import WindCase  # noqa: PLC0415
     from pipeline.config.scenario import load_scenario  # noqa: PLC0415
     from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415

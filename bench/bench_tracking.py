@@ -34,7 +34,7 @@ from aircraft.point_mass import PointMassPlant, lags_of
 from flight.closed_loop import fly, initial_condition
 from flight.l1 import L1Controller
 from flight.log import tracking_summary
-from flight.nmpc import make_nmpc
+from flight.nmpc_factory import make_nmpc
 from flight.paths import s_curve_climb
 from flight.reference import reference_from_samples
 from pipeline.config.batch_file import default_suite

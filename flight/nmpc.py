@@ -2,7 +2,8 @@
 
 This is the converged reference (``solver = "sqpmethod"``); the default, ``solver = "rti"``, is the
 same problem in real-time iteration on a condensed QP (:mod:`flight.nmpc_rti`), which reuses this
-module's reference sampling, warm start and fallbacks. :func:`make_nmpc` builds the one the options ask for.
+module's reference sampling, warm start and fallbacks. :func:`flight.nmpc_factory.make_nmpc` builds the one
+the options ask for; the prediction model both use is :mod:`flight.nmpc_model`.
 
 Prediction model: the airframe's point-mass model (:func:`aircraft.point_mass.point_mass_derivative`,
 7 states: position, air course, flight-path angle, airspeed, bank, with the inner loops' identified
@@ -44,7 +45,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLags, rk4_step
+from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLags
 from aircraft.types import AircraftState, Command, Envelope
 from flight.controller import (
     FALLBACK_GUIDANCE_LAW,
@@ -57,30 +58,12 @@ from flight.controller import (
 )
 from flight.energy import CommandBounds, command_bounds
 from flight.l1 import L1Options, l1_command
+from flight.nmpc_model import STAGE_PARAMS, interval, unit_ground_velocity
 from flight.nmpc_options import NMPCOptions, block_lengths, nmpc_options
 from flight.reference import Reference
 from flightworthy.protocols import HeightField
 
 QP_MAX_ITER = 200  # qrqp iterations per QP (it needs tens here; its default of 1000 lets a bad QP run long)
-_STAGE_PARAMS = 9  # reference point (3), tangent (3), bank feed-forward, flight-path angle, terrain height
-
-
-def _unit_ground_velocity(x, wind):
-    chi, gamma, speed = x[3], x[4], x[5]
-    vg = ca.vertcat(speed * ca.cos(gamma) * ca.cos(chi) + wind[0],
-                    speed * ca.cos(gamma) * ca.sin(chi) + wind[1],
-                    speed * ca.sin(gamma) + wind[2])
-    return vg / ca.sqrt(ca.sumsqr(vg) + 1e-6)
-
-
-def _interval(state, command, wind, lags: InnerLoopLags, o: NMPCOptions, m=math) -> list:
-    """The model over one shooting interval: ``rk4_substeps`` RK4 steps of ``dt_s / rk4_substeps``."""
-    h = o.dt_s / o.rk4_substeps
-    for _ in range(o.rk4_substeps):
-        state = rk4_step(state, command, wind, lags, h, m)
-    return state
-
-
 class _Problem:
     """The NLP, its Gauss-Newton Hessian and two solvers (normal, and max_iter = 0 for injected failures)."""
 
@@ -94,11 +77,11 @@ class _Problem:
         wind = ca.SX.sym("wind", 3)
         u_prev = ca.SX.sym("u_prev", nu)
         v_ref = ca.SX.sym("v_ref")
-        stage = ca.SX.sym("stage", _STAGE_PARAMS, N)
+        stage = ca.SX.sym("stage", STAGE_PARAMS, N)
         p = ca.vertcat(x0, wind, u_prev, v_ref, ca.vec(stage))
 
         xs, us = ca.SX.sym("xs", nx), ca.SX.sym("us", nu)
-        step = _interval([xs[i] for i in range(nx)], [us[i] for i in range(nu)], [wind[i] for i in range(3)],
+        step = interval([xs[i] for i in range(nx)], [us[i] for i in range(nu)], [wind[i] for i in range(3)],
                          lags, o, ca)
         F = ca.Function("F", [xs, us, wind], [ca.vertcat(*step)])
 
@@ -113,7 +96,7 @@ class _Problem:
             th = ca.sqrt(t_k[0] ** 2 + t_k[1] ** 2 + 1e-9)
             lateral = (-t_k[1] * e[0] + t_k[0] * e[1]) / th
             res += [o.w_lateral_per_m * lateral, o.w_vertical_per_m * e[2]]
-            res.append(o.w_direction * (_unit_ground_velocity(x_next, wind) - t_k))
+            res.append(o.w_direction * (unit_ground_velocity(x_next, wind) - t_k))
             res += [o.w_bank_feedforward_per_rad * (U[0, k] - phi_ff),
                     o.w_flight_path_per_rad * (U[1, k] - gamma_ref),
                     o.w_airspeed_per_mps * (U[2, k] - v_ref)]
@@ -374,7 +357,7 @@ class NMPCController:
         along = min(max(along, 0.5 * cruise), 1.5 * cruise + self._wind_speed_mps)
         s = self._s_m + along * o.dt_s * self._stage_index
         ref = self._reference.at(s)
-        stage = np.empty((N, _STAGE_PARAMS))  # row k: stage k's parameters (the problem's layout)
+        stage = np.empty((N, STAGE_PARAMS))  # row k: stage k's parameters (the problem's layout)
         # Past the end of the path the reference continues straight along the last tangent.
         beyond = np.maximum(s - self._reference.length_m, 0.0)
         np.multiply(beyond[:, None], ref.tangent, out=stage[:, 0:3])
@@ -393,12 +376,12 @@ class NMPCController:
     def _warm_start(self, x0: np.ndarray, t_s: float, params: np.ndarray) -> np.ndarray:
         pb, N = self.problem, self.problem.N
         if self._w is None:  # first solve: roll the model out under the feed-forward commands
-            stage = params[N_STATES + 7:].reshape((_STAGE_PARAMS, N), order="F")
+            stage = params[N_STATES + 7:].reshape((STAGE_PARAMS, N), order="F")
             U = np.vstack([stage[6], stage[7], np.full(N, self.envelope.cruise_speed_mps)])
             X = np.empty((N_STATES, N + 1))
             X[:, 0] = x0
             for k in range(N):
-                X[:, k + 1] = _interval(list(X[:, k]), list(U[:, k]), list(self.wind_mps), self.lags, self.options)
+                X[:, k + 1] = interval(list(X[:, k]), list(U[:, k]), list(self.wind_mps), self.lags, self.options)
         else:
             Xp, Up = pb.split(self._w)
             # The previous plan shifted by the elapsed time: linear between its nodes, held at its end
@@ -418,16 +401,6 @@ class NMPCController:
         return np.concatenate([X.ravel(order="F"), U.ravel(order="F"), slack])
 
 
-def make_nmpc(envelope: Envelope, lags: InnerLoopLags, options: dict | NMPCOptions | None = None, **kwargs):
-    """The NMPC its options ask for: ``solver = "rti"`` (:class:`flight.nmpc_rti.RTIController`) or ``"sqpmethod"``."""
-    options = options if isinstance(options, NMPCOptions) else nmpc_options(options)
-    if options.solver == "rti":
-        from flight.nmpc_rti import RTIController  # noqa: PLC0415 (it imports this module)
-
-        return RTIController(envelope, lags, options, **kwargs)
-    return NMPCController(envelope, lags, options, **kwargs)
-
-
 def params_heights(params: np.ndarray, N: int) -> np.ndarray:
     """Terrain heights along the horizon out of the parameter vector (layout of :class:`_Problem`)."""
-    return params[N_STATES + 7:].reshape((_STAGE_PARAMS, N), order="F")[8]
+    return params[N_STATES + 7:].reshape((STAGE_PARAMS, N), order="F")[8]

@@ -44,7 +44,8 @@ from flight import rti_step
 from flight.codegen import c_compiler, cache_dir, compiled_function
 from flight.controller import FALLBACK_NONE, STATUS_FAILED, STATUS_ITERATION_LIMIT, ControllerStats
 from flight.energy import CLIMBING_PLAN_RAD, SLOW_MARGIN_MPS, command_bound_values
-from flight.nmpc import _STAGE_PARAMS, NMPCController, _interval, _unit_ground_velocity
+from flight.nmpc import NMPCController
+from flight.nmpc_model import STAGE_PARAMS, interval, unit_ground_velocity
 from flight.nmpc_options import NMPCOptions, block_lengths
 
 _HEAD = N_STATES + 10  # the parameters before the path rows (layout of _CondensedQP)
@@ -62,14 +63,14 @@ def _stage_functions(lags: InnerLoopLags, o: NMPCOptions):
     """The model over one interval with its Jacobians, and the state residuals with theirs (inlined)."""
     nx, nu = N_STATES, N_COMMANDS
     xs, us, wind, sp = ca.SX.sym("xs", nx), ca.SX.sym("us", nu), ca.SX.sym("wind", 3), ca.SX.sym("sp", 6)
-    xn = ca.vertcat(*_interval([xs[i] for i in range(nx)], [us[i] for i in range(nu)], [wind[i] for i in range(3)],
+    xn = ca.vertcat(*interval([xs[i] for i in range(nx)], [us[i] for i in range(nu)], [wind[i] for i in range(3)],
                                lags, o, ca))
     inline = {"always_inline": True}
     model = ca.Function("model", [xs, us, wind], [xn, ca.jacobian(xn, xs), ca.jacobian(xn, us)], inline)
     e, t = xs[0:3] - sp[0:3], sp[3:6]
     lateral = (-t[1] * e[0] + t[0] * e[1]) / ca.sqrt(t[0] ** 2 + t[1] ** 2 + 1e-9)
     r = ca.vertcat(o.w_lateral_per_m * lateral, o.w_vertical_per_m * e[2],
-                   o.w_direction * (_unit_ground_velocity(xs, wind) - t))
+                   o.w_direction * (unit_ground_velocity(xs, wind) - t))
     residual = ca.Function("residual", [xs, sp, wind], [r, ca.jacobian(r, xs)], inline)
     return model, residual
 
@@ -100,7 +101,7 @@ class _CondensedQP:
                              f"airframe's limit ({math.degrees(envelope.max_bank_rad):g} deg)")
         x0, wind, u_prev, v_ref = ca.SX.sym("x0", nx), ca.SX.sym("wind", 3), ca.SX.sym("u_prev", nu), ca.SX.sym("v_ref")
         along, s0, length = ca.SX.sym("along"), ca.SX.sym("s0"), ca.SX.sym("length")
-        rows, terrain_heights = ca.SX.sym("rows", _STAGE_PARAMS, N), ca.SX.sym("terrain", N)
+        rows, terrain_heights = ca.SX.sym("rows", STAGE_PARAMS, N), ca.SX.sym("terrain", N)
         # The parameters: flight.nmpc's first 14 (state, wind, last command, cruise), then the along-path
         # speed, the arc length of the aircraft's projection, the path's length (_HEAD in all), the
         # path table's rows interpolated at the horizon's arc lengths (Reference.rows_at) and the
@@ -330,9 +331,9 @@ class RTIController(NMPCController):
         self._step_dU = self._qp.outputs["x"][:qp.n_dU]  # the QP step's commands (a view)
         self._stage_s = np.empty(N)
         p = inputs["p"]
-        self._rows_view = p[_HEAD:_HEAD + N * _STAGE_PARAMS].reshape((N, _STAGE_PARAMS))
-        self._terrain_view = p[_HEAD + N * _STAGE_PARAMS:]
-        self._stage_out = outputs["stage"].reshape((N, _STAGE_PARAMS))  # row k: stage k's parameters
+        self._rows_view = p[_HEAD:_HEAD + N * STAGE_PARAMS].reshape((N, STAGE_PARAMS))
+        self._terrain_view = p[_HEAD + N * STAGE_PARAMS:]
+        self._stage_out = outputs["stage"].reshape((N, STAGE_PARAMS))  # row k: stage k's parameters
         # A shift by one stage: each block starts from the command the old plan flew one stage after its start.
         self._shift_one = self._block_of[np.minimum(1 + qp.first_stage, N - 1)]
 

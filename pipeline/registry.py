@@ -37,7 +37,7 @@ class PluginError(ValueError):
 
 
 def _nmpc(*, envelope, lags, options, wind_mps, terrain: Terrain, envelope_table=None):
-    from flight.nmpc import make_nmpc  # noqa: PLC0415 (CasADi only when a controller is built)
+    from flight.nmpc_factory import make_nmpc  # noqa: PLC0415 (CasADi only when a controller is built)
 
     # options.solver picks the real-time iteration (flight.nmpc_rti) or the converged sqpmethod
     return make_nmpc(envelope, lags, options, wind_mps=wind_mps, terrain=terrain, envelope_table=envelope_table)

@@ -117,6 +117,75 @@ def _top_level_imports(path: Path) -> set[str]:
     return found
 
 
+def module_name(path: Path, root: Path = ROOT) -> str:
+    """The dotted name of a project module (``pipeline/batch/__init__.py`` -> ``pipeline.batch``)."""
+    parts = path.relative_to(root).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def import_graph(paths: list[Path] | None = None, root: Path = ROOT) -> dict[str, set[str]]:
+    """Module -> the project modules it imports, anywhere in it (also inside functions).
+
+    ``import a.b`` points at ``a.b``; ``from a import b`` at the module ``a.b`` when there is one,
+    else at ``a`` (``b`` is a name defined in ``a``).
+    """
+    paths = paths if paths is not None else [p for package in PACKAGES for p in _modules(package)]
+    modules = {module_name(p, root): p for p in paths}
+    graph = {}
+    for name, path in modules.items():
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        targets = set()
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                targets.update(alias.name for alias in node.names)
+            elif isinstance(node, ast.ImportFrom) and not node.level and node.module:
+                targets.update(f"{node.module}.{a.name}" if f"{node.module}.{a.name}" in modules else node.module for a in node.names)
+        graph[name] = {t for t in targets if t in modules} - {name}
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The import cycles: every strongly connected component of more than one module (Tarjan), sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found = []
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = [(root, iter(sorted(graph[root])))]
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, successors = work[-1]
+            child = next(successors, None)
+            if child is not None:
+                if child not in index:
+                    index[child] = low[child] = len(index)
+                    stack.append(child)
+                    on_stack.add(child)
+                    work.append((child, iter(sorted(graph.get(child, ())))))
+                elif child in on_stack:
+                    low[node] = min(low[node], index[child])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                component = []
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    component.append(member)
+                    if member == node:
+                        break
+                if len(component) > 1:
+                    found.append(sorted(component))
+    return sorted(found)
+
+
 def test_every_package_exists_and_has_modules():
     for package in PACKAGES:
         assert (ROOT / package / "__init__.py").is_file(), package
@@ -132,6 +201,28 @@ def test_imports_follow_the_dag(package):
         if extra:
             bad[str(path.relative_to(ROOT))] = sorted(extra)
     assert not bad, f"imports outside the DAG: {bad}"
+
+
+def test_no_import_cycles_between_modules():
+    graph = import_graph()
+    assert len(graph) > 100 and graph["pipeline.flyability.verdict"] >= {"pipeline.flyability.checker", "pipeline.flyability.kinds"}
+    found = cycles(graph)
+    assert not found, "import cycles (each a set of modules that import each other, counting imports inside functions): " + "; ".join(
+        " <-> ".join(cycle) for cycle in found)
+
+
+def test_the_cycle_finder_finds_cycles(tmp_path):
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": {"a"}, "c": {"d"}, "d": {"c"}}) == [["a", "b"], ["c", "d"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+    package = tmp_path / "pkg"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "x.py").write_text("def f():\n    from pkg import y\n")  # a function-level import counts
+    (package / "y.py").write_text("from pkg.x import f\nimport pkg\n")
+    graph = import_graph(sorted(package.glob("*.py")), tmp_path)
+    assert graph == {"pkg": set(), "pkg.x": {"pkg.y"}, "pkg.y": {"pkg.x", "pkg"}}
+    assert cycles(graph) == [["pkg.x", "pkg.y"]]
 
 
 def test_no_relative_imports():

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from pipeline.batch.jobs import JobSpec
+from pipeline.batch.links import job_page_links
 from pipeline.flyability.verdict import ERROR, VERDICTS
 from pipeline.io import REPORT_JSON, OutputError, fresh_staging_folder, replace_folder, staging_folder, write_report_files, write_text_atomic
 
@@ -248,7 +249,6 @@ def _write_job_files(spec: JobSpec, folder: Path, summary: JobSummary, result: J
 def error_result(spec: JobSpec, message: str, details: str = "", *, stage: str = "job") -> JobResult:
     """An ERROR report for a job that failed (an exception, or a worker that died)."""
     try:
-        from pipeline.batch.report import job_page_links  # noqa: PLC0415
         from pipeline.flyability.html import render_html  # noqa: PLC0415
         from pipeline.flyability.report import error_report  # noqa: PLC0415
 
@@ -324,7 +324,6 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     """
     # heavy imports (JSBSim, CasADi, matplotlib) only where a job runs
     from pipeline.batch.jobs import job_scenario  # noqa: PLC0415
-    from pipeline.batch.report import job_page_links  # noqa: PLC0415
     from pipeline.config.scenario import load_scenario  # noqa: PLC0415
     from pipeline.flyability.limits import scenario_limits  # noqa: PLC0415
     from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415

@@ -39,14 +39,6 @@ img { max-width: 100%; border: 1px solid #ccc; }
 """
 
 
-def job_page_links(rel_dir: str) -> tuple[tuple[str, str], ...]:
-    """The links at the top of a job's page (``OUT/<scenario>/.../report.html``): its scenario's page
-    and the batch index, relative so that the folder can be moved or served anywhere."""
-    up = "../" * rel_dir.count("/")
-    scenario = rel_dir.split("/", 1)[0]
-    return ((f"scenario {scenario}", f"{up}report.html"), ("all scenarios (batch index)", f"{up}../index.html"))
-
-
 def dominant_problem(summaries: Sequence[JobSummary]) -> str:
     """The violation column (or ``termination:<reason>``, ``error``) found in the most jobs that are
     not FLYABLE, as "flown_curvature (3 of 10 jobs)"; '' if every job is FLYABLE.

@@ -48,6 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.config.scenario import load_scenario
     from pipeline.flyability.checker import FLOWN_TOLERANCE
+    from pipeline.flyability.flight_log import read_flight_log
     from pipeline.flyability.report import (
         cruise_speed_mps,
         exit_code,
@@ -56,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         planned_from,
         planner_summary,
     )
-    from pipeline.flyability.trajectory import check_terrain_column, read_flight_log
+    from pipeline.flyability.trajectory import check_terrain_column
     from pipeline.planning import read_path_json
     from pipeline.reporting import make_check_report
 

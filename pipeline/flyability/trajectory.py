@@ -148,15 +148,6 @@ def read_flight_csv(path: str | Path) -> Trajectory:
     )
 
 
-def read_flight_log(path: str | Path, geo=None) -> Trajectory:
-    """A flight log by its suffix: a PX4 ULog (``.ulg``, in the frame of ``geo``) or a CSV (:func:`read_flight_csv`)."""
-    if Path(path).suffix.lower() == ".ulg":
-        from pipeline.flyability.ulog import read_ulog  # noqa: PLC0415 (pyulog only for ULogs)
-
-        return read_ulog(path, geo)
-    return read_flight_csv(path)
-
-
 def _log_lines(path: Path, name: str) -> tuple[bytes, bytes, np.ndarray, bool]:
     """The header line, the data block (bytes; blank and ``#`` comment lines dropped), the 1-based
     file line number of each data row, and whether the block is the file's lines after the first."""

@@ -10,7 +10,7 @@ from aircraft.point_mass import PointMassPlant
 from aircraft.types import Termination
 from flight.closed_loop import MIN_CONTROLLER_RATE_HZ, cpu_budget_s, fly, initial_condition
 from flight.l1 import L1Controller
-from flight.nmpc import make_nmpc
+from flight.nmpc_factory import make_nmpc
 from flight.paths import straight_line
 from flight.reference import reference_from_samples
 from tests.helpers.tracking import ENVELOPE, LAGS, fly_point_mass

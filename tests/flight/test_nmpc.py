@@ -17,7 +17,8 @@ from flight.closed_loop import fly, initial_condition
 from flight.controller import FALLBACK_GUIDANCE_LAW, FALLBACK_NONE, FALLBACK_SHIFTED_PLAN, STATUS_FAILED
 from flight.l1 import L1Controller
 from flight.log import FLIGHT_COLUMNS, tracking_summary
-from flight.nmpc import NMPCController, _interval, nmpc_options
+from flight.nmpc import NMPCController, nmpc_options
+from flight.nmpc_model import interval
 from flight.nmpc_options import block_lengths
 from flight.paths import circle_with_entry, s_curve_climb, straight_line
 from flight.reference import reference_from_samples
@@ -100,7 +101,7 @@ def test_substeps_split_an_interval_into_equal_rk4_steps_in_python_and_in_the_ca
     expected = state
     for _ in range(3):
         expected = rk4_step(expected, command, wind, LAGS, 0.2)
-    assert np.allclose(_interval(state, command, wind, LAGS, options), expected, rtol=0, atol=1e-12)
+    assert np.allclose(interval(state, command, wind, LAGS, options), expected, rtol=0, atol=1e-12)
     # the prediction model the NLP is built from is the same interval
     problem = NMPCController(ENVELOPE, LAGS, options).problem
     casadi_next = np.asarray(problem.F(state, command, wind)).ravel()

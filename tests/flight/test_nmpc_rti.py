@@ -12,7 +12,8 @@ from flight import rti_step
 from flight.codegen import c_compiler
 from flight.controller import FALLBACK_GUIDANCE_LAW, FALLBACK_SHIFTED_PLAN, STATUS_FAILED
 from flight.log import tracking_summary
-from flight.nmpc import NMPCController, make_nmpc
+from flight.nmpc import NMPCController
+from flight.nmpc_factory import make_nmpc
 from flight.nmpc_rti import RTIController
 from flight.paths import s_curve_climb, straight_line
 from tests.helpers.tracking import ENVELOPE, LAGS, fly_point_mass

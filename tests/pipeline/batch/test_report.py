@@ -35,7 +35,7 @@ def test_terminations_errors_and_the_corridor_count_among_the_not_flyable():
 
 
 def test_job_pages_link_their_scenario_and_the_index_relatively():
-    from pipeline.batch.report import job_page_links
+    from pipeline.batch.links import job_page_links
 
     assert job_page_links("ridge/ipso-nmpc-c172p-calm/seed-3") == (
         ("scenario ridge", "../../report.html"), ("all scenarios (batch index)", "../../../index.html"))

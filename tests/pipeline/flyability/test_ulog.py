@@ -9,7 +9,7 @@ pytest.importorskip("pyulog")
 
 from pipeline.config.scenario import load_scenario
 from pipeline.errors import ConfigError
-from pipeline.flyability.trajectory import read_flight_log
+from pipeline.flyability.flight_log import read_flight_log
 from planners.georef import default_reference
 from tests.helpers.ulog_file import write_global_position_ulog
 
