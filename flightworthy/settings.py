@@ -122,8 +122,15 @@ def quoted(names) -> str:
 
 
 def did_you_mean(name: str, known) -> str:
+    """``"did you mean 'x'? "`` for the closest of ``known`` (:mod:`difflib`), or an empty string."""
     close = difflib.get_close_matches(str(name), [str(k) for k in known], n=1, cutoff=0.6)
     return f"did you mean '{close[0]}'? " if close else ""
+
+
+def suggestion(name: str, known) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``known``, or an empty string: to end a message with."""
+    hint = did_you_mean(name, known)
+    return f" ({hint.strip()})" if hint else ""
 
 
 def nesting_depth(value) -> int:

@@ -30,12 +30,13 @@ from flight.log import FlightLog, flight_csv_text, tracking_summary
 from flight.reference import distinct_samples, reference_from_samples
 from flightworthy.arrays import readonly
 from flightworthy.geodesy import DEFAULT_LON_LAT_DEG
+from flightworthy.plugins import PluginError, is_plugin, load_plugin
 from flightworthy.protocols import Terrain
 from flightworthy.settings import SettingsError
 from pipeline.config.scenario import options_error, with_aircraft
 from pipeline.errors import ConfigError
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
-from pipeline.registry import CONTROLLERS, PLANTS, PluginError, is_plugin, load_plugin, unknown_name
+from pipeline.registry import CONTROLLERS, PLANTS, unknown_name
 
 TRACKING_SCHEMA_VERSION = 1
 PATH_END_TOLERANCE_M = 0.01  # a path's ends are the scenario's start and goal, to rounding

@@ -30,7 +30,7 @@ from pipeline.errors import ConfigError
 from pipeline.flyability.limits import Limits, make_fitness, scenario_limits
 from pipeline.io import write_json_atomic
 from pipeline.registry import REFINEMENTS
-from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer
+from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer, same_planner
 from planners.path import Path as SampledPath
 from planners.path import SplineBasis
 
@@ -151,15 +151,16 @@ def plan(
 ) -> PlanOutcome:
     """Plan ``scenario`` with ``planner`` (default: the scenario's) from ``seed``, then refine the path.
 
-    The scenario's ``[planner] options`` apply when ``planner`` is the scenario's own planner (they
-    are that planner's settings); another planner runs with its defaults. ``refine`` (``"nlp"`` or
+    The scenario's ``[planner] options`` apply when ``planner`` is the scenario's own planner, by
+    name or by reference (``"planners.ipso:IPSO"`` for ``"ipso"``: they are that planner's
+    settings); another planner runs with its defaults. ``refine`` (``"nlp"`` or
     ``"none"``) overrides :func:`refine_method`; a refinement that does not converge keeps the
     planner's path (``outcome.path_to_fly``) and says so in ``outcome.refinement``. ``on_refine`` is
     called when the refinement starts (a batch job's progress phase).
     """
     method = refine_method(scenario, refine)
     name = planner or scenario.planner.name
-    options = dict(scenario.planner.options) if name == scenario.planner.name else {}
+    options = dict(scenario.planner.options) if same_planner(name, scenario.planner.name) else {}
     try:
         optimizer = make_optimizer(name, options)
     except SettingsError as error:

@@ -8,32 +8,24 @@ where the thing itself lives, so adding one is a one-place change (README, "Wher
 * controllers: :data:`CONTROLLERS` below (factories that import :mod:`flight` only when called);
 * plants: :data:`PLANTS`; refinements: :data:`REFINEMENTS`; turbulence levels: :data:`aircraft.plant.TURBULENCE_LEVELS`.
 
-Planners and controllers may also be plug-ins, ``"package.module:Name"``: :func:`load_plugin`
-imports them and checks that ``Name`` is a class with the methods of its kind's contract.
-Unknown names get a did-you-mean suggestion (:mod:`difflib`). The package imports are lazy, so
+Planners and controllers may also be plug-ins, ``"package.module:Name"``: the one loader
+(:func:`flightworthy.plugins.load_plugin`) imports them and checks that ``Name`` is a class with the
+methods of its kind's contract.
+Unknown names get a did-you-mean suggestion (:func:`flightworthy.settings.suggestion`). The package imports are lazy, so
 importing this module costs nothing.
 """
 
 from __future__ import annotations
 
-import importlib
-import inspect
-import re
 from collections.abc import Callable
 
 from flightworthy import settings
+from flightworthy.plugins import PLUGIN_CONTRACTS, PluginError, is_plugin, load_plugin
 from flightworthy.protocols import Terrain
 
-PLUGIN_PATTERN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*")
 PLANTS = ("jsbsim", "point-mass")
 # path refinements after planning (pipeline.planning.refine_plan): "nlp" is planners.refine
 REFINEMENTS = ("nlp", "none")
-# the methods a plug-in class of each kind must have (its contract: README, "Where to change things")
-PLUGIN_CONTRACTS = {"planner": ("minimize",), "controller": ("reset", "step")}
-
-
-class PluginError(ValueError):
-    """A plug-in reference that cannot be loaded or is not of its kind; the message says why."""
 
 
 def _nmpc(*, envelope, lags, options, wind_mps, terrain: Terrain, envelope_table=None):
@@ -68,9 +60,9 @@ def _l1_options(options):
 
 def _planner_options(name: str):
     def read(options):
-        from planners.optimizer import OPTIMIZERS  # noqa: PLC0415
+        from planners.optimizer import make_optimizer  # noqa: PLC0415
 
-        return OPTIMIZERS[name](options)
+        return make_optimizer(name, options)
 
     return read
 
@@ -124,15 +116,7 @@ def names(kind: str) -> tuple[str, ...]:
     return NAMES[kind]()
 
 
-def is_plugin(name: str) -> bool:
-    """True for a ``"package.module:Name"`` reference."""
-    return PLUGIN_PATTERN.fullmatch(name) is not None
-
-
-def did_you_mean(name: str, known) -> str:
-    """`` (did you mean 'x'?)`` for the closest of ``known``, or an empty string."""
-    hint = settings.did_you_mean(name, known)  # "did you mean 'x'? " (the engine's one matcher)
-    return f" ({hint.strip()})" if hint else ""
+did_you_mean = settings.suggestion  # " (did you mean 'x'?)" for the closest known name, or ""
 
 
 def unknown_name(kind: str, name: str, known, *, plugins: bool = False) -> str:
@@ -154,59 +138,3 @@ def check_name(kind: str, name: str) -> str | None:
             return str(error)
         return None
     return unknown_name(kind, name, known, plugins=kind in PLUGIN_CONTRACTS)
-
-
-def load_plugin(ref: str, *, kind: str | None = None):
-    """Import ``"package.module:Name"`` and return ``Name``; :class:`PluginError` says what is wrong.
-
-    With ``kind`` ("planner" or "controller") ``Name`` must be a class with that kind's methods
-    (:data:`PLUGIN_CONTRACTS`).
-    """
-    if not is_plugin(ref):
-        raise PluginError(f"'{ref}' is not a plug-in reference 'package.module:Name'")
-    module_name, _, attr = ref.partition(":")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as error:
-        raise PluginError(f"cannot import module '{module_name}' of plug-in '{ref}': {error}") from None
-    except Exception as error:  # noqa: BLE001 (user code failing at import is the user's error to see)
-        raise PluginError(f"importing module '{module_name}' of plug-in '{ref}' failed: {type(error).__name__}: {error}") from None
-    if not hasattr(module, attr):
-        public = [n for n in dir(module) if not n.startswith("_")]
-        raise PluginError(f"module '{module_name}' has no '{attr}'{did_you_mean(attr, public)}")
-    target = getattr(module, attr)
-    if kind is not None:
-        methods = PLUGIN_CONTRACTS[kind]
-        missing = [m for m in methods if not callable(getattr(target, m, None))]
-        if not inspect.isclass(target) or missing:
-            needs = ", ".join(f"{m}()" for m in methods)
-            raise PluginError(f"plug-in '{ref}' is not a {kind}: expected a class with {needs}, got {_describe(target)}")
-        _check_constructor(ref, kind, target)
-    return target
-
-
-# how each kind's plug-in class is constructed (planners.optimizer.make_optimizer, pipeline.flying.make_controller)
-PLUGIN_CONSTRUCTORS = {
-    "planner": ((None,), {}),
-    "controller": ((), {"envelope": None, "lags": None, "options": None, "wind_mps": None, "terrain": None}),
-}
-
-
-def _check_constructor(ref: str, kind: str, target) -> None:
-    """The class must accept the arguments its kind is built with, or it fails only when the job runs."""
-    args, kwargs = PLUGIN_CONSTRUCTORS[kind]
-    try:
-        signature = inspect.signature(target)
-    except (TypeError, ValueError):  # a builtin without a signature: nothing to check
-        return
-    try:
-        signature.bind(*args, **kwargs)
-    except TypeError as error:
-        shown = ", ".join(["options"] * len(args) + [f"{k}=" for k in kwargs])
-        raise PluginError(f"plug-in '{ref}' cannot be built as a {kind} {target.__name__}({shown}): {error}") from None
-
-
-def _describe(target) -> str:
-    if inspect.isclass(target):
-        return f"class {target.__name__} without the methods"
-    return type(target).__name__

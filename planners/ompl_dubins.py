@@ -37,7 +37,7 @@ Feasible by construction, within these bounds (all at the fitness's planning mar
 Randomness: OMPL's generator is seeded from the job's Generator (``ompl.util.RNG.setSeed``), again for
 each retry (a new tree when one found no path); with
 ``iterations`` the run is repeatable, with a time limit only it depends on the machine's speed.
-OMPL's log is switched off. Imports ``ompl`` at module import: :data:`planners.optimizer.OPTIMIZERS`
+OMPL's log is switched off. Imports ``ompl`` at module import: :func:`planners.optimizer.make_optimizer`
 turns its absence into a one-line message naming the extra.
 """
 

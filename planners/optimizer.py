@@ -17,9 +17,11 @@ Every optimizer is an object with a ``name`` and one method::
 * ``callback(progress)`` is called once per iteration with a :class:`Progress`; returning ``True``
   stops the run (status ``"stopped"``).
 
-Optimizers are built from a settings mapping by the factories in :data:`OPTIMIZERS`; unknown keys
-are rejected with :class:`SettingsError`. ``"package.module:Name"`` names a user optimizer: ``Name``
-is called with the settings mapping and must return an object with ``minimize`` as above.
+Optimizers are built from a settings mapping by :func:`make_optimizer`; unknown keys are rejected
+with :class:`SettingsError`. :data:`OPTIMIZERS` maps each built-in name to its class's reference
+(``"ipso"`` -> ``"planners.ipso:IPSO"``); ``"package.module:Name"`` names a user optimizer, loaded by
+the one plug-in loader (:mod:`flightworthy.plugins`): a class with ``minimize`` as above, built as
+``Name.from_options(options)`` when it has that classmethod, else as ``Name(options)``.
 
 The result's best point is the best row the :class:`BudgetedFitness` ever evaluated, not the
 optimizer's own bookkeeping, so ``best_fitness`` is always a value that was really computed. The
@@ -29,7 +31,6 @@ counted in ``evaluations`` (they are reporting, not search).
 
 from __future__ import annotations
 
-import importlib
 import math
 import time
 from collections.abc import Callable, Mapping
@@ -39,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from flightworthy.arrays import readonly as _readonly
+from flightworthy.plugins import PluginError, build_planner, is_plugin, load_plugin
 from flightworthy.protocols import Optimizer
 from flightworthy.settings import Problem, SettingsError
 from flightworthy.settings import settings_from_mapping as _settings_from_mapping
@@ -335,59 +337,44 @@ def require_run_size(population_key: str, population: int, iterations_key: str, 
 
 # --- registry -----------------------------------------------------------------------------------
 
-
-def _factory(module: str, cls: str) -> Callable[[Mapping[str, Any] | None], Optimizer]:
-    # Imported lazily: the optimizer modules import this one.
-    def build(options: Mapping[str, Any] | None = None) -> Optimizer:
-        return getattr(importlib.import_module(module), cls).from_options(options)
-
-    build.__name__ = f"make_{cls.lower()}"
-    return build
-
-
-def _optional_factory(module: str, cls: str, extra: str) -> Callable[[Mapping[str, Any] | None], Optimizer]:
-    # A planner whose library is an optional extra: its absence is a one-line settings problem.
-    build = _factory(module, cls)
-
-    def build_optional(options: Mapping[str, Any] | None = None) -> Optimizer:
-        try:
-            return build(options)
-        except ModuleNotFoundError as error:
-            if (error.name or "").split(".")[0] != extra:
-                raise
-            raise _name_error(f"planner {extra!r} needs the optional extra: pip install 'flightworthy[{extra}]'") from None
-
-    build_optional.__name__ = build.__name__
-    return build_optional
-
-
-OPTIMIZERS: dict[str, Callable[[Mapping[str, Any] | None], Optimizer]] = {
-    "ipso": _factory("planners.ipso", "IPSO"),
-    "cpso": _factory("planners.cpso", "CPSO"),
-    "abc": _factory("planners.bee_colony", "BeeColony"),
-    "afsa": _factory("planners.fish_swarm", "FishSwarm"),
-    "cmaes": _factory("planners.cmaes", "CMAES"),  # a reference beside the paper's four (docs/reference-planners.md)
-    "ompl": _optional_factory("planners.ompl_dubins", "OMPLPlanner", "ompl"),  # Dubins-airplane RRT*: flightworthy[ompl]
+# name -> the plug-in reference of its class: a built-in planner is loaded and built exactly as the
+# same class named "package.module:Name" would be (flightworthy.plugins); the modules are imported
+# only when a planner is built (they import this one).
+OPTIMIZERS: dict[str, str] = {
+    "ipso": "planners.ipso:IPSO",
+    "cpso": "planners.cpso:CPSO",
+    "abc": "planners.bee_colony:BeeColony",
+    "afsa": "planners.fish_swarm:FishSwarm",
+    "cmaes": "planners.cmaes:CMAES",  # a reference beside the paper's four (docs/reference-planners.md)
+    "ompl": "planners.ompl_dubins:OMPLPlanner",  # Dubins-airplane RRT*: the optional extra flightworthy[ompl]
 }
+# the optional extra each such planner's library comes with: its absence is a one-line settings problem
+OPTIONAL_EXTRAS = {"ompl": "ompl"}
 # planners that search the aircraft's state space, not the spline fitness: outside the optimizers'
 # contract suite (they return the fitness of their own path; docs/reference-planners.md)
 STATE_SPACE_PLANNERS = frozenset({"ompl"})
 
 
+def same_planner(name: str, other: str) -> bool:
+    """Whether two planner names build the same class: equal, or a registered name and its reference."""
+    return OPTIMIZERS.get(name, name) == OPTIMIZERS.get(other, other)
+
+
 def make_optimizer(name: str, options: Mapping[str, Any] | None = None) -> Optimizer:
-    """A built-in optimizer by name, or ``"package.module:Name"`` (``Name(options)`` -> optimizer)."""
-    if name in OPTIMIZERS:
-        return OPTIMIZERS[name](options)
-    if ":" not in name:
+    """A built-in optimizer by name, or ``"package.module:Name"``, built by :func:`flightworthy.plugins.build_planner`.
+
+    ``"planners.ipso:IPSO"`` builds the same planner as ``"ipso"`` with the same options.
+    """
+    if name not in OPTIMIZERS and not is_plugin(name):
         raise _name_error(f"unknown planner {name!r} (built-in: {', '.join(OPTIMIZERS)}, or 'package.module:Name')")
-    module_name, _, attr = name.partition(":")
     try:
-        target = getattr(importlib.import_module(module_name), attr)
-    except (ImportError, AttributeError) as error:
+        cls = load_plugin(OPTIMIZERS.get(name, name), kind="planner")
+    except PluginError as error:
+        extra = OPTIONAL_EXTRAS.get(name)
+        if extra is not None and (error.missing_module or "").split(".")[0] == extra:
+            raise _name_error(f"planner {extra!r} needs the optional extra: pip install 'flightworthy[{extra}]'") from None
         raise _name_error(f"cannot load planner {name!r}: {error}") from None
-    optimizer = target(dict(options or {}))
-    if not callable(getattr(optimizer, "minimize", None)):
-        raise _name_error(f"planner {name!r} did not return an object with a minimize method")
+    optimizer = build_planner(cls, options)
     if not hasattr(optimizer, "name"):
         try:
             optimizer.name = name

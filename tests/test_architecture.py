@@ -263,11 +263,13 @@ def test_the_ground_floor_imports_nothing_from_the_project():
     modules = _floor_modules()
     assert {p.name for p in modules} >= {"__init__.py", "settings.py", "geodesy.py", "arrays.py", "protocols.py"}
     init = ROOT / FLOOR / "__init__.py"
+    floor = {module_name(p) for p in modules}
     bad = {}
     for path in modules:
         # __init__ may name the face, lazily: its __getattr__ imports flightworthy.api on first use
-        allowed = set(FACE.values()) | {FLOOR} if path == init else set()
-        project = {m for m in imported_modules(path) if m.split(".")[0] in PACKAGES} - allowed
+        allowed = set(FACE.values()) if path == init else set()
+        project = {m for m in imported_modules(path) if m.split(".")[0] in PACKAGES and not (  # floor modules may use each other
+            m not in FACE.values() and (m in floor or m.rpartition(".")[0] in floor))} - allowed
         if project:
             bad[str(path.relative_to(ROOT))] = sorted(project)
     assert not bad, f"the ground floor imports the project: {bad}"

@@ -23,6 +23,7 @@ from pipeline.config.scenario import WindConfig, load_scenario, with_aircraft
 from pipeline.errors import ConfigError
 from pipeline.planning import refine_method
 from pipeline.seeds import derive_seed
+from planners.optimizer import same_planner
 
 SETTINGS_SCHEMA = 1  # bump when the meaning of a job's settings changes: --resume then re-runs all
 
@@ -83,8 +84,8 @@ def job_scenario(scenario, spec: JobSpec):
     the name is unchanged. The same function resolves settings for the resume key and for the run.
     """
     planner = scenario.planner
-    if planner.name != spec.planner:
-        planner = dataclasses.replace(planner, name=spec.planner, options={})
+    if planner.name != spec.planner:  # the options stay with their class, named by its name or its reference
+        planner = dataclasses.replace(planner, name=spec.planner, options=planner.options if same_planner(planner.name, spec.planner) else {})
     # the method the job will use (the mode's default resolved), so --refine nlp keeps a default run's key
     planner = dataclasses.replace(planner, refine=refine_method(scenario, spec.refine))
     controller = scenario.controller

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from flightworthy.plugins import is_plugin
 from flightworthy.settings import Field, Reader
 from pipeline import registry
 from pipeline.config import bounds
@@ -105,7 +106,7 @@ def _names_check(plugins: bool):
     expected = "lower-case names [a-z0-9_]" + (" or 'package.module:Name'" if plugins else "")
 
     def check(names) -> str | None:
-        bad = [n for n in names if not (_label_problem(n) is None or (plugins and registry.is_plugin(n) and len(n) <= bounds.MAX_PLUGIN_CHARS))]
+        bad = [n for n in names if not (_label_problem(n) is None or (plugins and is_plugin(n) and len(n) <= bounds.MAX_PLUGIN_CHARS))]
         return f"bad name {_shown(bad[0])} (expected {expected}, at most {bounds.MAX_NAME_CHARS} characters)" if bad else None
 
     return check

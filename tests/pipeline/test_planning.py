@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -78,3 +79,15 @@ def test_path_json_round_trip_version_2_and_version_1(tmp_path):
     unknown.write_text(json.dumps({**path_json(outcome), "schema_version": 9}))
     with pytest.raises(ConfigError, match="schema_version"):
         read_path_json(unknown)
+
+
+def test_the_plugin_form_of_the_scenarios_planner_plans_with_its_options():
+    scenario = load_scenario("open_plains")
+    scenario = scenario.replace(planner=dataclasses.replace(scenario.planner, options={"swarm_size": 12}))
+    assert scenario.planner.name == "ipso"
+    by_name = plan(scenario, seed=5, budget=120, refine="none")
+    by_reference = plan(scenario, planner="planners.ipso:IPSO", seed=5, budget=120, refine="none")
+    defaults = plan(load_scenario("open_plains"), planner="planners.ipso:IPSO", seed=5, budget=120, refine="none")
+    assert by_reference.planner == "planners.ipso:IPSO" and by_reference.result.optimizer == "ipso"
+    np.testing.assert_array_equal(by_reference.path_to_fly.samples_m, by_name.path_to_fly.samples_m)
+    assert by_name.result.iterations == by_reference.result.iterations != defaults.result.iterations  # a swarm of 12

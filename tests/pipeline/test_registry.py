@@ -133,3 +133,8 @@ def test_a_plugin_class_that_cannot_be_built_is_refused_at_load(tiny_scenario, t
         load_scenario(tiny_scenario('[planner]\nname = "oddpkg:NoOptions"\n'))
     with pytest.raises(ConfigError, match="cannot be built as a controller Positional"):
         load_scenario(tiny_scenario('[controller]\nname = "oddpkg:Positional"\n'))
+
+
+def test_every_registered_planner_is_also_accepted_by_its_plugin_reference():
+    for name, reference in OPTIMIZERS.items():
+        assert registry.check_name("planner", reference) is None, name

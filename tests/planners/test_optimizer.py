@@ -152,6 +152,33 @@ def test_unknown_or_mistyped_setting_is_rejected(name):
         make_optimizer(name, {first_int: "fifty"})
 
 
+# one option per planner that differs from its default, so that "the same options" is tested too
+PLUGIN_FORM_OPTIONS = {"ipso": {"swarm_size": 12}, "cpso": {"swarm_size": 12}, "abc": {"colony_size": 12},
+                       "afsa": {"population": 12}, "cmaes": {"popsize": 8}, "ompl": {"time_s": 1.0}}
+
+
+def test_the_plugin_form_options_cover_every_registered_planner():
+    assert set(PLUGIN_FORM_OPTIONS) == set(OPTIMIZERS)
+
+
+@pytest.mark.parametrize("name", sorted(OPTIMIZERS))
+def test_a_registered_name_and_its_plugin_reference_build_the_same_planner(name, problem):
+    reference, options = OPTIMIZERS[name], PLUGIN_FORM_OPTIONS[name]
+    assert reference.startswith("planners.") and ":" in reference
+    by_name, by_reference = make_optimizer(name, options), make_optimizer(reference, options)
+    assert type(by_name) is type(by_reference) and by_name.name == by_reference.name == name
+    assert by_name.settings == by_reference.settings != type(by_name.settings)()  # the options reached both
+    for built in (name, reference):  # and the settings engine checks both alike
+        with pytest.raises(SettingsError, match="nonsense"):
+            make_optimizer(built, {"nonsense": 1})
+    if name in STATE_SPACE_PLANNERS:  # ompl plans in the aircraft's state space: tests/planners/test_ompl_dubins.py
+        return
+    fitness, bounds = problem
+    runs = [built.minimize(fitness, bounds, rng=np.random.default_rng(4), budget=90) for built in (by_name, by_reference)]
+    assert np.array_equal(runs[0].best_x, runs[1].best_x) and runs[0].best_fitness == runs[1].best_fitness
+    assert np.array_equal(runs[0].history_best, runs[1].history_best)
+
+
 def test_unknown_planner_name():
     with pytest.raises(SettingsError, match="unknown planner 'pso2'"):
         make_optimizer("pso2")
