@@ -42,6 +42,7 @@ Format (all keys required unless marked optional; degrees only in keys named ``_
 
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
 from dataclasses import dataclass
@@ -355,11 +356,23 @@ def _measured_table(table: dict, margins: EnvelopeMargins) -> MeasuredTable:
 
 
 def load_airframe(name: str) -> Airframe:
-    """Read ``aircraft/airframes/<name>.toml``; :class:`UnknownAirframeError` lists the known names."""
+    """Read ``aircraft/airframes/<name>.toml``; :class:`UnknownAirframeError` lists the known names.
+
+    Read once: the airframe (frozen, all the way down) is cached by the file's path, modification
+    time and size, so the flight, the limits and the report of one job share one read, and an
+    edited file is read again.
+    """
     file = AIRFRAMES_DIR / f"{name}.toml"
     if not isinstance(name, str) or "/" in name or not file.is_file():
         known = ", ".join(airframe_names()) or "(none)"
         raise UnknownAirframeError(f"unknown airframe {name!r}; known airframes: {known}")
+    stat = file.stat()
+    return _airframe_of_file(file, stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=32)
+def _airframe_of_file(file: Path, mtime_ns: int, size: int) -> Airframe:
+    """The airframe of one version of a file (the key's time and size say which version)."""
     root = _read_file(file)
     js, me, en, li, ap, tc = (root[k] for k in ("jsbsim", "measured", "envelope", "limits", "autopilot", "time_constants"))
     model_dir = js["model_dir"]
@@ -378,7 +391,7 @@ def load_airframe(name: str) -> Airframe:
         name=root["name"],
         description=root["description"],
         jsbsim_model=js["model"],
-        model_dir=None if model_dir == BUNDLED else (AIRFRAMES_DIR / model_dir).resolve(),
+        model_dir=None if model_dir == BUNDLED else (file.parent / model_dir).resolve(),
         lean_mixture_above_m=js["lean_mixture_above_m"],
         lean_mixture=js["lean_mixture"],
         measured=MeasuredEnvelope(

@@ -27,7 +27,8 @@ import numpy as np
 from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
 from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes
-from pipeline.reproduce.runner import display_name
+from pipeline.reproduce.experiment import ABLATION, ExperimentResult
+from pipeline.reproduce.runner import best_record, display_name
 
 COLORS = {"ipso": "tab:blue", "cpso": "tab:orange", "abc": "tab:green", "afsa": "tab:purple", "full": "tab:blue"}
 # Colours of labels without a fixed one (ablation variants); no grey, which the legend uses.
@@ -152,3 +153,18 @@ def paths_figure(best: Mapping[str, object], terrain: Terrain, *, start_m, goal_
 def write_png(path: str | Path, fig) -> Path:
     """Write a figure atomically and close it."""
     return write_bytes_atomic(path, figure_png_bytes(fig, dpi=140))
+
+
+def write_experiment_figures(out: Path, result: ExperimentResult) -> tuple[str, ...]:
+    """``convergence.png``, ``boxplot.png`` and ``paths.png`` of one experiment into ``out``; returns their names."""
+    scenario, groups = result.scenario, result.groups()
+    subtitle = f"{scenario.name}, {result.runs} runs each, {result.budget_text}"
+    write_png(out / "convergence.png", convergence_figure(groups, title=f"Convergence ({subtitle})"))
+    write_png(out / "boxplot.png", boxplot_figure(groups, title=f"Final best fitness ({subtitle})"))
+    best = {name: best_record(group) for name, group in groups.items()}
+    what = "variant" if result.experiment == ABLATION else "algorithm"
+    write_png(out / "paths.png", paths_figure(
+        best, scenario.terrain, start_m=scenario.start_m, goal_m=scenario.goal_m, ceiling_m=scenario.ceiling_m,
+        title=f"Best path of each {what} over {result.runs} runs ({scenario.name}, {result.budget_text})",
+    ))
+    return ("convergence.png", "boxplot.png", "paths.png")

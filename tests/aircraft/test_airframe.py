@@ -1,12 +1,16 @@
 """Airframe files (aircraft/airframe.py, aircraft/airframes/): every shipped file loads with a consistent envelope;
-an unknown name lists the known ones."""
+an unknown name lists the known ones; a file is read once until it changes."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import os
+import shutil
 
 import pytest
 
+import aircraft.airframe as airframe_module
 from aircraft.airframe import AIRFRAMES, UnknownAirframeError, load_airframe
 
 
@@ -29,3 +33,42 @@ def test_bad_airframe_name_lists_the_known_ones():
     message = str(info.value)
     assert "c173" in message and "c172p" in message
     assert isinstance(info.value, ValueError)
+
+
+def test_an_airframe_is_read_once_and_is_immutable():
+    airframe = load_airframe("c172p")
+    assert load_airframe("c172p") is airframe
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        airframe.name = "other"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        airframe.margins.cruise_speed_mps = 1.0
+    assert isinstance(airframe.measured_table.levels, tuple)
+    assert not airframe.envelope_table.altitude_m.flags.writeable
+
+
+def test_an_edited_airframe_file_is_read_again(tmp_path, monkeypatch):
+    folder = tmp_path / "airframes"
+    shutil.copytree(airframe_module.AIRFRAMES_DIR, folder)
+    monkeypatch.setattr(airframe_module, "AIRFRAMES_DIR", folder)
+    first = load_airframe("aerosonde")
+    assert load_airframe("aerosonde") is first and first.source == folder / "aerosonde.toml"
+    file = folder / "aerosonde.toml"
+    text = file.read_text()
+    file.write_text(text.replace(f'description = "{first.description}"', 'description = "edited"'))
+    stat = file.stat()
+    os.utime(file, ns=(stat.st_atime_ns, stat.st_mtime_ns + 1_000_000))  # a later time even on a coarse clock
+    assert load_airframe("aerosonde").description == "edited"
+
+
+def test_one_flight_and_its_report_read_the_airframe_file_once(monkeypatch):
+    import flightworthy
+
+    reads = []
+    original = airframe_module._read_file
+    monkeypatch.setattr(airframe_module, "_read_file", lambda file: reads.append(file.name) or original(file))
+    airframe_module._airframe_of_file.cache_clear()
+    scenario = flightworthy.load_scenario("open_plains")
+    planned = flightworthy.plan(scenario, seed=2, budget=100, refine="none")
+    flown = flightworthy.fly(scenario, planned, seed=2, plant="point-mass")
+    flightworthy.check(scenario, planned, flown)
+    assert reads == [f"{scenario.aircraft.name}.toml"]
