@@ -17,7 +17,7 @@ from pathlib import Path
 
 import jsbsim
 
-from aircraft.autopilot import Controls, Measurements
+from aircraft.autopilot import Controls
 from aircraft.types import AircraftState, InitialCondition, TrimError
 from flightworthy.geodesy import DEFAULT_LON_LAT_DEG, radii_of_curvature_m
 
@@ -146,13 +146,6 @@ def read_controls(fdm) -> Controls:
     )
 
 
-def write_controls(fdm, controls: Controls) -> None:
-    fdm["fcs/aileron-cmd-norm"] = controls.aileron
-    fdm["fcs/elevator-cmd-norm"] = controls.elevator
-    fdm["fcs/rudder-cmd-norm"] = controls.rudder
-    fdm["fcs/throttle-cmd-norm"] = controls.throttle
-
-
 def set_terrain_m(fdm, terrain_m: float, ref: GeodeticReference) -> None:
     fdm["position/terrain-elevation-asl-ft"] = (terrain_m + ref.alt_m) / FT_M
 
@@ -186,21 +179,6 @@ def set_seed(fdm, seed: int) -> None:
     fdm["atmosphere/randomseed"] = value
 
 
-def read_measurements(fdm) -> Measurements:
-    v_east, v_north, v_up = fdm["velocities/v-east-fps"], fdm["velocities/v-north-fps"], -fdm["velocities/v-down-fps"]
-    return Measurements(
-        roll_rad=fdm["attitude/phi-rad"],
-        pitch_rad=fdm["attitude/theta-rad"],
-        flight_path_rad=math.atan2(v_up, math.hypot(v_east, v_north)),
-        airspeed_mps=fdm["velocities/vt-fps"] * FT_M,
-        alpha_rad=fdm["aero/alpha-rad"],
-        beta_rad=fdm["aero/beta-rad"],
-        p_radps=fdm["velocities/p-rad_sec"],
-        q_radps=fdm["velocities/q-rad_sec"],
-        r_radps=fdm["velocities/r-rad_sec"],
-    )
-
-
 def read_position_m(fdm, ref: GeodeticReference) -> tuple[float, float, float]:
     return geodetic_to_enu(fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"], fdm["position/h-sl-ft"] * FT_M, ref)
 
@@ -224,7 +202,8 @@ class FastIO:
 
     ``fdm[name]`` looks the property up by its string on every access; a bound node accessor
     (``FGPropertyManager.get_node(name).get_double_value``) skips that lookup (about 3x cheaper
-    per property). Values and units are those of :func:`read_measurements` / :func:`read_state`.
+    per property). Values and units are those of :func:`read_state` (and of the autopilot's
+    :class:`~aircraft.autopilot.Measurements`).
     Build it after the model is loaded (one per FGFDMExec).
     """
 
@@ -253,7 +232,7 @@ class FastIO:
         lat, lon, h_ft, ve, vn, vd, phi, theta = g[0](), g[1](), g[2](), g[3](), g[4](), g[5](), g[6](), g[7]()
         psi, vt, alpha, beta, p, q, r = g[8](), g[9](), g[10](), g[11](), g[12](), g[13](), g[14]()
         ref = self._ref
-        # The arithmetic of geodetic_to_enu, read_state and read_measurements, term by term.
+        # The arithmetic of geodetic_to_enu and read_state, term by term.
         x = math.radians(lon - ref.lon_deg) * self._east_m_per_rad
         y = math.radians(lat - ref.lat_deg) * self._north_m_per_rad
         z = h_ft * FT_M - ref.alt_m

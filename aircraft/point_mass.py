@@ -28,8 +28,7 @@ from aircraft.plant import TerrainUnder, termination_of
 from aircraft.types import GRAVITY_MPS2, AircraftState, Command, InitialCondition, Termination
 from flightworthy.protocols import HeightField
 
-STATE_NAMES = ("x_m", "y_m", "z_m", "course_rad", "flight_path_rad", "airspeed_mps", "bank_rad")
-N_STATES = 7
+N_STATES = 7  # x_m, y_m, z_m, course_rad, flight_path_rad, airspeed_mps, bank_rad
 N_COMMANDS = 3
 
 
@@ -166,11 +165,6 @@ class PointMassPlant:
 
     def close(self) -> None:
         self._state = None
-
-    @property
-    def model_state(self) -> np.ndarray:
-        """The 7 model states (see :data:`STATE_NAMES`), for tests and diagnostics."""
-        return np.array(self._state, dtype=float)
 
     def _observe(self) -> AircraftState:
         x, y, z, chi, gamma, speed, bank = self._state

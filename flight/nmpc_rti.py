@@ -111,7 +111,6 @@ class _CondensedQP:
         # how far each stage's arc length (RTIController._write_parameters' formula) lies past the path's end
         beyond = ca.vertcat(*[ca.fmax((k + 1) * (along * o.dt_s) + s0 - length, 0.0) for k in range(N)])
         stage = self._stage_parameters(rows, beyond, terrain_heights, along, v_ref, bank_bound)
-        self.n_p = p.numel()
         self.blocks = block_lengths(o)  # stages per command (move blocking)
         self.first_stage = np.cumsum((0,) + self.blocks[:-1])  # each block's first stage
         n_b = self.n_b = len(self.blocks)

@@ -1,7 +1,7 @@
 """The one registry of names: planners, airframes, controllers, plants, turbulence levels, plug-ins.
 
 Scenario files, batch files and the CLI all read their names here, and each name list comes from
-where the thing itself lives, so adding one is a one-place change (README, "Where to change things"):
+where the thing itself lives, so adding one is a one-place change (docs/architecture.md, "Where to change things"):
 
 * planners: :data:`planners.optimizer.OPTIMIZERS`;
 * airframes: the files ``aircraft/airframes/<name>.toml`` (:func:`aircraft.airframe.airframe_names`);

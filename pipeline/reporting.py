@@ -3,8 +3,8 @@
 * :func:`make_check_report` checks the planned and/or flown trajectory, decides the verdict and
   draws the figures (returns report, HTML, checks, verdict, not yet written);
 * :func:`check_plan` and :func:`check_flight` make the report of a plan, or of a plan and its
-  flight; :func:`write_check_report` also writes; the ``plan`` and ``fly`` commands' ``--report``
-  call :func:`write_plan_report` and :func:`write_flight_report`;
+  flight; the ``plan`` and ``fly`` commands' ``--report`` call :func:`write_plan_report` and
+  :func:`write_flight_report`, which also write it;
 * :func:`write_report` writes ``report.json`` and ``report.html`` atomically.
 
 It sits above :mod:`pipeline.flyability` (the report's content) and :mod:`pipeline.plots` (its
@@ -140,13 +140,6 @@ def make_check_report(
     logger.info("  checks took %.3f s CPU, figures and page %.3f s CPU (%d figures, page %d kB)",
                 checked_cpu_s - start_cpu_s, end_cpu_s - checked_cpu_s, len(images or ()), len(page) // 1000)
     return CheckedReport(report, page, planned_check, flown_check, verdict)
-
-
-def write_check_report(out_dir: str | Path, **kwargs) -> dict:
-    """:func:`make_check_report` (same keyword arguments), written into ``out_dir``; returns the report."""
-    made = make_check_report(**kwargs)
-    made.write(out_dir)
-    return made.report
 
 
 def check_plan(scenario: Scenario, plan, *, limits: Limits | None = None, speed_mps: float | None = None,

@@ -1,7 +1,7 @@
 """The IPSO paper's path fitness (§1.2), vectorized over a population of decision vectors.
 
 ``F_total = F_length + F_curvature + F_climb + F_collision`` with the paper's constants. The paper
-is ambiguous in three places; this module reads it as follows (README, "The paper's fitness"):
+is ambiguous in three places; this module reads it as follows (docs/algorithms.md, "The paper's fitness and our readings of it"):
 
 * **Curvature accumulation.** ``kappa_t`` is evaluated analytically at the interior samples
   ``t = 2 .. n-1`` (1-based; the end samples are excluded as in the paper's sum). ``p`` is a running
@@ -13,7 +13,8 @@ is ambiguous in three places; this module reads it as follows (README, "The pape
   an order of magnitude above the paper's reported best fitness (~160), so two other readings are
   selectable for the reproduction: ``"accumulated"`` (``F_curvature`` = the final running total,
   i.e. the plain sum of the increments) and ``"per_sample_squared"`` (no accumulation, the sum of
-  the squared per-sample increments). README "The paper's fitness" gives the evidence.
+  the squared per-sample increments). docs/algorithms.md, "The paper's fitness and our readings of it"
+  gives the evidence.
 * **Climb.** Per segment between consecutive samples, ``theta = atan(|dz| / h)``; the penalty is
   ``(theta - theta_max)^2`` above the limit, ``1000`` for a vertical segment (``h = 0``, ``dz != 0``),
   and 0 otherwise; ``F_climb`` is the plain sum over the ``n - 1`` segments.

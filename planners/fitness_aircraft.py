@@ -1,4 +1,5 @@
-"""Aircraft-aware, scale-free path fitness (issue 6, item 2), interface of :class:`planners.fitness.PaperFitness`.
+"""Aircraft-aware, scale-free path fitness, interface of :class:`planners.fitness.PaperFitness`
+(docs/algorithms.md, "Limits and aircraft-mode planning").
 
 The paper's constants assume a 100-unit map: in metres its climb penalty ``(theta - theta_max)^2``
 is negligible beside a length of thousands, and its collision step has no slope. Here every term

@@ -1,4 +1,4 @@
-"""The optimizer contract shared by IPSO, CPSO, ABC, AFSA and user optimizers (README, "Where to change things").
+"""The optimizer contract shared by IPSO, CPSO, ABC, AFSA and user optimizers (docs/architecture.md, "Where to change things").
 
 Every optimizer is an object with a ``name`` and one method::
 

@@ -22,7 +22,7 @@ from pipeline.batch.job import JobSummary
 from pipeline.batch.jobs import JobSpec
 from pipeline.batch.refinement import refinement_rates, refinement_section
 from pipeline.flyability.kinds import VIOLATION_COLUMNS
-from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE
+from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE, VERDICT_CELL_COLOURS
 from pipeline.io import write_json_atomic, write_text_atomic
 
 logger = logging.getLogger(__name__)
@@ -33,7 +33,7 @@ table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: left; }
 th { background: #eee; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
-.FLYABLE { background: #c7ecc9; } .NOT_FLYABLE { background: #f7c5c2; } .ERROR { background: #d9d9d9; }
+""" + " ".join(f".{verdict} {{ background: {colour}; }}" for verdict, colour in VERDICT_CELL_COLOURS.items()) + """
 img { max-width: 100%; border: 1px solid #ccc; }
 .note { color: #a40; font-weight: bold; }
 """

@@ -7,7 +7,7 @@ applies to (the corridor around the plan means nothing for the plan itself), its
 ``report.json`` and for people, the words of a reason and of a diagnosis, and its colour and
 marker in plots. The checker, the verdict's reasons and diagnosis, the batch summary's columns,
 the report tables and the plots all read this table, so a new kind is one row here plus the
-series it reads (README, "Where to change things").
+series it reads (docs/architecture.md, "Where to change things").
 Imports nothing from the project.
 """
 
@@ -144,12 +144,6 @@ class ViolationKind:
     def describe_worst(self, worst: float, limit: float) -> str:
         """The worst value against its limit, in the words and units people use."""
         return self.words(worst, limit)
-
-    @property
-    def relation(self) -> str:
-        """How the worst value stands to the limit, in words."""
-        return "above" if self.direction == MAX else "below"
-
 
 _DEG = math.degrees(1.0)
 KINDS: tuple[ViolationKind, ...] = (

@@ -77,7 +77,7 @@ PAPER_LIMITS = Limits(
 )
 
 
-# --- resolution from a scenario's [limits] section (issue 6, item 1) ------------------------------
+# --- resolution from a scenario's [limits] section (docs/algorithms.md, "Limits and aircraft-mode planning") ---
 
 LIMIT_KEYS = ("max_curvature_per_m", "max_climb_rad", "max_descent_rad", "min_clearance_m")
 CORRIDOR_KEYS = ("max_lateral_deviation_m", "max_vertical_deviation_m")

@@ -26,7 +26,7 @@ from pipeline.flyability.checker import CheckResult, Violation
 from pipeline.flyability.kinds import metres
 from pipeline.flyability.limits import Limits, resolve_limits, scenario_limits
 from pipeline.flyability.trajectory import Trajectory, planned_trajectory, trajectory_from_path
-from pipeline.flyability.verdict import FLYABLE, Verdict, decide, exit_code_for_verdicts
+from pipeline.flyability.verdict import Verdict, decide, exit_code_for_verdicts
 from pipeline.io import json_safe, provenance
 
 SCHEMA_VERSION = 1
@@ -253,10 +253,6 @@ def wind_of(tracking: Mapping | None, scenario) -> tuple[float, float, str] | No
                 str(tracking.get("turbulence", "none")))
     wind = getattr(scenario, "wind", None)
     return None if wind is None else (float(wind.speed_mps), float(wind.from_rad), str(wind.turbulence))
-
-
-def is_flyable(report: Mapping) -> bool:
-    return report.get("verdict") == FLYABLE
 
 
 def exit_code(report: Mapping) -> int:

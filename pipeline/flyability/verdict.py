@@ -1,6 +1,6 @@
 """The verdict of a job: FLYABLE, NOT_FLYABLE or ERROR, with the reasons in words.
 
-Rule (README, "Flyability"):
+Rule (docs/flyability.md, "Verdict"):
 
 * ``ERROR`` -- planning or flying failed (an exception, a trim failure); the error is the reason.
 * ``FLYABLE`` -- the flown trajectory has no sustained violation, never went below the terrain and

@@ -96,7 +96,7 @@ def test_job_files_summary_and_html_pages(runs):
 
 def test_pages_link_each_other_relatively_and_stay_small(runs):
     """job -> its scenario and the index, scenario -> index and jobs; every link relative; a job page
-    with its four figures under 400 kB (docs/performance.md, "Reports")."""
+    with its four figures under 400 kB (docs/performance.md, "Jobs and reports")."""
     out = runs["root"] / "process"
     scenario = runs["jobs"][0].scenario
     assert "href='../index.html'" in (out / scenario / "report.html").read_text()

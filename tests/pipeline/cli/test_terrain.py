@@ -45,7 +45,7 @@ def _edit(old: str, new: str, base: str = GOOD):
     return base.replace(old, new)
 
 
-# (case id, scenario text, message expected in stderr). Each is one of the bad inputs of the issue.
+# (case id, scenario text, message expected in stderr). Each is a bad input docs/hardening.md covers.
 BAD_SCENARIOS = [
     ("unknown-key-planner", _edit('name = "ipso"', 'swarm_sise = 40'), "ridge.toml: [planner] unknown key 'swarm_sise'"),
     ("unknown-key-top", "colour = 'red'\n" + GOOD, "ridge.toml: unknown top-level key 'colour'"),
