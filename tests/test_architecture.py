@@ -42,7 +42,7 @@ LAYERS = {
     "reproduce": FOUNDATION | {"config", "flyability", "planning"},
     "plots": FOUNDATION | {"config", "flyability", "reproduce"},
     **{name: FOUNDATION | GLUE | {"config", "flyability", "plots"} for name in GLUE},
-    "export": FOUNDATION | {"flyability"},
+    "export": FOUNDATION | {"config", "flyability"},
     "batch": FOUNDATION | GLUE | {"config", "flyability", "plots", "reproduce"},
     "cli": FOUNDATION | GLUE | {"config", "flyability", "plots", "reproduce", "batch", "export"},
 }

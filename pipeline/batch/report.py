@@ -21,7 +21,7 @@ from pathlib import Path
 from pipeline.batch.job import JobSummary
 from pipeline.batch.jobs import JobSpec
 from pipeline.batch.refinement import refinement_rates, refinement_section
-from pipeline.flyability.kinds import VIOLATION_COLUMNS
+from pipeline.flyability.kinds import violation_columns
 from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE, VERDICT_CELL_COLOURS
 from pipeline.io import write_json_atomic, write_text_atomic
 
@@ -50,7 +50,7 @@ def dominant_problem(summaries: Sequence[JobSummary]) -> str:
     for summary in summaries:
         if summary.verdict == FLYABLE:
             continue
-        for column in VIOLATION_COLUMNS:
+        for column in violation_columns():
             if summary.violation_count(column):
                 counts[column] += 1
         termination = summary.metrics.termination
@@ -60,7 +60,7 @@ def dominant_problem(summaries: Sequence[JobSummary]) -> str:
             counts["error"] += 1
     if not counts:
         return ""
-    order = list(VIOLATION_COLUMNS)
+    order = list(violation_columns())
     kind, count = min(counts.items(), key=lambda kv: (-kv[1], order.index(kv[0]) if kv[0] in order else len(order), kv[0]))
     return f"{kind} ({count} of {len(summaries)} jobs)"
 

@@ -26,16 +26,17 @@ from pipeline.batch.job import JobSummary, error_result, finish_job, read_comple
 from pipeline.batch.jobs import JobSpec
 from pipeline.errors import EXIT_INTERRUPTED
 from pipeline.executors import WorkerDied, make_executor, run_supervised
-from pipeline.flyability.kinds import VIOLATION_COLUMNS
+from pipeline.flyability.kinds import violation_columns
 from pipeline.flyability.verdict import exit_code_for_verdicts
 from pipeline.io import write_text_atomic
 from pipeline.progress import Silent, Ticker
 
-SUMMARY_COLUMNS = (
-    "scenario", "planner", "controller", "aircraft", "wind", "repetition", "seed", "verdict", "fitness",
-    "path_length_m", *VIOLATION_COLUMNS, "cross_track_rms_m", "cross_track_max_m", "min_clearance_m",
-    "termination", "wall_s", "cpu_s", "attempts", "report", "error",
-)
+
+def summary_columns() -> tuple[str, ...]:
+    """The columns of ``summary.csv``: a job's settings and results, one column per source and violation kind."""
+    return ("scenario", "planner", "controller", "aircraft", "wind", "repetition", "seed", "verdict", "fitness",
+            "path_length_m", *violation_columns(), "cross_track_rms_m", "cross_track_max_m", "min_clearance_m",
+            "termination", "wall_s", "cpu_s", "attempts", "report", "error")
 TICK_S = 0.5
 
 JobFunction = Callable[[JobSpec, str], JobSummary]
@@ -196,7 +197,7 @@ def summary_row(summary: JobSummary) -> dict[str, str]:
         "scenario": summary.scenario, "planner": summary.planner, "controller": summary.controller,
         "aircraft": summary.aircraft, "wind": summary.wind, "repetition": summary.repetition, "seed": summary.seed,
         "verdict": m.verdict, "fitness": m.fitness, "path_length_m": m.path_length_m,
-        **{column: summary.violation_count(column) for column in VIOLATION_COLUMNS},
+        **{column: summary.violation_count(column) for column in violation_columns()},
         "cross_track_rms_m": m.cross_track_rms_m, "cross_track_max_m": m.cross_track_max_m,
         "min_clearance_m": m.min_clearance_m, "termination": m.termination, "wall_s": round(summary.wall_s, 3), "cpu_s": round(summary.cpu_s, 3),
         "attempts": summary.attempts,
@@ -208,7 +209,7 @@ def summary_row(summary: JobSummary) -> dict[str, str]:
 def summary_csv(summaries: Sequence[JobSummary]) -> str:
     """One row per finished job, in job order; header first."""
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=SUMMARY_COLUMNS, lineterminator="\n")
+    writer = csv.DictWriter(buffer, fieldnames=summary_columns(), lineterminator="\n")
     writer.writeheader()
     for summary in summaries:
         writer.writerow(summary_row(summary))

@@ -64,7 +64,7 @@ def write_exports(directory: Path, formats, *, scenario, planned_m=None, track=N
     mission = plan_mission(scenario, planned_m, tolerance_m) if planned_m is not None else None
     notes: dict[str, None] = {}
     for fmt in dict.fromkeys(formats):
-        result = export(fmt, Path(directory) / FORMATS[fmt][0], scenario=scenario, planned_m=planned_m, track=track,
+        result = export(fmt, Path(directory) / FORMATS[fmt].file_name, scenario=scenario, planned_m=planned_m, track=track,
                         tolerance_m=tolerance_m, rtl=rtl, mission=mission)
         print(result.path)
         notes.update(dict.fromkeys(result.notes))

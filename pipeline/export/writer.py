@@ -1,4 +1,5 @@
-"""The export façade: a planned path and/or a flown track of a scenario written in one of :data:`FORMATS`.
+"""The export façade: a planned path and/or a flown track of a scenario written in one of the formats of
+:data:`pipeline.export.formats.FORMATS` (each row names its writer; the built-in writers are here).
 
 Positions go from the scenario's ENU frame to WGS-84 latitude/longitude through the terrain's
 geo-reference (:mod:`planners.georef`); altitudes stay metres above the DEM's datum (mean sea
@@ -19,8 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
+from flightworthy.plugins import load_plugin
+from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
-from pipeline.export.formats import DEFAULT_TOLERANCE_M, FORMATS
+from pipeline.export.formats import DEFAULT_TOLERANCE_M, EITHER, FLIGHT, FORMATS, PLAN
 from pipeline.export.geodata import Line, Marker, geojson_dict, kml_text
 from pipeline.export.mavlink import qgc_plan, wpl_text
 from pipeline.export.mission import MissionCheck, check_mission, mission_waypoints
@@ -29,7 +32,7 @@ from pipeline.flyability.checker import FLOWN_TOLERANCE, check
 from pipeline.flyability.report import cruise_speed_mps, judging_limits
 from pipeline.flyability.trajectory import Trajectory, read_flight_csv, trajectory_from_path
 from pipeline.io import write_text_atomic
-from planners.georef import DEFAULT_LON_LAT_DEG, default_reference
+from planners.georef import DEFAULT_LON_LAT_DEG, GeoReference, default_reference
 
 NO_GEO_NOTE = ("the scenario has no geo-reference: positions are placed at JSBSim's default point "
                f"({DEFAULT_LON_LAT_DEG[1]:g} N, {DEFAULT_LON_LAT_DEG[0]:g} E) on a local flat earth")
@@ -52,6 +55,37 @@ class Track:
 
 
 @dataclass(frozen=True)
+class ExportInput:
+    """What a format's writer gets: the scenario and its frame on Earth, the plan (ENU samples) and its
+    checked mission when the format takes a plan, the flown track, and the mission's return-to-launch flag."""
+
+    scenario: Scenario
+    geo: GeoReference
+    planned_m: np.ndarray | None = None
+    track: Track | None = None
+    mission: MissionCheck | None = None
+    rtl: bool = False
+
+    @property
+    def title(self) -> str:
+        return f"flightworthy: {self.scenario.name}"
+
+    def lla(self, position_m) -> np.ndarray:
+        """ENU positions as (latitude deg, longitude deg, altitude m) rows."""
+        return to_lla(self.geo, position_m)
+
+    def mission_lla(self) -> tuple[np.ndarray, np.ndarray]:
+        """The mission's waypoints and its home (the start on the ground) as (lat, lon, alt)."""
+        start = self.mission.waypoints_m[0]
+        home = self.lla([start[0], start[1], float(self.scenario.terrain.height(start[0], start[1]))])[0]
+        return self.lla(self.mission.waypoints_m), home
+
+    def map_content(self) -> tuple[list[Line], list[Marker]]:
+        """The lines (plan, mission, flown track) and the checker's violations as points, for a map."""
+        return _map_content(self.scenario, self.geo, self.planned_m, self.track, self.mission)
+
+
+@dataclass(frozen=True)
 class ExportResult:
     path: Path
     format: str
@@ -68,27 +102,32 @@ def check_formats(formats, *, have_plan: bool, have_flight: bool) -> None:
     for fmt in formats:
         if fmt not in FORMATS:
             raise ConfigError(f"--export: unknown format '{fmt}' (known: {', '.join(FORMATS)})", key="export")
-        needs = FORMATS[fmt][1]
-        if needs == "plan" and not have_plan:
+        needs = FORMATS[fmt].needs
+        if needs == PLAN and not have_plan:
             raise ConfigError(f"--export {fmt}: a mission needs a planned path (path.json)", key="export")
-        if needs == "flight" and not have_flight:
+        if needs == FLIGHT and not have_flight:
             raise ConfigError(f"--export {fmt}: a replay needs a flown track (flight.csv)", key="export")
+        if needs == EITHER and not (have_plan or have_flight):
+            raise ConfigError(f"--export {fmt}: needs a planned path or a flown track", key="export")
 
 
 def export(fmt: str, out_path, *, scenario, planned_m=None, track: Track | None = None,
            tolerance_m: float = DEFAULT_TOLERANCE_M, rtl: bool = False, mission: MissionCheck | None = None) -> ExportResult:
     """Write ``fmt`` to ``out_path`` (atomically); returns the file, the mission check and notes.
 
-    ``mission`` is a mission already checked for this plan (:func:`plan_mission`), else it is built here.
+    ``mission`` is a mission already checked for this plan (:func:`plan_mission`), else it is built here
+    for a format that takes a plan (a flight's replay gets none).
     """
     check_formats([fmt], have_plan=planned_m is not None, have_flight=track is not None)
+    export_format = FORMATS[fmt]
     geo, notes = frame_of(scenario)
     planned = None if planned_m is None else np.asarray(planned_m, dtype=float)
-    if planned is not None and fmt != "tacview" and mission is None:
-        mission = plan_mission(scenario, planned, tolerance_m)
-    if fmt == "tacview":
+    if export_format.needs == FLIGHT:
         mission = None
-    text = _render(fmt, scenario, geo, planned, track, mission, rtl)
+    elif planned is not None and mission is None:
+        mission = plan_mission(scenario, planned, tolerance_m)
+    writer = load_plugin(export_format.writer) if isinstance(export_format.writer, str) else export_format.writer
+    text = writer(ExportInput(scenario, geo, planned, track, mission, rtl))
     return ExportResult(write_text_atomic(out_path, text), fmt, mission, notes + mission_notes(mission))
 
 
@@ -128,23 +167,35 @@ def plan_mission(scenario, planned_m, tolerance_m: float = DEFAULT_TOLERANCE_M) 
                          speed_mps=cruise_speed_mps(scenario), tolerance_m=tolerance_m)
 
 
-def _render(fmt, scenario, geo, planned, track, mission, rtl) -> str:
-    title = f"flightworthy: {scenario.name}"
-    if fmt in ("qgc-plan", "mavlink-wpl"):
-        waypoints = to_lla(geo, mission.waypoints_m)
-        start = mission.waypoints_m[0]
-        home = to_lla(geo, [start[0], start[1], float(scenario.terrain.height(start[0], start[1]))])[0]
-        if fmt == "mavlink-wpl":
-            return wpl_text(waypoints, home, rtl=rtl)
-        return json.dumps(qgc_plan(waypoints, home, cruise_speed_mps=cruise_speed_mps(scenario), rtl=rtl), indent=2) + "\n"
-    if fmt == "tacview":
-        heading = math.pi / 2.0 - track.yaw_rad  # ENU yaw (from east, counter-clockwise) -> heading
-        return acmi_text(track.t_s, to_lla(geo, track.position_m), track.roll_rad, track.pitch_rad, heading,
-                         track.airspeed_mps, name=scenario.aircraft.name, title=title)
-    lines, markers = _map_content(scenario, geo, planned, track, mission)
-    if fmt == "kml":
-        return kml_text(title, lines, markers)
-    return json.dumps(geojson_dict(title, lines, markers)) + "\n"
+# --- the built-in writers (pipeline.export.formats.FORMATS names them) ------------------------------
+
+
+def qgc_plan_text(job: ExportInput) -> str:
+    """QGroundControl's ``.plan`` (JSON) of the checked mission."""
+    waypoints, home = job.mission_lla()
+    return json.dumps(qgc_plan(waypoints, home, cruise_speed_mps=cruise_speed_mps(job.scenario), rtl=job.rtl), indent=2) + "\n"
+
+
+def wpl_file_text(job: ExportInput) -> str:
+    """``QGC WPL 110`` plain text of the checked mission."""
+    waypoints, home = job.mission_lla()
+    return wpl_text(waypoints, home, rtl=job.rtl)
+
+
+def kml_file_text(job: ExportInput) -> str:
+    return kml_text(job.title, *job.map_content())
+
+
+def geojson_text(job: ExportInput) -> str:
+    return json.dumps(geojson_dict(job.title, *job.map_content())) + "\n"
+
+
+def acmi_file_text(job: ExportInput) -> str:
+    """Tacview ACMI 2.2 of the flown track."""
+    track = job.track
+    heading = math.pi / 2.0 - track.yaw_rad  # ENU yaw (from east, counter-clockwise) -> heading
+    return acmi_text(track.t_s, job.lla(track.position_m), track.roll_rad, track.pitch_rad, heading,
+                     track.airspeed_mps, name=job.scenario.aircraft.name, title=job.title)
 
 
 def _map_content(scenario, geo, planned, track, mission) -> tuple[list[Line], list[Marker]]:

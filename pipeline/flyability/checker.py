@@ -22,10 +22,12 @@ mean what they mean in the planner's fitness:
   flags.
 
 Which kinds are judged, by which series, limit and direction, comes from the one table
-:mod:`pipeline.flyability.kinds`; :meth:`~pipeline.flyability.kinds.ViolationKind.limit_of` is the
-one place a limit is read: each sample is judged by the limit at its altitude (aircraft limits vary
-with altitude: :attr:`pipeline.flyability.limits.Limits.along`), and ``Violation.limit`` is the limit
-at the worst sample.
+:mod:`pipeline.flyability.kinds`: each kind's row computes its series from the check's
+:class:`~pipeline.flyability.kinds.Samples` (so this module has no code of its own for any kind),
+and :meth:`~pipeline.flyability.kinds.ViolationKind.limit_of` is the one place a limit is read:
+each sample is judged by the limit at its altitude (aircraft limits vary with altitude:
+:attr:`pipeline.flyability.limits.Limits.along`), and ``Violation.limit`` is the limit at the
+worst sample.
 
 Derivatives. Planned paths carry exact spline derivatives (:func:`pipeline.flyability.trajectory.trajectory_from_path`).
 Flown logs are differentiated with a Savitzky-Golay filter (a local least-squares polynomial,
@@ -51,19 +53,20 @@ negative by the amount the limit was exceeded, for every kind.
 
 from __future__ import annotations
 
-import dataclasses
+import types
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from flightworthy.arrays import readonly as _readonly
 from flightworthy.protocols import Terrain
-from pipeline.flyability.kinds import KIND_NAMES, KINDS, MAX, SOURCES
+from pipeline.flyability.kinds import MAX, SOURCES, Samples, kind_names, kinds
 from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.limits import Limits
 from pipeline.flyability.savgol import savgol_filter
-from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
-from planners.geometry import clearance, cumulative_arc_length, curvature, velocity_climb_angles
+from pipeline.flyability.trajectory import Trajectory
+from planners.geometry import cumulative_arc_length
 
 DEFAULT_WINDOW_S = 2.0
 DEFAULT_MIN_DURATION_S = 1.0
@@ -72,9 +75,6 @@ DEFAULT_MIN_DURATION_S = 1.0
 # aerosonde held a 5.40 deg descent limit at 5.43 deg). The envelope's own margins lie beyond.
 FLOWN_TOLERANCE = 0.02
 _DURATION_TOLERANCE_S = 1e-9
-LOGGED = "logged cross-track"  # CheckResult.deviation_from: where the corridor distances came from
-FROM_PLAN = "planned path"
-NO_PLAN = "no plan known: the log has no lateral/vertical cross-track columns and no planned path was given"
 
 
 @dataclass(frozen=True)
@@ -130,24 +130,42 @@ class CheckResult:
     position_m: np.ndarray
     velocity_mps: np.ndarray
     along_track_m: np.ndarray
-    curvature_per_m: np.ndarray
-    climb_rad: np.ndarray
-    clearance_m: np.ndarray
     terrain_m: np.ndarray
+    # kind name -> its judged per-sample values, for every kind that applies and was measured
+    series: Mapping[str, np.ndarray] = field(default_factory=dict)
     violations: tuple[Violation, ...] = field(default=())
-    # absolute distance from the plan, flown checks only; None: not measured
-    lateral_deviation_m: np.ndarray | None = None
-    vertical_deviation_m: np.ndarray | None = None
-    deviation_from: str | None = None  # LOGGED or FROM_PLAN
+    deviation_from: str | None = None  # where the corridor distances came from (kinds.LOGGED or kinds.FROM_PLAN)
     skipped: tuple[tuple[str, str], ...] = ()  # (kind, why) of kinds that apply but could not be judged
 
     def __post_init__(self) -> None:
-        for name in ("t_s", "position_m", "velocity_mps", "along_track_m", "curvature_per_m",
-                     "climb_rad", "clearance_m", "terrain_m", "lateral_deviation_m", "vertical_deviation_m"):
-            value = getattr(self, name)
-            object.__setattr__(self, name, None if value is None else _readonly(value))
+        for name in ("t_s", "position_m", "velocity_mps", "along_track_m", "terrain_m"):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+        object.__setattr__(self, "series", types.MappingProxyType({k: _readonly(v) for k, v in self.series.items()}))
         object.__setattr__(self, "violations", tuple(self.violations))
         object.__setattr__(self, "skipped", tuple(self.skipped))
+
+    # the physical series by their meaning (the figures and the job metrics read them)
+    @property
+    def curvature_per_m(self) -> np.ndarray:
+        return self.series["curvature"]
+
+    @property
+    def climb_rad(self) -> np.ndarray:
+        """Signed flight-path angle (descents negative)."""
+        return self.series["climb"]
+
+    @property
+    def clearance_m(self) -> np.ndarray:
+        return self.series["clearance"]
+
+    @property
+    def lateral_deviation_m(self) -> np.ndarray | None:
+        """Absolute distance from the plan, flown checks only; None: not measured."""
+        return self.series.get("lateral_deviation")
+
+    @property
+    def vertical_deviation_m(self) -> np.ndarray | None:
+        return self.series.get("vertical_deviation")
 
     @property
     def sustained(self) -> tuple[Violation, ...]:
@@ -162,29 +180,16 @@ class CheckResult:
         times = [v.terrain_strike_t_s for v in self.violations if v.terrain_strike_t_s is not None]
         return min(times) if times else None
 
+    def extremes(self) -> dict[str, float | None]:
+        """Each kind's extreme (:meth:`~pipeline.flyability.kinds.ViolationKind.extreme`) under the name of
+        its limit: lower bounds first (``min_clearance_m``), then the upper ones in table order; None
+        for a kind that was not measured or does not apply."""
+        ordered = sorted(kinds(), key=lambda k: k.direction == MAX)  # stable: table order within each side
+        return {k.limit: k.extreme(self.series.get(k.name)) for k in ordered}
+
     @property
     def min_clearance_m(self) -> float:
-        return float(np.min(self.clearance_m))
-
-    @property
-    def max_curvature_per_m(self) -> float:
-        return float(np.max(self.curvature_per_m))
-
-    @property
-    def max_climb_rad(self) -> float:
-        return float(np.max(self.climb_rad))
-
-    @property
-    def max_descent_rad(self) -> float:
-        return float(max(0.0, -np.min(self.climb_rad)))
-
-    @property
-    def max_lateral_deviation_m(self) -> float | None:
-        return None if self.lateral_deviation_m is None else float(np.max(self.lateral_deviation_m))
-
-    @property
-    def max_vertical_deviation_m(self) -> float | None:
-        return None if self.vertical_deviation_m is None else float(np.max(self.vertical_deviation_m))
+        return kind_of("clearance").extreme(self.clearance_m)
 
     @property
     def duration_s(self) -> float:
@@ -200,12 +205,7 @@ class CheckResult:
             "samples": int(len(self.t_s)),
             "duration_s": self.duration_s,
             "length_m": self.length_m,
-            "min_clearance_m": self.min_clearance_m,
-            "max_curvature_per_m": self.max_curvature_per_m,
-            "max_climb_rad": self.max_climb_rad,
-            "max_descent_rad": self.max_descent_rad,
-            "max_lateral_deviation_m": self.max_lateral_deviation_m,
-            "max_vertical_deviation_m": self.max_vertical_deviation_m,
+            **self.extremes(),
             "deviation_from": self.deviation_from,
             "skipped_kinds": dict(self.skipped),
             "sustained_violations": len(self.sustained),
@@ -259,19 +259,34 @@ def check(
             t, position, trajectory.velocity_mps, window_s=window_s
         )
         method = "savgol-velocity" if trajectory.velocity_mps is not None else "savgol-position"
-    kappa = curvature(velocity, acceleration)
-    kappa = np.where(np.isfinite(kappa), kappa, np.inf)  # a cusp (zero speed) exceeds any limit
-    gamma = velocity_climb_angles(velocity)
     if terrain is not None:
         ground = np.asarray(terrain.height(position[:, 0], position[:, 1]), dtype=float)
-        clear = clearance(position, terrain)
     elif trajectory.terrain_m is not None:
         ground = trajectory.terrain_m
-        clear = position[:, 2] - ground
     else:
         raise ValueError("no terrain given and the trajectory has no terrain_m column")
-    lateral, vertical, deviation_from = _plan_deviations(trajectory, plan_m)
-    result = CheckResult(
+    samples = Samples(trajectory, velocity_mps=velocity, acceleration_mps2=acceleration, terrain_m=ground, plan_m=plan_m)
+    series, skipped = {}, []
+    for kind in kinds():  # the one table of kinds: each computes its own series
+        if not kind.applies_to(source):
+            continue
+        values = kind.series(samples)
+        if values is None:
+            skipped.append((kind.name, kind.unmeasured))
+        else:
+            series[kind.name] = values
+    violations = []
+    for kind in kinds():
+        if kind.name not in series:
+            continue
+        values = series[kind.name]
+        limit = kind.limit_of(limits, position[:, 2])  # each sample judged by the limit at its altitude
+        mask = values > (over if kind.tolerant else 1.0) * limit if kind.direction == MAX else values < limit
+        for i0, i1 in runs(mask):
+            violations.append(_violation(kind, source, t, position, values, i0, i1, limit, min_duration_s))
+    names = kind_names()
+    violations.sort(key=lambda v: (v.t_start_s, names.index(v.kind)))
+    return CheckResult(
         source=source,
         limits=limits,
         min_duration_s=float(min_duration_s),
@@ -282,38 +297,12 @@ def check(
         position_m=position,
         velocity_mps=velocity,
         along_track_m=cumulative_arc_length(position),
-        curvature_per_m=kappa,
-        climb_rad=gamma,
-        clearance_m=clear,
         terrain_m=ground,
-        lateral_deviation_m=lateral,
-        vertical_deviation_m=vertical,
-        deviation_from=deviation_from,
+        series=series,
+        violations=tuple(violations),
+        deviation_from=samples.deviation_from,
+        skipped=tuple(skipped),
     )
-    violations, skipped = [], []
-    for kind in KINDS:  # the one table of kinds: series, limit and direction
-        if not kind.applies_to(source):
-            continue
-        values = kind.values(result)
-        if values is None:
-            skipped.append((kind.name, NO_PLAN))
-            continue
-        limit = kind.limit_of(limits, position[:, 2])  # each sample judged by the limit at its altitude
-        mask = values > (over if kind.tolerant else 1.0) * limit if kind.direction == MAX else values < limit
-        for i0, i1 in runs(mask):
-            violations.append(_violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s))
-    violations.sort(key=lambda v: (v.t_start_s, KIND_NAMES.index(v.kind)))
-    return dataclasses.replace(result, violations=tuple(violations), skipped=tuple(skipped))
-
-
-def _plan_deviations(trajectory: Trajectory, plan_m) -> tuple[np.ndarray | None, np.ndarray | None, str | None]:
-    """Absolute lateral and vertical distance from the plan, and where they came from (module docstring)."""
-    lateral, vertical = trajectory.lateral_cross_track_m, trajectory.vertical_cross_track_m
-    if lateral is not None and vertical is not None:
-        return np.abs(lateral), np.abs(vertical), LOGGED
-    if plan_m is not None:
-        return (*plan_deviation_m(trajectory.position_m, plan_m), FROM_PLAN)
-    return None, None, None
 
 
 def runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -323,15 +312,15 @@ def runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def _violation(kind, source, t, position, values, clear, i0, i1, limit, min_duration_s) -> Violation:
+def _violation(kind, source, t, position, values, i0, i1, limit, min_duration_s) -> Violation:
     segment = values[i0 : i1 + 1]
     i_worst = i0 + int(np.argmax(segment) if kind.direction == MAX else np.argmin(segment))
     worst = float(values[i_worst])
     limit = float(np.broadcast_to(limit, np.shape(values))[i_worst])  # the limit at the worst sample
     margin = limit - worst if kind.direction == MAX else worst - limit
     strike = None
-    if kind.name == "clearance":  # below ground: a terrain strike
-        below = np.flatnonzero(clear[i0 : i1 + 1] < 0.0)
+    if kind.strike_below is not None:  # below ground: a terrain strike
+        below = np.flatnonzero(values[i0 : i1 + 1] < kind.strike_below)
         strike = float(t[i0 + below[0]]) if below.size else None
     duration = float(t[i1] - t[i0])
     return Violation(

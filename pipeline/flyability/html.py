@@ -14,7 +14,7 @@ import json
 import math
 from collections.abc import Mapping
 
-from pipeline.flyability.kinds import SOURCES
+from pipeline.flyability.kinds import SOURCES, kinds
 from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.report import map_warnings
 from pipeline.flyability.verdict import VERDICT_COLOURS
@@ -45,10 +45,6 @@ def _fmt(value, digits: int = 4) -> str:
     if isinstance(value, float):
         return f"{value:.{digits}g}"
     return html.escape(str(value))
-
-
-def _deg(value) -> str:
-    return "–" if value is None else f"{math.degrees(value):.2f}"
 
 
 def _user_value(kind: str, value) -> str:
@@ -89,12 +85,11 @@ def _checks_table(report: dict) -> str:
     checks = {k: v for k, v in report["checks"].items() if v is not None}
     if not checks:
         return ""
+    # each kind's extreme, in the summary's order (lower bounds first), in the kind's units
+    extremes = [(kind_of(name).row_label, limit, kind_of(name).text) for name, limit in _kind_limits(checks)]
     lines = [
         ("samples", "samples", _fmt), ("duration (s)", "duration_s", _fmt), ("length (km)", "length_m", _km),
-        ("lowest height above ground (m)", "min_clearance_m", _fmt), ("max curvature (1/m)", "max_curvature_per_m", _fmt),
-        ("max climb (deg)", "max_climb_rad", _deg), ("max descent (deg)", "max_descent_rad", _deg),
-        ("max lateral deviation from the plan (m)", "max_lateral_deviation_m", _fmt),
-        ("max vertical deviation from the plan (m)", "max_vertical_deviation_m", _fmt),
+        *extremes,
         ("deviation measured from", "deviation_from", _fmt), ("kinds skipped", "skipped_kinds", _skipped),
         ("sustained violations", "sustained_violations", _fmt), ("transient exceedances", "transient_exceedances", _fmt),
         ("terrain strike at (s)", "terrain_strike_t_s", _fmt),
@@ -109,6 +104,13 @@ def _checks_table(report: dict) -> str:
     return f"<table>{head}{body}</table>"
 
 
+def _kind_limits(checks: Mapping[str, Mapping]) -> list[tuple[str, str]]:
+    """(kind, limit name) of the kinds whose extremes the checks' summaries hold, in their order."""
+    by_limit = {k.limit: k.name for k in kinds()}
+    keys = dict.fromkeys(key for c in checks.values() for key in c)
+    return [(by_limit[key], key) for key in keys if key in by_limit]
+
+
 def _km(value_m) -> str:
     return "–" if value_m is None else f"{value_m / 1000:.2f}"
 
@@ -119,23 +121,14 @@ def _skipped(skipped) -> str:
     return "<br>".join(f"{html.escape(str(name))}: {html.escape(str(why))}" for name, why in skipped.items())
 
 
-def _corridor(value) -> str:
-    return "none" if value is None else _fmt(value)  # an infinite corridor is null in report.json
-
-
 def _limits_table(limits: dict | None) -> str:
+    """One line per kind (an infinite limit, e.g. no corridor, is null in report.json: "none"), and the turn radius."""
     if not limits:
         return ""
-    return "<table>" + _rows([
-        ("mode", _fmt(limits["mode"])),
-        ("max curvature (1/m)", _fmt(limits["max_curvature_per_m"])),
-        ("min turn radius (m)", _fmt(limits["min_turn_radius_m"])),
-        ("max climb (deg)", _deg(limits["max_climb_rad"])),
-        ("max descent (deg)", _deg(limits["max_descent_rad"])),
-        ("min clearance (m)", _fmt(limits["min_clearance_m"])),
-        ("corridor around the plan, lateral (m)", _corridor(limits.get("max_lateral_deviation_m"))),
-        ("corridor around the plan, vertical (m)", _corridor(limits.get("max_vertical_deviation_m"))),
-    ]) + "</table>"
+    rows = [("mode", _fmt(limits["mode"]))]
+    rows += [(k.row_label, "none" if limits.get(k.limit) is None else k.text(limits[k.limit])) for k in kinds()]
+    rows.append(("min turn radius (m)", _fmt(limits["min_turn_radius_m"])))
+    return "<table>" + _rows(rows) + "</table>"
 
 
 # tracking.json key -> (label, unit shown, scale from the key's unit), in sections in reading order.

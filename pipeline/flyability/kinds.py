@@ -1,21 +1,27 @@
 """The one table of violation kinds: what the checker measures, and how every output shows it.
 
-Each :class:`ViolationKind` says which per-sample series of a check it judges (an attribute of
-:class:`~pipeline.flyability.checker.CheckResult`, with a sign), which field of
-:class:`~pipeline.flyability.limits.Limits` bounds it and in which direction, which sources it
-applies to (the corridor around the plan means nothing for the plan itself), its units in
-``report.json`` and for people, the words of a reason and of a diagnosis, and its colour and
-marker in plots. The checker, the verdict's reasons and diagnosis, the batch summary's columns,
-the report tables and the plots all read this table, so a new kind is one row here plus the
-series it reads (docs/architecture.md, "Where to change things").
-Imports nothing from the project.
+Each :class:`ViolationKind` names the function that computes its per-sample series from the
+check's inputs (:class:`Samples`), the :class:`~pipeline.flyability.limits.Limits` field that
+bounds it and in which direction, which sources it applies to (the corridor around the plan means
+nothing for the plan itself), its units in ``report.json`` and for people, the words of a reason
+and of a diagnosis, and its colour and marker in plots. The checker (which has no code of its own
+for any kind), the limits' record, the verdict's reasons and diagnosis, the check's summary, the
+batch summary's columns, the report's tables and the plots all read this table, so a new kind is
+one row here (docs/architecture.md, "Where to change things"); :func:`registered` adds one for a while.
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
+from planners.geometry import curvature, velocity_climb_angles
 
 MAX = "max"  # a value above the limit violates it
 MIN = "min"  # a value below the limit violates it
@@ -77,18 +83,100 @@ def describe_strike(first_strike_t_s: float, worst_m: float, limit_m: float) -> 
             f"({limit_m:.1f} m above ground required)")
 
 
+# ------------------------------------------------------------------------------ the check's inputs
+
+LOGGED = "logged cross-track"  # CheckResult.deviation_from: where the corridor distances came from
+FROM_PLAN = "planned path"
+NO_PLAN = "no plan known: the log has no lateral/vertical cross-track columns and no planned path was given"
+
+
+class Samples:
+    """What a kind's series is computed from: one trajectory's samples, their velocity and
+    acceleration (exact or smoothed, :func:`pipeline.flyability.checker.check`), the terrain height
+    under each sample and the planned path's positions (a flown check's corridor), if known.
+
+    Quantities two kinds share are computed once (the flight-path angle: climb and descent; the
+    distances from the plan: lateral and vertical deviation).
+    """
+
+    def __init__(self, trajectory: Trajectory, *, velocity_mps: np.ndarray, acceleration_mps2: np.ndarray,
+                 terrain_m: np.ndarray, plan_m=None):
+        self.trajectory = trajectory
+        self.t_s = trajectory.t_s
+        self.position_m = trajectory.position_m
+        self.velocity_mps = velocity_mps
+        self.acceleration_mps2 = acceleration_mps2
+        self.terrain_m = terrain_m
+        self.plan_m = plan_m
+
+    @functools.cached_property
+    def flight_path_rad(self) -> np.ndarray:
+        """Signed flight-path angle ``atan2(vz, |v_xy|)`` (:func:`planners.geometry.velocity_climb_angles`)."""
+        return velocity_climb_angles(self.velocity_mps)
+
+    @functools.cached_property
+    def plan_deviations(self) -> tuple[np.ndarray | None, np.ndarray | None, str | None]:
+        """Absolute lateral and vertical distance from the plan, and where they came from: the log's own
+        cross-track columns (:data:`LOGGED`), else measured from ``plan_m`` (:data:`FROM_PLAN`), else None."""
+        lateral, vertical = self.trajectory.lateral_cross_track_m, self.trajectory.vertical_cross_track_m
+        if lateral is not None and vertical is not None:
+            return np.abs(lateral), np.abs(vertical), LOGGED
+        if self.plan_m is not None:
+            return (*plan_deviation_m(self.position_m, self.plan_m), FROM_PLAN)
+        return None, None, None
+
+    @property
+    def deviation_from(self) -> str | None:
+        """Where the corridor distances came from, if a kind asked for them (else None)."""
+        return self.__dict__["plan_deviations"][2] if "plan_deviations" in self.__dict__ else None
+
+
+def _curvature_per_m(samples: Samples) -> np.ndarray:
+    kappa = curvature(samples.velocity_mps, samples.acceleration_mps2)  # |v x a| / |v|^3, the fitness's curvature
+    return np.where(np.isfinite(kappa), kappa, np.inf)  # a cusp (zero speed) exceeds any limit
+
+
+def _climb_rad(samples: Samples) -> np.ndarray:
+    return samples.flight_path_rad
+
+
+def _descent_rad(samples: Samples) -> np.ndarray:
+    return -samples.flight_path_rad  # the descent's magnitude: its limit is positive
+
+
+def _clearance_m(samples: Samples) -> np.ndarray:
+    return samples.position_m[:, 2] - samples.terrain_m  # :func:`planners.geometry.clearance` on the heights already read
+
+
+def _lateral_deviation_m(samples: Samples) -> np.ndarray | None:
+    return samples.plan_deviations[0]
+
+
+def _vertical_deviation_m(samples: Samples) -> np.ndarray | None:
+    return samples.plan_deviations[1]
+
+
 # ----------------------------------------------------------------------------------------- table
 
 
 @dataclass(frozen=True)
 class ViolationKind:
-    """One kind of violation. ``series_sign`` turns the stored series into the judged one
-    (descent magnitude = -climb angle); ``tolerant`` kinds accept the flown tolerance.
+    """One kind of violation: everything the checker, the limits, the reasons, the report and the plots know of it.
+
+    ``series`` computes the judged per-sample values from the check's :class:`Samples` (None: not
+    measurable for this trajectory, then the kind is skipped and ``unmeasured`` says why);
+    ``limit`` names the :class:`~pipeline.flyability.limits.Limits` field that bounds it, or, for a
+    kind whose limit ``Limits`` does not hold, the name its ``default_limit`` is reported under;
+    ``direction`` says which side of the limit violates it and ``tolerant`` kinds accept the flown
+    tolerance. ``strike_below``: a sample whose value is below it makes the interval a terrain
+    strike (clearance: 0 m). The check's summary reports each kind's extreme under the name of its
+    limit (lower bounds first), at least ``summary_floor`` when given.
 
     ``heading`` names the problem in a reason line ("turns too tight: ..."), ``words`` says the
     worst value against its limit (:meth:`describe_worst`), ``asked`` is what a plan with this
     violation asks of the aircraft (the diagnosis: "the planner asked for ..."); ``sources`` are
-    the checks the kind applies to.
+    the checks the kind applies to; ``colour`` and ``marker`` draw its violations, and
+    ``on_altitude_profile`` kinds are also drawn on the altitude profile.
     """
 
     name: str
@@ -98,9 +186,8 @@ class ViolationKind:
     display_scale: float  # display value = scale * SI value
     display_format: str  # format spec of a display value
     direction: str  # MAX or MIN
-    series: str  # CheckResult attribute holding the per-sample values (None there: not measured)
-    series_sign: float
-    limit: str  # Limits attribute holding the limit
+    series: Callable[[Samples], np.ndarray | None]
+    limit: str
     tolerant: bool
     colour: str
     marker: str
@@ -108,14 +195,11 @@ class ViolationKind:
     words: Callable[[float, float], str]
     asked: str
     sources: tuple[str, ...] = SOURCES
-
-    def values(self, result) -> object:
-        """The judged per-sample values of ``result`` (anything with the ``series`` attribute);
-        None when ``result`` did not measure the series."""
-        values = getattr(result, self.series)
-        if values is None or self.series_sign == 1.0:
-            return values
-        return self.series_sign * values
+    default_limit: float = math.inf
+    strike_below: float | None = None
+    summary_floor: float | None = None
+    on_altitude_profile: bool = False
+    unmeasured: str = "not measured"
 
     def limit_of(self, limits, altitude_m=None):
         """The limit this kind is judged by: the one place the checker reads a limit.
@@ -123,9 +207,18 @@ class ViolationKind:
         With ``altitude_m`` (the samples' altitudes) the limit at each sample, from limits that vary
         with altitude (:meth:`pipeline.flyability.limits.Limits.at_altitudes`); else one number.
         """
+        if not hasattr(limits, self.limit):  # a kind whose limit is its own
+            return self.default_limit if altitude_m is None else np.full(np.shape(altitude_m), self.default_limit)
         if altitude_m is None:
             return float(getattr(limits, self.limit))
         return limits.at_altitudes(self.limit, altitude_m)
+
+    def extreme(self, values: np.ndarray | None) -> float | None:
+        """The summary's number for this kind: the largest value (the smallest for a lower bound)."""
+        if values is None:
+            return None
+        value = float(np.max(values) if self.direction == MAX else np.min(values))
+        return value if self.summary_floor is None else max(self.summary_floor, value)
 
     def applies_to(self, source: str) -> bool:
         return source in self.sources
@@ -145,48 +238,78 @@ class ViolationKind:
         """The worst value against its limit, in the words and units people use."""
         return self.words(worst, limit)
 
+    @property
+    def row_label(self) -> str:
+        """Its line in the report's tables: ``"max curvature (1/m)"``."""
+        return f"{self.direction} {self.label} ({self.display_unit})"
+
+
 _DEG = math.degrees(1.0)
-KINDS: tuple[ViolationKind, ...] = (
+_TABLE: list[ViolationKind] = [
     ViolationKind(
         name="curvature", label="curvature", unit="1/m", display_unit="1/m", display_scale=1.0, display_format=".4g",
-        direction=MAX, series="curvature_per_m", series_sign=1.0, limit="max_curvature_per_m", tolerant=True,
+        direction=MAX, series=_curvature_per_m, limit="max_curvature_per_m", tolerant=True,
         colour="tab:red", marker="X", heading="turns too tight", words=_turn_words,
         asked="turns tighter than the aircraft can fly"),
     ViolationKind(
         name="climb", label="climb angle", unit="rad", display_unit="deg", display_scale=_DEG, display_format=".2f",
-        direction=MAX, series="climb_rad", series_sign=1.0, limit="max_climb_rad", tolerant=True,
+        direction=MAX, series=_climb_rad, limit="max_climb_rad", tolerant=True,
         colour="tab:orange", marker="^", heading="climbs too steep", words=_climb_words,
         asked="climbs the aircraft cannot sustain"),
     ViolationKind(
         name="descent", label="descent angle", unit="rad", display_unit="deg", display_scale=_DEG, display_format=".2f",
-        direction=MAX, series="climb_rad", series_sign=-1.0, limit="max_descent_rad", tolerant=True,
+        direction=MAX, series=_descent_rad, limit="max_descent_rad", tolerant=True,
         colour="tab:purple", marker="v", heading="descents too steep", words=_descent_words,
-        asked="descents steeper than the aircraft can fly"),
+        asked="descents steeper than the aircraft can fly", summary_floor=0.0),
     ViolationKind(
         name="clearance", label="terrain clearance", unit="m", display_unit="m", display_scale=1.0, display_format=".1f",
-        direction=MIN, series="clearance_m", series_sign=1.0, limit="min_clearance_m", tolerant=False,
+        direction=MIN, series=_clearance_m, limit="min_clearance_m", tolerant=False,
         colour="magenta", marker="s", heading="too close to the terrain", words=_clearance_words,
-        asked="less terrain clearance than required"),
+        asked="less terrain clearance than required", strike_below=0.0, on_altitude_profile=True),
     ViolationKind(
         name="lateral_deviation", label="lateral deviation from the plan", unit="m", display_unit="m",
-        display_scale=1.0, display_format=".1f", direction=MAX, series="lateral_deviation_m", series_sign=1.0,
+        display_scale=1.0, display_format=".1f", direction=MAX, series=_lateral_deviation_m,
         limit="max_lateral_deviation_m", tolerant=False, colour="tab:cyan", marker="D",
-        heading="did not follow the plan", words=_lateral_words, asked="", sources=("flown",)),
+        heading="did not follow the plan", words=_lateral_words, asked="", sources=("flown",), unmeasured=NO_PLAN),
     ViolationKind(
         name="vertical_deviation", label="vertical deviation from the plan", unit="m", display_unit="m",
-        display_scale=1.0, display_format=".1f", direction=MAX, series="vertical_deviation_m", series_sign=1.0,
+        display_scale=1.0, display_format=".1f", direction=MAX, series=_vertical_deviation_m,
         limit="max_vertical_deviation_m", tolerant=False, colour="tab:olive", marker="P",
-        heading="did not follow the plan", words=_vertical_words, asked="", sources=("flown",)),
-)
-KIND_NAMES: tuple[str, ...] = tuple(k.name for k in KINDS)
-BY_NAME: dict[str, ViolationKind] = {k.name: k for k in KINDS}
-# batch summary columns: sustained violations per source and kind ("planned_curvature", ...,
-# "flown_lateral_deviation"), only where the kind applies to the source
-VIOLATION_COLUMNS: tuple[str, ...] = tuple(
-    f"{source}_{k.name}" for source in SOURCES for k in KINDS if k.applies_to(source)
-)
+        heading="did not follow the plan", words=_vertical_words, asked="", sources=("flown",), unmeasured=NO_PLAN),
+]
+
+
+def kinds() -> tuple[ViolationKind, ...]:
+    """Every kind, in table order (the order of reasons, of summary columns and of ties between intervals)."""
+    return tuple(_TABLE)
+
+
+def kind_names() -> tuple[str, ...]:
+    return tuple(k.name for k in _TABLE)
 
 
 def kind(name: str) -> ViolationKind:
     """The kind called ``name``; raises KeyError for an unknown one."""
-    return BY_NAME[name]
+    for entry in _TABLE:
+        if entry.name == name:
+            return entry
+    raise KeyError(name)
+
+
+def violation_columns() -> tuple[str, ...]:
+    """The batch summary's columns: sustained violations per source and kind (``"planned_curvature"``, ...,
+    ``"flown_lateral_deviation"``), only where the kind applies to the source."""
+    return tuple(f"{source}_{k.name}" for source in SOURCES for k in _TABLE if k.applies_to(source))
+
+
+@contextlib.contextmanager
+def registered(new: ViolationKind) -> Iterator[ViolationKind]:
+    """The table with ``new`` added at its end while the ``with`` block runs (a test's kind, or a
+    check of an extra kind in one process); a kind belongs in ``_TABLE`` for good."""
+    if new.name in kind_names():
+        raise ValueError(f"a violation kind called {new.name!r} exists")
+    _TABLE.append(new)
+    try:
+        yield new
+    finally:
+        _TABLE.remove(new)

@@ -9,6 +9,7 @@ import numpy as np
 
 from aircraft.airframe import load_airframe
 from pipeline.errors import ConfigError
+from pipeline.flyability.kinds import kinds
 from planners.altitude_limits import QUANTITIES, AltitudeLimits
 from planners.fitness import PaperFitness
 from planners.fitness_aircraft import AircraftFitness
@@ -55,6 +56,9 @@ class Limits:
             "max_lateral_deviation_m": self.max_lateral_deviation_m if math.isfinite(self.max_lateral_deviation_m) else None,
             "max_vertical_deviation_m": self.max_vertical_deviation_m if math.isfinite(self.max_vertical_deviation_m) else None,
         }
+        for kind in kinds():  # a kind whose limit is its own, not a field here (pipeline.flyability.kinds)
+            if not hasattr(self, kind.limit):
+                out[kind.limit] = kind.default_limit if math.isfinite(kind.default_limit) else None
         if self.along is not None:
             out["by_altitude"] = {"altitude_m": self.along.altitude_m.tolist(),
                                   **{name: getattr(self.along, name).tolist() for name in ALTITUDE_QUANTITIES}}

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 from pipeline.errors import EXIT_JOB_ERROR, EXIT_NOT_FLYABLE, EXIT_OK
 from pipeline.flyability.checker import CheckResult, Violation
-from pipeline.flyability.kinds import KIND_NAMES, MAX, STRIKE_HEADING, describe_strike
+from pipeline.flyability.kinds import MAX, STRIKE_HEADING, describe_strike, kind_names
 from pipeline.flyability.kinds import kind as kind_of
 
 FLYABLE = "FLYABLE"
@@ -149,7 +149,7 @@ def reason_groups(result: CheckResult) -> list[ReasonGroup]:
     """The problems of a check, grouped: terrain strikes first, then one group per kind in table order."""
     strikes = tuple(v for v in result.violations if v.terrain_strike)
     groups = [ReasonGroup(result.source, strikes[0].kind, True, strikes)] if strikes else []
-    for name in KIND_NAMES:
+    for name in kind_names():
         members = tuple(v for v in result.sustained if v.kind == name and not v.terrain_strike)
         if members:
             groups.append(ReasonGroup(result.source, name, False, members))
@@ -194,7 +194,7 @@ def planner_asked(planned_problems: Sequence[ReasonGroup]) -> str:
     by_kind: dict[str, list[Violation]] = {}
     for group in planned_problems:
         by_kind.setdefault(group.kind, []).extend(group.violations)
-    phrases = [f"{kind_of(name).asked} at {_altitude_range(by_kind[name])}" for name in KIND_NAMES if name in by_kind]
+    phrases = [f"{kind_of(name).asked} at {_altitude_range(by_kind[name])}" for name in kind_names() if name in by_kind]
     if not phrases:
         return ""
     listed = phrases[0] if len(phrases) == 1 else ", ".join(phrases[:-1]) + " and " + phrases[-1]

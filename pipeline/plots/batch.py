@@ -22,8 +22,8 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.lines import Line2D
 
-from pipeline.flyability.kinds import KIND_NAMES
 from pipeline.flyability.kinds import kind as kind_of
+from pipeline.flyability.kinds import kind_names
 from pipeline.flyability.verdict import ERROR, VERDICT_MARKERS
 from pipeline.plots.report import PAGE_DPI, PAGE_WIDTH_IN, TOP_VIEW_RESOLUTION
 from pipeline.plots.reuse import Skeleton, agg_figure, show_colour_scale, skeleton
@@ -215,7 +215,7 @@ def scenario_figure(scenario, tracks: list[JobTracks], *, wind=None, dpi: int = 
     handles += [Line2D([], [], color="k", ls="--", lw=1, label="planned"), Line2D([], [], color="k", ls="-", lw=1.6, label="flown")]
     handles += [Line2D([], [], ls="", marker=m, color="lightgrey", mec="black", ms=8, label=v) for v, (m, _) in VERDICT_MARKERS.items()]
     handles += [Line2D([], [], color=kind_of(k).colour, lw=5, alpha=0.75, label=f"{kind_of(k).label} violation")
-                for k in KIND_NAMES if k in kinds_seen]
+                for k in kind_names() if k in kinds_seen]
     fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.01, 0.995), ncol=(len(handles) + 1) // 2, fontsize=8,
                frameon=False)
     side.text(0.0, 1.01, "altitude profiles (thin lines, shaded: terrain under each track)", transform=side.transAxes,

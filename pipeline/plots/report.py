@@ -24,8 +24,8 @@ from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullLocato
 
 from flightworthy.protocols import Terrain
 from pipeline.flyability.checker import CheckResult
-from pipeline.flyability.kinds import KIND_NAMES
 from pipeline.flyability.kinds import kind as kind_of
+from pipeline.flyability.kinds import kind_names
 from pipeline.plots.reuse import Skeleton, agg_figure, show_colour_scale, skeleton
 from pipeline.plots.terrain import draw_surface, draw_top_view, draw_wind_arrow, figure_png_bytes
 
@@ -66,7 +66,7 @@ def _mark_violations(ax, check: CheckResult, *, three_d: bool = False) -> None:
 
 
 def _violation_legend_handles(checks) -> list:
-    kinds = sorted({v.kind for c, _ in checks for v in c.violations}, key=KIND_NAMES.index)
+    kinds = sorted({v.kind for c, _ in checks for v in c.violations}, key=kind_names().index)
     return [
         plt.Line2D([], [], color=kind_of(k).colour, marker=kind_of(k).marker, markeredgecolor="black",
                    linewidth=4, alpha=0.8, label=f"{kind_of(k).label} violation")
@@ -178,12 +178,12 @@ def altitude_profile_figure(*, planned=None, flown=None, title="", reuse: bool =
     for check, style in checks:
         ax.plot(check.along_track_m * per_m, check.position_m[:, 2], **style)
         for v in check.violations:
-            if v.kind == "clearance":
+            if kind_of(v.kind).on_altitude_profile:
                 seg = slice(v.i_start, v.i_end + 1)
-                ax.plot(check.along_track_m[seg] * per_m, check.position_m[seg, 2], color=kind_of("clearance").colour,
+                ax.plot(check.along_track_m[seg] * per_m, check.position_m[seg, 2], color=kind_of(v.kind).colour,
                         linewidth=5 if v.sustained else 3, alpha=0.7)
     handles, _ = ax.get_legend_handles_labels()
-    handles += _violation_legend_handles([(c, s) for c, s in checks if any(v.kind == "clearance" for v in c.violations)])
+    handles += _violation_legend_handles([(c, s) for c, s in checks if any(kind_of(v.kind).on_altitude_profile for v in c.violations)])
     ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=min(len(handles), 4), fontsize=8,
               frameon=False)  # above the axes: "best" costs a search over every vertex and may still cover a line
     ax.set_xlabel(f"distance along track ({unit})")

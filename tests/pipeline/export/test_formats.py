@@ -174,3 +174,30 @@ def test_a_logged_attitude_is_exported_as_logged_and_a_missing_one_derived(tmp_p
     track = read_track(log)
     assert np.allclose(track.roll_rad, 0.2) and np.allclose(track.airspeed_mps, 31.0)  # as logged
     assert np.allclose(track.yaw_rad, 0.0) and np.allclose(track.pitch_rad, 0.0)  # derived from the velocity
+
+
+def waypoints_csv(job) -> str:
+    """A format defined in this test module only: the planned samples as latitude, longitude, altitude."""
+    return "lat_deg,lon_deg,alt_m\n" + "".join(f"{lat:.7f},{lon:.7f},{alt:.1f}\n" for lat, lon, alt in job.lla(job.planned_m))
+
+
+def test_a_new_format_is_one_row_and_its_writer(tmp_path, dem_front):
+    from pipeline.export.formats import FORMATS, PLAN, ExportFormat, registered
+    from pipeline.export.writer import check_formats, to_lla
+
+    planned = _planned(dem_front)
+    with registered("waypoints-csv", ExportFormat("waypoints.csv", PLAN, f"{__name__}:waypoints_csv")):
+        result = export("waypoints-csv", tmp_path / "w.csv", scenario=dem_front, planned_m=planned)
+        lines = result.path.read_text().splitlines()
+        assert lines[0] == "lat_deg,lon_deg,alt_m" and len(lines) == len(planned) + 1
+        first = [float(v) for v in lines[1].split(",")]
+        np.testing.assert_allclose(first, to_lla(dem_front.terrain.geo, planned[0])[0], atol=1e-6)
+        assert result.format == "waypoints-csv" and result.mission is not None  # a format that takes a plan gets its checked mission
+        with pytest.raises(ConfigError, match="needs a planned path"):
+            check_formats(["waypoints-csv"], have_plan=False, have_flight=True)
+        with pytest.raises(ValueError, match="exists"):
+            with registered("waypoints-csv", FORMATS["kml"]):
+                pass
+    assert "waypoints-csv" not in FORMATS
+    with pytest.raises(ConfigError, match="unknown format 'waypoints-csv'"):
+        export("waypoints-csv", tmp_path / "x.csv", scenario=dem_front, planned_m=planned)

@@ -184,7 +184,7 @@ def test_turbulence_sized_position_noise_gives_no_violation_on_a_straight_line()
     lim = limits(kappa=0.01, climb_deg=5.0, descent_deg=5.0)
     result = check(Trajectory(t, noisy), lim, PlaneTerrain(), source="flown")
     assert result.violations == ()
-    assert result.max_curvature_per_m < 0.3 * lim.max_curvature_per_m
+    assert result.extremes()["max_curvature_per_m"] < 0.3 * lim.max_curvature_per_m
     # The noise is not harmless: raw double differences would flag the straight line everywhere.
     d1 = (noisy[2:] - noisy[:-2]) / (2 * LOG_DT_S)
     d2 = (noisy[2:] - 2 * noisy[1:-1] + noisy[:-2]) / LOG_DT_S**2
@@ -203,7 +203,7 @@ def test_turbulence_sized_velocity_noise_gives_no_violation_on_a_straight_line()
     result = check(Trajectory(t, p_noisy, v_noisy), lim, PlaneTerrain(), source="flown")
     assert result.derivative_method == "savgol-velocity"
     assert result.violations == ()
-    assert result.max_curvature_per_m < 0.3 * lim.max_curvature_per_m
+    assert result.extremes()["max_curvature_per_m"] < 0.3 * lim.max_curvature_per_m
 
 
 def test_non_uniform_sampling_is_resampled():

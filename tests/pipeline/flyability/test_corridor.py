@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from flight.reference import reference_from_samples
-from pipeline.flyability.checker import FROM_PLAN, LOGGED, check
-from pipeline.flyability.kinds import KINDS, VIOLATION_COLUMNS
+from pipeline.flyability.checker import check
+from pipeline.flyability.kinds import FROM_PLAN, LOGGED, kinds, violation_columns
 from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
 from pipeline.flyability.verdict import FLYABLE, NOT_FLYABLE
 from pipeline.reporting import make_check_report
@@ -116,9 +116,9 @@ def test_a_planned_check_never_has_deviation_violations():
     result = check(far, CORRIDOR, Flat(), source="planned", plan_m=plan().position_m)
     assert not [v for v in result.violations if v.kind in DEVIATIONS]
     assert result.skipped == ()  # not skipped: the corridor does not apply to the plan itself
-    assert all(not column.startswith("planned_") or not column.endswith("_deviation") for column in VIOLATION_COLUMNS)
-    assert {"flown_lateral_deviation", "flown_vertical_deviation"} <= set(VIOLATION_COLUMNS)
-    assert len(VIOLATION_COLUMNS) == sum(len(k.sources) for k in KINDS)
+    assert all(not column.startswith("planned_") or not column.endswith("_deviation") for column in violation_columns())
+    assert {"flown_lateral_deviation", "flown_vertical_deviation"} <= set(violation_columns())
+    assert len(violation_columns()) == sum(len(k.sources) for k in kinds())
 
 
 def test_the_default_corridor_is_infinite_and_changes_no_verdict():

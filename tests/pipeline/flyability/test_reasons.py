@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from pipeline.flyability.checker import check
-from pipeline.flyability.kinds import KINDS, kind
+from pipeline.flyability.kinds import kind, kinds
 from pipeline.flyability.trajectory import Trajectory, trajectory_from_path
 from pipeline.flyability.verdict import NOT_FLYABLE, decide, reason_groups
 from pipeline.reporting import make_check_report
@@ -126,8 +126,8 @@ def test_the_worst_value_in_the_units_people_use(name, worst, limit, text):
 
 
 def test_every_kind_has_its_words_colour_and_marker():
-    assert len({k.colour for k in KINDS}) == len(KINDS) and len({k.marker for k in KINDS}) == len(KINDS)
-    for k in KINDS:
+    assert len({k.colour for k in kinds()}) == len(kinds()) and len({k.marker for k in kinds()}) == len(kinds())
+    for k in kinds():
         assert k.heading and k.describe_worst(1.0, 0.5)
         assert k.asked or k.sources == ("flown",)  # a plan can ask for every kind that applies to it
 
