@@ -348,8 +348,8 @@ OPTIMIZERS: dict[str, str] = {
     "cmaes": "planners.cmaes:CMAES",  # a reference beside the paper's four (docs/reference-planners.md)
     "ompl": "planners.ompl_dubins:OMPLPlanner",  # Dubins-airplane RRT*: the optional extra flightworthy[ompl]
 }
-# the optional extra each such planner's library comes with: its absence is a one-line settings problem
-OPTIONAL_EXTRAS = {"ompl": "ompl"}
+# planners whose library is an optional extra: name -> the extra's top-level module (and pip extra)
+PLANNER_EXTRAS = {"ompl": "ompl"}
 # planners that search the aircraft's state space, not the spline fitness: outside the optimizers'
 # contract suite (they return the fitness of their own path; docs/reference-planners.md)
 STATE_SPACE_PLANNERS = frozenset({"ompl"})
@@ -370,7 +370,7 @@ def make_optimizer(name: str, options: Mapping[str, Any] | None = None) -> Optim
     try:
         cls = load_plugin(OPTIMIZERS.get(name, name), kind="planner")
     except PluginError as error:
-        extra = OPTIONAL_EXTRAS.get(name)
+        extra = PLANNER_EXTRAS.get(name)
         if extra is not None and (error.missing_module or "").split(".")[0] == extra:
             raise _name_error(f"planner {extra!r} needs the optional extra: pip install 'flightworthy[{extra}]'") from None
         raise _name_error(f"cannot load planner {name!r}: {error}") from None
