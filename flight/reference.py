@@ -13,6 +13,7 @@ that comes back near itself (a loop, an S) never makes the projection jump back.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -84,14 +85,15 @@ class Reference:
     def _compiled(self):
         """``(library, x, y, z, table, segments)``: :mod:`flight.nearest` and the addresses of this table's
         arrays (kept alive by this reference), or None without a compiler."""
-        c = self.__dict__.get("_nearest")
-        if c is None:
-            lib = nearest.library()
-            c = False if lib is None else (lib, self._xyz[0].ctypes.data, self._xyz[1].ctypes.data,
-                                           self._xyz[2].ctypes.data, self.position_m.ctypes.data,
-                                           self._segments.ctypes.data)
-            object.__setattr__(self, "_nearest", c)
-        return c or None
+        return self._nearest or None
+
+    @functools.cached_property
+    def _nearest(self):
+        """:meth:`_compiled`'s tuple, found on first use; False without a compiler."""
+        lib = nearest.library()
+        return False if lib is None else (lib, self._xyz[0].ctypes.data, self._xyz[1].ctypes.data,
+                                          self._xyz[2].ctypes.data, self.position_m.ctypes.data,
+                                          self._segments.ctypes.data)
 
     def compiled_tables(self) -> tuple[int, int, int, int, int] | None:
         """The addresses of the table's arrays as :mod:`flight.nearest`'s C code reads them (x, y and z

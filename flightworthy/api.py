@@ -22,7 +22,7 @@ from pipeline.batch.runner import run_batch as _run_jobs
 from pipeline.config.batch_file import default_suite, is_batch_file, load_batch, scenario_batch
 from pipeline.config.scenario import Scenario
 from pipeline.config.scenario import load_scenario as _load_scenario
-from pipeline.flying import FlightOutcome, fly_scenario
+from pipeline.flying import FlightResult, fly_scenario
 from pipeline.planning import PlannedPath, PlanOutcome
 from pipeline.planning import plan as _plan
 from pipeline.reporting import CheckedReport, check_flight, check_plan
@@ -60,7 +60,7 @@ def _samples_m(path) -> np.ndarray:
 
 def fly(scenario: ScenarioLike, path: PlanOutcome | PlannedPath | np.ndarray, *, seed: int = 0, plant: str = "jsbsim",
         controller: str | None = None, aircraft: str | None = None, wind: tuple[float, float] | None = None,
-        turbulence: str | None = None) -> FlightOutcome:
+        turbulence: str | None = None) -> FlightResult:
     """Fly a path over the scenario's terrain: ``plant`` ``"jsbsim"`` (default) or ``"point-mass"``.
 
     ``path`` is what :func:`plan` returned, a ``path.json`` read back
@@ -72,7 +72,7 @@ def fly(scenario: ScenarioLike, path: PlanOutcome | PlannedPath | np.ndarray, *,
                         turbulence=turbulence, seed=seed, plant=plant)
 
 
-def check(scenario: ScenarioLike, plan: PlanOutcome | PlannedPath | None = None, flight: FlightOutcome | None = None, *,
+def check(scenario: ScenarioLike, plan: PlanOutcome | PlannedPath | None = None, flight: FlightResult | None = None, *,
           figures: bool = False) -> CheckedReport:
     """The flyability report of a plan, of a flight, or of both (docs/flyability.md), not written.
 

@@ -43,7 +43,7 @@ PATH_END_TOLERANCE_M = 0.01  # a path's ends are the scenario's start and goal, 
 
 
 @dataclass(frozen=True)
-class FlightOutcome:
+class FlightResult:
     """One flight of a scenario: its log, tracking summary and the settings it was flown with."""
 
     scenario: str
@@ -174,7 +174,7 @@ def check_controller_rate(scenario, *, aircraft: str | None = None, plant: str =
 
 def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, controller: str | None = None,
                  wind: tuple[float, float] | None = None, turbulence: str | None = None, seed: int,
-                 plant: str = "jsbsim", callback=None, path_source: str | None = None) -> FlightOutcome:
+                 plant: str = "jsbsim", callback=None, path_source: str | None = None) -> FlightResult:
     """Fly ``path_samples_m`` (n, 3) over ``scenario``'s terrain.
 
     ``wind`` is ``(speed_mps, from_rad)`` (meteorological: where it blows FROM, clockwise from
@@ -221,16 +221,14 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
                   terrain=terrain, callback=callback)
     finally:
         sim.close()
-    outcome = FlightOutcome(
+    outcome = FlightResult(
         scenario=scenario.name, aircraft=aircraft_name, controller=controller_name, plant=plant, seed=int(seed),
         wind_speed_mps=float(speed_mps), wind_from_rad=float(from_rad), turbulence=turbulence,
         path_samples_m=np.asarray(path_samples_m, dtype=float), log=log, tracking={},
     )
     merged = len(path_samples_m) - len(distinct_samples(path_samples_m))  # repeated samples, flown as one
-    object.__setattr__(outcome, "tracking", {**tracking_summary(log), **outcome.settings(),
-                                             "path_samples_merged": merged, **(where or {}),
-                                             "schema_version": TRACKING_SCHEMA_VERSION})
-    return outcome
+    return dataclasses.replace(outcome, tracking={**tracking_summary(log), **outcome.settings(), "path_samples_merged": merged,
+                                                  **(where or {}), "schema_version": TRACKING_SCHEMA_VERSION})
 
 
 def plant_reference(terrain: Terrain, *, source: str | None = None):
@@ -280,7 +278,7 @@ def write_flight_csv(path: str | Path, log: FlightLog) -> Path:
     return write_text_atomic(path, flight_csv_text(log))
 
 
-def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terrain: Terrain | None = None, plot: bool = True) -> dict:
+def write_flight_outputs(directory: str | Path, outcome: FlightResult, *, terrain: Terrain | None = None, plot: bool = True) -> dict:
     """Write ``flight.csv``, ``tracking.json`` and (with ``terrain``) ``flight.png``; returns their paths."""
     directory = Path(directory)
     files = {

@@ -162,7 +162,7 @@ def check_flight(scenario: Scenario, plan, flight, *, limits: Limits | None = No
                  seed: int | None = None, figures: bool = True) -> CheckedReport:
     """Check the plan and the flight: the report, not yet written.
 
-    ``flight`` is a :class:`pipeline.flying.FlightOutcome` (its log, tracking summary, seed and
+    ``flight`` is a :class:`pipeline.flying.FlightResult` (its log, tracking summary, seed and
     aircraft: when the flight used another airframe than the scenario's, the limits and the
     cruise speed are that airframe's) or a bare :class:`flight.log.FlightLog`. ``plan`` as in
     :func:`planned_from`, or None to check the flight alone.

@@ -15,6 +15,7 @@ planner's bounds keep waypoints inside the map, but spline samples may overshoot
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -37,8 +38,6 @@ class GaussianPeaksTerrain:
     max_height_m: float = field(init=False)
     # The exponent's coefficients per peak (peaks, 5), derived from ``peaks`` once.
     _coefficients: np.ndarray = field(init=False, repr=False, compare=False)
-    # Per-cell height bounds for any_below, built on first use (not pickled: rebuilt cheaply).
-    _cell_bounds: _CellHeightBounds | None = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
         peaks = _readonly(np.reshape(self.peaks, (-1, 5)))
@@ -101,8 +100,6 @@ class GaussianPeaksTerrain:
             return np.zeros(shape[:-1], dtype=bool)
         rows = math.prod(shape[:-1])  # not np.prod: its wrapper costs more than the whole look-up of a small batch
         x, y, z = x.reshape(rows, -1), y.reshape(rows, -1), z.reshape(rows, -1)
-        if self._cell_bounds is None:
-            object.__setattr__(self, "_cell_bounds", _CellHeightBounds.of(self))
         lower, upper = self._cell_bounds.lookup(x, y)
         hit = (z < lower).any(axis=-1)
         # In a row without a certain hit every point has z >= lower (a NaN z is below no upper
@@ -115,9 +112,14 @@ class GaussianPeaksTerrain:
             hit[index[below] // x.shape[1]] = True
         return hit.reshape(shape[:-1])
 
+    @functools.cached_property
+    def _cell_bounds(self) -> _CellHeightBounds:
+        """Per-cell height bounds for :meth:`any_below`, built on first use (not pickled: rebuilt cheaply)."""
+        return _CellHeightBounds.of(self)
+
     def __getstate__(self):
         state = dict(self.__dict__)
-        state["_cell_bounds"] = None  # a cache of up to a few MB: rebuilt where it is used
+        state.pop("_cell_bounds", None)  # a cache of up to a few MB: rebuilt where it is used
         return state
 
     def _grid_max(self) -> float:

@@ -286,6 +286,39 @@ def test_the_face_is_imported_by_nobody():
     assert all((ROOT / path).is_file() for path in FACE)
 
 
+def frozen_writes_outside_post_init(path: Path) -> list[int]:
+    """Lines of ``object.__setattr__`` calls whose innermost enclosing function is not ``__post_init__``."""
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    lines = []
+
+    def visit(node, function: str | None) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                visit(child, child.name)
+                continue
+            if (isinstance(child, ast.Call) and isinstance(child.func, ast.Attribute) and child.func.attr == "__setattr__"
+                    and isinstance(child.func.value, ast.Name) and child.func.value.id == "object" and function != "__post_init__"):
+                lines.append(child.lineno)
+            visit(child, function)
+
+    visit(tree, None)
+    return lines
+
+
+def test_frozen_objects_are_written_only_in_post_init():
+    # a frozen dataclass is built whole; a lazily computed member is a functools.cached_property
+    found = {str(p.relative_to(ROOT)): n for package in PACKAGES for p in _modules(package) if (n := frozen_writes_outside_post_init(p))}
+    assert not found, f"object.__setattr__ outside __post_init__: {found}"
+
+
+def test_the_frozen_write_finder_finds_them(tmp_path):
+    module = tmp_path / "m.py"
+    module.write_text("class A:\n    def __post_init__(self):\n        object.__setattr__(self, 'x', 1)\n"
+                      "        def inner():\n            object.__setattr__(self, 'y', 2)\n"
+                      "    def later(self):\n        object.__setattr__(self, 'z', 3)\n")
+    assert frozen_writes_outside_post_init(module) == [5, 7]
+
+
 def test_the_checker_itself_sees_imports(tmp_path):
     # the parser must find plain, from- and function-local imports, else the tests above cannot fail
     module = tmp_path / "m.py"

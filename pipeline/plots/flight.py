@@ -24,7 +24,7 @@ from planners.geometry import cumulative_arc_length
 
 
 def flight_figure(outcome, terrain: Terrain):
-    """The figure of one :class:`pipeline.flying.FlightOutcome`."""
+    """The figure of one :class:`pipeline.flying.FlightResult`."""
     c = outcome.log.columns
     t = outcome.tracking
     planned = outcome.path_samples_m
