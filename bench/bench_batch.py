@@ -167,7 +167,7 @@ def replay_job(job_dir: Path) -> dict:
     from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415
     from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
     from pipeline.planning import read_path_json  # noqa: PLC0415
-    from pipeline.reporting import make_check_report  # noqa: PLC0415
+    from pipeline.reporting import CheckRequest, make_check_report  # noqa: PLC0415
 
     fields = dict(json.loads((job_dir / "report.json").read_text(encoding="utf-8"))["batch"]["job"])
     fields.pop("rel_dir", None)
@@ -184,12 +184,12 @@ def replay_job(job_dir: Path) -> dict:
     reporting_logger.addHandler(handler)
     reporting_logger.setLevel(logging.INFO)
     try:
-        made = make_check_report(
+        made = make_check_report(CheckRequest(
             terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
             termination=tracking.get("termination"), tracking=tracking, seed=spec.seed,
             planner=planner_summary(planned_path), speed_mps=speed_mps, extra={"refinement": record},
             links=job_page_links(spec.rel_dir),
-        )
+        ))
     finally:
         reporting_logger.removeHandler(handler)
     found = {name: float(m.group(1)) for name in ("check", "report") if (m := PHASE_LINES[name].search(handler.text))}

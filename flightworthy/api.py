@@ -77,8 +77,8 @@ def check(scenario: ScenarioLike, plan: PlanOutcome | PlannedPath | None = None,
     """The flyability report of a plan, of a flight, or of both (docs/flyability.md), not written.
 
     The result's ``verdict`` holds ``verdict`` (``FLYABLE``, ``NOT_FLYABLE`` or ``ERROR``) and the
-    ``reasons``; ``report`` is ``report.json``'s content (docs/report-schema.md), ``write(folder)``
-    writes ``report.json`` and ``report.html``. ``figures=True`` draws the report's figures
+    ``reasons``; ``content`` is the typed :class:`pipeline.flyability.report.Report`, ``report`` its
+    ``report.json`` dict (docs/report-schema.md); ``write(folder)`` writes ``report.json`` and ``report.html``. ``figures=True`` draws the report's figures
     (matplotlib).
     """
     scenario = load_scenario(scenario)

@@ -1,7 +1,7 @@
 """Check, decide, draw and write a flyability report: the one-call entry points of the commands.
 
-* :func:`make_check_report` checks the planned and/or flown trajectory, decides the verdict and
-  draws the figures (returns report, HTML, checks, verdict, not yet written);
+* :func:`make_check_report` checks the planned and/or flown trajectory of a :class:`CheckRequest`,
+  decides the verdict and draws the figures (returns the typed report, its dict and HTML, not yet written);
 * :func:`check_plan` and :func:`check_flight` make the report of a plan, or of a plan and its
   flight; the ``plan`` and ``fly`` commands' ``--report`` call :func:`write_plan_report` and
   :func:`write_flight_report`, which also write it;
@@ -25,7 +25,7 @@ from pipeline.flyability.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE,
 from pipeline.flyability.html import render_html
 from pipeline.flyability.limits import Limits
 from pipeline.flyability.report import (
-    build_report,
+    Report,
     cruise_speed_mps,
     judging_limits,
     map_warnings,
@@ -64,82 +64,99 @@ def verdict_lines(report: Mapping, heading: str = "verdict") -> list[str]:
 
 
 @dataclass(frozen=True)
-class CheckedReport:
-    """A report made but not written: the dict, its HTML page, the checks and the verdict."""
+class CheckRequest:
+    """What a flyability report is made from: the trajectories to check, what they are judged by and
+    what the job knows.
 
+    ``termination`` is the flight's termination value (``"goal_reached"``, ...); without a flown
+    trajectory the verdict is judged on the plan (see :mod:`pipeline.flyability.verdict`). The
+    flight is held to the corridor around ``planned`` (the log's cross-track columns when it has
+    them, else measured against the planned path; neither: the corridor is skipped). ``tracking``
+    is the flight's tracking summary (None: from the flown trajectory's cross-track column);
+    ``planner`` what ``path.json`` says of the plan; ``extra`` adds top-level entries to the report
+    (a batch job's ``refinement`` record, docs/report-schema.md); ``links`` are ``(text, relative
+    href)`` pairs shown at the top of the page (a batch job's scenario and index pages).
+    """
+
+    terrain: Terrain
+    limits: Limits
+    planned: Trajectory | None = None
+    flown: Trajectory | None = None
+    scenario: Scenario | None = None
+    termination: str | None = None
+    tracking: Mapping | None = None
+    seed: int | None = None
+    planner: Mapping | None = None
+    speed_mps: float | None = None
+    min_duration_s: float = DEFAULT_MIN_DURATION_S
+    flown_tolerance: float = FLOWN_TOLERANCE
+    figures: bool = True
+    extra: Mapping | None = None
+    links: Sequence[tuple[str, str]] = ()
+
+
+@dataclass(frozen=True)
+class CheckedReport:
+    """A report made but not written: the typed report, its ``report.json`` dict and HTML page, the checks and the verdict."""
+
+    content: Report
     report: dict
     html: str
-    planned: CheckResult | None
-    flown: CheckResult | None
-    verdict: Verdict
+
+    @property
+    def planned(self) -> CheckResult | None:
+        return self.content.planned
+
+    @property
+    def flown(self) -> CheckResult | None:
+        return self.content.flown
+
+    @property
+    def verdict(self) -> Verdict:
+        return self.content.verdict
 
     def write(self, out_dir: str | Path) -> dict[str, Path]:
         """Write ``report.html`` and ``report.json`` into ``out_dir``."""
         return write_report_files(out_dir, self.report, self.html)
 
 
-def make_check_report(
-    *,
-    terrain: Terrain,
-    limits: Limits,
-    planned: Trajectory | None = None,
-    flown: Trajectory | None = None,
-    scenario=None,
-    termination: str | None = None,
-    tracking: Mapping | None = None,
-    seed: int | None = None,
-    planner: Mapping | None = None,
-    speed_mps: float | None = None,
-    min_duration_s: float = DEFAULT_MIN_DURATION_S,
-    flown_tolerance: float = FLOWN_TOLERANCE,
-    figures: bool = True,
-    extra: Mapping | None = None,
-    links: Sequence[tuple[str, str]] = (),
-) -> CheckedReport:
-    """Check the planned and/or flown trajectory, decide and draw: the whole report, not yet written.
-
-    ``termination`` is the flight's termination value (``"goal_reached"``, ...); without a flown
-    trajectory the verdict is judged on the plan (see :mod:`pipeline.flyability.verdict`). The
-    flight is held to the corridor around ``planned`` (the log's cross-track columns when it has
-    them, else measured against the planned path; neither: the corridor is skipped). ``extra`` adds
-    top-level entries to the report (a batch job's ``refinement`` record, docs/report-schema.md);
-    ``links`` are ``(text, relative href)`` pairs shown at the top of the page (a batch job's
-    scenario and index pages).
-    """
+def make_check_report(request: CheckRequest) -> CheckedReport:
+    """Check the planned and/or flown trajectory, decide and draw: the whole report, not yet written."""
+    r = request
     start_cpu_s = time.process_time()
-    planned_check = check(planned, limits, terrain, source="planned", min_duration_s=min_duration_s) if planned else None
-    flown_check = (check(flown, limits, terrain, source="flown", min_duration_s=min_duration_s, tolerance=flown_tolerance,
-                         plan_m=planned.position_m if planned else None)
-                   if flown else None)
-    verdict = decide(planned=planned_check, flown=flown_check, termination=termination)
-    if tracking is None:
-        tracking = tracking_from_trajectory(flown)
-    report = build_report(
-        verdict=verdict, limits=limits, planned=planned_check, flown=flown_check, scenario=scenario,
-        tracking=tracking, termination=termination, seed=seed, planner=planner, speed_mps=speed_mps,
-        extra={"flown_tolerance": flown_tolerance, "planning_limits": planning_limits_record(scenario),
-               "outside_map": outside_map_record(terrain, planned=planned_check, flown=flown_check), **(extra or {})},
+    planned_check = check(r.planned, r.limits, r.terrain, source="planned", min_duration_s=r.min_duration_s) if r.planned else None
+    flown_check = (check(r.flown, r.limits, r.terrain, source="flown", min_duration_s=r.min_duration_s, tolerance=r.flown_tolerance,
+                         plan_m=r.planned.position_m if r.planned else None)
+                   if r.flown else None)
+    verdict = decide(planned=planned_check, flown=flown_check, termination=r.termination)
+    tracking = tracking_from_trajectory(r.flown) if r.tracking is None else r.tracking
+    content = Report(
+        verdict=verdict, limits=r.limits, planned=planned_check, flown=flown_check, scenario=r.scenario,
+        tracking=tracking, termination=r.termination, seed=r.seed, planner=r.planner or {}, speed_mps=r.speed_mps,
+        extra={"flown_tolerance": r.flown_tolerance, "planning_limits": planning_limits_record(r.scenario),
+               "outside_map": outside_map_record(r.terrain, planned=planned_check, flown=flown_check), **(r.extra or {})},
     )
+    report = content.to_dict()
     checked_cpu_s = time.process_time()
     images = None
-    if figures:
+    if r.figures:
         from pipeline.plots.report import report_figures  # noqa: PLC0415 (matplotlib only when drawing)
 
         cross = None
-        if flown is not None:
-            series = {k: getattr(flown, k) for k in ("cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m")
-                      if getattr(flown, k) is not None}
-            cross = (flown.t_s, series) if series else None
+        if r.flown is not None:
+            series = {k: getattr(r.flown, k) for k in ("cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m")
+                      if getattr(r.flown, k) is not None}
+            cross = (r.flown.t_s, series) if series else None
         images = report_figures(
-            terrain, planned=planned_check, flown=flown_check, cross_track=cross,
-            start_m=getattr(scenario, "start_m", None), goal_m=getattr(scenario, "goal_m", None),
-            ceiling_m=getattr(scenario, "ceiling_m", None), wind=wind_of(tracking, scenario),
+            r.terrain, planned=planned_check, flown=flown_check, cross_track=cross,
+            start_m=getattr(r.scenario, "start_m", None), goal_m=getattr(r.scenario, "goal_m", None),
+            ceiling_m=getattr(r.scenario, "ceiling_m", None), wind=wind_of(tracking, r.scenario),
         )
-    page = render_html(report, images, links=links)
+    page = render_html(report, images, links=r.links)
     end_cpu_s = time.process_time()
     logger.info("  checks took %.3f s CPU, figures and page %.3f s CPU (%d figures, page %d kB)",
                 checked_cpu_s - start_cpu_s, end_cpu_s - checked_cpu_s, len(images or ()), len(page) // 1000)
-    return CheckedReport(report, page, planned_check, flown_check, verdict)
+    return CheckedReport(content, report, page)
 
 
 def check_plan(scenario: Scenario, plan, *, limits: Limits | None = None, speed_mps: float | None = None,
@@ -152,10 +169,10 @@ def check_plan(scenario: Scenario, plan, *, limits: Limits | None = None, speed_
     limits = limits or judging_limits(scenario)
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan)
-    return make_check_report(
+    return make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=limits, planned=planned_from(plan, speed_mps), scenario=scenario,
         seed=info.get("seed"), planner=info, speed_mps=speed_mps, figures=figures,
-    )
+    ))
 
 
 def check_flight(scenario: Scenario, plan, flight, *, limits: Limits | None = None, speed_mps: float | None = None,
@@ -179,14 +196,14 @@ def check_flight(scenario: Scenario, plan, flight, *, limits: Limits | None = No
         seed = getattr(flight, "seed", None)
     tracking = dict(getattr(flight, "tracking", None) or tracking_summary(log))
     termination = getattr(log.termination, "value", log.termination)
-    return make_check_report(
+    return make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=limits,
         planned=planned_from(plan, speed_mps) if plan is not None else None,
         flown=trajectory_from_flight_log(log) if len(log.columns["t_s"]) else None,
         scenario=scenario, termination=termination,
         tracking=tracking, seed=seed if seed is not None else info.get("seed"),
         planner=info, speed_mps=speed_mps, figures=figures,
-    )
+    ))
 
 
 def write_plan_report(out_dir: str | Path, scenario: Scenario, plan, **kwargs) -> dict:

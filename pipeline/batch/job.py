@@ -330,7 +330,7 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
     from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
     from pipeline.planning import plan, read_path_json, resolve_budget, write_path_json  # noqa: PLC0415
-    from pipeline.reporting import make_check_report  # noqa: PLC0415
+    from pipeline.reporting import CheckRequest, make_check_report  # noqa: PLC0415
 
     phase = PhaseFile(job_dir)
     phase("planning")
@@ -375,12 +375,12 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     t0, c0 = time.perf_counter(), time.process_time()
     phase("reporting")
     record = _refinement_record(planned_path, scenario, speed_mps)
-    made = make_check_report(
+    made = make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=spec.seed, planner=planner_summary(planned_path), speed_mps=speed_mps,
         extra={"refinement": record},
         links=job_page_links(spec.rel_dir),
-    )
+    ))
     log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
     log.info("  checking and drawing took %.2f s CPU", time.process_time() - c0)
     metrics = _metrics(made, planned_path.fitness["total"], planned.length_m, tracking, termination)

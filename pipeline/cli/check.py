@@ -59,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     )
     from pipeline.flyability.trajectory import check_terrain_column
     from pipeline.planning import read_path_json
-    from pipeline.reporting import make_check_report
+    from pipeline.reporting import CheckRequest, make_check_report
 
     tolerance = FLOWN_TOLERANCE if args.tolerance is None else args.tolerance
     if not (0 <= args.min_duration_s <= MAX_LOG_SPAN_S and 0 <= tolerance <= 10.0
@@ -83,11 +83,11 @@ def run(args: argparse.Namespace) -> int:
     termination = args.termination or (tracking or {}).get("termination")
     if termination is None:
         termination = infer_termination(flown, scenario, planned, speed_mps)
-    made = make_check_report(
+    made = make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=(planner or {}).get("seed"), planner=planner,
         speed_mps=speed_mps, min_duration_s=args.min_duration_s, flown_tolerance=tolerance, figures=not args.no_figures,
-    )
+    ))
     paths = made.write(args.out)
     print(f"{made.verdict.verdict}: {scenario.name}")
     for reason in made.verdict.reasons:

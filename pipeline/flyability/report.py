@@ -1,7 +1,7 @@
 """The content of one job's flyability report: the ``report.json`` dict (schema: docs/report-schema.md).
 
-* :func:`build_report` assembles the JSON-ready dict from the checks, the verdict and what the job
-  knows (scenario, planner terms, tracking, termination, seed);
+* :class:`Report` holds the checks, the verdict and what the job knows (scenario, planner terms,
+  tracking, termination, seed) and renders itself as the JSON-ready dict (:meth:`Report.to_dict`);
 * :func:`error_report` is the report of a job that failed (verdict ``ERROR``, message, traceback);
 * :func:`judging_limits` and :func:`cruise_speed_mps`: what a report judges by.
 
@@ -15,12 +15,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import traceback as traceback_module
+import types
 from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from aircraft.airframe import load_airframe
 from flightworthy.protocols import Terrain
+from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
 from pipeline.flyability.checker import CheckResult, Violation
 from pipeline.flyability.kinds import metres
@@ -62,55 +66,69 @@ def tracking_from_trajectory(flown: Trajectory | None) -> dict:
     return {"cross_track_rms_m": float(np.sqrt(np.mean(e**2))), "cross_track_max_m": float(np.max(np.abs(e)))}
 
 
-def build_report(
-    *,
-    verdict: Verdict,
-    limits: Limits | None = None,
-    planned: CheckResult | None = None,
-    flown: CheckResult | None = None,
-    scenario=None,
-    tracking: Mapping | None = None,
-    termination: str | None = None,
-    seed: int | None = None,
-    planner: Mapping | None = None,
-    speed_mps: float | None = None,
-    error: Mapping | None = None,
-    extra: Mapping | None = None,
-) -> dict:
-    """The ``report.json`` dict (docs/report-schema.md), JSON-safe.
+@dataclass(frozen=True)
+class Report:
+    """One flyability report: the verdict, the checks it was reached on and what the job knows.
 
     ``planner`` holds what ``path.json`` says about the plan (``name``, ``fitness`` terms,
     ``evaluations``, ``seed``); ``tracking`` is the flight's tracking summary; ``speed_mps`` the
-    speed the planned path was time-parameterized at; ``error`` {``message``, ``traceback``, ``stage``}
-    for ERROR reports.
+    speed the planned path was time-parameterized at; ``error`` {``message``, ``traceback``,
+    ``stage``} for ERROR reports; ``extra`` adds top-level entries (a batch job's ``refinement``
+    record, ``flown_tolerance``, ...). :meth:`to_dict` renders it as ``report.json``
+    (docs/report-schema.md, :data:`SCHEMA_VERSION`).
     """
-    checks = {"planned": planned, "flown": flown}
-    report = {
-        "schema_version": SCHEMA_VERSION,
-        "verdict": verdict.verdict,
-        "reasons": list(verdict.reasons),
-        "basis": verdict.basis,
-        "diagnosis": verdict.diagnosis,
-        "scenario": getattr(scenario, "name", None),
-        "seed": seed,
-        "termination": termination,
-        "limits": limits.to_dict() if limits is not None else None,
-        "violations": {
-            source: [violation_record(v) for v in c.violations] if c is not None else []
-            for source, c in checks.items()
-        },
-        "checks": {source: c.summary() if c is not None else None for source, c in checks.items()},
-        "min_duration_s": next((c.min_duration_s for c in checks.values() if c is not None), None),
-        "planned_speed_mps": speed_mps,
-        "tracking": dict(tracking or {}),
-        "planner": dict(planner or {}),
-        "provenance": provenance(scenario),
-    }
-    if error is not None:
-        report["error"] = dict(error)
-    if extra:
-        report.update(extra)
-    return json_safe(report)
+
+    verdict: Verdict
+    limits: Limits | None = None
+    planned: CheckResult | None = None
+    flown: CheckResult | None = None
+    scenario: Scenario | None = None
+    tracking: Mapping[str, Any] = field(default_factory=dict)
+    termination: str | None = None
+    seed: int | None = None
+    planner: Mapping[str, Any] = field(default_factory=dict)
+    speed_mps: float | None = None
+    error: Mapping[str, Any] | None = None
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("tracking", "planner", "extra"):
+            object.__setattr__(self, name, types.MappingProxyType(dict(getattr(self, name) or {})))
+        if self.error is not None:
+            object.__setattr__(self, "error", types.MappingProxyType(dict(self.error)))
+
+    def checks(self) -> dict[str, CheckResult | None]:
+        return {"planned": self.planned, "flown": self.flown}
+
+    def to_dict(self) -> dict:
+        """The ``report.json`` dict (docs/report-schema.md), JSON-safe; ``provenance`` says when it was rendered."""
+        checks = self.checks()
+        report = {
+            "schema_version": SCHEMA_VERSION,
+            "verdict": self.verdict.verdict,
+            "reasons": list(self.verdict.reasons),
+            "basis": self.verdict.basis,
+            "diagnosis": self.verdict.diagnosis,
+            "scenario": getattr(self.scenario, "name", None),
+            "seed": self.seed,
+            "termination": self.termination,
+            "limits": self.limits.to_dict() if self.limits is not None else None,
+            "violations": {
+                source: [violation_record(v) for v in c.violations] if c is not None else []
+                for source, c in checks.items()
+            },
+            "checks": {source: c.summary() if c is not None else None for source, c in checks.items()},
+            "min_duration_s": next((c.min_duration_s for c in checks.values() if c is not None), None),
+            "planned_speed_mps": self.speed_mps,
+            "tracking": dict(self.tracking),
+            "planner": dict(self.planner),
+            "provenance": provenance(self.scenario),
+        }
+        if self.error is not None:
+            report["error"] = dict(self.error)
+        if self.extra:
+            report.update(self.extra)
+        return json_safe(report)
 
 
 def error_report(
@@ -130,10 +148,8 @@ def error_report(
     else:
         message = str(error)
     verdict = decide(error=f"{stage} failed: {message}")
-    return build_report(
-        verdict=verdict, scenario=scenario, seed=seed, limits=limits,
-        error={"stage": stage, "message": message, "traceback": traceback_text},
-    )
+    return Report(verdict=verdict, scenario=scenario, seed=seed, limits=limits,
+                  error={"stage": stage, "message": message, "traceback": traceback_text}).to_dict()
 
 
 def planned_from(plan, speed_mps: float) -> Trajectory:

@@ -15,7 +15,7 @@ from pipeline.flyability.html import render_html
 from pipeline.flyability.report import error_report, exit_code
 from pipeline.flyability.trajectory import Trajectory
 from pipeline.flyability.verdict import ERROR, NOT_FLYABLE
-from pipeline.reporting import make_check_report, verdict_lines, write_plan_report, write_report
+from pipeline.reporting import CheckRequest, make_check_report, verdict_lines, write_plan_report, write_report
 from planners.fitness import PaperFitness
 from planners.path import SplineBasis
 from tests.helpers.trajectories import LIMITS, line
@@ -26,9 +26,9 @@ from tests.helpers.trajectories import FlatMap as Flat
 def made():
     planned = line(climb_rate_mps=6.0, climb_window=(10.0, 14.0))
     flown = line(climb_rate_mps=5.0, climb_window=(11.0, 15.0))
-    return make_check_report(terrain=Flat(), limits=LIMITS, planned=planned, flown=flown,
+    return make_check_report(CheckRequest(terrain=Flat(), limits=LIMITS, planned=planned, flown=flown,
                              termination="goal_reached", seed=42, speed_mps=25.0,
-                             planner={"name": "ipso", "fitness": {"total": 1.0, "length": 1.0}})
+                             planner={"name": "ipso", "fitness": {"total": 1.0, "length": 1.0}}))
 
 
 @pytest.mark.slow
@@ -77,7 +77,7 @@ def test_non_finite_values_become_null(tmp_path):
     v = np.tile([25.0, 0.0, 0.0], (len(t), 1))
     v[50] = 0.0
     trajectory = Trajectory(t, p, v, acceleration_mps2=np.zeros_like(p))
-    made = make_check_report(terrain=Flat(), limits=LIMITS, planned=trajectory, figures=False)
+    made = make_check_report(CheckRequest(terrain=Flat(), limits=LIMITS, planned=trajectory, figures=False))
     made.write(tmp_path)
     report = json.loads((tmp_path / "report.json").read_text())
     (violation,) = report["violations"]["planned"]
@@ -137,8 +137,8 @@ def test_page_links_and_map_warnings():
     position[100:200, 1] = 150.0
     flown = Trajectory(flown.t_s, position, flown.velocity_mps)
     links = (("scenario s", "../../report.html"), ("all scenarios (batch index)", "../../../index.html"))
-    made = make_check_report(terrain=Flat(), limits=LIMITS, flown=flown, termination="goal_reached", figures=False,
-                             links=links)
+    made = make_check_report(CheckRequest(terrain=Flat(), limits=LIMITS, flown=flown, termination="goal_reached", figures=False,
+                             links=links))
     assert made.report["outside_map"] == {"planned": None, "flown": {"samples": 100, "of": len(position), "max_distance_m": 50.0}}
     assert "<a href='../../report.html'>scenario s</a>" in made.html and "href='../../../index.html'" in made.html
     warning = "the flight leaves the map: 100 of 800 samples outside, up to 50 m beyond its edge"
@@ -147,3 +147,19 @@ def test_page_links_and_map_warnings():
     assert lines[0] == f"verdict {made.report['verdict']}"
     assert all(line.startswith("  ") for line in lines[1:]) and any(warning in line for line in lines)
     assert len(lines) == 1 + len(made.report["reasons"]) + 1 + 1  # reasons, diagnosis, the warning: one per line
+
+
+def test_a_report_is_a_frozen_object_that_renders_itself(made):
+    import dataclasses
+
+    from pipeline.flyability.report import Report
+
+    content = made.content
+    assert isinstance(content, Report) and content.verdict is made.verdict and content.flown is made.flown
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        content.seed = 3
+    with pytest.raises(TypeError):
+        content.tracking["x"] = 1.0  # read-only mappings too
+    rendered = content.to_dict()
+    without_time = {k: v for k, v in made.report.items() if k != "provenance"}  # provenance says when it was rendered
+    assert {k: v for k, v in rendered.items() if k != "provenance"} == without_time and json.dumps(rendered, allow_nan=False)

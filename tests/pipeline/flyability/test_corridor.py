@@ -16,7 +16,7 @@ from pipeline.flyability.checker import check
 from pipeline.flyability.kinds import FROM_PLAN, LOGGED, kinds, violation_columns
 from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
 from pipeline.flyability.verdict import FLYABLE, NOT_FLYABLE
-from pipeline.reporting import make_check_report
+from pipeline.reporting import CheckRequest, make_check_report
 from tests.helpers.trajectories import LIMITS
 from tests.helpers.trajectories import FlatMap as Flat
 
@@ -63,8 +63,8 @@ def flight(*, lateral_m: float = 0.0, vertical_m: float = 0.0, logged: bool) -> 
 
 
 def report(flown: Trajectory, *, planned: Trajectory | None, limits=CORRIDOR) -> dict:
-    return make_check_report(terrain=Flat(), limits=limits, planned=planned, flown=flown,
-                             termination="goal_reached", figures=False).report
+    return make_check_report(CheckRequest(terrain=Flat(), limits=limits, planned=planned, flown=flown,
+                             termination="goal_reached", figures=False)).report
 
 
 @pytest.mark.parametrize("logged", [True, False], ids=["logged-cross-track", "measured-against-the-plan"])

@@ -11,7 +11,7 @@ from pipeline.flyability import kinds
 from pipeline.flyability.checker import check
 from pipeline.flyability.kinds import MAX, ViolationKind, kind, kind_names, registered, violation_columns
 from pipeline.flyability.trajectory import Trajectory
-from pipeline.reporting import make_check_report
+from pipeline.reporting import CheckRequest, make_check_report
 from tests.helpers.trajectories import LIMITS, FlatMap
 
 SPEED_LIMIT_MPS = 30.0
@@ -61,7 +61,7 @@ def test_a_new_kind_is_checked_reported_and_drawn():
         assert violation.worst == pytest.approx(35.0, abs=0.02) and violation.limit == SPEED_LIMIT_MPS and violation.unit == "m/s"
         assert result.summary()["max_ground_speed_mps"] == violation.worst
 
-        made = make_check_report(terrain=FlatMap(), limits=LIMITS, flown=flight, termination="goal_reached")
+        made = make_check_report(CheckRequest(terrain=FlatMap(), limits=LIMITS, flown=flight, termination="goal_reached"))
         assert made.verdict.verdict == "NOT_FLYABLE"
         (reason,) = made.report["reasons"]
         assert reason.startswith("flown: flies too fast over the ground: 35.0 m/s, at most 30.0 m/s; 1 sustained interval at t = 10.")
@@ -84,5 +84,5 @@ def test_a_new_kind_is_checked_reported_and_drawn():
         drawn = [line for ax in figure.axes for line in ax.get_lines() if to_rgba(line.get_color()) == to_rgba("tab:brown")]
         assert any(line.get_marker() == "*" for line in drawn) and any(len(line.get_xdata()) > 100 for line in drawn)
     assert "ground_speed" not in kind_names()  # and the table is as it was: the same flight is flyable again
-    assert make_check_report(terrain=FlatMap(), limits=LIMITS, flown=flight, termination="goal_reached",
-                             figures=False).verdict.verdict == "FLYABLE"
+    assert make_check_report(CheckRequest(terrain=FlatMap(), limits=LIMITS, flown=flight, termination="goal_reached",
+                             figures=False)).verdict.verdict == "FLYABLE"

@@ -16,7 +16,7 @@ from pipeline.flyability.checker import check
 from pipeline.flyability.kinds import kind, kinds
 from pipeline.flyability.trajectory import Trajectory, trajectory_from_path
 from pipeline.flyability.verdict import NOT_FLYABLE, decide, reason_groups
-from pipeline.reporting import make_check_report
+from pipeline.reporting import CheckRequest, make_check_report
 from tests.helpers.trajectories import LIMITS, line
 from tests.helpers.trajectories import FlatMap as Flat
 
@@ -38,7 +38,7 @@ def weave(periods: int = 200, wavelength_m: float = 250.0, amplitude_m: float = 
 
 @pytest.fixture(scope="module")
 def weave_report():
-    return make_check_report(terrain=Flat(), limits=LIMITS, flown=weave(), termination="goal_reached", figures=False)
+    return make_check_report(CheckRequest(terrain=Flat(), limits=LIMITS, flown=weave(), termination="goal_reached", figures=False))
 
 
 def test_400_curvature_intervals_are_one_reason_and_400_violations(weave_report):
@@ -74,7 +74,7 @@ def test_one_line_per_kind_strikes_first_then_the_termination():
     limits = dataclasses.replace(LIMITS, min_clearance_m=350.0)
     # the steps in altitude keep the weave's exact (level) derivatives: no climb or descent
     flown = Trajectory(flown.t_s, np.column_stack([flown.position_m[:, :2], z]), flown.velocity_mps, flown.acceleration_mps2)
-    made = make_check_report(terrain=Flat(), limits=limits, flown=flown, termination="timeout", figures=False)
+    made = make_check_report(CheckRequest(terrain=Flat(), limits=limits, flown=flown, termination="timeout", figures=False))
     reasons = made.report["reasons"]
     assert [r.split(";")[0].split(":")[:2] for r in reasons] == [
         ["flown", " terrain strike"], ["flown", " turns too tight"], ["flown", " too close to the terrain"],

@@ -13,7 +13,7 @@ from PIL import Image
 from pipeline.flyability.trajectory import Trajectory
 from pipeline.plots.report import report_figures
 from pipeline.plots.reuse import forget_skeletons
-from pipeline.reporting import make_check_report
+from pipeline.reporting import CheckRequest, make_check_report
 from tests.helpers.trajectories import LIMITS, line
 
 
@@ -58,11 +58,11 @@ def jobs() -> tuple[dict, dict]:
     no flight, no cross-track figure)."""
     planned_a = line(climb_rate_mps=6.0, climb_window=(10.0, 14.0))
     flown_a = _weave(line(climb_rate_mps=5.0, climb_window=(11.0, 15.0)), 40.0, 20.0)
-    made_a = make_check_report(terrain=Hills(), limits=LIMITS, planned=planned_a, flown=flown_a, figures=False)
+    made_a = make_check_report(CheckRequest(terrain=Hills(), limits=LIMITS, planned=planned_a, flown=flown_a, figures=False))
     job_a = {"planned": made_a.planned, "flown": made_a.flown, "cross_track": (flown_a.t_s, {"cross_track_m": flown_a.cross_track_m}),
              "start_m": (0.0, 0.0, 100.0), "goal_m": (975.0, 0.0, 124.0), "wind": (6.0, math.radians(270.0), "moderate")}
     planned_b = _arc(500.0, 60.0, 80.0)
-    made_b = make_check_report(terrain=Hills(), limits=LIMITS, planned=planned_b, figures=False)
+    made_b = make_check_report(CheckRequest(terrain=Hills(), limits=LIMITS, planned=planned_b, figures=False))
     job_b = {"planned": made_b.planned, "start_m": (0.0, 0.0, 80.0), "goal_m": (70.6, 995.0, 80.0), "ceiling_m": 300.0}
     return job_a, job_b
 
