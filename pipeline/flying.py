@@ -33,7 +33,7 @@ from flightworthy.geodesy import DEFAULT_LON_LAT_DEG
 from flightworthy.plugins import PluginError, is_plugin, load_plugin
 from flightworthy.protocols import Terrain
 from flightworthy.settings import SettingsError
-from pipeline.config.scenario import options_error, with_aircraft
+from pipeline.config.scenario import Scenario, options_error, with_aircraft
 from pipeline.errors import ConfigError
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
 from pipeline.registry import CONTROLLERS, PLANTS, unknown_name
@@ -61,6 +61,11 @@ class FlightResult:
     def __post_init__(self) -> None:
         object.__setattr__(self, "path_samples_m", readonly(self.path_samples_m))
 
+    def to_dict(self) -> dict[str, Any]:
+        """``tracking.json``: the tracking summary and the settings the flight was flown with, JSON-safe
+        (the flight's samples are ``flight.csv``, :func:`write_flight_csv`)."""
+        return json_safe(dict(self.tracking))
+
     def settings(self) -> dict:
         return {
             "scenario": self.scenario, "aircraft": self.aircraft, "controller": self.controller, "plant": self.plant,
@@ -69,7 +74,7 @@ class FlightResult:
         }
 
 
-def check_path_belongs(planned, scenario, file: str) -> None:
+def check_path_belongs(planned, scenario: Scenario, file: str) -> None:
     """ConfigError unless the planned path (a ``path.json`` read back) belongs to ``scenario``: planned
     for the scenario of that name, starting at its start, ending at its goal, waypoints inside its map.
 
@@ -133,7 +138,7 @@ def _start(reference, table, wind_mps) -> InitialCondition:
     return dataclasses.replace(initial, flight_path_rad=gamma)
 
 
-def flight_limits(scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:
+def flight_limits(scenario: Scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:
     """Goal radius and time-out: the scenario's, or automatic when 0 (see the scenario schema)."""
     radius = scenario.flight.goal_radius_m or max(3.0 * cruise_speed_mps / rate_hz, 0.02 * path_length_m)
     max_time = scenario.flight.max_time_s or 2.0 * path_length_m / cruise_speed_mps + 60.0
@@ -149,7 +154,7 @@ def _reference(path_samples_m, path_source: str | None):
                           key="samples_m") from None
 
 
-def _plant_dt_s(scenario, plant: str, aircraft_name: str) -> float:
+def _plant_dt_s(scenario: Scenario, plant: str, aircraft_name: str) -> float:
     """The plant's step: the scenario's ``[flight] plant_rate_hz``, else the airframe's (JSBSim) or 120 Hz."""
     if scenario.flight.plant_rate_hz:
         return 1.0 / scenario.flight.plant_rate_hz
@@ -160,7 +165,7 @@ def _plant_dt_s(scenario, plant: str, aircraft_name: str) -> float:
     return 1.0 / 120.0
 
 
-def check_controller_rate(scenario, *, aircraft: str | None = None, plant: str = "jsbsim") -> float:
+def check_controller_rate(scenario: Scenario, *, aircraft: str | None = None, plant: str = "jsbsim") -> float:
     """The plant's step (s) after checking the controller rate against it: a ConfigError naming
     ``[controller] rate_hz``. ``fly`` calls it before planning, the flight before the controller is
     built (an NMPC may compile its QP first)."""
@@ -172,7 +177,7 @@ def check_controller_rate(scenario, *, aircraft: str | None = None, plant: str =
     return dt_s
 
 
-def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, controller: str | None = None,
+def fly_scenario(scenario: Scenario, path_samples_m, *, aircraft: str | None = None, controller: str | None = None,
                  wind: tuple[float, float] | None = None, turbulence: str | None = None, seed: int,
                  plant: str = "jsbsim", callback=None, path_source: str | None = None) -> FlightResult:
     """Fly ``path_samples_m`` (n, 3) over ``scenario``'s terrain.
@@ -283,7 +288,7 @@ def write_flight_outputs(directory: str | Path, outcome: FlightResult, *, terrai
     directory = Path(directory)
     files = {
         "flight.csv": write_flight_csv(directory / "flight.csv", outcome.log),
-        "tracking.json": write_json_atomic(directory / "tracking.json", json_safe(dict(outcome.tracking))),
+        "tracking.json": write_json_atomic(directory / "tracking.json", outcome.to_dict()),
     }
     if plot and terrain is not None:
         from pipeline.plots.flight import write_flight_png  # noqa: PLC0415 (matplotlib only when drawing)

@@ -19,13 +19,13 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from flightworthy.arrays import readonly
 from pipeline.config.bounds import MAX_COORDINATE_M
-from pipeline.config.scenario import options_error
+from pipeline.config.scenario import Scenario, options_error
 from pipeline.errors import ConfigError
 from pipeline.flyability.limits import Limits, make_fitness, scenario_limits
 from pipeline.io import write_json_atomic
@@ -34,6 +34,9 @@ from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, 
 from planners.path import Path as SampledPath
 from planners.path import SplineBasis
 
+if TYPE_CHECKING:  # the refinement's type only: CasADi is imported when a path is refined
+    from planners.refine import RefineResult
+
 # 2: the path to fly at the top level, the planner's own path under "raw", the "refinement" record
 PATH_SCHEMA_VERSION = 2
 READABLE_PATH_SCHEMAS = (1, 2)
@@ -41,12 +44,12 @@ PAPER_MAP_UNITS = 100.0
 FITNESS_TERMS = ("total", "length", "curvature", "climb", "collision")
 
 
-def scenario_basis(scenario) -> SplineBasis:
+def scenario_basis(scenario: Scenario) -> SplineBasis:
     """The spline basis of the scenario's ``[planner] waypoints`` and ``samples``."""
     return SplineBasis(scenario.planner.waypoints, scenario.planner.samples)
 
 
-def decision_bounds(scenario, basis: SplineBasis | None = None) -> Bounds:
+def decision_bounds(scenario: Scenario, basis: SplineBasis | None = None) -> Bounds:
     """Box of the decision vector ``[x1, y1, z1, ...]``: the map in x and y, ``[0, ceiling_m]`` in z."""
     basis = basis or scenario_basis(scenario)
     (x0, x1), (y0, y1) = scenario.terrain.x_bounds_m, scenario.terrain.y_bounds_m
@@ -69,7 +72,7 @@ class Problem:
         return iter((self.fitness, self.bounds))
 
 
-def build_problem(scenario, limits: Limits | None = None) -> Problem:
+def build_problem(scenario: Scenario, limits: Limits | None = None) -> Problem:
     """Fitness, bounds, limits and basis of ``scenario`` (limits resolved from it unless given)."""
     limits = limits or scenario_limits(scenario)
     basis = scenario_basis(scenario)
@@ -86,8 +89,12 @@ class PlanOutcome:
     budget: int | None  # None = the paper's iteration counts
     result: OptimizeResult
     limits: Limits
-    refinement: Any = None  # a planners.refine.RefineResult, None when not refined
+    refinement: RefineResult | None = None  # None when not refined
     refine_method: str = "none"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``path.json`` payload (:func:`path_json`)."""
+        return path_json(self)
 
     @property
     def path_to_fly(self) -> SampledPath:
@@ -97,7 +104,7 @@ class PlanOutcome:
         return self.result.best_path
 
 
-def refine_method(scenario, override: str | None = None) -> str:
+def refine_method(scenario: Scenario, override: str | None = None) -> str:
     """``override``, else the scenario's ``[planner] refine``, else ``"nlp"`` in aircraft mode and
     ``"none"`` in paper mode (the reproduction stays the paper's)."""
     method = override or scenario.planner.refine or ("nlp" if scenario.limits.mode == "aircraft" else "none")
@@ -106,7 +113,7 @@ def refine_method(scenario, override: str | None = None) -> str:
     return method
 
 
-def refine_problem(scenario, limits: Limits):
+def refine_problem(scenario: Scenario, limits: Limits):
     """The :class:`planners.refine.RefineProblem` of a scenario: its terrain, ends, airspace and limits."""
     from planners.refine import RefineProblem  # noqa: PLC0415 (CasADi only when refining)
 
@@ -118,14 +125,14 @@ def refine_problem(scenario, limits: Limits):
     )
 
 
-def refine_settings(scenario):
+def refine_settings(scenario: Scenario):
     """The refinement's settings for a scenario: its ``[planner] samples``, the measured defaults otherwise."""
     from planners.refine import RefineSettings  # noqa: PLC0415
 
     return RefineSettings(samples=int(scenario.planner.samples))
 
 
-def resolve_budget(scenario, budget: int | str | None) -> int | None:
+def resolve_budget(scenario: Scenario, budget: int | str | None) -> int | None:
     """``None`` -> the scenario's ``[planner] budget``; ``"paper"`` -> None; ``"equal"`` -> its evaluations."""
     if budget is None:
         budget = scenario.planner.budget
@@ -139,7 +146,7 @@ def resolve_budget(scenario, budget: int | str | None) -> int | None:
 
 
 def plan(
-    scenario,
+    scenario: Scenario,
     *,
     planner: str | None = None,
     seed: int,

@@ -34,6 +34,7 @@ from typing import Any
 
 from pipeline.batch.jobs import JobSpec
 from pipeline.batch.links import job_page_links
+from pipeline.config.scenario import Scenario
 from pipeline.flyability.verdict import ERROR, VERDICTS
 from pipeline.io import REPORT_JSON, OutputError, fresh_staging_folder, replace_folder, staging_folder, write_report_files, write_text_atomic
 
@@ -402,7 +403,7 @@ def _plan_summary(check_result) -> dict:
     return {"flyable": decide(planned=check_result).verdict == FLYABLE, "violations": counts}
 
 
-def _refinement_record(planned_path, scenario, speed_mps: float) -> dict:
+def _refinement_record(planned_path, scenario: Scenario, speed_mps: float) -> dict:
     """report.json's ``refinement``: path.json's record and the planned checks of the raw and the flown path."""
     from pipeline.flyability.checker import check  # noqa: PLC0415
     from pipeline.flyability.report import judging_limits, planned_from  # noqa: PLC0415

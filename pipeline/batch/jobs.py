@@ -19,7 +19,7 @@ from typing import Any
 
 from pipeline import registry
 from pipeline.config.batch_file import BatchConfig, WindCase
-from pipeline.config.scenario import WindConfig, load_scenario, with_aircraft
+from pipeline.config.scenario import Scenario, WindConfig, load_scenario, with_aircraft
 from pipeline.errors import ConfigError
 from pipeline.planning import refine_method
 from pipeline.seeds import derive_seed
@@ -66,7 +66,7 @@ def _folder_label(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]+", "_", name)
 
 
-def scenario_wind_case(scenario) -> WindCase:
+def scenario_wind_case(scenario: Scenario) -> WindCase:
     """The scenario's own wind as a named case: ``calm`` or e.g. ``w8at270_moderate``."""
     wind = scenario.wind
     from_deg = round(math.degrees(wind.from_rad) % 360.0, 6)
@@ -77,7 +77,7 @@ def scenario_wind_case(scenario) -> WindCase:
     return WindCase(name=name, speed_mps=float(wind.speed_mps), from_deg=from_deg, turbulence=wind.turbulence)
 
 
-def job_scenario(scenario, spec: JobSpec):
+def job_scenario(scenario: Scenario, spec: JobSpec):
     """The scenario with the job's planner, controller, aircraft and wind applied.
 
     Planner and controller options are specific to one implementation: they are kept only when
@@ -102,7 +102,7 @@ def settings_key(resolved_scenario_dict: dict, spec_fields: dict) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def make_job(scenario, *, scenario_ref: str, planner: str, controller: str, aircraft: str, wind: WindCase, repetition: int, root_seed: int,
+def make_job(scenario: Scenario, *, scenario_ref: str, planner: str, controller: str, aircraft: str, wind: WindCase, repetition: int, root_seed: int,
              refine: str | None = None) -> JobSpec:
     """One job: derive its seed and the key of its resolved settings."""
     seed = derive_seed(root_seed, scenario.name, planner, controller, aircraft, wind.name, repetition)

@@ -21,10 +21,14 @@ import argparse
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pipeline.cli.args import output_dir, writes_one_set
 from pipeline.config.bounds import MAX_GROUND_SPEED_MPS, MAX_LOG_SPAN_S
 from pipeline.errors import ConfigError
+
+if TYPE_CHECKING:  # the scenario's type only: this module imports scenarios when it runs
+    from pipeline.config.scenario import Scenario
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -112,7 +116,7 @@ def _skipped_corridor(flown_check, limits) -> list[tuple[str, str]]:
     return [(name, why) for name, why in flown_check.skipped if math.isfinite(kind_of(name).limit_of(limits))]
 
 
-def infer_termination(flown, scenario, planned, speed_mps: float) -> str:
+def infer_termination(flown, scenario: Scenario, planned, speed_mps: float) -> str:
     """``goal_reached`` if the last sample is within the goal radius, else ``goal_not_reached``.
 
     The radius is the scenario's ``[flight] goal_radius_m``, or automatically

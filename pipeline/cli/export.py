@@ -14,9 +14,13 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pipeline.errors import ConfigError
 from pipeline.export.formats import DEFAULT_TOLERANCE_M, FORMATS
+
+if TYPE_CHECKING:  # the scenario's type only: this module imports scenarios when it runs
+    from pipeline.config.scenario import Scenario
 
 FORMAT_NAMES = tuple(FORMATS)
 
@@ -55,7 +59,7 @@ def check_export_args(args, *, have_plan: bool, have_flight: bool) -> None:
     check_formats(args.export if hasattr(args, "export") else [args.format], have_plan=have_plan, have_flight=have_flight)
 
 
-def write_exports(directory: Path, formats, *, scenario, planned_m=None, track=None, tolerance_m: float = DEFAULT_TOLERANCE_M,
+def write_exports(directory: Path, formats, *, scenario: Scenario, planned_m=None, track=None, tolerance_m: float = DEFAULT_TOLERANCE_M,
                   rtl: bool = False) -> bool:
     """Each format beside a run's outputs (``pipeline.export.formats.FORMATS`` names the files); prints
     each file, then the notes and the mission check once; True when the mission keeps the limits."""

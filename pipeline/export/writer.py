@@ -111,7 +111,7 @@ def check_formats(formats, *, have_plan: bool, have_flight: bool) -> None:
             raise ConfigError(f"--export {fmt}: needs a planned path or a flown track", key="export")
 
 
-def export(fmt: str, out_path, *, scenario, planned_m=None, track: Track | None = None,
+def export(fmt: str, out_path, *, scenario: Scenario, planned_m=None, track: Track | None = None,
            tolerance_m: float = DEFAULT_TOLERANCE_M, rtl: bool = False, mission: MissionCheck | None = None) -> ExportResult:
     """Write ``fmt`` to ``out_path`` (atomically); returns the file, the mission check and notes.
 
@@ -142,7 +142,7 @@ def mission_notes(mission: MissionCheck | None) -> tuple[str, ...]:
             f"at most {mission.deviation_max_m:.0f} m from the plan",)
 
 
-def frame_of(scenario):
+def frame_of(scenario: Scenario):
     """The terrain's geo-reference, or JSBSim's default point with a note."""
     geo = getattr(scenario.terrain, "geo", None)
     if geo is not None:
@@ -159,7 +159,7 @@ def to_lla(geo, position_m) -> np.ndarray:
     return np.column_stack([lat, lon, p[:, 2]])
 
 
-def plan_mission(scenario, planned_m, tolerance_m: float = DEFAULT_TOLERANCE_M) -> MissionCheck:
+def plan_mission(scenario: Scenario, planned_m, tolerance_m: float = DEFAULT_TOLERANCE_M) -> MissionCheck:
     """The mission's waypoints for a plan, checked against the scenario's terrain and judging limits."""
     planned = np.asarray(planned_m, dtype=float)
     waypoints = mission_waypoints(planned, tolerance_m)
@@ -198,7 +198,7 @@ def acmi_file_text(job: ExportInput) -> str:
                      track.airspeed_mps, name=job.scenario.aircraft.name, title=job.title)
 
 
-def _map_content(scenario, geo, planned, track, mission) -> tuple[list[Line], list[Marker]]:
+def _map_content(scenario: Scenario, geo, planned, track, mission) -> tuple[list[Line], list[Marker]]:
     lines, markers = [], []
     limits = judging_limits(scenario)
     if planned is not None:

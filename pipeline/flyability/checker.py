@@ -115,6 +115,23 @@ class Violation:
     def terrain_strike(self) -> bool:
         return self.terrain_strike_t_s is not None
 
+    def to_dict(self) -> dict:
+        """The violation as ``report.json`` records it (docs/report-schema.md)."""
+        return {
+            "kind": self.kind,
+            "t_start_s": self.t_start_s,
+            "t_end_s": self.t_end_s,
+            "duration_s": self.duration_s,
+            "worst": self.worst,
+            "limit": self.limit,
+            "margin": self.margin,
+            "unit": self.unit,
+            "sustained": self.sustained,
+            "position_m": list(self.start_position_m),
+            "terrain_strike": self.terrain_strike,
+            "terrain_strike_t_s": self.terrain_strike_t_s,
+        }
+
 
 @dataclass(frozen=True)
 class CheckResult:
@@ -198,6 +215,11 @@ class CheckResult:
     @property
     def length_m(self) -> float:
         return float(self.along_track_m[-1])
+
+    def to_dict(self) -> dict:
+        """The check as ``report.json`` records it: its summary and its violations (the report keeps the
+        two apart, under ``checks`` and ``violations``)."""
+        return {"summary": self.summary(), "violations": [v.to_dict() for v in self.violations]}
 
     def summary(self) -> dict[str, float | int | str | None]:
         """Plain numbers for the report (JSON-safe except for infinite curvature, see report)."""

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.airframe import load_airframe
+from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
 from pipeline.flyability.kinds import kinds
 from planners.altitude_limits import QUANTITIES, AltitudeLimits
@@ -160,7 +161,7 @@ def _planning_margin(limits_config, mode: str, file: str | None) -> float:
     return margin
 
 
-def scenario_limits(scenario) -> Limits:
+def scenario_limits(scenario: Scenario) -> Limits:
     """:func:`resolve_limits` for a scenario, loading the airframe's envelope in aircraft mode."""
     envelope = table = None
     if scenario.limits.mode == "aircraft":
@@ -172,7 +173,7 @@ def scenario_limits(scenario) -> Limits:
     return resolve_limits(scenario.limits, envelope, file=scenario.source, table=table)
 
 
-def make_fitness(scenario, limits: Limits, basis=None):
+def make_fitness(scenario: Scenario, limits: Limits, basis=None):
     """The planner's fitness: the paper's in paper mode, the scale-free aircraft fitness otherwise.
 
     Paper mode uses the paper's formula with ``limits.max_curvature_per_m`` and

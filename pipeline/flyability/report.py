@@ -26,7 +26,7 @@ from aircraft.airframe import load_airframe
 from flightworthy.protocols import Terrain
 from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
-from pipeline.flyability.checker import CheckResult, Violation
+from pipeline.flyability.checker import CheckResult
 from pipeline.flyability.kinds import metres
 from pipeline.flyability.limits import Limits, resolve_limits, scenario_limits
 from pipeline.flyability.trajectory import Trajectory, planned_trajectory, trajectory_from_path
@@ -38,24 +38,6 @@ SCHEMA_VERSION = 1
 
 # ----------------------------------------------------------------------------------------------
 # JSON
-
-
-def violation_record(violation: Violation) -> dict:
-    """One violation as in ``report.json``."""
-    return {
-        "kind": violation.kind,
-        "t_start_s": violation.t_start_s,
-        "t_end_s": violation.t_end_s,
-        "duration_s": violation.duration_s,
-        "worst": violation.worst,
-        "limit": violation.limit,
-        "margin": violation.margin,
-        "unit": violation.unit,
-        "sustained": violation.sustained,
-        "position_m": list(violation.start_position_m),
-        "terrain_strike": violation.terrain_strike,
-        "terrain_strike_t_s": violation.terrain_strike_t_s,
-    }
 
 
 def tracking_from_trajectory(flown: Trajectory | None) -> dict:
@@ -114,7 +96,7 @@ class Report:
             "termination": self.termination,
             "limits": self.limits.to_dict() if self.limits is not None else None,
             "violations": {
-                source: [violation_record(v) for v in c.violations] if c is not None else []
+                source: [v.to_dict() for v in c.violations] if c is not None else []
                 for source, c in checks.items()
             },
             "checks": {source: c.summary() if c is not None else None for source, c in checks.items()},
@@ -134,7 +116,7 @@ class Report:
 def error_report(
     error: BaseException | str,
     *,
-    scenario=None,
+    scenario: Scenario | None = None,
     stage: str = "unknown",
     seed: int | None = None,
     traceback_text: str | None = None,
@@ -186,7 +168,7 @@ def planner_summary(plan) -> dict:
     return {k: v for k, v in out.items() if v is not None}
 
 
-def judging_limits(scenario) -> Limits:
+def judging_limits(scenario: Scenario) -> Limits:
     """The limits a report judges flyability by: always the airframe's.
 
     In aircraft mode these are the scenario's limits (overrides included), the same object the
@@ -206,7 +188,7 @@ def judging_limits(scenario) -> Limits:
                           airframe.envelope, file=scenario.source, table=airframe.envelope_table)
 
 
-def planning_limits_record(scenario) -> dict | None:
+def planning_limits_record(scenario: Scenario) -> dict | None:
     """The limits the planner used (the scenario's), for the record beside the judging limits."""
     if scenario is None or not hasattr(scenario, "limits"):
         return None
@@ -216,7 +198,7 @@ def planning_limits_record(scenario) -> dict | None:
         return None
 
 
-def cruise_speed_mps(scenario) -> float:
+def cruise_speed_mps(scenario: Scenario) -> float:
     """The scenario airframe's cruise speed: the speed planned paths are time-parameterized at."""
     try:
         return float(load_airframe(scenario.aircraft.name).envelope.cruise_speed_mps)
@@ -260,7 +242,7 @@ def map_warnings(report: Mapping) -> list[str]:
     return [outside_map_text(source, record[source]) for source in ("planned", "flown") if record.get(source)]
 
 
-def wind_of(tracking: Mapping | None, scenario) -> tuple[float, float, str] | None:
+def wind_of(tracking: Mapping | None, scenario: Scenario) -> tuple[float, float, str] | None:
     """The wind a flight had, ``(speed_mps, from_rad, turbulence)``: the tracking summary's (what was
     flown, with command-line overrides), else the scenario's; None when neither says."""
     tracking = tracking or {}

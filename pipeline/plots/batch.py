@@ -22,6 +22,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.lines import Line2D
 
+from pipeline.config.scenario import Scenario
 from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.kinds import kind_names
 from pipeline.flyability.verdict import ERROR, VERDICT_MARKERS
@@ -152,7 +153,7 @@ def _scenario_skeleton() -> Skeleton:
     return Skeleton(fig, (top, bar, side), (top, side), colorbar)
 
 
-def scenario_figure(scenario, tracks: list[JobTracks], *, wind=None, dpi: int = PAGE_DPI, reuse: bool = True) -> bytes:
+def scenario_figure(scenario: Scenario, tracks: list[JobTracks], *, wind=None, dpi: int = PAGE_DPI, reuse: bool = True) -> bytes:
     """The scenario's terrain with every job's paths, as PNG bytes (the page embeds them).
 
     Colour = planner; planned dashed, flown solid; the verdict as the marker's shape; the

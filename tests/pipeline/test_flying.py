@@ -69,3 +69,20 @@ def test_jsbsim_starts_at_the_start_positions_latitude_and_longitude():
     true_lon, true_lat = scenario.terrain.geo.enu_to_lonlat(*scenario.start_m[:2])
     metres = math.hypot((lon - float(true_lon)) * 89_500.0, (lat - float(true_lat)) * 111_000.0)
     assert metres <= where["jsbsim_reference_offset_max_m"] + 0.5
+
+
+def test_a_flight_is_frozen_and_renders_its_tracking_json(tmp_path):
+    import dataclasses
+    import json
+
+    from pipeline.flying import write_flight_outputs
+
+    scenario = load_scenario("open_plains")
+    samples = np.linspace(scenario.start_m, scenario.goal_m, 60)
+    flight = fly_scenario(scenario, samples, seed=1, plant="point-mass")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        flight.seed = 2
+    assert not flight.path_samples_m.flags.writeable
+    files = write_flight_outputs(tmp_path, flight, plot=False)
+    assert json.loads(files["tracking.json"].read_text()) == flight.to_dict()
+    assert flight.to_dict()["scenario"] == "open_plains" and flight.to_dict()["plant"] == "point-mass"

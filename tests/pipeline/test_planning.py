@@ -61,6 +61,7 @@ def test_path_json_round_trip_version_2_and_version_1(tmp_path):
     outcome = plan(scenario, planner="cpso", seed=2, budget=200)
     assert outcome.refinement is not None and outcome.refine_method == "nlp"
     file = write_path_json(tmp_path, outcome)
+    assert json.loads(file.read_text()) == json.loads(json.dumps(outcome.to_dict()))  # the outcome renders itself
     read = read_path_json(file)
     assert read.schema_version == PATH_SCHEMA_VERSION == 2
     raw = outcome.result.best_path

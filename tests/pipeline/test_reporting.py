@@ -163,3 +163,11 @@ def test_a_report_is_a_frozen_object_that_renders_itself(made):
     rendered = content.to_dict()
     without_time = {k: v for k, v in made.report.items() if k != "provenance"}  # provenance says when it was rendered
     assert {k: v for k, v in rendered.items() if k != "provenance"} == without_time and json.dumps(rendered, allow_nan=False)
+
+
+def test_a_check_renders_itself_as_the_report_records_it(made):
+    from pipeline.io import json_safe
+
+    for source in ("planned", "flown"):
+        rendered = json_safe(getattr(made, source).to_dict())
+        assert rendered == {"summary": made.report["checks"][source], "violations": made.report["violations"][source]}
