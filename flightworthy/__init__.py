@@ -23,7 +23,8 @@ Example::
 The package is also the ground floor: modules every package may import and that import nothing
 of the project (``tests/test_architecture.py`` checks both): :mod:`flightworthy.settings` (the one
 settings engine), :mod:`flightworthy.geodesy` (WGS 84), :mod:`flightworthy.arrays` (read-only
-arrays) and :mod:`flightworthy.protocols` (the seams: terrain, plant, controller, optimizer).
+arrays), :mod:`flightworthy.protocols` (the seams: terrain, plant, controller, optimizer) and
+:mod:`flightworthy.plugins` (the one loader of ``"package.module:Name"``).
 """
 
 from __future__ import annotations
