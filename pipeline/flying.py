@@ -28,19 +28,22 @@ from aircraft.types import InitialCondition
 from flight.closed_loop import check_rates, fly, initial_condition
 from flight.log import FlightLog, flight_csv_text, tracking_summary
 from flight.reference import distinct_samples, reference_from_samples
-from pipeline.config.scenario import options_error, with_aircraft
-from pipeline.config.settings import SettingsError
+from flightworthy.arrays import readonly
+from flightworthy.geodesy import DEFAULT_LON_LAT_DEG
+from flightworthy.plugins import PluginError, is_plugin, load_plugin
+from flightworthy.protocols import Terrain
+from flightworthy.settings import SettingsError
+from pipeline.config.scenario import Scenario, options_error, with_aircraft
 from pipeline.errors import ConfigError
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
-from pipeline.registry import CONTROLLERS, PLANTS, PluginError, is_plugin, load_plugin, unknown_name
-from planners.georef import DEFAULT_LON_LAT_DEG
+from pipeline.registry import CONTROLLERS, PLANTS, unknown_name
 
 TRACKING_SCHEMA_VERSION = 1
 PATH_END_TOLERANCE_M = 0.01  # a path's ends are the scenario's start and goal, to rounding
 
 
 @dataclass(frozen=True)
-class FlightOutcome:
+class FlightResult:
     """One flight of a scenario: its log, tracking summary and the settings it was flown with."""
 
     scenario: str
@@ -56,9 +59,12 @@ class FlightOutcome:
     tracking: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        samples = np.array(self.path_samples_m, dtype=float, copy=True)
-        samples.setflags(write=False)
-        object.__setattr__(self, "path_samples_m", samples)
+        object.__setattr__(self, "path_samples_m", readonly(self.path_samples_m))
+
+    def to_dict(self) -> dict[str, Any]:
+        """``tracking.json``: the tracking summary and the settings the flight was flown with, JSON-safe
+        (the flight's samples are ``flight.csv``, :func:`write_flight_csv`)."""
+        return json_safe(dict(self.tracking))
 
     def settings(self) -> dict:
         return {
@@ -68,7 +74,7 @@ class FlightOutcome:
         }
 
 
-def check_path_belongs(planned, scenario, file: str) -> None:
+def check_path_belongs(planned, scenario: Scenario, file: str) -> None:
     """ConfigError unless the planned path (a ``path.json`` read back) belongs to ``scenario``: planned
     for the scenario of that name, starting at its start, ending at its goal, waypoints inside its map.
 
@@ -96,7 +102,7 @@ def check_path_belongs(planned, scenario, file: str) -> None:
                           file=file, key="waypoints_m")
 
 
-def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, terrain, source: str | None = None,
+def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, terrain: Terrain, source: str | None = None,
                     envelope_table=None):
     """A controller from the registry or a ``"package.module:Name"`` string; ConfigError if unknown or bad options.
 
@@ -132,7 +138,7 @@ def _start(reference, table, wind_mps) -> InitialCondition:
     return dataclasses.replace(initial, flight_path_rad=gamma)
 
 
-def flight_limits(scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:
+def flight_limits(scenario: Scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:
     """Goal radius and time-out: the scenario's, or automatic when 0 (see the scenario schema)."""
     radius = scenario.flight.goal_radius_m or max(3.0 * cruise_speed_mps / rate_hz, 0.02 * path_length_m)
     max_time = scenario.flight.max_time_s or 2.0 * path_length_m / cruise_speed_mps + 60.0
@@ -148,7 +154,7 @@ def _reference(path_samples_m, path_source: str | None):
                           key="samples_m") from None
 
 
-def _plant_dt_s(scenario, plant: str, aircraft_name: str) -> float:
+def _plant_dt_s(scenario: Scenario, plant: str, aircraft_name: str) -> float:
     """The plant's step: the scenario's ``[flight] plant_rate_hz``, else the airframe's (JSBSim) or 120 Hz."""
     if scenario.flight.plant_rate_hz:
         return 1.0 / scenario.flight.plant_rate_hz
@@ -159,7 +165,7 @@ def _plant_dt_s(scenario, plant: str, aircraft_name: str) -> float:
     return 1.0 / 120.0
 
 
-def check_controller_rate(scenario, *, aircraft: str | None = None, plant: str = "jsbsim") -> float:
+def check_controller_rate(scenario: Scenario, *, aircraft: str | None = None, plant: str = "jsbsim") -> float:
     """The plant's step (s) after checking the controller rate against it: a ConfigError naming
     ``[controller] rate_hz``. ``fly`` calls it before planning, the flight before the controller is
     built (an NMPC may compile its QP first)."""
@@ -171,9 +177,9 @@ def check_controller_rate(scenario, *, aircraft: str | None = None, plant: str =
     return dt_s
 
 
-def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, controller: str | None = None,
+def fly_scenario(scenario: Scenario, path_samples_m, *, aircraft: str | None = None, controller: str | None = None,
                  wind: tuple[float, float] | None = None, turbulence: str | None = None, seed: int,
-                 plant: str = "jsbsim", callback=None, path_source: str | None = None) -> FlightOutcome:
+                 plant: str = "jsbsim", callback=None, path_source: str | None = None) -> FlightResult:
     """Fly ``path_samples_m`` (n, 3) over ``scenario``'s terrain.
 
     ``wind`` is ``(speed_mps, from_rad)`` (meteorological: where it blows FROM, clockwise from
@@ -220,19 +226,17 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
                   terrain=terrain, callback=callback)
     finally:
         sim.close()
-    outcome = FlightOutcome(
+    outcome = FlightResult(
         scenario=scenario.name, aircraft=aircraft_name, controller=controller_name, plant=plant, seed=int(seed),
         wind_speed_mps=float(speed_mps), wind_from_rad=float(from_rad), turbulence=turbulence,
         path_samples_m=np.asarray(path_samples_m, dtype=float), log=log, tracking={},
     )
     merged = len(path_samples_m) - len(distinct_samples(path_samples_m))  # repeated samples, flown as one
-    object.__setattr__(outcome, "tracking", {**tracking_summary(log), **outcome.settings(),
-                                             "path_samples_merged": merged, **(where or {}),
-                                             "schema_version": TRACKING_SCHEMA_VERSION})
-    return outcome
+    return dataclasses.replace(outcome, tracking={**tracking_summary(log), **outcome.settings(), "path_samples_merged": merged,
+                                                  **(where or {}), "schema_version": TRACKING_SCHEMA_VERSION})
 
 
-def plant_reference(terrain, *, source: str | None = None):
+def plant_reference(terrain: Terrain, *, source: str | None = None):
     """JSBSim's geodetic reference (the ENU origin's latitude and longitude) and what the report says of it
     (flat ``jsbsim_reference*`` keys, so that the report's tracking table shows them).
 
@@ -260,7 +264,7 @@ def plant_reference(terrain, *, source: str | None = None):
                        "jsbsim_reference": f"the terrain's geo-reference, {crs}", "jsbsim_reference_offset_max_m": offset_m}
 
 
-def _ltp_offset_max_m(terrain, geo, reference, js) -> float:
+def _ltp_offset_max_m(terrain: Terrain, geo, reference, js) -> float:
     """The largest distance, over the map's corners and edge midpoints, between the true geodetic
     position of a map point and the one JSBSim's local tangent plane gives it (metres)."""
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
@@ -279,12 +283,12 @@ def write_flight_csv(path: str | Path, log: FlightLog) -> Path:
     return write_text_atomic(path, flight_csv_text(log))
 
 
-def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terrain=None, plot: bool = True) -> dict:
+def write_flight_outputs(directory: str | Path, outcome: FlightResult, *, terrain: Terrain | None = None, plot: bool = True) -> dict:
     """Write ``flight.csv``, ``tracking.json`` and (with ``terrain``) ``flight.png``; returns their paths."""
     directory = Path(directory)
     files = {
         "flight.csv": write_flight_csv(directory / "flight.csv", outcome.log),
-        "tracking.json": write_json_atomic(directory / "tracking.json", json_safe(dict(outcome.tracking))),
+        "tracking.json": write_json_atomic(directory / "tracking.json", outcome.to_dict()),
     }
     if plot and terrain is not None:
         from pipeline.plots.flight import write_flight_png  # noqa: PLC0415 (matplotlib only when drawing)

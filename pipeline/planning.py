@@ -19,17 +19,18 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from flightworthy.arrays import readonly
 from pipeline.config.bounds import MAX_COORDINATE_M
-from pipeline.config.scenario import options_error
+from pipeline.config.scenario import Scenario, options_error
 from pipeline.errors import ConfigError
 from pipeline.flyability.limits import Limits, flight_margins, make_fitness, scenario_limits
 from pipeline.io import write_json_atomic
 from pipeline.registry import REFINEMENTS
-from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer
+from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer, same_planner
 from planners.path import Path as SampledPath
 from planners.path import SplineBasis, resample
 from planners.resolution import (
@@ -41,6 +42,9 @@ from planners.resolution import (
     terrain_spacing_m,
 )
 
+if TYPE_CHECKING:  # the refinement's type only: CasADi is imported when a path is refined
+    from planners.refine import RefineResult
+
 # 2: the path to fly at the top level, the planner's own path under "raw", the "refinement" record
 PATH_SCHEMA_VERSION = 2
 READABLE_PATH_SCHEMAS = (1, 2)
@@ -48,14 +52,14 @@ PAPER_MAP_UNITS = 100.0
 FITNESS_TERMS = ("total", "length", "curvature", "climb", "collision")
 
 
-def scenario_basis(scenario) -> SplineBasis:
+def scenario_basis(scenario: Scenario) -> SplineBasis:
     """The spline basis the planners' fitness samples: the scenario's ``[planner] waypoints`` and
     ``samples``; in aircraft mode at least enough samples to put one every half terrain detail over 1.5
     times the straight distance (:func:`fitness_samples`), so no ridge fits between two of them."""
     return SplineBasis(scenario.planner.waypoints, fitness_samples(scenario))
 
 
-def fitness_samples(scenario) -> int:
+def fitness_samples(scenario: Scenario) -> int:
     """The fitness's sample count: ``[planner] samples``, raised in aircraft mode by the terrain's detail
     (:func:`planners.resolution.terrain_spacing_m`, capped at MAX_FITNESS_SAMPLES); paper mode keeps the paper's."""
     samples = int(scenario.planner.samples)
@@ -66,7 +70,7 @@ def fitness_samples(scenario) -> int:
     return samples_for(FITNESS_STRETCH * distance, spacing, minimum=samples, maximum=MAX_FITNESS_SAMPLES)
 
 
-def decision_bounds(scenario, basis: SplineBasis | None = None) -> Bounds:
+def decision_bounds(scenario: Scenario, basis: SplineBasis | None = None) -> Bounds:
     """Box of the decision vector ``[x1, y1, z1, ...]``: the map in x and y, ``[0, ceiling_m]`` in z."""
     basis = basis or scenario_basis(scenario)
     (x0, x1), (y0, y1) = scenario.terrain.x_bounds_m, scenario.terrain.y_bounds_m
@@ -89,7 +93,7 @@ class Problem:
         return iter((self.fitness, self.bounds))
 
 
-def build_problem(scenario, limits: Limits | None = None) -> Problem:
+def build_problem(scenario: Scenario, limits: Limits | None = None) -> Problem:
     """Fitness, bounds, limits and basis of ``scenario`` (limits resolved from it unless given)."""
     limits = limits or scenario_limits(scenario)
     basis = scenario_basis(scenario)
@@ -106,11 +110,15 @@ class PlanOutcome:
     budget: int | None  # None = the paper's iteration counts
     result: OptimizeResult
     limits: Limits
-    refinement: Any = None  # a planners.refine.RefineResult, None when not refined
+    refinement: RefineResult | None = None  # None when not refined
     refine_method: str = "none"
     # the path to fly and the planner's own, as written to path.json (resampled to written_spacing_m);
     # None: as the planner and the refinement gave them
     written: tuple[SampledPath, SampledPath] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``path.json`` payload (:func:`path_json`)."""
+        return path_json(self)
 
     @property
     def path_to_fly(self) -> SampledPath:
@@ -146,7 +154,7 @@ def written_paths(outcome: PlanOutcome) -> PlanOutcome:
     return dataclasses.replace(outcome, written=dense)
 
 
-def refine_method(scenario, override: str | None = None) -> str:
+def refine_method(scenario: Scenario, override: str | None = None) -> str:
     """``override``, else the scenario's ``[planner] refine``, else ``"nlp"`` in aircraft mode and
     ``"none"`` in paper mode (the reproduction stays the paper's)."""
     method = override or scenario.planner.refine or ("nlp" if scenario.limits.mode == "aircraft" else "none")
@@ -155,7 +163,7 @@ def refine_method(scenario, override: str | None = None) -> str:
     return method
 
 
-def refine_problem(scenario, limits: Limits):
+def refine_problem(scenario: Scenario, limits: Limits):
     """The :class:`planners.refine.RefineProblem` of a scenario: its terrain, ends, airspace and limits."""
     from planners.refine import RefineProblem  # noqa: PLC0415 (CasADi only when refining)
 
@@ -170,7 +178,7 @@ def refine_problem(scenario, limits: Limits):
 
 
 
-def refine_settings(scenario):
+def refine_settings(scenario: Scenario):
     """The refinement's settings for a scenario: its ``[planner] samples`` as the fewest constraint samples,
     the measured defaults otherwise."""
     from planners.refine import RefineSettings  # noqa: PLC0415
@@ -178,7 +186,7 @@ def refine_settings(scenario):
     return RefineSettings(samples=int(scenario.planner.samples))
 
 
-def resolve_budget(scenario, budget: int | str | None) -> int | None:
+def resolve_budget(scenario: Scenario, budget: int | str | None) -> int | None:
     """``None`` -> the scenario's ``[planner] budget``; ``"paper"`` -> None; ``"equal"`` -> its evaluations."""
     if budget is None:
         budget = scenario.planner.budget
@@ -192,7 +200,7 @@ def resolve_budget(scenario, budget: int | str | None) -> int | None:
 
 
 def plan(
-    scenario,
+    scenario: Scenario,
     *,
     planner: str | None = None,
     seed: int,
@@ -204,15 +212,16 @@ def plan(
 ) -> PlanOutcome:
     """Plan ``scenario`` with ``planner`` (default: the scenario's) from ``seed``, then refine the path.
 
-    The scenario's ``[planner] options`` apply when ``planner`` is the scenario's own planner (they
-    are that planner's settings); another planner runs with its defaults. ``refine`` (``"nlp"`` or
+    The scenario's ``[planner] options`` apply when ``planner`` is the scenario's own planner, by
+    name or by reference (``"planners.ipso:IPSO"`` for ``"ipso"``: they are that planner's
+    settings); another planner runs with its defaults. ``refine`` (``"nlp"`` or
     ``"none"``) overrides :func:`refine_method`; a refinement that does not converge keeps the
     planner's path (``outcome.path_to_fly``) and says so in ``outcome.refinement``. ``on_refine`` is
     called when the refinement starts (a batch job's progress phase).
     """
     method = refine_method(scenario, refine)
     name = planner or scenario.planner.name
-    options = dict(scenario.planner.options) if name == scenario.planner.name else {}
+    options = dict(scenario.planner.options) if same_planner(name, scenario.planner.name) else {}
     try:
         optimizer = make_optimizer(name, options)
     except SettingsError as error:
@@ -320,9 +329,7 @@ class PlannedPath:
         if self.raw_samples_m is None:
             object.__setattr__(self, "raw_samples_m", self.samples_m)
         for name in ("waypoints_m", "samples_m", "history_evaluations", "history_best", "raw_waypoints_m", "raw_samples_m"):
-            array = np.array(getattr(self, name), dtype=float, copy=True)
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
+            object.__setattr__(self, name, readonly(getattr(self, name)))
 
     @property
     def raw(self) -> PlannedPath:

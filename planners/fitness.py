@@ -1,7 +1,7 @@
 """The IPSO paper's path fitness (§1.2), vectorized over a population of decision vectors.
 
 ``F_total = F_length + F_curvature + F_climb + F_collision`` with the paper's constants. The paper
-is ambiguous in three places; this module reads it as follows (README, "The paper's fitness"):
+is ambiguous in three places; this module reads it as follows (docs/algorithms.md, "The paper's fitness and our readings of it"):
 
 * **Curvature accumulation.** ``kappa_t`` is evaluated analytically at the interior samples
   ``t = 2 .. n-1`` (1-based; the end samples are excluded as in the paper's sum). ``p`` is a running
@@ -13,7 +13,8 @@ is ambiguous in three places; this module reads it as follows (README, "The pape
   an order of magnitude above the paper's reported best fitness (~160), so two other readings are
   selectable for the reproduction: ``"accumulated"`` (``F_curvature`` = the final running total,
   i.e. the plain sum of the increments) and ``"per_sample_squared"`` (no accumulation, the sum of
-  the squared per-sample increments). README "The paper's fitness" gives the evidence.
+  the squared per-sample increments). docs/algorithms.md, "The paper's fitness and our readings of it"
+  gives the evidence.
 * **Climb.** Per segment between consecutive samples, ``theta = atan(|dz| / h)``; the penalty is
   ``(theta - theta_max)^2`` above the limit, ``1000`` for a vertical segment (``h = 0``, ``dz != 0``),
   and 0 otherwise; ``F_climb`` is the plain sum over the ``n - 1`` segments.
@@ -30,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flightworthy.protocols import Terrain
 from planners.geometry import curvature_components
 from planners.path import Path, PathSamples, SplineBasis
 
@@ -155,7 +157,7 @@ def _climb_cost(horizontal2: np.ndarray, dz: np.ndarray, dz2: np.ndarray, theta_
     return _row_sums(penalty.reshape(shape))
 
 
-def collision_penalty(points_m: np.ndarray, terrain, length: np.ndarray) -> np.ndarray:
+def collision_penalty(points_m: np.ndarray, terrain: Terrain, length: np.ndarray) -> np.ndarray:
     """Paper's step collision cost ``1000 (1 + F_length / 1000)`` if any sample is underground."""
     ground = terrain.height(points_m[..., 0], points_m[..., 1])
     hit = np.any(points_m[..., 2] < ground, axis=-1)
@@ -207,7 +209,7 @@ def _curvature_squared(v: np.ndarray, a: np.ndarray) -> np.ndarray:
     return kappa2
 
 
-def _any_below_terrain(terrain, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+def _any_below_terrain(terrain: Terrain, x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
     """Per path, whether any sample is strictly below the terrain (the terrain's faster exact test if it has one)."""
     any_below = getattr(terrain, "any_below", None)
     if any_below is not None:

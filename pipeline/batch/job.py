@@ -33,6 +33,8 @@ from pathlib import Path
 from typing import Any
 
 from pipeline.batch.jobs import JobSpec
+from pipeline.batch.links import job_page_links
+from pipeline.config.scenario import Scenario
 from pipeline.flyability.verdict import ERROR, VERDICTS
 from pipeline.io import REPORT_JSON, OutputError, fresh_staging_folder, replace_folder, staging_folder, write_report_files, write_text_atomic
 
@@ -248,7 +250,6 @@ def _write_job_files(spec: JobSpec, folder: Path, summary: JobSummary, result: J
 def error_result(spec: JobSpec, message: str, details: str = "", *, stage: str = "job") -> JobResult:
     """An ERROR report for a job that failed (an exception, or a worker that died)."""
     try:
-        from pipeline.batch.report import job_page_links  # noqa: PLC0415
         from pipeline.flyability.html import render_html  # noqa: PLC0415
         from pipeline.flyability.report import error_report  # noqa: PLC0415
 
@@ -324,14 +325,13 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     """
     # heavy imports (JSBSim, CasADi, matplotlib) only where a job runs
     from pipeline.batch.jobs import job_scenario  # noqa: PLC0415
-    from pipeline.batch.report import job_page_links  # noqa: PLC0415
     from pipeline.config.scenario import load_scenario  # noqa: PLC0415
     from pipeline.flyability.limits import scenario_limits  # noqa: PLC0415
     from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415
     from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
     from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
     from pipeline.planning import plan, read_path_json, resolve_budget, write_path_json  # noqa: PLC0415
-    from pipeline.reporting import make_check_report  # noqa: PLC0415
+    from pipeline.reporting import CheckRequest, make_check_report  # noqa: PLC0415
 
     phase = PhaseFile(job_dir)
     phase("planning")
@@ -376,12 +376,12 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     t0, c0 = time.perf_counter(), time.process_time()
     phase("reporting")
     record = _refinement_record(planned_path, scenario, speed_mps)
-    made = make_check_report(
+    made = make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=spec.seed, planner=planner_summary(planned_path), speed_mps=speed_mps,
         extra={"refinement": record},
         links=job_page_links(spec.rel_dir),
-    )
+    ))
     log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
     log.info("  checking and drawing took %.2f s CPU", time.process_time() - c0)
     metrics = _metrics(made, planned_path.fitness["total"], planned.length_m, tracking, termination)
@@ -403,7 +403,7 @@ def _plan_summary(check_result) -> dict:
     return {"flyable": decide(planned=check_result).verdict == FLYABLE, "violations": counts}
 
 
-def _refinement_record(planned_path, scenario, speed_mps: float) -> dict:
+def _refinement_record(planned_path, scenario: Scenario, speed_mps: float) -> dict:
     """report.json's ``refinement``: path.json's record and the planned checks of the raw and the flown path."""
     from pipeline.flyability.checker import check  # noqa: PLC0415
     from pipeline.flyability.report import judging_limits, planned_from  # noqa: PLC0415

@@ -21,8 +21,8 @@ from pathlib import Path
 from pipeline.batch.job import JobSummary
 from pipeline.batch.jobs import JobSpec
 from pipeline.batch.refinement import refinement_rates, refinement_section
-from pipeline.flyability.kinds import VIOLATION_COLUMNS
-from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE
+from pipeline.flyability.kinds import violation_columns
+from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE, VERDICT_CELL_COLOURS
 from pipeline.io import write_json_atomic, write_text_atomic
 
 logger = logging.getLogger(__name__)
@@ -33,18 +33,10 @@ table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; text-align: left; }
 th { background: #eee; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
-.FLYABLE { background: #c7ecc9; } .NOT_FLYABLE { background: #f7c5c2; } .ERROR { background: #d9d9d9; }
+""" + " ".join(f".{verdict} {{ background: {colour}; }}" for verdict, colour in VERDICT_CELL_COLOURS.items()) + """
 img { max-width: 100%; border: 1px solid #ccc; }
 .note { color: #a40; font-weight: bold; }
 """
-
-
-def job_page_links(rel_dir: str) -> tuple[tuple[str, str], ...]:
-    """The links at the top of a job's page (``OUT/<scenario>/.../report.html``): its scenario's page
-    and the batch index, relative so that the folder can be moved or served anywhere."""
-    up = "../" * rel_dir.count("/")
-    scenario = rel_dir.split("/", 1)[0]
-    return ((f"scenario {scenario}", f"{up}report.html"), ("all scenarios (batch index)", f"{up}../index.html"))
 
 
 def dominant_problem(summaries: Sequence[JobSummary]) -> str:
@@ -58,7 +50,7 @@ def dominant_problem(summaries: Sequence[JobSummary]) -> str:
     for summary in summaries:
         if summary.verdict == FLYABLE:
             continue
-        for column in VIOLATION_COLUMNS:
+        for column in violation_columns():
             if summary.violation_count(column):
                 counts[column] += 1
         termination = summary.metrics.termination
@@ -68,7 +60,7 @@ def dominant_problem(summaries: Sequence[JobSummary]) -> str:
             counts["error"] += 1
     if not counts:
         return ""
-    order = list(VIOLATION_COLUMNS)
+    order = list(violation_columns())
     kind, count = min(counts.items(), key=lambda kv: (-kv[1], order.index(kv[0]) if kv[0] in order else len(order), kv[0]))
     return f"{kind} ({count} of {len(summaries)} jobs)"
 

@@ -21,10 +21,14 @@ import argparse
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pipeline.cli.args import output_dir, writes_one_set
 from pipeline.config.bounds import MAX_GROUND_SPEED_MPS, MAX_LOG_SPAN_S
 from pipeline.errors import ConfigError
+
+if TYPE_CHECKING:  # the scenario's type only: this module imports scenarios when it runs
+    from pipeline.config.scenario import Scenario
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -48,6 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.config.scenario import load_scenario
     from pipeline.flyability.checker import FLOWN_TOLERANCE
+    from pipeline.flyability.flight_log import read_flight_log
     from pipeline.flyability.report import (
         cruise_speed_mps,
         exit_code,
@@ -56,9 +61,9 @@ def run(args: argparse.Namespace) -> int:
         planned_from,
         planner_summary,
     )
-    from pipeline.flyability.trajectory import check_terrain_column, read_flight_log
+    from pipeline.flyability.trajectory import check_terrain_column
     from pipeline.planning import read_path_json
-    from pipeline.reporting import make_check_report
+    from pipeline.reporting import CheckRequest, make_check_report
 
     tolerance = FLOWN_TOLERANCE if args.tolerance is None else args.tolerance
     if not (0 <= args.min_duration_s <= MAX_LOG_SPAN_S and 0 <= tolerance <= 10.0
@@ -82,11 +87,11 @@ def run(args: argparse.Namespace) -> int:
     termination = args.termination or (tracking or {}).get("termination")
     if termination is None:
         termination = infer_termination(flown, scenario, planned, speed_mps)
-    made = make_check_report(
+    made = make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=(planner or {}).get("seed"), planner=planner,
         speed_mps=speed_mps, min_duration_s=args.min_duration_s, flown_tolerance=tolerance, figures=not args.no_figures,
-    )
+    ))
     paths = made.write(args.out)
     print(f"{made.verdict.verdict}: {scenario.name}")
     for reason in made.verdict.reasons:
@@ -111,7 +116,7 @@ def _skipped_corridor(flown_check, limits) -> list[tuple[str, str]]:
     return [(name, why) for name, why in flown_check.skipped if math.isfinite(kind_of(name).limit_of(limits))]
 
 
-def infer_termination(flown, scenario, planned, speed_mps: float) -> str:
+def infer_termination(flown, scenario: Scenario, planned, speed_mps: float) -> str:
     """``goal_reached`` if the last sample is within the goal radius, else ``goal_not_reached``.
 
     The radius is the scenario's ``[flight] goal_radius_m``, or automatically

@@ -8,7 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.airframe import load_airframe
+from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
+from pipeline.flyability.kinds import kinds
 from planners.altitude_limits import QUANTITIES, AltitudeLimits
 from planners.fitness import PaperFitness
 from planners.fitness_aircraft import AircraftFitness
@@ -56,6 +58,9 @@ class Limits:
             "max_lateral_deviation_m": self.max_lateral_deviation_m if math.isfinite(self.max_lateral_deviation_m) else None,
             "max_vertical_deviation_m": self.max_vertical_deviation_m if math.isfinite(self.max_vertical_deviation_m) else None,
         }
+        for kind in kinds():  # a kind whose limit is its own, not a field here (pipeline.flyability.kinds)
+            if not hasattr(self, kind.limit):
+                out[kind.limit] = kind.default_limit if math.isfinite(kind.default_limit) else None
         if self.along is not None:
             out["by_altitude"] = {"altitude_m": self.along.altitude_m.tolist(),
                                   **{name: getattr(self.along, name).tolist() for name in ALTITUDE_QUANTITIES}}
@@ -78,7 +83,7 @@ PAPER_LIMITS = Limits(
 )
 
 
-# --- resolution from a scenario's [limits] section (issue 6, item 1) ------------------------------
+# --- resolution from a scenario's [limits] section (docs/algorithms.md, "Limits and aircraft-mode planning") ---
 
 LIMIT_KEYS = ("max_curvature_per_m", "max_climb_rad", "max_descent_rad", "min_clearance_m")
 CORRIDOR_KEYS = ("max_lateral_deviation_m", "max_vertical_deviation_m")
@@ -157,7 +162,7 @@ def _planning_margin(limits_config, mode: str, file: str | None) -> float:
     return margin
 
 
-def scenario_limits(scenario) -> Limits:
+def scenario_limits(scenario: Scenario) -> Limits:
     """:func:`resolve_limits` for a scenario, loading the airframe's envelope in aircraft mode."""
     envelope = table = None
     if scenario.limits.mode == "aircraft":
@@ -169,7 +174,7 @@ def scenario_limits(scenario) -> Limits:
     return resolve_limits(scenario.limits, envelope, file=scenario.source, table=table)
 
 
-def flight_margins(scenario, limits: Limits) -> tuple[float, float]:
+def flight_margins(scenario: Scenario, limits: Limits) -> tuple[float, float]:
     """The margins a plan keeps for the flight that will follow it, metres (docs/algorithms.md, "Margins
     for the flight"): vertical, above the clearance and below the ceiling: the airframe's measured vertical
     tracking error in the scenario's turbulence (its ``[tracking]`` table) plus the 0.25 m a written
@@ -185,7 +190,7 @@ def flight_margins(scenario, limits: Limits) -> tuple[float, float]:
     return vertical, max(corridor, tracking.lateral_error_m(turbulence))
 
 
-def make_fitness(scenario, limits: Limits, basis=None):
+def make_fitness(scenario: Scenario, limits: Limits, basis=None):
     """The planner's fitness: the paper's in paper mode, the scale-free aircraft fitness otherwise.
 
     Paper mode uses the paper's formula with ``limits.max_curvature_per_m`` and

@@ -1,7 +1,7 @@
 """The content of one job's flyability report: the ``report.json`` dict (schema: docs/report-schema.md).
 
-* :func:`build_report` assembles the JSON-ready dict from the checks, the verdict and what the job
-  knows (scenario, planner terms, tracking, termination, seed);
+* :class:`Report` holds the checks, the verdict and what the job knows (scenario, planner terms,
+  tracking, termination, seed) and renders itself as the JSON-ready dict (:meth:`Report.to_dict`);
 * :func:`error_report` is the report of a job that failed (verdict ``ERROR``, message, traceback);
 * :func:`judging_limits` and :func:`cruise_speed_mps`: what a report judges by.
 
@@ -15,17 +15,22 @@ from __future__ import annotations
 import dataclasses
 import math
 import traceback as traceback_module
+import types
 from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from aircraft.airframe import load_airframe
+from flightworthy.protocols import Terrain
+from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
-from pipeline.flyability.checker import CheckResult, Violation
+from pipeline.flyability.checker import CheckResult
 from pipeline.flyability.kinds import metres
 from pipeline.flyability.limits import Limits, resolve_limits, scenario_limits
 from pipeline.flyability.trajectory import Trajectory, planned_trajectory, trajectory_from_path
-from pipeline.flyability.verdict import FLYABLE, Verdict, decide, exit_code_for_verdicts
+from pipeline.flyability.verdict import Verdict, decide, exit_code_for_verdicts
 from pipeline.io import json_safe, provenance
 
 SCHEMA_VERSION = 1
@@ -33,24 +38,6 @@ SCHEMA_VERSION = 1
 
 # ----------------------------------------------------------------------------------------------
 # JSON
-
-
-def violation_record(violation: Violation) -> dict:
-    """One violation as in ``report.json``."""
-    return {
-        "kind": violation.kind,
-        "t_start_s": violation.t_start_s,
-        "t_end_s": violation.t_end_s,
-        "duration_s": violation.duration_s,
-        "worst": violation.worst,
-        "limit": violation.limit,
-        "margin": violation.margin,
-        "unit": violation.unit,
-        "sustained": violation.sustained,
-        "position_m": list(violation.start_position_m),
-        "terrain_strike": violation.terrain_strike,
-        "terrain_strike_t_s": violation.terrain_strike_t_s,
-    }
 
 
 def tracking_from_trajectory(flown: Trajectory | None) -> dict:
@@ -61,61 +48,75 @@ def tracking_from_trajectory(flown: Trajectory | None) -> dict:
     return {"cross_track_rms_m": float(np.sqrt(np.mean(e**2))), "cross_track_max_m": float(np.max(np.abs(e)))}
 
 
-def build_report(
-    *,
-    verdict: Verdict,
-    limits: Limits | None = None,
-    planned: CheckResult | None = None,
-    flown: CheckResult | None = None,
-    scenario=None,
-    tracking: Mapping | None = None,
-    termination: str | None = None,
-    seed: int | None = None,
-    planner: Mapping | None = None,
-    speed_mps: float | None = None,
-    error: Mapping | None = None,
-    extra: Mapping | None = None,
-) -> dict:
-    """The ``report.json`` dict (docs/report-schema.md), JSON-safe.
+@dataclass(frozen=True)
+class Report:
+    """One flyability report: the verdict, the checks it was reached on and what the job knows.
 
     ``planner`` holds what ``path.json`` says about the plan (``name``, ``fitness`` terms,
     ``evaluations``, ``seed``); ``tracking`` is the flight's tracking summary; ``speed_mps`` the
-    speed the planned path was time-parameterized at; ``error`` {``message``, ``traceback``, ``stage``}
-    for ERROR reports.
+    speed the planned path was time-parameterized at; ``error`` {``message``, ``traceback``,
+    ``stage``} for ERROR reports; ``extra`` adds top-level entries (a batch job's ``refinement``
+    record, ``flown_tolerance``, ...). :meth:`to_dict` renders it as ``report.json``
+    (docs/report-schema.md, :data:`SCHEMA_VERSION`).
     """
-    checks = {"planned": planned, "flown": flown}
-    report = {
-        "schema_version": SCHEMA_VERSION,
-        "verdict": verdict.verdict,
-        "reasons": list(verdict.reasons),
-        "basis": verdict.basis,
-        "diagnosis": verdict.diagnosis,
-        "scenario": getattr(scenario, "name", None),
-        "seed": seed,
-        "termination": termination,
-        "limits": limits.to_dict() if limits is not None else None,
-        "violations": {
-            source: [violation_record(v) for v in c.violations] if c is not None else []
-            for source, c in checks.items()
-        },
-        "checks": {source: c.summary() if c is not None else None for source, c in checks.items()},
-        "min_duration_s": next((c.min_duration_s for c in checks.values() if c is not None), None),
-        "planned_speed_mps": speed_mps,
-        "tracking": dict(tracking or {}),
-        "planner": dict(planner or {}),
-        "provenance": provenance(scenario),
-    }
-    if error is not None:
-        report["error"] = dict(error)
-    if extra:
-        report.update(extra)
-    return json_safe(report)
+
+    verdict: Verdict
+    limits: Limits | None = None
+    planned: CheckResult | None = None
+    flown: CheckResult | None = None
+    scenario: Scenario | None = None
+    tracking: Mapping[str, Any] = field(default_factory=dict)
+    termination: str | None = None
+    seed: int | None = None
+    planner: Mapping[str, Any] = field(default_factory=dict)
+    speed_mps: float | None = None
+    error: Mapping[str, Any] | None = None
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("tracking", "planner", "extra"):
+            object.__setattr__(self, name, types.MappingProxyType(dict(getattr(self, name) or {})))
+        if self.error is not None:
+            object.__setattr__(self, "error", types.MappingProxyType(dict(self.error)))
+
+    def checks(self) -> dict[str, CheckResult | None]:
+        return {"planned": self.planned, "flown": self.flown}
+
+    def to_dict(self) -> dict:
+        """The ``report.json`` dict (docs/report-schema.md), JSON-safe; ``provenance`` says when it was rendered."""
+        checks = self.checks()
+        report = {
+            "schema_version": SCHEMA_VERSION,
+            "verdict": self.verdict.verdict,
+            "reasons": list(self.verdict.reasons),
+            "basis": self.verdict.basis,
+            "diagnosis": self.verdict.diagnosis,
+            "scenario": getattr(self.scenario, "name", None),
+            "seed": self.seed,
+            "termination": self.termination,
+            "limits": self.limits.to_dict() if self.limits is not None else None,
+            "violations": {
+                source: [v.to_dict() for v in c.violations] if c is not None else []
+                for source, c in checks.items()
+            },
+            "checks": {source: c.summary() if c is not None else None for source, c in checks.items()},
+            "min_duration_s": next((c.min_duration_s for c in checks.values() if c is not None), None),
+            "planned_speed_mps": self.speed_mps,
+            "tracking": dict(self.tracking),
+            "planner": dict(self.planner),
+            "provenance": provenance(self.scenario),
+        }
+        if self.error is not None:
+            report["error"] = dict(self.error)
+        if self.extra:
+            report.update(self.extra)
+        return json_safe(report)
 
 
 def error_report(
     error: BaseException | str,
     *,
-    scenario=None,
+    scenario: Scenario | None = None,
     stage: str = "unknown",
     seed: int | None = None,
     traceback_text: str | None = None,
@@ -129,10 +130,8 @@ def error_report(
     else:
         message = str(error)
     verdict = decide(error=f"{stage} failed: {message}")
-    return build_report(
-        verdict=verdict, scenario=scenario, seed=seed, limits=limits,
-        error={"stage": stage, "message": message, "traceback": traceback_text},
-    )
+    return Report(verdict=verdict, scenario=scenario, seed=seed, limits=limits,
+                  error={"stage": stage, "message": message, "traceback": traceback_text}).to_dict()
 
 
 def planned_from(plan, speed_mps: float) -> Trajectory:
@@ -169,7 +168,7 @@ def planner_summary(plan) -> dict:
     return {k: v for k, v in out.items() if v is not None}
 
 
-def judging_limits(scenario) -> Limits:
+def judging_limits(scenario: Scenario) -> Limits:
     """The limits a report judges flyability by: always the airframe's.
 
     In aircraft mode these are the scenario's limits (overrides included), the same object the
@@ -189,7 +188,7 @@ def judging_limits(scenario) -> Limits:
                           airframe.envelope, file=scenario.source, table=airframe.envelope_table)
 
 
-def planning_limits_record(scenario) -> dict | None:
+def planning_limits_record(scenario: Scenario) -> dict | None:
     """The limits the planner used (the scenario's), for the record beside the judging limits."""
     if scenario is None or not hasattr(scenario, "limits"):
         return None
@@ -199,7 +198,7 @@ def planning_limits_record(scenario) -> dict | None:
         return None
 
 
-def cruise_speed_mps(scenario) -> float:
+def cruise_speed_mps(scenario: Scenario) -> float:
     """The scenario airframe's cruise speed: the speed planned paths are time-parameterized at."""
     try:
         return float(load_airframe(scenario.aircraft.name).envelope.cruise_speed_mps)
@@ -207,7 +206,7 @@ def cruise_speed_mps(scenario) -> float:
         raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
 
 
-def outside_map(position_m, terrain) -> dict | None:
+def outside_map(position_m, terrain: Terrain) -> dict | None:
     """How far a trajectory leaves the map: ``{"samples", "of", "max_distance_m"}``, None if it stays on it.
 
     Outside the map the terrain is not part of the scenario (a DEM has no data there), so a path
@@ -224,7 +223,7 @@ def outside_map(position_m, terrain) -> dict | None:
     return {"samples": int(outside.sum()), "of": int(len(xy)), "max_distance_m": float(distance_m.max())}
 
 
-def outside_map_record(terrain, *, planned: CheckResult | None = None, flown: CheckResult | None = None) -> dict:
+def outside_map_record(terrain: Terrain, *, planned: CheckResult | None = None, flown: CheckResult | None = None) -> dict:
     """``report.json``'s ``outside_map``: :func:`outside_map` of the planned path and of the flight."""
     return {source: outside_map(c.position_m, terrain) if c is not None else None
             for source, c in (("planned", planned), ("flown", flown))}
@@ -243,7 +242,7 @@ def map_warnings(report: Mapping) -> list[str]:
     return [outside_map_text(source, record[source]) for source in ("planned", "flown") if record.get(source)]
 
 
-def wind_of(tracking: Mapping | None, scenario) -> tuple[float, float, str] | None:
+def wind_of(tracking: Mapping | None, scenario: Scenario) -> tuple[float, float, str] | None:
     """The wind a flight had, ``(speed_mps, from_rad, turbulence)``: the tracking summary's (what was
     flown, with command-line overrides), else the scenario's; None when neither says."""
     tracking = tracking or {}
@@ -252,10 +251,6 @@ def wind_of(tracking: Mapping | None, scenario) -> tuple[float, float, str] | No
                 str(tracking.get("turbulence", "none")))
     wind = getattr(scenario, "wind", None)
     return None if wind is None else (float(wind.speed_mps), float(wind.from_rad), str(wind.turbulence))
-
-
-def is_flyable(report: Mapping) -> bool:
-    return report.get("verdict") == FLYABLE
 
 
 def exit_code(report: Mapping) -> int:

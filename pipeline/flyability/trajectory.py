@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from flightworthy.arrays import readonly
+from flightworthy.protocols import Terrain
 from pipeline.config import bounds
 from pipeline.errors import ConfigError
-from planners.arrays import readonly
 from planners.geometry import cumulative_arc_length
 from planners.path import SplineBasis
 
@@ -145,15 +146,6 @@ def read_flight_csv(path: str | Path) -> Trajectory:
         **{column: values.get(column) for column in OPTIONAL_COLUMNS},
         source_file=name,
     )
-
-
-def read_flight_log(path: str | Path, geo=None) -> Trajectory:
-    """A flight log by its suffix: a PX4 ULog (``.ulg``, in the frame of ``geo``) or a CSV (:func:`read_flight_csv`)."""
-    if Path(path).suffix.lower() == ".ulg":
-        from pipeline.flyability.ulog import read_ulog  # noqa: PLC0415 (pyulog only for ULogs)
-
-        return read_ulog(path, geo)
-    return read_flight_csv(path)
 
 
 def _log_lines(path: Path, name: str) -> tuple[bytes, bytes, np.ndarray, bool]:
@@ -350,7 +342,7 @@ def check_log_physics(values: dict[str, np.ndarray], numbers: np.ndarray, name: 
                           file=name, key="x_m")
 
 
-def check_terrain_column(trajectory: Trajectory, terrain, *, file: str | None = None) -> None:
+def check_terrain_column(trajectory: Trajectory, terrain: Terrain, *, file: str | None = None) -> None:
     """ConfigError when the log's ``terrain_m`` disagrees with ``terrain`` (the scenario's) under the
     flown positions by more than :data:`bounds.MIN_TERRAIN_TOLERANCE_M` or
     :data:`bounds.TERRAIN_TOLERANCE_FRACTION` of the terrain's relief: the log was flown over other terrain."""
