@@ -287,7 +287,8 @@ def check(
         ground = trajectory.terrain_m
     else:
         raise ValueError("no terrain given and the trajectory has no terrain_m column")
-    samples = Samples(trajectory, velocity_mps=velocity, acceleration_mps2=acceleration, terrain_m=ground, plan_m=plan_m)
+    samples = Samples(trajectory, velocity_mps=velocity, acceleration_mps2=acceleration, terrain_m=ground, terrain=terrain,
+                      plan_m=plan_m)
     series, skipped = {}, []
     for kind in kinds():  # the one table of kinds: each computes its own series
         if not kind.applies_to(source):

@@ -20,8 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flightworthy.protocols import Terrain
 from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
-from planners.geometry import curvature, velocity_climb_angles
+from planners.geometry import clearance, curvature, velocity_climb_angles
 
 MAX = "max"  # a value above the limit violates it
 MIN = "min"  # a value below the limit violates it
@@ -93,20 +94,22 @@ NO_PLAN = "no plan known: the log has no lateral/vertical cross-track columns an
 class Samples:
     """What a kind's series is computed from: one trajectory's samples, their velocity and
     acceleration (exact or smoothed, :func:`pipeline.flyability.checker.check`), the terrain height
-    under each sample and the planned path's positions (a flown check's corridor), if known.
+    under each sample, the terrain itself (None: the trajectory's own terrain column is all there is)
+    and the planned path's positions (a flown check's corridor), if known.
 
     Quantities two kinds share are computed once (the flight-path angle: climb and descent; the
     distances from the plan: lateral and vertical deviation).
     """
 
     def __init__(self, trajectory: Trajectory, *, velocity_mps: np.ndarray, acceleration_mps2: np.ndarray,
-                 terrain_m: np.ndarray, plan_m=None):
+                 terrain_m: np.ndarray, terrain: Terrain | None = None, plan_m=None):
         self.trajectory = trajectory
         self.t_s = trajectory.t_s
         self.position_m = trajectory.position_m
         self.velocity_mps = velocity_mps
         self.acceleration_mps2 = acceleration_mps2
         self.terrain_m = terrain_m
+        self.terrain = terrain
         self.plan_m = plan_m
 
     @functools.cached_property
@@ -145,7 +148,10 @@ def _descent_rad(samples: Samples) -> np.ndarray:
 
 
 def _clearance_m(samples: Samples) -> np.ndarray:
-    return samples.position_m[:, 2] - samples.terrain_m  # :func:`planners.geometry.clearance` on the heights already read
+    """Each sample's height above the terrain under it; with the trajectory's terrain column alone, above that."""
+    if samples.terrain is not None:
+        return clearance(samples.position_m, samples.terrain)
+    return samples.position_m[:, 2] - samples.terrain_m
 
 
 def _lateral_deviation_m(samples: Samples) -> np.ndarray | None:
