@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flightworthy.protocols import Terrain
 from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
 from planners.clearance import polyline_clearance_m
 from planners.geometry import curvature, velocity_climb_angles
@@ -94,21 +95,22 @@ NO_PLAN = "no plan known: the log has no lateral/vertical cross-track columns an
 class Samples:
     """What a kind's series is computed from: one trajectory's samples, their velocity and
     acceleration (exact or smoothed, :func:`pipeline.flyability.checker.check`), the terrain height
-    under each sample and the planned path's positions (a flown check's corridor), if known.
+    under each sample, the terrain itself (None: the trajectory's own terrain column is all there is)
+    and the planned path's positions (a flown check's corridor), if known.
 
     Quantities two kinds share are computed once (the flight-path angle: climb and descent; the
     distances from the plan: lateral and vertical deviation).
     """
 
     def __init__(self, trajectory: Trajectory, *, velocity_mps: np.ndarray, acceleration_mps2: np.ndarray,
-                 terrain_m: np.ndarray, plan_m=None, terrain=None):
+                 terrain_m: np.ndarray, terrain: Terrain | None = None, plan_m=None):
         self.trajectory = trajectory
-        self.terrain = terrain  # the terrain model when the check has one (else only the heights under the samples)
         self.t_s = trajectory.t_s
         self.position_m = trajectory.position_m
         self.velocity_mps = velocity_mps
         self.acceleration_mps2 = acceleration_mps2
         self.terrain_m = terrain_m
+        self.terrain = terrain
         self.plan_m = plan_m
 
     @functools.cached_property
