@@ -466,7 +466,12 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
             resolved = ref
         else:
             path = Path(ref) if Path(ref).is_absolute() else base_dir / ref
-            if not path.is_file():
+            try:
+                found = path.is_file()
+            except OSError as error:  # a name longer than the file system allows (is_file raises it)
+                reader.fail("terrain", "file", f"DEM file cannot be looked up: {error.strerror or error}")
+                return None
+            if not found:
                 reader.fail("terrain", "file", f"DEM file not found: {path}")
                 return None
             if path.suffix.lower() not in (".asc", ".npz", *RASTER_SUFFIXES):
