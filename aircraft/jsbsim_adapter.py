@@ -5,7 +5,11 @@ local ENU metres about a reference point. Local ENU <-> geodetic is a flat-earth
 plane) mapping with the WGS-84 meridian and prime-vertical radii of curvature at the reference
 latitude (e.g. Stevens, Lewis & Johnson, *Aircraft Control and Simulation*, 3rd ed., Wiley 2016,
 §1.7, doi:10.1002/9781119174882); its inverse is exact, so a round trip is exact to rounding.
-Heading: JSBSim's compass heading psi (from north, clockwise) is ``yaw = pi/2 - psi`` in ENU.
+Heading: JSBSim's compass heading psi (from true north, clockwise) is ``yaw = pi/2 - psi`` in ENU.
+
+A map with a geo-reference brings its own frame (:class:`GeodeticFrame`, e.g.
+:class:`planners.geoframe.GridFrame`): the map's CRS through pyproj, with the grid convergence
+and scale applied to velocities, headings and the wind, so that JSBSim flies where the map is.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import jsbsim
 
@@ -42,6 +47,46 @@ class GeodeticReference:
     def radii_m(self) -> tuple[float, float]:
         """Meridian (north) and prime-vertical-times-cos(lat) (east) metres per radian."""
         return _radii_m(self.lat_deg, self.alt_m)
+
+    # The GeodeticFrame methods: a tangent plane, true north along y, no scale.
+    def enu_to_geodetic(self, x_m: float, y_m: float, z_m: float) -> tuple[float, float, float]:
+        return enu_to_geodetic(x_m, y_m, z_m, self)
+
+    def geodetic_to_enu(self, lat_deg: float, lon_deg: float, alt_m: float) -> tuple[float, float, float]:
+        return geodetic_to_enu(lat_deg, lon_deg, alt_m, self)
+
+    def jacobian(self, x_m: float, y_m: float, z_m: float) -> tuple[float, float, float, float]:
+        return 1.0, 0.0, 0.0, 1.0
+
+    def true_to_grid(self, x_m: float, y_m: float, z_m: float, east: float, north: float) -> tuple[float, float]:
+        return east, north
+
+    def grid_to_true(self, x_m: float, y_m: float, z_m: float, vx: float, vy: float) -> tuple[float, float]:
+        return vx, vy
+
+    def grid_yaw(self, x_m: float, y_m: float, z_m: float, true_yaw_rad: float) -> float:
+        return true_yaw_rad
+
+    def true_yaw(self, x_m: float, y_m: float, z_m: float, grid_yaw_rad: float) -> float:
+        return grid_yaw_rad
+
+
+class GeodeticFrame(Protocol):
+    """Where the local ENU frame is on Earth, for JSBSim (which flies in latitude, longitude and true
+    north). Positions: ENU <-> (latitude deg, longitude deg, altitude m); horizontal vectors and
+    yaw angles between true east/north and the frame's x/y at a point. ``alt_m``: ENU z is the
+    altitude above sea level less ``alt_m``."""
+
+    alt_m: float
+
+    def enu_to_geodetic(self, x_m: float, y_m: float, z_m: float) -> tuple[float, float, float]: ...
+    def geodetic_to_enu(self, lat_deg: float, lon_deg: float, alt_m: float) -> tuple[float, float, float]: ...
+    def jacobian(self, x_m: float, y_m: float, z_m: float) -> tuple[float, float, float, float]:
+        """``(g00, g01, g10, g11)``: a true (east, north) vector reads ``(g00 e + g01 n, g10 e + g11 n)``."""
+    def true_to_grid(self, x_m: float, y_m: float, z_m: float, east: float, north: float) -> tuple[float, float]: ...
+    def grid_to_true(self, x_m: float, y_m: float, z_m: float, vx: float, vy: float) -> tuple[float, float]: ...
+    def grid_yaw(self, x_m: float, y_m: float, z_m: float, true_yaw_rad: float) -> float: ...
+    def true_yaw(self, x_m: float, y_m: float, z_m: float, grid_yaw_rad: float) -> float: ...
 
 
 @functools.lru_cache(maxsize=64)
@@ -110,15 +155,16 @@ def create_fdm(model: str, model_dir: Path | None, dt_s: float) -> jsbsim.FGFDME
     return fdm
 
 
-def set_initial_condition(fdm, initial: InitialCondition, ref: GeodeticReference, terrain_m: float) -> None:
+def set_initial_condition(fdm, initial: InitialCondition, ref: GeodeticFrame, terrain_m: float) -> None:
+    """``initial`` (ENU, its course in the frame's axes) as JSBSim's initial condition (geodetic, true heading)."""
     x, y, z = (float(v) for v in initial.position_m)
-    lat, lon, alt = enu_to_geodetic(x, y, z, ref)
+    lat, lon, alt = ref.enu_to_geodetic(x, y, z)
     fdm["ic/lat-geod-deg"] = lat
     fdm["ic/long-gc-deg"] = lon
     fdm["ic/terrain-elevation-ft"] = (terrain_m + ref.alt_m) / FT_M
     fdm["ic/h-sl-ft"] = alt / FT_M
     fdm["ic/vt-fps"] = initial.airspeed_mps / FT_M
-    fdm["ic/psi-true-deg"] = math.degrees(math.pi / 2 - initial.course_rad) % 360.0
+    fdm["ic/psi-true-deg"] = math.degrees(math.pi / 2 - ref.true_yaw(x, y, z, initial.course_rad)) % 360.0
     fdm["ic/gamma-deg"] = math.degrees(initial.flight_path_rad)
     fdm["ic/phi-deg"] = 0.0
     fdm.run_ic()
@@ -205,19 +251,21 @@ def read_measurements(fdm) -> Measurements:
     )
 
 
-def read_position_m(fdm, ref: GeodeticReference) -> tuple[float, float, float]:
-    return geodetic_to_enu(fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"], fdm["position/h-sl-ft"] * FT_M, ref)
+def read_position_m(fdm, ref: GeodeticFrame) -> tuple[float, float, float]:
+    return ref.geodetic_to_enu(fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"], fdm["position/h-sl-ft"] * FT_M)
 
 
-def read_state(fdm, ref: GeodeticReference, terrain_m: float, position_m=None) -> AircraftState:
-    """The aircraft state in ENU; ``position_m`` if the caller has just read it."""
+def read_state(fdm, ref: GeodeticFrame, terrain_m: float, position_m=None) -> AircraftState:
+    """The aircraft state in ENU (velocity and yaw in the frame's axes); ``position_m`` if the caller has just read it."""
+    x, y, z = read_position_m(fdm, ref) if position_m is None else position_m
+    vx, vy = ref.true_to_grid(x, y, z, fdm["velocities/v-east-fps"] * FT_M, fdm["velocities/v-north-fps"] * FT_M)
     return AircraftState(
         t_s=fdm.get_sim_time(),
-        position_m=read_position_m(fdm, ref) if position_m is None else position_m,
-        velocity_mps=(fdm["velocities/v-east-fps"] * FT_M, fdm["velocities/v-north-fps"] * FT_M, -fdm["velocities/v-down-fps"] * FT_M),
+        position_m=(x, y, z),
+        velocity_mps=(vx, vy, -fdm["velocities/v-down-fps"] * FT_M),
         roll_rad=fdm["attitude/phi-rad"],
         pitch_rad=fdm["attitude/theta-rad"],
-        yaw_rad=math.remainder(math.pi / 2 - fdm["attitude/psi-rad"], 2 * math.pi),
+        yaw_rad=math.remainder(ref.grid_yaw(x, y, z, math.pi / 2 - fdm["attitude/psi-rad"]), 2 * math.pi),
         airspeed_mps=fdm["velocities/vt-fps"] * FT_M,
         terrain_m=terrain_m,
     )
@@ -239,14 +287,16 @@ class FastIO:
     _WRITE = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm", "fcs/throttle-cmd-norm",
               "position/terrain-elevation-asl-ft")
 
-    def __init__(self, fdm, ref: GeodeticReference):
+    def __init__(self, fdm, ref: GeodeticFrame):
         manager = fdm.get_property_manager()
         self._get = tuple(manager.get_node(name).get_double_value for name in self._READ)
         (self.set_aileron, self.set_elevator, self.set_rudder, self.set_throttle,
          self._set_terrain_ft) = (manager.get_node(name).set_double_value for name in self._WRITE)
-        north_m_per_rad, east_m_per_rad = ref.radii_m()
         self._ref = ref
-        self._north_m_per_rad, self._east_m_per_rad = north_m_per_rad, east_m_per_rad
+        if type(ref) is GeodeticReference:  # the tangent plane inline (flights without geo-reference, as before)
+            self._north_m_per_rad, self._east_m_per_rad = ref.radii_m()
+        else:
+            self.read = self._read_frame
 
     def set_terrain_m(self, terrain_m: float) -> None:
         self._set_terrain_ft((terrain_m + self._ref.alt_m) / FT_M)
@@ -265,3 +315,18 @@ class FastIO:
         return (x, y, z, ve * FT_M, vn * FT_M, -vd * FT_M, phi, theta,
                 math.remainder(math.pi / 2 - psi, 2 * math.pi), vt * FT_M,
                 math.atan2(v_up, math.hypot(ve, vn)), alpha, beta, p, q, r)
+
+    def _read_frame(self) -> tuple[float, ...]:
+        """:meth:`read` through a :class:`GeodeticFrame`: position, velocity and yaw in its axes."""
+        g = self._get
+        lat, lon, h_ft, ve, vn, vd, phi, theta = g[0](), g[1](), g[2](), g[3](), g[4](), g[5](), g[6](), g[7]()
+        psi, vt, alpha, beta, p, q, r = g[8](), g[9](), g[10](), g[11](), g[12](), g[13](), g[14]()
+        ref = self._ref
+        x, y, z = ref.geodetic_to_enu(lat, lon, h_ft * FT_M)
+        g00, g01, g10, g11 = ref.jacobian(x, y, z)
+        ve_mps, vn_mps = ve * FT_M, vn * FT_M
+        true_yaw = math.pi / 2 - psi
+        c, s = math.cos(true_yaw), math.sin(true_yaw)
+        return (x, y, z, g00 * ve_mps + g01 * vn_mps, g10 * ve_mps + g11 * vn_mps, -vd * FT_M, phi, theta,
+                math.remainder(math.atan2(g10 * c + g11 * s, g00 * c + g01 * s), 2 * math.pi), vt * FT_M,
+                math.atan2(-vd, math.hypot(ve, vn)), alpha, beta, p, q, r)

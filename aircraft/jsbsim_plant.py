@@ -44,7 +44,10 @@ class JSBSimPlant:
 
     ``wind`` is any object with ``speed_mps`` and ``from_rad`` (e.g. :class:`aircraft.plant.Wind`);
     ``turbulence`` one of none/light/moderate/severe (MIL-F-8785C via JSBSim's Milspec model, or
-    Tustin with ``turbulence_model="tustin"``). Wind and turbulence start after the trim.
+    Tustin with ``turbulence_model="tustin"``). Wind and turbulence start after the trim; the wind's
+    direction is from true north (JSBSim's), whatever the map's grid. ``reference`` places the ENU
+    frame on Earth (:class:`aircraft.jsbsim_adapter.GeodeticFrame`; a map's own frame, or a tangent
+    plane at JSBSim's default point).
     ``dt_s`` defaults to the airframe's rate (:func:`plant_rate_hz`).
     """
 
@@ -57,7 +60,7 @@ class JSBSimPlant:
         wind: Wind | None = None,
         turbulence: str = "none",
         turbulence_model: str = "milspec",
-        reference: js.GeodeticReference = js.GeodeticReference(),
+        reference: js.GeodeticFrame = js.GeodeticReference(),
         terrain_refresh_m: float = 5.0,
     ):
         if turbulence not in TURBULENCE_LEVELS:

@@ -29,14 +29,15 @@ class HeightField(Protocol):
 
 @dataclass(frozen=True)
 class Wind:
-    """Steady wind: speed and the meteorological direction it blows FROM (rad, clockwise from north)."""
+    """Steady wind: speed and the meteorological direction it blows FROM (rad, clockwise from true north)."""
 
     speed_mps: float
     from_rad: float
 
     @property
     def east_north_mps(self) -> tuple[float, float]:
-        """The air-mass velocity (where the wind blows TO) in ENU (east, north)."""
+        """The air-mass velocity (where the wind blows TO) in true east and north (a map's grid axes differ
+        by its convergence: :class:`aircraft.jsbsim_adapter.GeodeticFrame`)."""
         return (-self.speed_mps * math.sin(self.from_rad), -self.speed_mps * math.cos(self.from_rad))
 
 

@@ -33,7 +33,8 @@ from pipeline.config.settings import SettingsError
 from pipeline.errors import ConfigError
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
 from pipeline.registry import CONTROLLERS, PLANTS, PluginError, is_plugin, load_plugin, unknown_name
-from planners.georef import DEFAULT_LON_LAT_DEG
+from planners.geoframe import GridFrame
+from planners.georef import DEFAULT_LON_LAT_DEG, metres_per_degree
 
 TRACKING_SCHEMA_VERSION = 1
 PATH_END_TOLERANCE_M = 0.01  # a path's ends are the scenario's start and goal, to rounding
@@ -194,25 +195,24 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
                           file=scenario.source, key="wind.turbulence")
     if plant not in PLANTS:
         raise ConfigError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
-    east, north = Wind(float(speed_mps), float(from_rad)).east_north_mps
-    wind_mps = (east, north, 0.0)
+    terrain = scenario.terrain
+    wind_mps = grid_wind_mps(terrain, Wind(float(speed_mps), float(from_rad)), source=scenario.source)
     reference = _reference(path_samples_m, path_source)
     rate_hz = scenario.controller.rate_hz
     dt_s = check_controller_rate(scenario, aircraft=aircraft_name, plant=plant)  # before the controller is built
     controller_name = controller or scenario.controller.name
     options = scenario.controller.options if controller_name == scenario.controller.name else {}
-    terrain = scenario.terrain
     control = make_controller(controller_name, envelope=envelope, lags=lags, options=options, wind_mps=wind_mps,
                               terrain=terrain, source=scenario.source, envelope_table=airframe.envelope_table)
-    where = None
     if plant == "jsbsim":
         from aircraft.jsbsim_plant import JSBSimPlant  # noqa: PLC0415 (JSBSim only when flying it)
 
-        geodetic, where = plant_reference(terrain, source=scenario.source)
+        frame, where = plant_reference(terrain, source=scenario.source)
         sim = JSBSimPlant(airframe, terrain, wind=Wind(float(speed_mps), float(from_rad)), turbulence=turbulence,
-                          dt_s=dt_s, reference=geodetic)
-    else:
+                          dt_s=dt_s, reference=frame)
+    else:  # the point-mass model flies in the map's axes: the wind as the grid sees it
         sim = PointMassPlant.from_airframe(airframe, wind_mps=wind_mps, terrain=terrain, dt_s=dt_s)
+        where = {}
     goal_radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, rate_hz, reference.length_m)
     try:
         log = fly(sim, control, reference, initial=_start(reference, airframe.envelope_table, wind_mps),
@@ -227,50 +227,73 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
     )
     merged = len(path_samples_m) - len(distinct_samples(path_samples_m))  # repeated samples, flown as one
     object.__setattr__(outcome, "tracking", {**tracking_summary(log), **outcome.settings(),
-                                             "path_samples_merged": merged, **(where or {}),
+                                             "path_samples_merged": merged, **where,
                                              "schema_version": TRACKING_SCHEMA_VERSION})
     return outcome
 
 
 def plant_reference(terrain, *, source: str | None = None):
-    """JSBSim's geodetic reference (the ENU origin's latitude and longitude) and what the report says of it
-    (flat ``jsbsim_reference*`` keys, so that the report's tracking table shows them).
+    """The frame JSBSim flies the map in, and what the report says of it (flat ``jsbsim_*`` and
+    ``grid_*`` keys, so that the report's tracking table shows them).
 
-    A geo-referenced terrain puts the origin where its CRS says (:mod:`planners.georef`); JSBSim's
-    own ENU <-> geodetic mapping is a WGS-84 local tangent plane about that point
-    (:mod:`aircraft.jsbsim_adapter`), and ``jsbsim_reference_offset_max_m`` is how far that mapping puts the map's
-    corners from their true place (docs/geo.md). Without geo-reference: JSBSim's default point.
+    A geo-referenced terrain: :class:`planners.geoframe.GridFrame`, the terrain's own conversion
+    (pyproj for a projected CRS) with the grid convergence and scale for velocities, headings and
+    the wind; ``jsbsim_reference_offset_max_m`` is how far, over the map's corners and edge
+    midpoints, JSBSim's latitude/longitude of a map point is from where the exports put it (the same
+    conversion: zero to rounding). Without geo-reference: a tangent plane at JSBSim's default point
+    (docs/geo.md, "JSBSim at the true place").
     """
-    from aircraft import jsbsim_adapter as js  # noqa: PLC0415 (JSBSim only when flying it)
+    from aircraft.jsbsim_adapter import GeodeticReference  # noqa: PLC0415 (the JSBSim adapter only when flying)
 
     geo = getattr(terrain, "geo", None)
     if geo is None:
         lon_deg, lat_deg = DEFAULT_LON_LAT_DEG  # the point exports and ULog readers use for such a terrain too
-        default = js.GeodeticReference(lat_deg=lat_deg, lon_deg=lon_deg, alt_m=0.0)
+        default = GeodeticReference(lat_deg=lat_deg, lon_deg=lon_deg, alt_m=0.0)
         return default, {"jsbsim_reference_lat_deg": default.lat_deg, "jsbsim_reference_lon_deg": default.lon_deg,
                          "jsbsim_reference": "default: the terrain has no geo-reference, JSBSim flies at its default point"}
+    frame = map_frame(terrain, source=source)
+    offset_m = _frame_offset_max_m(terrain, geo, frame)
+    crs = geo.crs if len(geo.crs) < 80 else "its CRS (WKT in the settings)"
+    return frame, {"jsbsim_reference_lat_deg": frame.lat_deg, "jsbsim_reference_lon_deg": frame.lon_deg,
+                   "jsbsim_reference": f"the terrain's geo-reference, {crs}", "jsbsim_reference_offset_max_m": offset_m,
+                   **frame.describe()}
+
+
+def map_frame(terrain, *, source: str | None = None) -> GridFrame | None:
+    """The geo-referenced terrain's :class:`planners.geoframe.GridFrame` (None without geo-reference);
+    a ConfigError naming ``[terrain] file`` when its CRS needs pyproj and pyproj is missing."""
+    geo = getattr(terrain, "geo", None)
+    if geo is None:
+        return None
     try:
-        lon, lat = geo.origin_lonlat()
-        reference = js.GeodeticReference(lat_deg=lat, lon_deg=lon, alt_m=0.0)
-        offset_m = _ltp_offset_max_m(terrain, geo, reference, js)
+        return GridFrame(geo, terrain.x_bounds_m, terrain.y_bounds_m)
     except ValueError as error:  # a projected CRS without pyproj
         raise ConfigError(f"[terrain] file: {error}", file=source, key="terrain.file") from None
-    crs = geo.crs if len(geo.crs) < 80 else "its CRS (WKT in the settings)"
-    return reference, {"jsbsim_reference_lat_deg": lat, "jsbsim_reference_lon_deg": lon,
-                       "jsbsim_reference": f"the terrain's geo-reference, {crs}", "jsbsim_reference_offset_max_m": offset_m}
 
 
-def _ltp_offset_max_m(terrain, geo, reference, js) -> float:
-    """The largest distance, over the map's corners and edge midpoints, between the true geodetic
-    position of a map point and the one JSBSim's local tangent plane gives it (metres)."""
+def grid_wind_mps(terrain, wind, *, source: str | None = None) -> tuple[float, float, float]:
+    """The wind (its direction from true north) in the map's axes at the map's centre: the controller's
+    and the point-mass model's wind (JSBSim takes the true one). Without geo-reference the axes are true."""
+    east, north = wind.east_north_mps
+    frame = map_frame(terrain, source=source)
+    if frame is None:
+        return (east, north, 0.0)
+    x, y = frame.true_to_grid(*frame.centre_m, 0.0, east, north)
+    return (float(x), float(y), 0.0)
+
+
+def _frame_offset_max_m(terrain, geo, frame) -> float:
+    """The largest distance (m), over the map's corners and edge midpoints, between a map point's
+    latitude/longitude as the exports give it and as JSBSim's frame gives it."""
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     xs = np.array([x0, x1, x0, x1, 0.5 * (x0 + x1), 0.5 * (x0 + x1), x0, x1])
     ys = np.array([y0, y0, y1, y1, y0, y1, 0.5 * (y0 + y1), 0.5 * (y0 + y1)])
     lon, lat = geo.enu_to_lonlat(xs, ys)
     worst = 0.0
     for x, y, lo, la in zip(xs, ys, lon, lat):
-        back_x, back_y, _ = js.geodetic_to_enu(float(la), float(lo), 0.0, reference)
-        worst = max(worst, math.hypot(back_x - x, back_y - y))
+        flown_lat, flown_lon, _ = frame.enu_to_geodetic(float(x), float(y), 0.0)
+        east_m, north_m = metres_per_degree(float(la))
+        worst = max(worst, math.hypot((flown_lon - lo) * east_m, (flown_lat - la) * north_m))
     return worst
 
 

@@ -29,6 +29,7 @@ WGS84_LONLAT = "EPSG:4326"
 DEFAULT_LON_LAT_DEG = (7.0, 45.0)
 _WGS84_A_M = 6378137.0
 _WGS84_E2 = 6.69437999014e-3
+_JACOBIAN_STEP_DEG = 1e-6  # 0.1 m: central differences exact to ~1e-9 of the derivative at map scale
 
 
 @dataclass(frozen=True)
@@ -65,15 +66,56 @@ class GeoReference:
         x, y = self.enu_to_crs(x_m, y_m)
         if self.geographic:
             return x, y
-        return _transformer(self.crs, WGS84_LONLAT).transform(x, y)
+        return crs_transformer(self.crs, WGS84_LONLAT).transform(x, y)
 
     def lonlat_to_enu(self, lon_deg, lat_deg) -> tuple[np.ndarray, np.ndarray]:
         """WGS-84 (longitude deg, latitude deg) -> ENU metres; raises ValueError without pyproj."""
         lon, lat = np.asarray(lon_deg, dtype=float), np.asarray(lat_deg, dtype=float)
         if self.geographic:
             return self.crs_to_enu(lon, lat)
-        x, y = _transformer(WGS84_LONLAT, self.crs).transform(lon, lat)
+        x, y = crs_transformer(WGS84_LONLAT, self.crs).transform(lon, lat)
         return self.crs_to_enu(x, y)
+
+    def grid_jacobian(self, x_m, y_m) -> np.ndarray:
+        """``(..., 2, 2)``: how a horizontal vector given in true east and north (metres, or m/s) at ENU
+        ``(x_m, y_m)`` reads in the frame's x and y, at the ellipsoid's surface (vectorized).
+
+        On a projected grid this is the grid convergence and scale factor (a conformal CRS: the scale
+        ``k`` times the rotation by the convergence; :meth:`convergence_deg`); on a local flat earth a
+        diagonal of the ratio of the reference latitude's metres per degree to the local ones. Central
+        differences of the frame's own lat/lon mapping over :data:`_JACOBIAN_STEP_DEG` (rounding and
+        truncation below 1e-8 of the result; PROJ's ``proj_factors`` gives the same numbers, checked in
+        tests/planners/test_georef.py).
+        """
+        lon, lat = self.enu_to_lonlat(x_m, y_m)
+        h = _JACOBIAN_STEP_DEG
+        step_lon = np.stack([lon + h, lon - h, lon, lon])
+        step_lat = np.stack([lat, lat, lat + h, lat - h])
+        x, y = self.lonlat_to_enu(step_lon, step_lat)
+        east_m, north_m = _metres_per_degree(lat)
+        jacobian = np.empty(np.shape(lon) + (2, 2))
+        jacobian[..., 0, 0] = (x[0] - x[1]) / (2.0 * h * east_m)
+        jacobian[..., 1, 0] = (y[0] - y[1]) / (2.0 * h * east_m)
+        jacobian[..., 0, 1] = (x[2] - x[3]) / (2.0 * h * north_m)
+        jacobian[..., 1, 1] = (y[2] - y[3]) / (2.0 * h * north_m)
+        return jacobian
+
+    def convergence_deg(self, x_m, y_m) -> np.ndarray:
+        """The grid convergence at ENU ``(x_m, y_m)``: the angle from true north to the frame's north
+        (y axis), clockwise positive, the sign of PROJ's ``meridian_convergence`` (positive east of
+        a UTM zone's central meridian in the northern hemisphere). A true heading is the grid
+        heading plus this angle."""
+        jacobian = self.grid_jacobian(x_m, y_m)
+        return np.degrees(np.arctan2(-jacobian[..., 0, 1], jacobian[..., 1, 1]))
+
+    def true_heading_rad(self, x_m, y_m, yaw_rad) -> np.ndarray:
+        """The true heading (clockwise from true north) of a direction whose ENU yaw (counter-clockwise
+        from the frame's x axis) is ``yaw_rad`` at ``(x_m, y_m)`` (vectorized)."""
+        inverse = np.linalg.inv(self.grid_jacobian(x_m, y_m))
+        c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+        east = inverse[..., 0, 0] * c + inverse[..., 0, 1] * s
+        north = inverse[..., 1, 0] * c + inverse[..., 1, 1] * s
+        return np.arctan2(east, north)
 
     def origin_lonlat(self) -> tuple[float, float]:
         """(longitude deg, latitude deg) of the ENU origin."""
@@ -110,11 +152,18 @@ def default_reference() -> GeoReference:
 
 def metres_per_degree(lat_deg: float) -> tuple[float, float]:
     """Metres per degree of longitude (east) and latitude (north) at ``lat_deg`` on WGS 84."""
-    s2 = math.sin(math.radians(lat_deg)) ** 2
+    east_m, north_m = _metres_per_degree(lat_deg)
+    return float(east_m), float(north_m)
+
+
+def _metres_per_degree(lat_deg):
+    """:func:`metres_per_degree` on arrays."""
+    lat = np.radians(lat_deg)
+    s2 = np.sin(lat) ** 2
     meridional = _WGS84_A_M * (1 - _WGS84_E2) / (1 - _WGS84_E2 * s2) ** 1.5
-    normal = _WGS84_A_M / math.sqrt(1 - _WGS84_E2 * s2)
+    normal = _WGS84_A_M / np.sqrt(1 - _WGS84_E2 * s2)
     to_m = math.pi / 180.0
-    return normal * math.cos(math.radians(lat_deg)) * to_m, meridional * to_m
+    return normal * np.cos(lat) * to_m, meridional * to_m
 
 
 def local_transverse_mercator(lon_deg: float, lat_deg: float) -> str:
@@ -123,7 +172,29 @@ def local_transverse_mercator(lon_deg: float, lat_deg: float) -> str:
     return f"+proj=tmerc +lat_0={lat_deg:.9f} +lon_0={lon_deg:.9f} +k=1 +x_0=0 +y_0=0 +datum=WGS84 +units=m +no_defs"
 
 
-def _transformer(source: str, target: str):
+def vertical_unit(crs: str) -> tuple[str, float] | None:
+    """The unit of ``crs``'s vertical axis as (PROJ's name, metres per unit), None when it has none
+    (a compound CRS's vertical part, or a 3-D CRS's height); ValueError without pyproj or for a CRS
+    PROJ cannot read."""
+    try:
+        from pyproj import CRS  # noqa: PLC0415 (optional: the geo extra)
+        from pyproj.exceptions import CRSError  # noqa: PLC0415
+    except ImportError:
+        raise ValueError("reading a CRS's vertical unit needs pyproj (pip install 'flightworthy[geo]')") from None
+    try:
+        parsed = CRS.from_user_input(crs)
+    except CRSError as error:
+        raise ValueError(f"invalid CRS: {error}") from None
+    for part in parsed.sub_crs_list or [parsed]:
+        for axis in part.axis_info:
+            if axis.direction in ("up", "down"):
+                return axis.unit_name, float(axis.unit_conversion_factor)
+    return None
+
+
+def crs_transformer(source: str, target: str):
+    """pyproj's transformer from ``source`` to ``target`` (x = easting or longitude first), one per
+    pair for the process; ValueError without pyproj or for a CRS PROJ cannot build."""
     try:
         from pyproj import Transformer  # noqa: PLC0415 (optional: the geo extra)
         from pyproj.exceptions import CRSError  # noqa: PLC0415

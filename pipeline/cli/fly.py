@@ -75,8 +75,10 @@ def run(args: argparse.Namespace) -> int:
 
         t = flight.tracking
         if "jsbsim_reference_lat_deg" in t:
+            grid = (f"; grid convergence {t['grid_convergence_deg']:.3f} deg, scale {t['grid_scale_factor']:.6f} at the map's centre"
+                    if "grid_convergence_deg" in t else "")
             print(f"flown at lat {t['jsbsim_reference_lat_deg']:.6f}, lon {t['jsbsim_reference_lon_deg']:.6f} "
-                  f"(JSBSim reference: {t['jsbsim_reference']})")
+                  f"(JSBSim reference: {t['jsbsim_reference']}{grid})")
         flew = len(flight.log.columns["t_s"]) >= 2  # a flight that never started has no track
         formats = [f for f in args.export if flew or f != "tacview"]
         if len(formats) < len(args.export):

@@ -111,6 +111,19 @@ def frame_of(scenario):
     return default_reference(), (NO_GEO_NOTE,)
 
 
+def true_heading_rad(scenario, track: Track) -> np.ndarray:
+    """The track's true heading (clockwise from true north): its ENU yaw through the terrain's grid
+    convergence (:meth:`planners.georef.GeoReference.true_heading_rad`, the conversion JSBSim flies
+    with); a terrain without geo-reference is JSBSim's tangent plane, whose y axis is true north."""
+    geo = getattr(scenario.terrain, "geo", None)
+    if geo is None:
+        return math.pi / 2.0 - track.yaw_rad
+    try:
+        return geo.true_heading_rad(track.position_m[:, 0], track.position_m[:, 1], track.yaw_rad)
+    except ValueError as error:
+        raise ConfigError(f"[terrain] file: {error}", key="terrain.file") from None
+
+
 def to_lla(geo, position_m) -> np.ndarray:
     p = np.asarray(position_m, dtype=float).reshape(-1, 3)
     try:
@@ -138,7 +151,7 @@ def _render(fmt, scenario, geo, planned, track, mission, rtl) -> str:
             return wpl_text(waypoints, home, rtl=rtl)
         return json.dumps(qgc_plan(waypoints, home, cruise_speed_mps=cruise_speed_mps(scenario), rtl=rtl), indent=2) + "\n"
     if fmt == "tacview":
-        heading = math.pi / 2.0 - track.yaw_rad  # ENU yaw (from east, counter-clockwise) -> heading
+        heading = true_heading_rad(scenario, track)
         return acmi_text(track.t_s, to_lla(geo, track.position_m), track.roll_rad, track.pitch_rad, heading,
                          track.airspeed_mps, name=scenario.aircraft.name, title=title)
     lines, markers = _map_content(scenario, geo, planned, track, mission)

@@ -69,3 +69,58 @@ def test_jsbsim_starts_at_the_start_positions_latitude_and_longitude():
     true_lon, true_lat = scenario.terrain.geo.enu_to_lonlat(*scenario.start_m[:2])
     metres = math.hypot((lon - float(true_lon)) * 89_500.0, (lat - float(true_lat)) * 111_000.0)
     assert metres <= where["jsbsim_reference_offset_max_m"] + 0.5
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+@pytest.mark.parametrize("grid", ["utm32n", "ch1903plus"])
+def test_a_10_km_jsbsim_flight_on_a_far_grid_is_where_pyproj_puts_it(grid):
+    """2 deg of grid convergence: JSBSim's own latitude/longitude over a 10 km flight (straight, a turn, straight)
+    is pyproj's conversion of the flown ENU position; the flown velocity integrates to the flown displacement
+    (convergence and scale applied); the flown yaw is JSBSim's true heading through the convergence."""
+    pytest.importorskip("pyproj")
+    from aircraft.jsbsim_plant import JSBSimPlant
+    from aircraft.types import Command
+    from tests.helpers.geo_terrain import flat_map
+
+    terrain = flat_map(grid)
+    frame, where = plant_reference(terrain)
+    assert abs(where["grid_convergence_deg"]) > 1.9 and where["jsbsim_reference_offset_max_m"] < 1e-3
+    plant = JSBSimPlant("c172p", terrain, reference=frame)
+    rows = []
+    try:
+        state = plant.reset(InitialCondition(np.array([1500.0, 3000.0, 900.0]), math.radians(60.0), 0.0, 50.0), seed=0)
+        flown_m = 0.0
+        while flown_m < 10_000.0 and plant.termination is None:
+            bank = math.radians(20.0) if 4000.0 < flown_m < 5500.0 else 0.0
+            previous = state.position_m
+            state = plant.step(Command(bank, 0.0, 50.0))
+            flown_m += math.dist(previous[:2], state.position_m[:2])
+            fdm = plant._fdm
+            rows.append((state.t_s, *state.position_m, *state.velocity_mps[:2], state.yaw_rad,
+                         fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"], fdm["attitude/psi-rad"]))
+    finally:
+        plant.close()
+    t, x, y, z, vx, vy, yaw, lat, lon, psi = np.array(rows).T
+    assert plant.termination is None and len(t) > 20_000
+    want_lon, want_lat = terrain.geo.enu_to_lonlat(x, y)
+    east_m, north_m = 111_320.0 * math.cos(math.radians(float(lat[0]))), 111_132.0
+    assert np.max(np.hypot((lon - want_lon) * east_m, (lat - want_lat) * north_m)) < 1.0
+    integrated = np.array([np.trapezoid(vx, t), np.trapezoid(vy, t)])
+    assert np.linalg.norm(integrated - [x[-1] - x[0], y[-1] - y[0]]) < 1.0
+    heading_off = np.angle(np.exp(1j * (terrain.geo.true_heading_rad(x, y, yaw) - psi)))
+    assert np.max(np.abs(heading_off)) < 1e-5
+
+
+def test_the_wind_from_true_north_blows_along_the_grid_turned_by_the_convergence():
+    pytest.importorskip("pyproj")
+    from aircraft.plant import Wind
+    from pipeline.flying import grid_wind_mps
+    from tests.helpers.geo_terrain import flat_map
+
+    terrain = flat_map("utm32n")
+    east, north, up = grid_wind_mps(terrain, Wind(10.0, 0.0))  # from true north: blows to true south
+    convergence = float(terrain.geo.convergence_deg(7000.0, 7000.0))
+    assert math.degrees(math.atan2(east, north)) % 360.0 == pytest.approx(180.0 - convergence, abs=1e-4)
+    assert math.hypot(east, north) == pytest.approx(10.0, rel=2e-4) and up == 0.0  # the scale factor, 1.00016
+    assert grid_wind_mps(load_scenario("paper").terrain, Wind(10.0, 0.0)) == pytest.approx((0.0, -10.0, 0.0), abs=1e-12)

@@ -174,3 +174,17 @@ def test_a_logged_attitude_is_exported_as_logged_and_a_missing_one_derived(tmp_p
     track = read_track(log)
     assert np.allclose(track.roll_rad, 0.2) and np.allclose(track.airspeed_mps, 31.0)  # as logged
     assert np.allclose(track.yaw_rad, 0.0) and np.allclose(track.pitch_rad, 0.0)  # derived from the velocity
+
+
+def test_tacview_heading_is_true_heading_on_a_grid_far_from_its_central_meridian(tmp_path):
+    pytest.importorskip("pyproj")
+    from tests.helpers.geo_terrain import write_far_scenario
+
+    scenario = load_scenario(write_far_scenario(tmp_path, "utm32n"))
+    samples = np.column_stack([np.full(50, 5000.0), np.linspace(3000.0, 8000.0, 50), np.full(50, 900.0)])  # grid north
+    export("tacview", tmp_path / "f.acmi", scenario=scenario, track=_track(samples))
+    lines = (tmp_path / "f.acmi").read_text(encoding="utf-8").splitlines()
+    yaws = [float(line.split("T=", 1)[1].split(",")[0].split("|")[5]) for line in lines if line.startswith("101,")]
+    convergence = float(scenario.terrain.geo.convergence_deg(5000.0, 5500.0))
+    assert convergence > 1.9
+    assert yaws == pytest.approx([convergence] * 50, abs=0.02)  # grid north is true heading +2.05 deg here
