@@ -40,7 +40,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import zipfile
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -73,10 +73,17 @@ class Dem:
     nodata_filled: int
     source: str
     source_units_per_m: tuple[float, float] = (1.0, 1.0)  # source coordinate units per ENU metre
+    filled_mask: np.ndarray | None = field(default=None, compare=False)  # (n_y, n_x) True where filled in; None: none
+    height_unit: str = "metre"  # the unit the source's heights were in (converted to metres)
 
     @property
     def min_height_m(self) -> float:
         return float(self.terrain.z_m.min())
+
+    def filled_summary(self) -> dict | None:
+        """Where heights were filled in: ``count``, ``fraction`` of the nodes and the ENU bounding box
+        ``box_m`` ``[x0, y0, x1, y1]`` of the filled nodes; None when none were."""
+        return filled_summary(self.filled_mask, self.terrain.x_m, self.terrain.y_m)
 
 
 def load_dem(path: str | Path, crop_m=None, *, crs: str | None = None) -> Dem:
@@ -109,14 +116,15 @@ def load_esri_ascii(path: str | Path, *, crs: str | None = None) -> Dem:
     invalid = ~np.isfinite(values)
     if nodata is not None:
         invalid |= values == nodata
-    z_m, filled = fill_nodata(values[::-1], invalid[::-1])  # file rows run north to south
+    mask = np.ascontiguousarray(invalid[::-1])  # file rows run north to south
+    z_m, filled = fill_nodata(values[::-1], mask)
     crs = crs or prj_sidecar(path)
     geo = None
     if crs is not None:
         transform = (dx, 0.0, x_centre0 - 0.5 * dx, 0.0, -dy, y_centre0 + (nrows - 0.5) * dy)
         geo = GeoReference(crs, (x_centre0, y_centre0), transform=transform)
     terrain = GridTerrain(x_m=np.arange(ncols) * dx, y_m=np.arange(nrows) * dy, z_m=z_m, geo=geo)
-    return Dem(terrain, (x_centre0, y_centre0), (dx, dy), filled, str(path))
+    return Dem(terrain, (x_centre0, y_centre0), (dx, dy), filled, str(path), filled_mask=mask if filled else None)
 
 
 def load_npz(path: str | Path, *, crs: str | None = None) -> Dem:
@@ -138,11 +146,12 @@ def load_npz(path: str | Path, *, crs: str | None = None) -> Dem:
         raise ValueError("x_m and y_m must be finite and strictly increasing")
     if x[-1] - x[0] > MAX_EXTENT_M or y[-1] - y[0] > MAX_EXTENT_M:
         raise ValueError(f"x_m and y_m must span at most {MAX_EXTENT_M:g} m (the Earth's circumference)")
-    z_m, filled = fill_nodata(z, ~np.isfinite(z))
+    mask = ~np.isfinite(z)
+    z_m, filled = fill_nodata(z, mask)
     geo = GeoReference(crs, (float(x[0]), float(y[0]))) if crs is not None else None
     terrain = GridTerrain(x_m=x - x[0], y_m=y - y[0], z_m=z_m, geo=geo)
     spacing = (float(np.mean(np.diff(x))), float(np.mean(np.diff(y))))
-    return Dem(terrain, (float(x[0]), float(y[0])), spacing, filled, str(path))
+    return Dem(terrain, (float(x[0]), float(y[0])), spacing, filled, str(path), filled_mask=mask if filled else None)
 
 
 def _npz_axes(archive) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -246,7 +255,10 @@ def crop_dem(dem: Dem, crop_m) -> Dem:
         dem.origin_xy[0] + float(x[0]) * dem.source_units_per_m[0],
         dem.origin_xy[1] + float(y[0]) * dem.source_units_per_m[1],
     )
-    return Dem(cropped, origin, dem.cell_size_m, dem.nodata_filled, dem.source, dem.source_units_per_m)
+    mask = dem.filled_mask[np.ix_(keep_y, keep_x)] if dem.filled_mask is not None else None
+    filled = int(mask.sum()) if mask is not None else 0  # the filled nodes the crop keeps
+    return replace(dem, terrain=cropped, origin_xy=origin, nodata_filled=filled,
+                   filled_mask=mask if filled else None)
 
 
 def _read_asc_header(stream) -> tuple[dict[str, float], bytes]:
@@ -380,6 +392,16 @@ def _is_number(token) -> bool:
     except ValueError:
         return False
     return True
+
+
+def filled_summary(mask: np.ndarray | None, x_m: np.ndarray, y_m: np.ndarray) -> dict | None:
+    """``count``, ``fraction`` and ENU bounding box ``box_m`` ``[x0, y0, x1, y1]`` of the True nodes of
+    ``mask`` (n_y, n_x) on the axes ``x_m``, ``y_m``; None when there are none."""
+    if mask is None or not mask.any():
+        return None
+    columns, rows = np.flatnonzero(mask.any(axis=0)), np.flatnonzero(mask.any(axis=1))
+    return {"count": int(mask.sum()), "fraction": float(mask.mean()),
+            "box_m": [float(x_m[columns[0]]), float(y_m[rows[0]]), float(x_m[columns[-1]]), float(y_m[rows[-1]])]}
 
 
 def fill_nodata(z: np.ndarray, invalid: np.ndarray) -> tuple[np.ndarray, int]:

@@ -21,6 +21,7 @@ from pipeline import registry
 from pipeline.config.batch_file import BatchConfig, WindCase
 from pipeline.config.scenario import WindConfig, load_scenario, with_aircraft
 from pipeline.errors import ConfigError
+from pipeline.flyability.report import terrain_warnings
 from pipeline.planning import refine_method
 from pipeline.seeds import derive_seed
 
@@ -133,12 +134,17 @@ def load_scenarios(config: BatchConfig) -> list:
     return scenarios
 
 
-def expand_jobs(config: BatchConfig) -> list[JobSpec]:
+def expand_jobs(config: BatchConfig, *, notify=None) -> list[JobSpec]:
     """Validate every scenario and expand the matrix into jobs, in a fixed order.
 
-    Order: scenario (as listed), planner, controller, aircraft, wind, repetition.
+    Order: scenario (as listed), planner, controller, aircraft, wind, repetition. ``notify(text)``
+    hears what each scenario's DEM file lacked (:func:`pipeline.flyability.report.terrain_warnings`).
     """
     scenarios = load_scenarios(config)
+    if notify is not None:
+        for scenario in scenarios:
+            for text in terrain_warnings(scenario.to_dict().get("terrain") or {}):
+                notify(f"{scenario.name}: {text}")
     _check_names(config)
     jobs = []
     for ref, scenario in zip(config.scenarios, scenarios):

@@ -164,3 +164,14 @@ def seed(text: str) -> int:
     if not 0 <= value <= MAX_SEED:
         raise argparse.ArgumentTypeError(f"expected a seed in [0, 2^63 - 1], got {value}")
     return value
+
+
+def say_terrain_notes(scenario, *, report: bool = False) -> None:
+    """What the scenario's DEM file lacked (heights filled in, feet converted), one ``note:`` line each on
+    stderr; not with ``report`` (its verdict lines and page say it: :func:`pipeline.flyability.report.map_warnings`)."""
+    if report:
+        return
+    from pipeline.flyability.report import terrain_warnings
+
+    for text in terrain_warnings(scenario.to_dict().get("terrain") or {}):
+        print(f"note: {text}", file=sys.stderr)

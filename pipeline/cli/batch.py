@@ -89,8 +89,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError("--dask-address needs --executor dask", key="dask-address")
     check_export_args(args, have_plan=True, have_flight=True)
     config = apply_overrides(config_from_inputs(args.inputs), args)
-    jobs = expand_jobs(config)  # validates the batch and every scenario before any job starts
     say = (lambda text: None) if args.quiet else (lambda text: print(f"flightworthy batch: {text}", file=sys.stderr))
+    jobs = expand_jobs(config, notify=say)  # validates the batch and every scenario before any job starts
     parallel = 1 if args.executor == "serial" else workers
     say(f"{len(jobs)} jobs from {config.source} on {args.executor} x{parallel} -> {args.out}")
     progress = None if args.quiet else make_progress(len(jobs), workers=parallel)

@@ -74,6 +74,7 @@ def write_exports(directory: Path, formats, *, scenario, planned_m=None, track=N
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.cli.args import say_terrain_notes
     from pipeline.config.scenario import load_scenario
     from pipeline.export.writer import export, read_track
     from pipeline.flyability.trajectory import check_terrain_column, read_flight_csv
@@ -88,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out.exists() and args.out.is_dir():
         raise ConfigError("--out must be a file, not a folder", file=str(args.out), key="out")
     scenario = load_scenario(args.scenario)
+    say_terrain_notes(scenario)
     planned = None
     if path_json is not None:
         read = read_path_json(path_json)

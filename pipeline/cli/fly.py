@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from pipeline import registry
-from pipeline.cli.args import check_names, output_dir, parse_wind, seed, writes_one_set
+from pipeline.cli.args import check_names, output_dir, parse_wind, say_terrain_notes, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 
 
@@ -41,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     check_names(planner=args.planner, aircraft=args.aircraft, controller=args.controller)
     check_export_args(args, have_plan=True, have_flight=True)
     scenario = load_scenario(args.scenario)
+    say_terrain_notes(scenario, report=args.report)
     if args.aircraft:  # planned, refined and judged for the airframe that flies (its limits and ceiling)
         scenario = with_aircraft(scenario, args.aircraft)
     check_controller_rate(scenario, aircraft=args.aircraft, plant=args.plant)  # before planning

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pipeline.cli.args import check_names, output_dir, seed, writes_one_set
+from pipeline.cli.args import check_names, output_dir, say_terrain_notes, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 from pipeline.registry import REFINEMENTS
 
@@ -69,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     check_names(planner=args.planner)
     check_export_args(args, have_plan=True, have_flight=False)
     scenario = load_scenario(args.scenario)
+    say_terrain_notes(scenario, report=args.report)
     name = args.planner or scenario.planner.name
 
     def progress(p) -> None:

@@ -186,6 +186,8 @@ class TerrainConfig:
     grid_sha256: str | None = None  # DEM: the grid actually used (axes and heights, after fill and crop)
     nodata_filled: int = 0
     crs: str | None = None  # DEM: [terrain] crs, the CRS of a file without one
+    nodata: Mapping | None = None  # DEM: where heights were filled in (planners.dem.filled_summary), None: nowhere
+    height_unit: str = "metre"  # DEM: the unit the file's heights were in (converted to metres)
 
 
 @dataclass(frozen=True, eq=False)
@@ -502,6 +504,7 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
     config = TerrainConfig(
         kind="dem", ceiling_m=values["ceiling_m"], size_m=size, file=resolved, crop_m=crop,
         grid_sha256=digest.hexdigest(), nodata_filled=dem.nodata_filled, crs=crs,
+        nodata=FrozenMapping(dem.filled_summary()) if dem.nodata_filled else None, height_unit=dem.height_unit,
     )
     return terrain, config
 
@@ -535,6 +538,10 @@ def _terrain_dict(scenario: Scenario) -> dict[str, Any]:
             shape=list(terrain.z_m.shape),
             min_height_m=float(terrain.z_m.min()),
         )
+        if config and config.nodata:  # only where heights were filled in (other settings, and resume keys, unchanged)
+            out["nodata"] = _thaw(config.nodata)
+        if config and config.height_unit != "metre":
+            out["height_unit"] = config.height_unit
         if config and config.crs:
             out["crs"] = config.crs
         if terrain.geo is not None:  # where the grid is on Earth (absent: a grid in local metres only)

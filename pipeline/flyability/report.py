@@ -238,9 +238,32 @@ def outside_map_text(source: str, record: Mapping) -> str:
 
 
 def map_warnings(report: Mapping) -> list[str]:
-    """The ``outside_map`` entries of a report as sentences (:func:`outside_map_text`), planned first."""
+    """The ``outside_map`` entries of a report as sentences (:func:`outside_map_text`), planned first, then
+    what the terrain's file lacked (:func:`terrain_warnings` of the report's settings)."""
     record = report.get("outside_map") or {}
-    return [outside_map_text(source, record[source]) for source in ("planned", "flown") if record.get(source)]
+    settings = (report.get("provenance") or {}).get("settings") or {}
+    return ([outside_map_text(source, record[source]) for source in ("planned", "flown") if record.get(source)]
+            + terrain_warnings(settings.get("terrain") or {}))
+
+
+def terrain_warnings(terrain: Mapping) -> list[str]:
+    """What a DEM's file did not give as it is, one sentence each: heights filled in where the file had
+    none (how many, the share of the map and where) and heights converted from feet (the scenario's
+    ``to_dict()["terrain"]``, or a report's ``provenance.settings.terrain``)."""
+    out = []
+    nodata = terrain.get("nodata")
+    if nodata:
+        x0, y0, x1, y1 = nodata["box_m"]
+        reprojected = bool((terrain.get("geo") or {}).get("source_crs"))
+        why = " (NODATA, or outside its footprint on the reprojected grid)" if reprojected else ""
+        out.append(f"{nodata['count']} terrain nodes ({100.0 * nodata['fraction']:.2g} % of the map) had no height in "
+                   f"'{terrain.get('file')}'{why} and were filled with the nearest valid height: within x {x0:.0f}-{x1:.0f} m, "
+                   f"y {y0:.0f}-{y1:.0f} m (that terrain is invented)")
+    unit = terrain.get("height_unit")
+    if unit:
+        plural = {"foot": "feet", "US survey foot": "US survey feet"}.get(unit, unit)
+        out.append(f"the heights of '{terrain.get('file')}' are in {plural}, converted to metres")
+    return out
 
 
 def wind_of(tracking: Mapping | None, scenario) -> tuple[float, float, str] | None:
