@@ -29,7 +29,7 @@ from pipeline.errors import ConfigError
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("flight_csv", metavar="FLIGHT_LOG", type=Path,
-                        help="flight log: CSV with a header row, or a PX4 ULog (.ulg, vehicle_global_position)")
+                        help="flight log: CSV with a header row, or a PX4 ULog (.ulg: global, local or GPS positions)")
     parser.add_argument("--scenario", required=True, help="scenario file or built-in name the flight belongs to")
     parser.add_argument("--path", type=Path, default=None, help="path.json of the planned path (checked too)")
     parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
@@ -41,6 +41,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="speed the planned path is timed at (default: the airframe's cruise speed)")
     parser.add_argument("--termination", default=None,
                         help="how the flight ended, e.g. goal_reached (default: tracking.json or goal distance)")
+    parser.add_argument("--from-s", type=float, default=None, metavar="S",
+                        help="judge the log from this time on (s; a ULog's from its start; default: a ULog's airborne part)")
+    parser.add_argument("--to-s", type=float, default=None, metavar="S",
+                        help="judge the log up to this time (s; default: a ULog's airborne part, a CSV's end)")
     parser.add_argument("--no-figures", action="store_true", help="write the report without figures (faster)")
 
 
@@ -48,6 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.config.scenario import load_scenario
     from pipeline.flyability.checker import FLOWN_TOLERANCE
+    from pipeline.flyability.log_part import read_log_part
     from pipeline.flyability.report import (
         cruise_speed_mps,
         exit_code,
@@ -56,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
         planned_from,
         planner_summary,
     )
-    from pipeline.flyability.trajectory import check_terrain_column, read_flight_log
+    from pipeline.flyability.trajectory import check_terrain_column
     from pipeline.planning import read_path_json
     from pipeline.reporting import make_check_report
 
@@ -66,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--min-duration-s must be in [0, {MAX_LOG_SPAN_S:g}] s, --tolerance in [0, 10] "
                           f"and --speed-mps in (0, {MAX_GROUND_SPEED_MPS:g}] m/s")
     scenario = load_scenario(args.scenario)
-    flown = read_flight_log(args.flight_csv, getattr(scenario.terrain, "geo", None))  # a .ulg: in the scenario's frame
+    # a .ulg in the scenario's frame; the judged part: a ULog's airborne part, or --from-s/--to-s
+    flown, part = read_log_part(args.flight_csv, getattr(scenario.terrain, "geo", None), from_s=args.from_s, to_s=args.to_s)
     check_terrain_column(flown, scenario.terrain, file=str(args.flight_csv))  # a log of another map
     limits = judging_limits(scenario)
     speed_mps = args.speed_mps if args.speed_mps is not None else cruise_speed_mps(scenario)
@@ -86,9 +92,11 @@ def run(args: argparse.Namespace) -> int:
         terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=(planner or {}).get("seed"), planner=planner,
         speed_mps=speed_mps, min_duration_s=args.min_duration_s, flown_tolerance=tolerance, figures=not args.no_figures,
+        extra={"judged_part": part.to_dict()},
     )
     paths = made.write(args.out)
     print(f"{made.verdict.verdict}: {scenario.name}")
+    print(f"  {part.text()}")
     for reason in made.verdict.reasons:
         print(f"  - {reason}")
     if made.verdict.diagnosis:

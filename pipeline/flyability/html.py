@@ -16,6 +16,7 @@ from collections.abc import Mapping
 
 from pipeline.flyability.kinds import SOURCES
 from pipeline.flyability.kinds import kind as kind_of
+from pipeline.flyability.log_part import judged_part_text
 from pipeline.flyability.report import map_warnings
 from pipeline.flyability.verdict import VERDICT_COLOURS
 
@@ -266,6 +267,9 @@ def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, lin
         f"<p><b>Judged on:</b> {html.escape(str(report.get('basis')))} trajectory. "
         f"<b>Diagnosis:</b> {html.escape(str(report.get('diagnosis') or '–'))}.</p>",
     ]
+    part = judged_part_text(report.get("judged_part"))
+    if part:
+        parts.append(f"<p><b>Flight log:</b> {html.escape(part)}.</p>")
     if report["reasons"]:  # one grouped reason per line; every interval is in the violations table
         parts.append("<ul class='reasons'>" + "".join(f"<li>{html.escape(r)}</li>" for r in report["reasons"]) + "</ul>")
     warnings = map_warnings(report)

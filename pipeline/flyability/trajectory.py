@@ -261,13 +261,7 @@ def _parse_columns(source, numbers: np.ndarray, header: list[str], wanted: list[
         raise ConfigError(f"read {table.shape[0]} rows of {len(numbers)}", file=name)
     out = {column: np.ascontiguousarray(table[:, k]) for k, column in enumerate(wanted)}
     del table
-    for column, values in out.items():
-        limit = MAX_LOG_TIME_S if column == "t_s" else bounds.MAX_COORDINATE_M
-        beyond = np.flatnonzero(~(np.abs(values) <= limit))
-        if beyond.size:
-            r = int(beyond[0])
-            what = "is not finite" if not math.isfinite(values[r]) else f"is beyond +-{limit:g}"
-            raise ConfigError(f"column {column}, row {numbers[r]}: {_plain(values[r])} {what}", file=name, key=column)
+    check_log_values(out, numbers, name)
     return out
 
 
@@ -315,12 +309,30 @@ def _plain(value: float) -> str:
     return repr(float(value))  # the shortest text that reads back as the same number
 
 
-def check_log_physics(values: dict[str, np.ndarray], numbers: np.ndarray, name: str) -> None:
-    """Time strictly increasing in bounded steps over a bounded span; no jump faster than an aircraft flies.
+def check_log_values(values: dict[str, np.ndarray], numbers: np.ndarray, name: str, labels: dict[str, str] | None = None) -> None:
+    """Every value finite and bounded: times within :data:`MAX_LOG_TIME_S`, every other column (positions,
+    velocities, ...) within :data:`bounds.MAX_COORDINATE_M`. ``labels`` names a column as its source
+    calls it (a ULog's ``vehicle_global_position.alt`` for ``z_m``). Every flight-log reader goes through it."""
+    for column, column_values in values.items():
+        limit = MAX_LOG_TIME_S if column == "t_s" else bounds.MAX_COORDINATE_M
+        beyond = np.flatnonzero(~(np.abs(column_values) <= limit))
+        if beyond.size:
+            r = int(beyond[0])
+            what = "is not finite" if not math.isfinite(column_values[r]) else f"is beyond +-{limit:g}"
+            shown = (labels or {}).get(column, column)
+            raise ConfigError(f"column {shown}, row {numbers[r]}: {_plain(column_values[r])} {what}", file=name, key=shown)
 
-    ``values`` holds ``t_s``, ``x_m``, ``y_m``, ``z_m``; ``numbers`` the row (or sample) number of each,
-    for the messages. Every flight-log reader (CSV, ULog) goes through it.
+
+def check_log_physics(values: dict[str, np.ndarray], numbers: np.ndarray, name: str) -> None:
+    """Finite, bounded values (:func:`check_log_values`); time strictly increasing in bounded steps over
+    a bounded span; no jump faster than an aircraft flies; no sample repeating the previous one's
+    position (a stalled sensor or a duplicated row: no aircraft in flight stands still).
+
+    ``values`` holds ``t_s``, ``x_m``, ``y_m``, ``z_m`` (and may hold more columns, checked for their
+    bounds); ``numbers`` the row (or sample) number of each, for the messages. Every flight-log reader
+    (CSV, ULog) goes through it.
     """
+    check_log_values(values, numbers, name)
     t = values["t_s"]
     steps = np.diff(t)
     bad = np.flatnonzero(~(steps > 0))
@@ -339,7 +351,15 @@ def check_log_physics(values: dict[str, np.ndarray], numbers: np.ndarray, name: 
     if span > bounds.MAX_LOG_SPAN_S:
         raise ConfigError(f"column t_s: the log spans {_plain(span)} s, more than {bounds.MAX_LOG_SPAN_S:g} s", file=name, key="t_s")
     position = np.column_stack([values["x_m"], values["y_m"], values["z_m"]])
-    speed = np.linalg.norm(np.diff(position, axis=0), axis=1) / steps
+    moved = np.linalg.norm(np.diff(position, axis=0), axis=1)
+    still = np.flatnonzero(moved == 0.0)
+    if still.size:
+        i = int(still[0]) + 1
+        raise ConfigError(f"row {numbers[i]}: the position ({_plain(position[i, 0])}, {_plain(position[i, 1])}, "
+                          f"{_plain(position[i, 2])}) repeats row {numbers[i - 1]}'s {steps[i - 1]:.4g} s later "
+                          "(a stalled sensor or a duplicated sample: an aircraft in flight does not stand still)",
+                          file=name, key="x_m")
+    speed = moved / steps
     fast = np.flatnonzero(speed > bounds.MAX_GROUND_SPEED_MPS)
     if fast.size:
         i = int(fast[0]) + 1

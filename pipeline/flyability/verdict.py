@@ -92,6 +92,10 @@ def decide(
     if termination != GOAL_REACHED:
         reasons.append(f"the flight did not reach the goal (termination: {termination or 'unknown'})")
     verdict = NOT_FLYABLE if reasons else FLYABLE
+    if planned is None:  # a log judged alone: nothing tells the planner's part from the flight's
+        diagnosis = ("no plan was given: the flight broke the limits, whether or not a plan asked for it" if reasons
+                     else "the flight within the limits (no plan given)")
+        return Verdict(verdict, tuple(reasons), "flown", diagnosis)
     return Verdict(verdict, tuple(reasons), "flown", _diagnosis(planned_problems, reasons))
 
 

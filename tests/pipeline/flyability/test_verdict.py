@@ -39,6 +39,10 @@ def test_verdict_rule():
     assert "planner asked" in decide(planned=planned_bad, flown=steep_long, termination="goal_reached").diagnosis
     assert "failed to follow" in decide(planned=clean, flown=steep_long, termination="goal_reached").diagnosis
     assert decide(planned=planned_bad).basis == "planned"
+    # a log judged alone blames neither the planner nor the controller
+    assert decide(flown=steep_long, termination="goal_reached").diagnosis == (
+        "no plan was given: the flight broke the limits, whether or not a plan asked for it")
+    assert decide(flown=clean, termination="goal_reached").diagnosis == "the flight within the limits (no plan given)"
 
 
 def test_a_flight_that_never_started_is_not_flyable_and_keeps_the_plan_reasons():
