@@ -70,6 +70,8 @@ IMPOSSIBLE_LOGS = {
     "a long row": ([HEADER] + good_rows(3) + [good_rows(4)[3] + ",7"], ["row 5", "row has 14 cells, expected 13"]),
     "a duplicated column": ([HEADER + ",x_m"] + [r + ",99.0" for r in good_rows()], ["column 'x_m' appears twice"]),
     "a 1000 m spike in one sample": (_rows_with(5, "z_m", "1010.0"), ["row 7", "jumps 1000.0 m in 0.05 s", "not a physical trajectory"]),
+    "a position repeated": ([HEADER] + modify(good_rows(), 5, "x_m", good_rows()[4].split(",")[1]),
+                            ["row 7", "repeats row 6's 0.05 s later", "a stalled sensor or a duplicated sample"]),
 }
 
 
