@@ -83,6 +83,7 @@ void fw_project_sequence(const double *x, const double *y, const double *z, cons
 """
 
 
+LIBRARY = "fw_nearest"  # the compiled library's name (in the compile cache and its events)
 _POINTER, _SIZE, _REAL = ctypes.c_void_p, ctypes.c_long, ctypes.c_double
 SIGNATURES = {
     "fw_project": ([_POINTER] * 4 + [_SIZE] + [_REAL] * 6 + [ctypes.c_int], _REAL),
@@ -94,4 +95,4 @@ SIGNATURES = {
 @functools.lru_cache(maxsize=1)
 def library() -> ctypes.CDLL | None:
     """The compiled search (built on first use), or None without a working C compiler."""
-    return c_library("fw_nearest", SOURCE, SIGNATURES)
+    return c_library(LIBRARY, SOURCE, SIGNATURES)

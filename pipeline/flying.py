@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,13 +25,16 @@ from aircraft.airframe import load_airframe
 from aircraft.plant import TURBULENCE_LEVELS, Wind
 from aircraft.point_mass import PointMassPlant, lags_of
 from aircraft.types import InitialCondition
+from flight import codegen
 from flight.closed_loop import check_rates, fly, initial_condition
 from flight.log import FlightLog, flight_csv_text, tracking_summary
+from flight.nearest import LIBRARY as NEAREST_LIBRARY
 from flight.reference import distinct_samples, reference_from_samples
 from pipeline.config.scenario import options_error, with_aircraft
 from pipeline.config.settings import SettingsError
 from pipeline.errors import ConfigError
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
+from pipeline.progress import compile_phase
 from pipeline.registry import CONTROLLERS, PLANTS, PluginError, is_plugin, load_plugin, unknown_name
 from planners.geoframe import GridFrame
 from planners.georef import DEFAULT_LON_LAT_DEG, metres_per_degree
@@ -174,13 +177,39 @@ def check_controller_rate(scenario, *, aircraft: str | None = None, plant: str =
 
 def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, controller: str | None = None,
                  wind: tuple[float, float] | None = None, turbulence: str | None = None, seed: int,
-                 plant: str = "jsbsim", callback=None, path_source: str | None = None) -> FlightOutcome:
+                 plant: str = "jsbsim", callback=None, path_source: str | None = None,
+                 on_compile: Callable[[str | None], None] | None = None) -> FlightOutcome:
     """Fly ``path_samples_m`` (n, 3) over ``scenario``'s terrain.
 
     ``wind`` is ``(speed_mps, from_rad)`` (meteorological: where it blows FROM, clockwise from
     north); ``aircraft``, ``controller``, ``wind`` and ``turbulence`` override the scenario's.
     ``path_source`` names the path's file in errors (a degenerate path is a ConfigError).
+    ``on_compile(phase)`` hears when the flight's C code starts compiling (or waiting for another
+    process compiling it): :func:`pipeline.progress.compile_phase`, e.g. "compiling the NMPC for
+    c172p (once per machine)"; and ``on_compile(None)`` when that is done.
     """
+    if on_compile is None:
+        return _fly_scenario(scenario, path_samples_m, aircraft=aircraft, controller=controller, wind=wind,
+                             turbulence=turbulence, seed=seed, plant=plant, callback=callback, path_source=path_source)
+    with codegen.observed(_compile_observer(on_compile, aircraft or scenario.aircraft.name)):
+        return _fly_scenario(scenario, path_samples_m, aircraft=aircraft, controller=controller, wind=wind,
+                             turbulence=turbulence, seed=seed, plant=plant, callback=callback, path_source=path_source)
+
+
+def _compile_observer(on_compile: Callable[[str | None], None], aircraft_name: str) -> Callable:
+    """A :func:`flight.codegen.observed` observer saying what compiles, in the flight's terms."""
+    def observe(event) -> None:
+        what = "the path search's C code" if event.name == NEAREST_LIBRARY else f"the NMPC for {aircraft_name}"
+        if event.kind in (codegen.COMPILING, codegen.WAITING):
+            on_compile(compile_phase(what, waiting=event.kind == codegen.WAITING))
+        elif event.kind in (codegen.COMPILED, codegen.WAITED):
+            on_compile(None)
+
+    return observe
+
+
+def _fly_scenario(scenario, path_samples_m, *, aircraft, controller, wind, turbulence, seed, plant, callback,
+                  path_source) -> FlightOutcome:
     aircraft_name = aircraft or scenario.aircraft.name
     scenario = with_aircraft(scenario, aircraft_name)  # its ceiling, and the ends checked against it
     try:

@@ -10,7 +10,9 @@ often (the batch: :class:`Ticker`, a thread), so the elapsed time moves while jo
 The ETA comes from per-job times: the mean wall time of the jobs finished in this session (from
 their start to their end, not the batch's elapsed time), applied to the jobs still queued and to
 what remains of the running ones, divided by the workers (:meth:`Progress.eta_s`). Resumed jobs
-count as done, not in the ETA. The reproduction calls it as ``progress(done, total)``; its ETA is
+count as done, not in the ETA. Time a job spends in a compile phase (:func:`compile_phase`: the
+first run on a machine compiles the NMPC's C code, once) is left out of its time: the jobs after it
+do not compile. The reproduction calls it as ``progress(done, total)``; its ETA is
 then elapsed / done x remaining. :class:`Silent` is the no-op observer (``--quiet``, library use).
 """
 
@@ -25,6 +27,20 @@ from typing import TextIO
 
 TTY_INTERVAL_S = 1.0  # a terminal is redrawn at least this often (the promise: every 2 s)
 LINE_INTERVAL_S = 10.0  # a log gets a line at least this often
+_COMPILING = "compiling "
+_WAITING = "waiting for another process compiling "
+NO_COMPILER_NOTE = ("no C compiler found (cc, gcc or clang on PATH, or $CC): the NMPC runs its Python step "
+                    "(the same numbers, slower)")
+
+
+def compile_phase(what: str, *, waiting: bool = False) -> str:
+    """The phase a job shows while ``what`` compiles (``"the NMPC for c172p"``), or while it waits for
+    another process compiling it: "compiling the NMPC for c172p (once per machine)"."""
+    return f"{_WAITING if waiting else _COMPILING}{what} (once per machine)"
+
+
+def is_compile_phase(phase: str | None) -> bool:
+    return bool(phase) and (phase.startswith(_COMPILING) or phase.startswith(_WAITING))
 
 
 def format_duration(seconds: float) -> str:
@@ -76,6 +92,8 @@ class Progress(Silent):
         self._last_text = ""
         self._running: dict[str, float] = {}  # key -> when it started
         self._phases: dict[str, str] = {}
+        self._compile_since: dict[str, float] = {}  # key -> when its current compile phase began
+        self._compile_s: dict[str, float] = {}  # key -> time in compile phases before that
         self._job_s: list[float] = []
         self.done = 0
         self.skipped = 0
@@ -99,7 +117,9 @@ class Progress(Silent):
             began = self._running.pop(key, None) if key is not None else None
             self._phases.pop(key, None)
             if began is not None:
-                self._job_s.append(self._clock() - began)
+                self._job_s.append(self._clock() - began - self._compiled_s(key))
+            self._compile_since.pop(key, None)
+            self._compile_s.pop(key, None)
             self._count(category)
             self._show(final=False)
 
@@ -108,7 +128,23 @@ class Progress(Silent):
         with self._lock:
             if phases is not None:
                 self._phases = {k: v for k, v in phases.items() if k in self._running}
+                self._time_compiles()
             self._show(final=False)
+
+    def _time_compiles(self) -> None:
+        """Start or stop each running item's compile clock as its phase enters or leaves a compile phase."""
+        now = self._clock()
+        for key in self._running:
+            compiling = is_compile_phase(self._phases.get(key))
+            if compiling and key not in self._compile_since:
+                self._compile_since[key] = now
+            elif not compiling and key in self._compile_since:
+                self._compile_s[key] = self._compile_s.get(key, 0.0) + now - self._compile_since.pop(key)
+
+    def _compiled_s(self, key: str) -> float:
+        """The time ``key`` has spent in compile phases so far."""
+        since = self._compile_since.get(key)
+        return self._compile_s.get(key, 0.0) + (self._clock() - since if since is not None else 0.0)
 
     def note(self, text: str) -> None:
         """A message on its own line (e.g. a worker died), then the progress again."""
@@ -133,6 +169,8 @@ class Progress(Silent):
         with self._lock:
             self._running.clear()
             self._phases.clear()
+            self._compile_since.clear()
+            self._compile_s.clear()
             self._show(final=True, note=note)
 
     def _count(self, category: str) -> None:
@@ -153,7 +191,7 @@ class Progress(Silent):
             return (self._clock() - self._start) / ran * remaining  # the callback form: no per-item times
         mean_s = sum(self._job_s) / len(self._job_s)
         now = self._clock()
-        left_running = sum(max(mean_s - (now - began), 0.0) for began in self._running.values())
+        left_running = sum(max(mean_s - (now - began - self._compiled_s(key)), 0.0) for key, began in self._running.items())
         queued = max(remaining - len(self._running), 0)
         return (queued * mean_s + left_running) / min(self.workers, remaining)
 

@@ -363,6 +363,7 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
         scenario, planned_path.samples_m, aircraft=spec.aircraft, controller=spec.controller,
         wind=(spec.wind.speed_mps, math.radians(spec.wind.from_deg)), turbulence=spec.wind.turbulence, seed=spec.seed,
         callback=lambda state, command, stats: phase("flying", min(state.t_s / nominal_s, 0.99)),
+        on_compile=lambda compiling: phase(compiling or "starting the flight"),  # a cold cache: left out of the ETA
     )
     write_flight_outputs(job_dir, flight, terrain=scenario.terrain, plot=False)  # report.html has the figures
     tracking = json.loads((job_dir / "tracking.json").read_text(encoding="utf-8"))

@@ -22,6 +22,7 @@ from pipeline.config.bounds import MAX_WIND_MPS
 from pipeline.errors import EXIT_USAGE, ConfigError
 
 _UNRECOGNIZED = "unrecognized arguments: "
+NMPC = "nmpc"  # the registered controller whose QP data and step are compiled (flight.nmpc_rti)
 _INVALID_CHOICE = re.compile(r"invalid choice: '(?P<value>[^']*)' \(choose from (?P<choices>.*)\)")
 _WIND = re.compile(r"^\s*(?P<speed>[+-]?[0-9]*\.?[0-9]+)\s*@\s*(?P<from>[+-]?[0-9]*\.?[0-9]+)\s*$")
 
@@ -175,3 +176,13 @@ def say_terrain_notes(scenario, *, report: bool = False) -> None:
 
     for text in terrain_warnings(scenario.to_dict().get("terrain") or {}):
         print(f"note: {text}", file=sys.stderr)
+
+
+def say_no_compiler(*controllers: str) -> None:
+    """One ``note:`` line on stderr when an NMPC flies and no C compiler is found (its Python step then
+    runs: the same numbers, slower; :data:`pipeline.progress.NO_COMPILER_NOTE`)."""
+    from flight.codegen import c_compiler
+    from pipeline.progress import NO_COMPILER_NOTE
+
+    if NMPC in controllers and c_compiler() is None:
+        print(f"note: {NO_COMPILER_NOTE}", file=sys.stderr)

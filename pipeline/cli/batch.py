@@ -16,7 +16,7 @@ import logging
 import sys
 from pathlib import Path
 
-from pipeline.cli.args import output_dir
+from pipeline.cli.args import output_dir, say_no_compiler
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 from pipeline.config.batch_file import BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
 from pipeline.errors import ConfigError
@@ -93,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
     jobs = expand_jobs(config, notify=say)  # validates the batch and every scenario before any job starts
     parallel = 1 if args.executor == "serial" else workers
     say(f"{len(jobs)} jobs from {config.source} on {args.executor} x{parallel} -> {args.out}")
+    if not args.quiet:
+        say_no_compiler(*{job.controller for job in jobs})
     progress = None if args.quiet else make_progress(len(jobs), workers=parallel)
     handler = _NoteHandler(progress)
     logging.getLogger("pipeline").addHandler(handler)  # the batch's own warnings: one line each, no traceback

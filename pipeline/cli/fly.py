@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from pipeline import registry
-from pipeline.cli.args import check_names, output_dir, parse_wind, say_terrain_notes, seed, writes_one_set
+from pipeline.cli.args import check_names, output_dir, parse_wind, say_no_compiler, say_terrain_notes, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 
 
@@ -58,9 +59,11 @@ def run(args: argparse.Namespace) -> int:
         planned = plan(scenario, planner=args.planner, seed=args.seed, refine=args.refine)
         write_path_json(args.out, planned)
         samples = planned.path_to_fly.samples_m
+    say_no_compiler(args.controller or scenario.controller.name)
     flight = fly_scenario(scenario, samples, aircraft=args.aircraft, controller=args.controller, wind=args.wind,
                           turbulence=args.turbulence, seed=args.seed, plant=args.plant,
-                          path_source=str(args.path) if args.path is not None else None)
+                          path_source=str(args.path) if args.path is not None else None,
+                          on_compile=lambda compiling: compiling and print(f"fly: {compiling} ...", file=sys.stderr))
     files = write_flight_outputs(args.out, flight, terrain=scenario.terrain)
     t = flight.tracking
     print(f"{flight.controller} on {flight.plant} ({flight.aircraft}): {t['termination']} after {t['duration_s']:.1f} s; "

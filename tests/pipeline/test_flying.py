@@ -124,3 +124,25 @@ def test_the_wind_from_true_north_blows_along_the_grid_turned_by_the_convergence
     assert math.degrees(math.atan2(east, north)) % 360.0 == pytest.approx(180.0 - convergence, abs=1e-4)
     assert math.hypot(east, north) == pytest.approx(10.0, rel=2e-4) and up == 0.0  # the scale factor, 1.00016
     assert grid_wind_mps(load_scenario("paper").terrain, Wind(10.0, 0.0)) == pytest.approx((0.0, -10.0, 0.0), abs=1e-12)
+
+
+@pytest.mark.slow
+def test_a_cold_compile_cache_says_what_compiles_before_the_flight(tiny_scenario, tmp_path, monkeypatch):
+    from flight import codegen, nearest, rti_step
+
+    if codegen.c_compiler() is None:
+        pytest.skip("no C compiler on this machine")
+    monkeypatch.setenv("FLIGHTWORTHY_CACHE", str(tmp_path / "cache"))  # a first run on this machine
+    scenario = load_scenario(tiny_scenario('[controller]\nname = "nmpc"\noptions = { horizon_steps = 4, dt_s = 0.5 }\n'))
+    heard = []
+    nearest.library.cache_clear()
+    rti_step.library.cache_clear()
+    try:
+        fly_scenario(scenario, np.linspace(scenario.start_m, scenario.goal_m, 50), seed=0, plant="point-mass",
+                     on_compile=heard.append)
+    finally:
+        nearest.library.cache_clear()  # the next flight finds its libraries in the real cache again
+        rti_step.library.cache_clear()
+    assert "compiling the NMPC for aerosonde (once per machine)" in heard
+    assert "compiling the path search's C code (once per machine)" in heard
+    assert heard.count(None) == len(heard) // 2 and heard[-1] is None  # each compile's end said

@@ -7,7 +7,7 @@ import io
 import pytest
 
 from pipeline.flyability.verdict import VERDICTS
-from pipeline.progress import Progress, Ticker
+from pipeline.progress import Progress, Ticker, compile_phase, is_compile_phase
 
 
 def test_progress_bar_on_a_terminal_and_lines_otherwise():
@@ -114,3 +114,26 @@ def test_the_ticker_calls_tick_with_the_phases_until_stopped():
     ticker = Ticker(ticks.append, lambda: {"job": "reporting"}, period_s=0.5, wait=fake_wait)
     ticker.run()
     assert ticks == [{"job": "reporting"}] * 2 and waits == [0.5] * 3
+
+
+def test_time_in_a_compile_phase_is_left_out_of_the_eta():
+    now = [0.0]
+    bar = Progress(4, categories=VERDICTS, workers=1, stream=io.StringIO(), tty=False, clock=lambda: now[0])
+    compiling = compile_phase("the NMPC for c172p")
+    assert compiling == "compiling the NMPC for c172p (once per machine)" and is_compile_phase(compiling)
+    assert is_compile_phase(compile_phase("the NMPC for c172p", waiting=True)) and not is_compile_phase("flying 40 %")
+    bar.started("a")
+    now[0] = 2.0
+    bar.tick({"a": "starting the flight"})
+    now[0] = 3.0
+    bar.tick({"a": compiling})  # 40 s of compiling, once per machine
+    now[0] = 43.0
+    bar.tick({"a": "flying 10 %"})
+    now[0] = 53.0
+    bar.update("FLYABLE", "a")  # 53 s, of which 40 s compiling: the next jobs take 13 s
+    assert bar.eta_s() == 3 * 13.0
+    bar.started("b")
+    now[0] = 56.0
+    bar.tick({"b": compile_phase("the NMPC for c172p", waiting=True)})  # waiting on another's compile
+    now[0] = 66.0
+    assert bar.eta_s() == 2 * 13.0 + (13.0 - 3.0)  # b has run 13 s, 10 s of them waiting: 10 s left

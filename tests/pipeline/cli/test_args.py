@@ -55,3 +55,15 @@ def test_wind_values():
 def test_bad_wind_is_a_clear_usage_error(tmp_path, capsys, value, message):
     line = usage_error(capsys, ["fly", "uav_hills", "--out", str(tmp_path), "--wind", value])
     assert "argument --wind:" in line and message in line, line
+
+
+def test_a_missing_compiler_is_said_once_when_an_nmpc_flies(monkeypatch, capsys):
+    from flight import codegen
+    from pipeline.cli.args import say_no_compiler
+
+    monkeypatch.setattr(codegen, "c_compiler", lambda: None)
+    say_no_compiler("nmpc", "l1")
+    err = capsys.readouterr().err
+    assert err.count("note: no C compiler found") == 1 and "the NMPC runs its Python step (the same numbers, slower)" in err
+    say_no_compiler("l1")  # nothing is compiled for L1
+    assert capsys.readouterr().err == ""
