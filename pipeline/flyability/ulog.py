@@ -39,6 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.config import bounds
 from pipeline.errors import ConfigError
 from pipeline.flyability.trajectory import Trajectory, check_log_physics, check_log_values
 from planners.georef import default_reference
@@ -167,6 +168,12 @@ def _local(data, topic: str, name: str):
     valid = (_flag(data, "xy_valid", n) & _flag(data, "z_valid", n) & np.asarray(data.get("xy_global", np.zeros(n))).astype(bool)
              & np.asarray(data.get("z_global", np.zeros(n))).astype(bool))
     valid &= np.isfinite(ref_lat) & np.isfinite(ref_lon) & (np.abs(ref_lat) <= 90.0) & (np.abs(ref_lon) <= 180.0)
+    for field, values in (("x", x), ("y", y), ("z", z)):  # metres from the reference: the CSV reader's bound
+        beyond = np.flatnonzero(valid & ~(np.abs(values) <= bounds.MAX_COORDINATE_M))
+        if beyond.size:
+            i = int(beyond[0])
+            raise ConfigError(f"{topic}.{field}, sample {i + 1}: {float(values[i])!r} m is beyond +-{bounds.MAX_COORDINATE_M:g} m",
+                              file=name, key=f"{topic}.{field}")
     lat, lon = np.full(n, np.nan), np.full(n, np.nan)
     if valid.any():
         lat[valid], lon[valid] = _px4_reproject(x[valid], y[valid], ref_lat[valid], ref_lon[valid], name)

@@ -146,6 +146,14 @@ def test_a_local_position_with_its_reference_is_placed_as_px4_places_it(tmp_path
     np.testing.assert_allclose(flight.trajectory.position_m[:, 2], 488.0 + up, atol=1e-3)  # ref_alt - z
 
 
+def test_a_local_position_1e30_m_from_its_reference_is_refused(tmp_path):
+    t = np.arange(0.0, 10.0, 0.1)
+    north = 25.0 * t
+    north[40] = 1e30  # float32 in the log: a far position maps to a latitude somewhere, but is none
+    with pytest.raises(ConfigError, match=r"vehicle_local_position\.x, sample 41: 1\.00000001504\d*e\+30 m is beyond \+-1e\+07 m"):
+        read_ulog_flight(_local_position_ulog(tmp_path / "far.ulg", t, north, 0.0 * t, 0.0 * t), None)
+
+
 def test_a_local_position_without_its_reference_is_no_position(tmp_path):
     t = np.arange(0.0, 10.0, 0.1)
     path = _local_position_ulog(tmp_path / "noref.ulg", t, 25.0 * t, 0.0 * t, 0.0 * t, global_ref=False)
