@@ -1,13 +1,15 @@
 """Check a flight log (and optionally its planned path) and write report.json and report.html.
 
-``flightworthy check flight.csv --scenario SCENARIO [--path path.json] --out DIR``
+``flightworthy check flight.csv|flight.ulg --scenario SCENARIO [--path path.json] [--from-s S] [--to-s S] --out DIR``
 
 Prints the verdict, its grouped reasons (one line per source and kind), the diagnosis and the
 report's paths. The flight is held to the corridor around the plan when the plan is known (the
 log's ``lateral_cross_track_m`` / ``vertical_cross_track_m``, or ``--path``).
 
 The CSV needs ``t_s, x_m, y_m, z_m`` (and uses ``vx_mps, vy_mps, vz_mps``, ``terrain_m`` and the
-cross-track columns when present), so logs from another simulator can be checked too. How the
+cross-track columns when present), so logs from another simulator can be checked too; a PX4 ULog
+is judged on its airborne part (:mod:`pipeline.flyability.log_part`; ``--from-s``/``--to-s`` name
+another part), which ``check`` prints and the report records (``judged_part``). How the
 flight ended comes from ``tracking.json`` beside the CSV (written by ``flightworthy fly``), else
 from ``--termination``, else from the distance of the last sample to the goal (within the
 scenario's goal radius: ``goal_reached``, otherwise ``goal_not_reached``).
