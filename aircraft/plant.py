@@ -18,6 +18,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from aircraft.airframe import HardLimits
+from aircraft.types import TURBULENCE_LEVELS as TURBULENCE_LEVELS  # re-exported: the plants and the CLI read it here
 from aircraft.types import AircraftState, Command, InitialCondition, Termination
 
 
@@ -39,9 +40,6 @@ class Wind:
         """The air-mass velocity (where the wind blows TO) in true east and north (a map's grid axes differ
         by its convergence: :class:`aircraft.jsbsim_adapter.GeodeticFrame`)."""
         return (-self.speed_mps * math.sin(self.from_rad), -self.speed_mps * math.cos(self.from_rad))
-
-
-TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")
 
 
 @runtime_checkable
