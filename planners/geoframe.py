@@ -45,6 +45,8 @@ class GridFrame:
             self._to_crs = None
         else:
             self._to_crs = crs_transformer(WGS84_LONLAT, geo.crs).transform
+        # plain floats for the plant's step (attribute and tuple look-ups cost as much as the arithmetic)
+        (self._x0, self._y0), (self._ux, self._uy) = map(float, geo.origin_crs), map(float, geo.units_per_m)
         self._fit_jacobian(x0, x1, y0, y1)
         centre_lon, centre_lat = geo.enu_to_lonlat(*self.centre_m)
         east_m, north_m = metres_per_degree(float(centre_lat))
@@ -60,7 +62,7 @@ class GridFrame:
         design = np.column_stack([np.ones(xs.size), xs.ravel() - xc, ys.ravel() - yc])
         coefficients, *_ = np.linalg.lstsq(design, jacobian, rcond=None)
         self.jacobian_error_max = float(np.max(np.abs(design @ coefficients - jacobian)))
-        self._coefficients = tuple(tuple(float(v) for v in coefficients[:, k]) for k in range(4))
+        self._coefficients = tuple(float(v) for v in coefficients.T.ravel())  # (a, b, c) of g00, g01, g10, g11
 
     # ---------------------------------------------------------------------------- positions
 
@@ -71,15 +73,10 @@ class GridFrame:
 
     def geodetic_to_enu(self, lat_deg: float, lon_deg: float, alt_m: float) -> tuple[float, float, float]:
         """(latitude deg, longitude deg, altitude m) -> ENU metres (scalars; the plant's step)."""
-        geo = self.geo
         if self._linear:
-            x = (lon_deg - geo.origin_crs[0]) / geo.units_per_m[0]
-            y = (lat_deg - geo.origin_crs[1]) / geo.units_per_m[1]
-        else:
-            crs_x, crs_y = self._to_crs(lon_deg, lat_deg)
-            x = (crs_x - geo.origin_crs[0]) / geo.units_per_m[0]
-            y = (crs_y - geo.origin_crs[1]) / geo.units_per_m[1]
-        return x, y, alt_m - self.alt_m
+            return (lon_deg - self._x0) / self._ux, (lat_deg - self._y0) / self._uy, alt_m - self.alt_m
+        crs_x, crs_y = self._to_crs(lon_deg, lat_deg)
+        return (crs_x - self._x0) / self._ux, (crs_y - self._y0) / self._uy, alt_m - self.alt_m
 
     # ---------------------------------------------------------------------------- vectors
 
@@ -87,8 +84,10 @@ class GridFrame:
         """``(g00, g01, g10, g11)``: a true (east, north) vector at the point reads ``(g00 e + g01 n,
         g10 e + g11 n)`` in ENU metres (per second), altitude ``z_m`` included."""
         dx, dy = x_m - self.centre_m[0], y_m - self.centre_m[1]
-        at_altitude = self._radius_m / (self._radius_m + z_m)
-        return tuple((a + b * dx + c * dy) * at_altitude for a, b, c in self._coefficients)
+        k = self._radius_m / (self._radius_m + z_m)
+        a0, b0, c0, a1, b1, c1, a2, b2, c2, a3, b3, c3 = self._coefficients
+        return ((a0 + b0 * dx + c0 * dy) * k, (a1 + b1 * dx + c1 * dy) * k, (a2 + b2 * dx + c2 * dy) * k,
+                (a3 + b3 * dx + c3 * dy) * k)
 
     def true_to_grid(self, x_m: float, y_m: float, z_m: float, east: float, north: float) -> tuple[float, float]:
         """A horizontal vector in true east and north at the point -> ENU x and y."""
