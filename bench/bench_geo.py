@@ -6,7 +6,8 @@ Run: ``python -m bench.bench_geo [--quick]``. Prints two tables and writes ``ben
    (2.05 deg of grid convergence), once with the map's frame (:class:`planners.geoframe.GridFrame`:
    pyproj at every step) and once with a tangent plane at the map's origin (JSBSim's frame without
    geo-reference): CPU per step, and how far JSBSim's own latitude/longitude is from pyproj's
-   conversion of the flown ENU position.
+   conversion of the flown ENU position; and the same plant over dem_front's flat earth (linear,
+   no pyproj) with both frames.
 2. A raster in degrees (matplotlib's Jacksboro sample as a GeoTIFF: a 120 x 108 crop and the whole
    365 x 403 grid; a 1200 x 1200 3-arc-second tile of smooth synthetic terrain) reprojected onto the
    local transverse Mercator grid three ways on the same grid: this project's reader (its
@@ -76,6 +77,28 @@ def plant_rows(distance_m: float) -> list[dict]:
                                                   (fdm["position/lat-geod-deg"] - float(lat)) * 111_132.0))
         plant.close()
         rows.append({"frame": name, "steps": steps, "cpu_us_per_step": 1e6 * cpu_s / steps, "jsbsim_vs_pyproj_max_m": worst_m})
+    return rows
+
+
+def flat_earth_rows(repeats: int = 1200) -> list[dict]:
+    """The c172p over dem_front (a local flat earth: linear, no pyproj) with its map frame and with a tangent
+    plane at the origin: ``repeats`` calls of ``advance(command, 6)``, CPU per plant step."""
+    from pipeline.config.scenario import load_scenario  # noqa: PLC0415 (the scenario loader only here)
+
+    terrain = load_scenario("dem_front").terrain
+    lon0, lat0 = terrain.geo.origin_lonlat()
+    frames = {"dem_front: map frame (flat earth)": GridFrame(terrain.geo, terrain.x_bounds_m, terrain.y_bounds_m),
+              "dem_front: tangent plane": GeodeticReference(lat0, lon0, 0.0)}
+    rows = []
+    for name, frame in frames.items():
+        plant = JSBSimPlant("c172p", terrain, reference=frame)
+        plant.reset(InitialCondition(np.array([1000.0, 1000.0, 1500.0]), math.radians(30.0), 0.0, 50.0), seed=0)
+        start = time.process_time()
+        for _ in range(repeats):
+            plant.advance(Command(0.0, 0.0, 50.0), 6)
+        rows.append({"frame": name, "steps": 6 * repeats, "cpu_us_per_step": 1e6 * (time.process_time() - start) / (6 * repeats),
+                     "jsbsim_vs_pyproj_max_m": math.nan})
+        plant.close()
     return rows
 
 
@@ -223,10 +246,10 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a 3 km flight and the two Jacksboro rasters only")
     args = parser.parse_args(argv)
-    flight = plant_rows(3000.0 if args.quick else 10_000.0)
-    print(f"{'frame':30} {'steps':>6} {'CPU us/step':>12} {'JSBSim vs pyproj (m)':>21}")
+    flight = plant_rows(3000.0 if args.quick else 10_000.0) + flat_earth_rows(300 if args.quick else 1200)
+    print(f"{'frame':36} {'steps':>6} {'CPU us/step':>12} {'JSBSim vs pyproj (m)':>21}")
     for row in flight:
-        print(f"{row['frame']:30} {row['steps']:6d} {row['cpu_us_per_step']:12.1f} {row['jsbsim_vs_pyproj_max_m']:21.3g}")
+        print(f"{row['frame']:36} {row['steps']:6d} {row['cpu_us_per_step']:12.1f} {row['jsbsim_vs_pyproj_max_m']:21.3g}")
     reprojected = reprojection_rows(args.quick)
     print(f"\n{'raster':34} {'method':40} {'ms':>8} {'nodes vs exact (m)':>19} {'between nodes max / rms (m)':>28}")
     for row in reprojected:
