@@ -22,6 +22,7 @@ from pipeline.config.bounds import MAX_WIND_MPS
 from pipeline.errors import EXIT_USAGE, ConfigError
 
 _UNRECOGNIZED = "unrecognized arguments: "
+NMPC = "nmpc"  # the registered controller whose QP data and step are compiled (flight.nmpc_rti)
 _INVALID_CHOICE = re.compile(r"invalid choice: '(?P<value>[^']*)' \(choose from (?P<choices>.*)\)")
 _WIND = re.compile(r"^\s*(?P<speed>[+-]?[0-9]*\.?[0-9]+)\s*@\s*(?P<from>[+-]?[0-9]*\.?[0-9]+)\s*$")
 
@@ -164,3 +165,24 @@ def seed(text: str) -> int:
     if not 0 <= value <= MAX_SEED:
         raise argparse.ArgumentTypeError(f"expected a seed in [0, 2^63 - 1], got {value}")
     return value
+
+
+def say_terrain_notes(scenario, *, report: bool = False) -> None:
+    """What the scenario's DEM file lacked (heights filled in, feet converted), one ``note:`` line each on
+    stderr; not with ``report`` (its verdict lines and page say it: :func:`pipeline.flyability.report.map_warnings`)."""
+    if report:
+        return
+    from pipeline.flyability.report import terrain_warnings
+
+    for text in terrain_warnings(scenario.to_dict().get("terrain") or {}):
+        print(f"note: {text}", file=sys.stderr)
+
+
+def say_no_compiler(*controllers: str) -> None:
+    """One ``note:`` line on stderr when an NMPC flies and no C compiler is found (its Python step then
+    runs: the same numbers, slower; :data:`pipeline.progress.NO_COMPILER_NOTE`)."""
+    from flight.codegen import c_compiler
+    from pipeline.progress import NO_COMPILER_NOTE
+
+    if NMPC in controllers and c_compiler() is None:
+        print(f"note: {NO_COMPILER_NOTE}", file=sys.stderr)

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from pipeline import registry
-from pipeline.cli.args import check_names, output_dir, parse_wind, seed, writes_one_set
+from pipeline.cli.args import check_names, output_dir, parse_wind, say_no_compiler, say_terrain_notes, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 
 
@@ -41,6 +42,7 @@ def run(args: argparse.Namespace) -> int:
     check_names(planner=args.planner, aircraft=args.aircraft, controller=args.controller)
     check_export_args(args, have_plan=True, have_flight=True)
     scenario = load_scenario(args.scenario)
+    say_terrain_notes(scenario, report=args.report)
     if args.aircraft:  # planned, refined and judged for the airframe that flies (its limits and ceiling)
         scenario = with_aircraft(scenario, args.aircraft)
     check_controller_rate(scenario, aircraft=args.aircraft, plant=args.plant)  # before planning
@@ -57,9 +59,11 @@ def run(args: argparse.Namespace) -> int:
         planned = plan(scenario, planner=args.planner, seed=args.seed, refine=args.refine)
         write_path_json(args.out, planned)
         samples = planned.path_to_fly.samples_m
+    say_no_compiler(args.controller or scenario.controller.name)
     flight = fly_scenario(scenario, samples, aircraft=args.aircraft, controller=args.controller, wind=args.wind,
                           turbulence=args.turbulence, seed=args.seed, plant=args.plant,
-                          path_source=str(args.path) if args.path is not None else None)
+                          path_source=str(args.path) if args.path is not None else None,
+                          on_compile=lambda compiling: compiling and print(f"fly: {compiling} ...", file=sys.stderr))
     files = write_flight_outputs(args.out, flight, terrain=scenario.terrain)
     t = flight.tracking
     print(f"{flight.controller} on {flight.plant} ({flight.aircraft}): {t['termination']} after {t['duration_s']:.1f} s; "
@@ -75,8 +79,10 @@ def run(args: argparse.Namespace) -> int:
 
         t = flight.tracking
         if "jsbsim_reference_lat_deg" in t:
+            grid = (f"; grid convergence {t['grid_convergence_deg']:.3f} deg, scale {t['grid_scale_factor']:.6f} at the map's centre"
+                    if "grid_convergence_deg" in t else "")
             print(f"flown at lat {t['jsbsim_reference_lat_deg']:.6f}, lon {t['jsbsim_reference_lon_deg']:.6f} "
-                  f"(JSBSim reference: {t['jsbsim_reference']})")
+                  f"(JSBSim reference: {t['jsbsim_reference']}{grid})")
         flew = len(flight.log.columns["t_s"]) >= 2  # a flight that never started has no track
         formats = [f for f in args.export if flew or f != "tacview"]
         if len(formats) < len(args.export):

@@ -187,6 +187,8 @@ class TerrainConfig:
     grid_sha256: str | None = None  # DEM: the grid actually used (axes and heights, after fill and crop)
     nodata_filled: int = 0
     crs: str | None = None  # DEM: [terrain] crs, the CRS of a file without one
+    nodata: Mapping | None = None  # DEM: where heights were filled in (planners.dem.filled_summary), None: nowhere
+    height_unit: str = "metre"  # DEM: the unit the file's heights were in (converted to metres)
 
 
 @dataclass(frozen=True, eq=False)
@@ -467,7 +469,12 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
             resolved = ref
         else:
             path = Path(ref) if Path(ref).is_absolute() else base_dir / ref
-            if not path.is_file():
+            try:
+                found = path.is_file()
+            except OSError as error:  # a name longer than the file system allows (is_file raises it)
+                reader.fail("terrain", "file", f"DEM file cannot be looked up: {error.strerror or error}")
+                return None
+            if not found:
                 reader.fail("terrain", "file", f"DEM file not found: {path}")
                 return None
             if path.suffix.lower() not in (".asc", ".npz", *RASTER_SUFFIXES):
@@ -498,6 +505,7 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
     config = TerrainConfig(
         kind="dem", ceiling_m=values["ceiling_m"], size_m=size, file=resolved, crop_m=crop,
         grid_sha256=digest.hexdigest(), nodata_filled=dem.nodata_filled, crs=crs,
+        nodata=FrozenMapping(dem.filled_summary()) if dem.nodata_filled else None, height_unit=dem.height_unit,
     )
     return terrain, config
 
@@ -531,6 +539,10 @@ def _terrain_dict(scenario: Scenario) -> dict[str, Any]:
             shape=list(terrain.z_m.shape),
             min_height_m=float(terrain.z_m.min()),
         )
+        if config and config.nodata:  # only where heights were filled in (other settings, and resume keys, unchanged)
+            out["nodata"] = _thaw(config.nodata)
+        if config and config.height_unit != "metre":
+            out["height_unit"] = config.height_unit
         if config and config.crs:
             out["crs"] = config.crs
         if terrain.geo is not None:  # where the grid is on Earth (absent: a grid in local metres only)

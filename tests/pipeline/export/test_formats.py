@@ -201,3 +201,17 @@ def test_a_new_format_is_one_row_and_its_writer(tmp_path, dem_front):
     assert "waypoints-csv" not in FORMATS
     with pytest.raises(ConfigError, match="unknown format 'waypoints-csv'"):
         export("waypoints-csv", tmp_path / "x.csv", scenario=dem_front, planned_m=planned)
+
+
+def test_tacview_heading_is_true_heading_on_a_grid_far_from_its_central_meridian(tmp_path):
+    pytest.importorskip("pyproj")
+    from tests.helpers.geo_terrain import write_far_scenario
+
+    scenario = load_scenario(write_far_scenario(tmp_path, "utm32n"))
+    samples = np.column_stack([np.full(50, 5000.0), np.linspace(3000.0, 8000.0, 50), np.full(50, 900.0)])  # grid north
+    export("tacview", tmp_path / "f.acmi", scenario=scenario, track=_track(samples))
+    lines = (tmp_path / "f.acmi").read_text(encoding="utf-8").splitlines()
+    yaws = [float(line.split("T=", 1)[1].split(",")[0].split("|")[5]) for line in lines if line.startswith("101,")]
+    convergence = float(scenario.terrain.geo.convergence_deg(5000.0, 5500.0))
+    assert convergence > 1.9
+    assert yaws == pytest.approx([convergence] * 50, abs=0.02)  # grid north is true heading +2.05 deg here
