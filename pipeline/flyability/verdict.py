@@ -96,7 +96,7 @@ def decide(
         diagnosis = ("no plan was given: the flight broke the limits, whether or not a plan asked for it" if reasons
                      else "the flight within the limits (no plan given)")
         return Verdict(verdict, tuple(reasons), "flown", diagnosis)
-    return Verdict(verdict, tuple(reasons), "flown", _diagnosis(planned_problems, reasons))
+    return Verdict(verdict, tuple(reasons), "flown", _diagnosis(planned_problems, reasons, flown, termination))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -179,14 +179,34 @@ def _span(t_start_s: float, t_end_s: float) -> str:
 # diagnosis
 
 
-def _diagnosis(planned_problems: Sequence[ReasonGroup], flown_reasons: list[str] | None) -> str:
+def _diagnosis(planned_problems: Sequence[ReasonGroup], flown_reasons: list[str] | None, flown: CheckResult | None = None,
+               termination: str | None = None) -> str:
     asked = planner_asked(planned_problems)
     if flown_reasons is None:
         return asked or "the planned path is within the limits"
     if not flown_reasons:
         return (f"the aircraft flew within the limits although {asked}" if asked
                 else "plan and flight within the limits")
-    return asked or "the plan was feasible but the controller or aircraft failed to follow it"
+    if asked:
+        return asked
+    followed = _followed_within_corridor(flown, termination)
+    if followed:
+        return (f"the plan keeps every limit and the flight kept to its corridor around it ({followed}), yet it broke "
+                f"them: the plan left too little margin for the flight's own error")
+    return "the plan was feasible but the controller or aircraft failed to follow it"
+
+
+def _followed_within_corridor(flown: CheckResult | None, termination: str | None) -> str:
+    """'up to 3.1 m off laterally, 0.8 m vertically' when the flight reached the goal without leaving its
+    corridor (the corridor measured and no sustained deviation), else ''."""
+    if flown is None or termination != GOAL_REACHED:
+        return ""
+    lateral, vertical = flown.lateral_deviation_m, flown.vertical_deviation_m
+    if lateral is None or vertical is None:
+        return ""
+    if any(v.kind in ("lateral_deviation", "vertical_deviation") for v in flown.sustained):
+        return ""
+    return f"up to {float(lateral.max()):.1f} m off laterally, {float(vertical.max()):.1f} m vertically"
 
 
 def planner_asked(planned_problems: Sequence[ReasonGroup]) -> str:

@@ -54,3 +54,42 @@ def test_a_flight_that_never_started_is_not_flyable_and_keeps_the_plan_reasons()
     assert verdict.reasons[-1] == "the flight did not start (termination: trim_failed)"
     assert any(reason.startswith("planned: ") for reason in verdict.reasons[:-1])
     assert decide(planned=planned, flown=None).reasons[-1] != verdict.reasons[-1]
+
+
+def _wall_and_flight(offset_m: float, plan_z_m: float, wall_sx_m: float = 45.0):
+    """A 500 m wall between two planned samples 300 m apart that both clear it by far, and a flight along
+    the plan's polyline ``offset_m`` below it, logging its cross-track (within ``offset_m`` of the plan)."""
+    import dataclasses
+
+    from pipeline.flyability.limits import Limits
+    from planners.terrain import GaussianPeaksTerrain
+
+    terrain = GaussianPeaksTerrain((3000.0, 2000.0), np.array([[1500.0, 1000.0, 500.0, wall_sx_m, 2000.0]]))
+    plan_m = np.array([[300.0, 1000.0, plan_z_m], [1350.0, 1000.0, plan_z_m], [1650.0, 1000.0, plan_z_m], [2700.0, 1000.0, plan_z_m]])
+    limits = dataclasses.replace(LIMITS, min_clearance_m=30.0, max_lateral_deviation_m=25.0, max_vertical_deviation_m=15.0)
+    assert isinstance(limits, Limits)
+    planned = check(trajectory_from_path(plan_m, 25.0), limits, terrain, source="planned")
+    t = np.arange(0.0, 96.0, 0.05)
+    x = 300.0 + 25.0 * t
+    flown_m = np.column_stack([x, np.full_like(t, 1000.0), np.full_like(t, plan_z_m - offset_m)])
+    flight = Trajectory(t, flown_m, np.tile([25.0, 0.0, 0.0], (len(t), 1)), lateral_cross_track_m=np.zeros_like(t),
+                        vertical_cross_track_m=np.full_like(t, -offset_m))
+    return planned, check(flight, limits, terrain, source="flown", plan_m=plan_m)
+
+
+def test_a_flight_within_1_m_of_its_plan_is_never_blamed_for_a_clearance_the_plan_breaks():
+    planned, flown = _wall_and_flight(offset_m=0.8, plan_z_m=200.0)  # the plan runs through the wall between its samples
+    assert any(v.kind == "clearance" for v in planned.violations)
+    verdict = decide(planned=planned, flown=flown, termination="terrain_strike")
+    assert verdict.verdict == NOT_FLYABLE
+    assert verdict.diagnosis.startswith("the planner asked for less terrain clearance")
+    assert "controller" not in verdict.diagnosis
+
+
+def test_a_flight_within_its_corridor_around_a_plan_at_the_limit_names_the_margin():
+    planned, flown = _wall_and_flight(offset_m=0.8, plan_z_m=530.4, wall_sx_m=600.0)  # 30.4 m over a broad ridge's top
+    assert planned.violations == ()
+    verdict = decide(planned=planned, flown=flown, termination="goal_reached")
+    assert verdict.verdict == NOT_FLYABLE and "too close to the terrain" in verdict.reasons[0]
+    assert "kept to its corridor" in verdict.diagnosis and "too little margin" in verdict.diagnosis
+    assert "failed to follow" not in verdict.diagnosis
