@@ -164,7 +164,8 @@ def replay_job(job_dir: Path) -> dict:
     from pipeline.batch.links import job_page_links  # noqa: PLC0415
     from pipeline.config.batch_file import WindCase  # noqa: PLC0415
     from pipeline.config.scenario import load_scenario  # noqa: PLC0415
-    from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415
+    from pipeline.flyability.limits import judging_limits  # noqa: PLC0415
+    from pipeline.flyability.report import cruise_speed_mps, planned_from, planner_summary  # noqa: PLC0415
     from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
     from pipeline.planning import read_path_json  # noqa: PLC0415
     from pipeline.reporting import CheckRequest, make_check_report  # noqa: PLC0415

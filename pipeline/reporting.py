@@ -23,11 +23,10 @@ from flightworthy.protocols import Terrain
 from pipeline.config.scenario import Scenario, with_aircraft
 from pipeline.flyability.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE, CheckResult, check
 from pipeline.flyability.html import render_html
-from pipeline.flyability.limits import Limits
+from pipeline.flyability.limits import Limits, aircraft_limits, energy_window_s, judging_limits
 from pipeline.flyability.report import (
     Report,
     cruise_speed_mps,
-    judging_limits,
     map_warnings,
     outside_map_record,
     planned_from,
@@ -93,6 +92,25 @@ class CheckRequest:
     figures: bool = True
     extra: Mapping | None = None
     links: Sequence[tuple[str, str]] = ()
+    # the air mass (docs/flyability.md, "The flight in the air mass"): the steady wind both checks read the
+    # air-relative kinds in (``planned`` is then timed through it: planned_from's wind_mps), the planned
+    # path in calm air for the side-by-side record, what the flight is judged by (None: the airframe's own,
+    # aircraft_limits) and the energy window of its climb (None: the airframe's)
+    wind_mps: tuple[float, float, float] | None = None
+    planned_calm: Trajectory | None = None
+    flown_limits: Limits | None = None
+    energy_window_s: float | None = None
+
+
+def mean_wind_mps(scenario: Scenario, tracking: Mapping | None = None) -> tuple[float, float, float] | None:
+    """The steady wind of a flight (its tracking summary's, else the scenario's) in the map's axes; None in calm air."""
+    from aircraft.plant import Wind  # noqa: PLC0415
+    from pipeline.flying import grid_wind_mps  # noqa: PLC0415
+
+    wind = wind_of(tracking, scenario) if scenario is not None else None
+    if wind is None or wind[0] == 0.0:
+        return None
+    return grid_wind_mps(scenario.terrain, Wind(wind[0], wind[1]), source=scenario.source)
 
 
 @dataclass(frozen=True)
@@ -124,17 +142,28 @@ def make_check_report(request: CheckRequest) -> CheckedReport:
     """Check the planned and/or flown trajectory, decide and draw: the whole report, not yet written."""
     r = request
     start_cpu_s = time.process_time()
-    planned_check = check(r.planned, r.limits, r.terrain, source="planned", min_duration_s=r.min_duration_s) if r.planned else None
-    flown_check = (check(r.flown, r.limits, r.terrain, source="flown", min_duration_s=r.min_duration_s, tolerance=r.flown_tolerance,
-                         plan_m=r.planned.position_m if r.planned else None)
+    flown_limits = r.flown_limits or (aircraft_limits(r.scenario, r.limits) if r.scenario is not None else r.limits)
+    energy_s = r.energy_window_s if r.energy_window_s is not None else (
+        energy_window_s(r.scenario) if r.scenario is not None else None)
+    planned_check = (check(r.planned, r.limits, r.terrain, source="planned", min_duration_s=r.min_duration_s, wind_mps=r.wind_mps)
+                     if r.planned else None)
+    flown_check = (check(r.flown, flown_limits, r.terrain, source="flown", min_duration_s=r.min_duration_s, tolerance=r.flown_tolerance,
+                         plan_m=r.planned.position_m if r.planned else None, wind_mps=r.wind_mps, energy_window_s=energy_s)
                    if r.flown else None)
+    air = {"aircraft_limits": flown_limits.to_dict(), "energy_window_s": energy_s,
+           "wind_mps": list(r.wind_mps) if r.wind_mps is not None else [0.0, 0.0, 0.0]}
+    if r.planned_calm is not None and r.wind_mps is not None:
+        calm = check(r.planned_calm, r.limits, r.terrain, source="planned", min_duration_s=r.min_duration_s)
+        air["planned_in_calm_air"] = {"flyable": decide(planned=calm).verdict == "FLYABLE",
+                                      "reasons": list(decide(planned=calm).reasons), "summary": calm.summary()}
     verdict = decide(planned=planned_check, flown=flown_check, termination=r.termination)
     tracking = tracking_from_trajectory(r.flown) if r.tracking is None else r.tracking
     content = Report(
         verdict=verdict, limits=r.limits, planned=planned_check, flown=flown_check, scenario=r.scenario,
         tracking=tracking, termination=r.termination, seed=r.seed, planner=r.planner or {}, speed_mps=r.speed_mps,
         extra={"flown_tolerance": r.flown_tolerance, "planning_limits": planning_limits_record(r.scenario),
-               "outside_map": outside_map_record(r.terrain, planned=planned_check, flown=flown_check), **(r.extra or {})},
+               "outside_map": outside_map_record(r.terrain, planned=planned_check, flown=flown_check), "air": air,
+               **(r.extra or {})},
     )
     report = content.to_dict()
     checked_cpu_s = time.process_time()
@@ -169,9 +198,11 @@ def check_plan(scenario: Scenario, plan, *, limits: Limits | None = None, speed_
     limits = limits or judging_limits(scenario)
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan)
+    wind = mean_wind_mps(scenario)
     return make_check_report(CheckRequest(
-        terrain=scenario.terrain, limits=limits, planned=planned_from(plan, speed_mps), scenario=scenario,
-        seed=info.get("seed"), planner=info, speed_mps=speed_mps, figures=figures,
+        terrain=scenario.terrain, limits=limits, planned=planned_from(plan, speed_mps, wind), scenario=scenario,
+        seed=info.get("seed"), planner=info, speed_mps=speed_mps, figures=figures, wind_mps=wind,
+        planned_calm=planned_from(plan, speed_mps) if wind is not None else None,
     ))
 
 
@@ -196,9 +227,11 @@ def check_flight(scenario: Scenario, plan, flight, *, limits: Limits | None = No
         seed = getattr(flight, "seed", None)
     tracking = dict(getattr(flight, "tracking", None) or tracking_summary(log))
     termination = getattr(log.termination, "value", log.termination)
+    wind = mean_wind_mps(scenario, tracking)
     return make_check_report(CheckRequest(
-        terrain=scenario.terrain, limits=limits,
-        planned=planned_from(plan, speed_mps) if plan is not None else None,
+        terrain=scenario.terrain, limits=limits, wind_mps=wind,
+        planned=planned_from(plan, speed_mps, wind) if plan is not None else None,
+        planned_calm=planned_from(plan, speed_mps) if plan is not None and wind is not None else None,
         flown=trajectory_from_flight_log(log) if len(log.columns["t_s"]) else None,
         scenario=scenario, termination=termination,
         tracking=tracking, seed=seed if seed is not None else info.get("seed"),

@@ -326,12 +326,12 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     # heavy imports (JSBSim, CasADi, matplotlib) only where a job runs
     from pipeline.batch.jobs import job_scenario  # noqa: PLC0415
     from pipeline.config.scenario import load_scenario  # noqa: PLC0415
-    from pipeline.flyability.limits import scenario_limits  # noqa: PLC0415
-    from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415
+    from pipeline.flyability.limits import judging_limits, scenario_limits  # noqa: PLC0415
+    from pipeline.flyability.report import cruise_speed_mps, planned_from, planner_summary  # noqa: PLC0415
     from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
     from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
     from pipeline.planning import plan, read_path_json, resolve_budget, write_path_json  # noqa: PLC0415
-    from pipeline.reporting import CheckRequest, make_check_report  # noqa: PLC0415
+    from pipeline.reporting import CheckRequest, make_check_report, mean_wind_mps  # noqa: PLC0415
 
     phase = PhaseFile(job_dir)
     phase("planning")
@@ -349,7 +349,8 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     log.info("planned with %s: fitness %.6g after %d evaluations (%.2f s)", spec.planner, planned_path.fitness["total"],
              planned_path.evaluations, time.perf_counter() - t0)
     log.info("  planning took %.2f s CPU", time.process_time() - c0)
-    planned = planned_from(planned_path, speed_mps)
+    wind_mps = mean_wind_mps(scenario)  # the job's wind (job_scenario put it in the scenario), in the map's axes
+    planned = planned_from(planned_path, speed_mps, wind_mps)  # timed through the wind: what the flight will meet
     refinement = planned_path.refinement or {}
     if refinement:
         log.info("refinement %s: %s (%s), %.0f m -> %.0f m in %.2f s", refinement.get("method"), refinement.get("status"),
@@ -376,11 +377,12 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
 
     t0, c0 = time.perf_counter(), time.process_time()
     phase("reporting")
-    record = _refinement_record(planned_path, scenario, speed_mps)
+    record = _refinement_record(planned_path, scenario, speed_mps, wind_mps)
     made = make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=spec.seed, planner=planner_summary(planned_path), speed_mps=speed_mps,
-        extra={"refinement": record},
+        extra={"refinement": record}, wind_mps=wind_mps,
+        planned_calm=planned_from(planned_path, speed_mps) if wind_mps is not None else None,
         links=job_page_links(spec.rel_dir),
     ))
     log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
@@ -404,15 +406,17 @@ def _plan_summary(check_result) -> dict:
     return {"flyable": decide(planned=check_result).verdict == FLYABLE, "violations": counts}
 
 
-def _refinement_record(planned_path, scenario: Scenario, speed_mps: float) -> dict:
-    """report.json's ``refinement``: path.json's record and the planned checks of the raw and the flown path."""
+def _refinement_record(planned_path, scenario: Scenario, speed_mps: float, wind_mps=None) -> dict:
+    """report.json's ``refinement``: path.json's record and the planned checks (in the job's wind) of the raw
+    and the flown path."""
     from pipeline.flyability.checker import check  # noqa: PLC0415
-    from pipeline.flyability.report import judging_limits, planned_from  # noqa: PLC0415
+    from pipeline.flyability.limits import judging_limits  # noqa: PLC0415
+    from pipeline.flyability.report import planned_from  # noqa: PLC0415
 
     limits = judging_limits(scenario)
-    flown = check(planned_from(planned_path, speed_mps), limits, scenario.terrain, source="planned")
-    raw = flown if planned_path.raw is planned_path else check(planned_from(planned_path.raw, speed_mps), limits,
-                                                               scenario.terrain, source="planned")
+    flown = check(planned_from(planned_path, speed_mps, wind_mps), limits, scenario.terrain, source="planned", wind_mps=wind_mps)
+    raw = flown if planned_path.raw is planned_path else check(planned_from(planned_path.raw, speed_mps, wind_mps), limits,
+                                                               scenario.terrain, source="planned", wind_mps=wind_mps)
     return {"method": "none", "status": "off", **(planned_path.refinement or {}),
             "raw_planned": _plan_summary(raw), "refined_planned": _plan_summary(flown)}
 

@@ -58,18 +58,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.config.scenario import load_scenario
     from pipeline.flyability.checker import FLOWN_TOLERANCE
+    from pipeline.flyability.limits import judging_limits
     from pipeline.flyability.log_part import read_log_part
     from pipeline.flyability.report import (
         cruise_speed_mps,
         exit_code,
-        judging_limits,
         map_warnings,
         planned_from,
         planner_summary,
     )
     from pipeline.flyability.trajectory import check_terrain_column
     from pipeline.planning import read_path_json
-    from pipeline.reporting import CheckRequest, make_check_report
+    from pipeline.reporting import CheckRequest, make_check_report, mean_wind_mps
 
     tolerance = FLOWN_TOLERANCE if args.tolerance is None else args.tolerance
     if not (0 <= args.min_duration_s <= MAX_LOG_SPAN_S and 0 <= tolerance <= 10.0
@@ -82,15 +82,17 @@ def run(args: argparse.Namespace) -> int:
     check_terrain_column(flown, scenario.terrain, file=str(args.flight_csv))  # a log of another map
     limits = judging_limits(scenario)
     speed_mps = args.speed_mps if args.speed_mps is not None else cruise_speed_mps(scenario)
-    planned, planner = None, None
+    tracking = _sidecar_tracking(args.flight_csv)
+    wind_mps = mean_wind_mps(scenario, tracking)  # the flight's wind (its tracking.json's), else the scenario's
+    planned, planned_calm, planner = None, None, None
     if args.path is not None:
         plan = read_path_json(args.path)
         from pipeline.flying import check_path_belongs
 
         check_path_belongs(plan, scenario, str(args.path))
-        planned = planned_from(plan, speed_mps)
+        planned = planned_from(plan, speed_mps, wind_mps)
+        planned_calm = planned_from(plan, speed_mps) if wind_mps is not None else None
         planner = planner_summary(plan)
-    tracking = _sidecar_tracking(args.flight_csv)
     termination = args.termination or (tracking or {}).get("termination")
     if termination is None:
         termination = infer_termination(flown, scenario, planned, speed_mps)
@@ -98,6 +100,7 @@ def run(args: argparse.Namespace) -> int:
         terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=(planner or {}).get("seed"), planner=planner,
         speed_mps=speed_mps, min_duration_s=args.min_duration_s, flown_tolerance=tolerance, figures=not args.no_figures,
+        wind_mps=wind_mps, planned_calm=planned_calm,
         extra={"judged_part": part.to_dict()},
     ))
     paths = made.write(args.out)

@@ -29,7 +29,8 @@ from pipeline.export.mavlink import qgc_plan, wpl_text
 from pipeline.export.mission import MissionCheck, check_mission, mission_waypoints
 from pipeline.export.tacview import acmi_text
 from pipeline.flyability.checker import FLOWN_TOLERANCE, check
-from pipeline.flyability.report import cruise_speed_mps, judging_limits
+from pipeline.flyability.limits import judging_limits
+from pipeline.flyability.report import cruise_speed_mps
 from pipeline.flyability.trajectory import Trajectory, read_flight_csv, trajectory_from_path
 from pipeline.io import write_text_atomic
 from planners.georef import DEFAULT_LON_LAT_DEG, GeoReference, default_reference

@@ -153,6 +153,9 @@ class CheckResult:
     terrain_m: np.ndarray
     # kind name -> its judged per-sample values, for every kind that applies and was measured
     series: Mapping[str, np.ndarray] = field(default_factory=dict)
+    # kind name -> the limit each sample was judged by (by altitude, or airspeed), beside ``series``
+    limit_series: Mapping[str, np.ndarray] = field(default_factory=dict)
+    wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the steady wind the check read the air-relative kinds in
     violations: tuple[Violation, ...] = field(default=())
     deviation_from: str | None = None  # where the corridor distances came from (kinds.LOGGED or kinds.FROM_PLAN)
     skipped: tuple[tuple[str, str], ...] = ()  # (kind, why) of kinds that apply but could not be judged
@@ -161,6 +164,7 @@ class CheckResult:
         for name in ("t_s", "position_m", "velocity_mps", "along_track_m", "terrain_m"):
             object.__setattr__(self, name, _readonly(getattr(self, name)))
         object.__setattr__(self, "series", types.MappingProxyType({k: _readonly(v) for k, v in self.series.items()}))
+        object.__setattr__(self, "limit_series", types.MappingProxyType({k: _readonly(v) for k, v in self.limit_series.items()}))
         object.__setattr__(self, "violations", tuple(self.violations))
         object.__setattr__(self, "skipped", tuple(self.skipped))
 
@@ -255,8 +259,16 @@ def check(
     window_s: float = DEFAULT_WINDOW_S,
     tolerance: float = 0.0,
     plan_m=None,
+    wind_mps=None,
+    energy_window_s: float | None = None,
 ) -> CheckResult:
     """Check ``trajectory`` against ``limits`` over ``terrain`` (any object with ``height(x, y)``).
+
+    ``wind_mps`` (ENU, m/s; default calm): the steady wind the trajectory was flown (or planned) in;
+    the curvature, climb and bank are then those of the path through the air (docs/flyability.md,
+    "The flight in the air mass"). ``energy_window_s``: a flown check reads its climb and descent
+    from the rate of energy height over that window (the airframe's energy time constant), instead
+    of the flight-path angle.
 
     If ``terrain`` is None the trajectory's own ``terrain_m`` column is used. ``plan_m`` (M, 3) are
     the planned path's positions: a flown trajectory without logged cross-track columns is
@@ -291,7 +303,7 @@ def check(
     else:
         raise ValueError("no terrain given and the trajectory has no terrain_m column")
     samples = Samples(trajectory, velocity_mps=velocity, acceleration_mps2=acceleration, terrain_m=ground, terrain=terrain,
-                      plan_m=plan_m)
+                      plan_m=plan_m, wind_mps=wind_mps, source=source, energy_window_s=energy_window_s)
     series, skipped = {}, []
     for kind in kinds():  # the one table of kinds: each computes its own series
         if not kind.applies_to(source):
@@ -301,12 +313,14 @@ def check(
             skipped.append((kind.name, kind.unmeasured))
         else:
             series[kind.name] = values
-    violations = []
+    violations, limit_series = [], {}
     for kind in kinds():
         if kind.name not in series:
             continue
         values = series[kind.name]
-        limit = kind.limit_of(limits, position[:, 2])  # each sample judged by the limit at its altitude
+        # each sample judged by the limit at its altitude (or, for a kind that says so, at its airspeed too)
+        limit = kind.limit_from(samples, limits) if kind.limit_from is not None else kind.limit_of(limits, position[:, 2])
+        limit_series[kind.name] = np.broadcast_to(np.asarray(limit, float), values.shape)
         mask = values > (over if kind.tolerant else 1.0) * limit if kind.direction == MAX else values < limit
         for i0, i1 in runs(mask):
             violations.append(_violation(kind, source, t, position, values, i0, i1, limit, min_duration_s))
@@ -325,6 +339,8 @@ def check(
         along_track_m=cumulative_arc_length(position),
         terrain_m=ground,
         series=series,
+        limit_series=limit_series,
+        wind_mps=tuple(float(c) for c in samples.wind_mps),
         violations=tuple(violations),
         deviation_from=samples.deviation_from,
         skipped=tuple(skipped),

@@ -64,6 +64,22 @@ def _descent_words(worst: float, limit: float) -> str:
     return f"steepest descent {math.degrees(worst):.1f} deg, the airframe allows {math.degrees(limit):.1f} deg"
 
 
+def _bank_words(worst: float, limit: float) -> str:
+    return f"banks up to {math.degrees(worst):.1f} deg, the airframe's limit is {math.degrees(limit):.1f} deg"
+
+
+def _load_factor_words(worst: float, limit: float) -> str:
+    return f"load factor up to {worst:.2f} g, the wing holds {limit:.2f} g at that airspeed before it stalls"
+
+
+def _slow_words(worst: float, limit: float) -> str:
+    return f"airspeed down to {worst:.1f} m/s, the airframe stalls below {limit:.1f} m/s there"
+
+
+def _fast_words(worst: float, limit: float) -> str:
+    return f"airspeed up to {worst:.1f} m/s, the airframe's maximum level speed there is {limit:.1f} m/s"
+
+
 def _clearance_words(worst: float, limit: float) -> str:
     return f"{worst:.1f} m above ground, {limit:.1f} m required"
 
@@ -103,7 +119,8 @@ class Samples:
     """
 
     def __init__(self, trajectory: Trajectory, *, velocity_mps: np.ndarray, acceleration_mps2: np.ndarray,
-                 terrain_m: np.ndarray, terrain: Terrain | None = None, plan_m=None):
+                 terrain_m: np.ndarray, terrain: Terrain | None = None, plan_m=None, wind_mps=None,
+                 source: str = "planned", energy_window_s: float | None = None):
         self.trajectory = trajectory
         self.t_s = trajectory.t_s
         self.position_m = trajectory.position_m
@@ -112,11 +129,47 @@ class Samples:
         self.terrain_m = terrain_m
         self.terrain = terrain
         self.plan_m = plan_m
+        self.wind_mps = np.zeros(3) if wind_mps is None else np.asarray(wind_mps, dtype=float)
+        self.source = source
+        self.energy_window_s = energy_window_s
+
+    @functools.cached_property
+    def air_velocity_mps(self) -> np.ndarray:
+        """The velocity through the air: the ground velocity less the (steady, mean) wind."""
+        return self.velocity_mps - self.wind_mps
+
+    @functools.cached_property
+    def airspeed_mps(self) -> np.ndarray:
+        """The log's airspeed where it has one, else the air velocity's length."""
+        logged = self.trajectory.airspeed_mps
+        return np.asarray(logged, float) if logged is not None else np.linalg.norm(self.air_velocity_mps, axis=-1)
 
     @functools.cached_property
     def flight_path_rad(self) -> np.ndarray:
-        """Signed flight-path angle ``atan2(vz, |v_xy|)`` (:func:`planners.geometry.velocity_climb_angles`)."""
-        return velocity_climb_angles(self.velocity_mps)
+        """Signed flight-path angle through the air, ``atan2(v_a,z, |v_a,xy|)`` (the ground's in calm air;
+        :func:`planners.geometry.velocity_climb_angles`); a flown check given the airframe's energy window
+        reads the climb through the air from the rate of energy height instead (:attr:`energy_climb_rad`)."""
+        if self.source == "flown" and self.energy_window_s:
+            return self.energy_climb_rad
+        return velocity_climb_angles(self.air_velocity_mps)
+
+    @functools.cached_property
+    def energy_climb_rad(self) -> np.ndarray:
+        """The climb through the air as the aircraft's energy sees it: ``asin(dE/dt / V_a)`` with the energy
+        height ``E = h + V_a^2 / 2 g`` and ``dE/dt`` its least-squares slope over :attr:`energy_window_s`
+        (total-energy control's quantity: a gust or a short exchange of speed for height moves ``h`` and
+        ``V_a`` but not ``E``; docs/flyability.md, "The flight in the air mass")."""
+        airspeed = self.airspeed_mps
+        energy_m = self.position_m[:, 2] + airspeed**2 / (2.0 * G_MPS2)
+        rate = window_slope(self.t_s, energy_m, float(self.energy_window_s))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.arcsin(np.clip(rate / airspeed, -1.0, 1.0))
+
+    @functools.cached_property
+    def specific_force_g(self) -> np.ndarray:
+        """The load factor: the acceleration less gravity, in g (1 in straight and level flight)."""
+        a = self.acceleration_mps2
+        return np.sqrt(a[:, 0] ** 2 + a[:, 1] ** 2 + (a[:, 2] + G_MPS2) ** 2) / G_MPS2
 
     @functools.cached_property
     def plan_deviations(self) -> tuple[np.ndarray | None, np.ndarray | None, str | None]:
@@ -135,9 +188,56 @@ class Samples:
         return self.__dict__["plan_deviations"][2] if "plan_deviations" in self.__dict__ else None
 
 
+G_MPS2 = 9.80665
+
+
+def window_slope(t_s: np.ndarray, values: np.ndarray, window_s: float) -> np.ndarray:
+    """The least-squares slope of ``values`` over the samples within ``window_s / 2`` of each sample's time
+    (a moving linear fit, any spacing of ``t_s``; near the ends the window is what the log has)."""
+    t = np.asarray(t_s, float) - float(t_s[0])
+    y = np.asarray(values, float)
+    lo = np.searchsorted(t, t - 0.5 * window_s, side="left")
+    hi = np.searchsorted(t, t + 0.5 * window_s, side="right")
+    sums = [np.concatenate([[0.0], np.cumsum(q)]) for q in (np.ones_like(t), t, y, t * t, t * y)]
+    n, st, sy, stt, sty = (c[hi] - c[lo] for c in sums)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = (n * sty - st * sy) / (n * stt - st * st)
+    return np.where(n >= 2, slope, 0.0)
+
+
 def _curvature_per_m(samples: Samples) -> np.ndarray:
-    kappa = curvature(samples.velocity_mps, samples.acceleration_mps2)  # |v x a| / |v|^3, the fitness's curvature
+    # the path through the air, |v_a x a| / |v_a|^3 (a steady wind adds nothing to the acceleration); in
+    # calm air the ground track's, the fitness's curvature
+    kappa = curvature(samples.air_velocity_mps, samples.acceleration_mps2)
     return np.where(np.isfinite(kappa), kappa, np.inf)  # a cusp (zero speed) exceeds any limit
+
+
+def _bank_rad(samples: Samples) -> np.ndarray:
+    """The log's roll where it has one; else the bank of the coordinated turn its air-relative horizontal
+    acceleration asks for, ``atan(a_perp / (g + a_z))`` (the wind triangle: docs/flyability.md)."""
+    roll = samples.trajectory.roll_rad
+    if roll is not None:
+        return np.abs(np.asarray(roll, float))
+    v, a = samples.air_velocity_mps, samples.acceleration_mps2
+    horizontal = np.hypot(v[:, 0], v[:, 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        across = np.abs(v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0]) / horizontal
+    return np.arctan2(np.nan_to_num(across), G_MPS2 + a[:, 2])
+
+
+def _load_factor(samples: Samples) -> np.ndarray:
+    return samples.specific_force_g
+
+
+def _stall_load_factor(samples: Samples, limits) -> np.ndarray:
+    """What the wing can lift at the flown airspeed before it stalls, ``(V_a / V_stall(h))^2`` g."""
+    stall = limits.at_altitudes("min_airspeed_mps", samples.position_m[:, 2])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(stall > 0, (samples.airspeed_mps / stall) ** 2, np.inf)
+
+
+def _airspeed_mps(samples: Samples) -> np.ndarray:
+    return samples.airspeed_mps
 
 
 def _climb_rad(samples: Samples) -> np.ndarray:
@@ -210,6 +310,8 @@ class ViolationKind:
     summary_floor: float | None = None
     on_altitude_profile: bool = False
     unmeasured: str = "not measured"
+    # a limit that depends on more than the altitude (the load factor's on the airspeed): from the samples
+    limit_from: Callable[[Samples, object], np.ndarray] | None = None
 
     def limit_of(self, limits, altitude_m=None):
         """The limit this kind is judged by: the one place the checker reads a limit.
@@ -276,6 +378,22 @@ _TABLE: list[ViolationKind] = [
         direction=MIN, series=_clearance_m, limit="min_clearance_m", tolerant=False,
         colour="magenta", marker="s", heading="too close to the terrain", words=_clearance_words,
         asked="less terrain clearance than required", strike_below=0.0, on_altitude_profile=True),
+    ViolationKind(
+        name="bank", label="bank angle", unit="rad", display_unit="deg", display_scale=_DEG, display_format=".1f",
+        direction=MAX, series=_bank_rad, limit="max_bank_rad", tolerant=True, colour="tab:brown", marker="<",
+        heading="banks too steep", words=_bank_words, asked="", sources=("flown",)),
+    ViolationKind(
+        name="load_factor", label="load factor", unit="g", display_unit="g", display_scale=1.0, display_format=".2f",
+        direction=MAX, series=_load_factor, limit="max_load_factor", tolerant=True, colour="tab:pink", marker=">",
+        heading="pulls too many g", words=_load_factor_words, asked="", sources=("flown",), limit_from=_stall_load_factor),
+    ViolationKind(
+        name="low_airspeed", label="airspeed", unit="m/s", display_unit="m/s", display_scale=1.0, display_format=".1f",
+        direction=MIN, series=_airspeed_mps, limit="min_airspeed_mps", tolerant=False, colour="tab:gray", marker="*",
+        heading="flies too slow", words=_slow_words, asked="", sources=("flown",)),
+    ViolationKind(
+        name="high_airspeed", label="airspeed", unit="m/s", display_unit="m/s", display_scale=1.0, display_format=".1f",
+        direction=MAX, series=_airspeed_mps, limit="max_airspeed_mps", tolerant=False, colour="darkgoldenrod", marker="h",
+        heading="flies too fast", words=_fast_words, asked="", sources=("flown",)),
     ViolationKind(
         name="lateral_deviation", label="lateral deviation from the plan", unit="m", display_unit="m",
         display_scale=1.0, display_format=".1f", direction=MAX, series=_lateral_deviation_m,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -44,6 +45,13 @@ class Limits:
     # aircraft mode: the curvature, climb and descent limits by altitude (the scalars above are then
     # the airframe's reference altitude's, for reports); None: the scalars hold everywhere
     along: AltitudeLimits | None = None
+    # what a flight is judged by beyond the geometry (aircraft_limits; inf / 0: not judged): the bank limit,
+    # and the stall and the maximum level speed, by altitude in ``speeds``
+    max_bank_rad: float = math.inf
+    min_airspeed_mps: float = 0.0
+    max_airspeed_mps: float = math.inf
+    speeds: SpeedLimits | None = None
+    basis: str = "planning"  # "planning": the limits a plan is judged by; "aircraft": the airframe's own (a flight's)
 
     def to_dict(self) -> dict:
         """The limits as path.json and report.json record them (SI units, radians)."""
@@ -64,13 +72,37 @@ class Limits:
         if self.along is not None:
             out["by_altitude"] = {"altitude_m": self.along.altitude_m.tolist(),
                                   **{name: getattr(self.along, name).tolist() for name in ALTITUDE_QUANTITIES}}
+        if self.basis != "planning":
+            out["basis"] = self.basis
+            out["max_bank_rad"] = self.max_bank_rad if math.isfinite(self.max_bank_rad) else None
+            out["min_airspeed_mps"] = self.min_airspeed_mps
+            out["max_airspeed_mps"] = self.max_airspeed_mps if math.isfinite(self.max_airspeed_mps) else None
+            if self.speeds is not None:
+                out["by_altitude"] = {**out.get("by_altitude", {"altitude_m": self.speeds.altitude_m.tolist()}),
+                                      "min_airspeed_mps": self.speeds.min_airspeed_mps.tolist(),
+                                      "max_airspeed_mps": self.speeds.max_airspeed_mps.tolist()}
         return out
 
     def at_altitudes(self, name: str, altitude_m) -> np.ndarray:
         """The limit ``name`` (a field of this class) at each altitude of ``altitude_m``."""
         if self.along is not None and name in ALTITUDE_QUANTITIES:
             return self.along.at(name, altitude_m)
+        if self.speeds is not None and name in SpeedLimits.QUANTITIES:
+            return self.speeds.at(name, altitude_m)
         return np.full(np.shape(altitude_m), float(getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class SpeedLimits:
+    """The stall speed and the maximum level speed (true airspeed, m/s) at ascending altitudes, no margins."""
+
+    altitude_m: np.ndarray
+    min_airspeed_mps: np.ndarray
+    max_airspeed_mps: np.ndarray
+    QUANTITIES = ("min_airspeed_mps", "max_airspeed_mps")
+
+    def at(self, name: str, altitude_m) -> np.ndarray:
+        return np.interp(altitude_m, self.altitude_m, getattr(self, name))
 
 
 PAPER_LIMITS = Limits(
@@ -172,6 +204,80 @@ def scenario_limits(scenario: Scenario) -> Limits:
             raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
         envelope, table = airframe.envelope, airframe.envelope_table
     return resolve_limits(scenario.limits, envelope, file=scenario.source, table=table)
+
+
+def judging_limits(scenario: Scenario) -> Limits:
+    """The limits a report judges flyability by: always the airframe's.
+
+    In aircraft mode these are the scenario's limits (overrides included), the same object the
+    planner used. In paper mode the planner's limits are the paper's (kappa_max = 0.5 per scenario
+    unit, theta_max = pi/3, no clearance), which say nothing about an aircraft; the report then
+    judges by the scenario airframe's envelope (the paper-mode overrides are in the planner's
+    units and are not applied) and records the planner's limits beside them.
+    """
+    if scenario.limits.mode == "aircraft":
+        return scenario_limits(scenario)
+    try:
+        airframe = load_airframe(scenario.aircraft.name)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+    return resolve_limits(dataclasses.replace(scenario.limits, mode="aircraft", max_curvature_per_m=None,
+                                              max_climb_rad=None, max_descent_rad=None, min_clearance_m=None),
+                          airframe.envelope, file=scenario.source, table=airframe.envelope_table)
+
+
+def aircraft_limits(scenario: Scenario, planning: Limits | None = None) -> Limits:
+    """What a flight is judged by: the airframe's own capability at each altitude, without the planning
+    margins (docs/flyability.md, "The flight in the air mass").
+
+    From the airframe's measured sweep (``[envelope_table]``, no factors): the sustained climb and the
+    steepest steady descent at the flight speed, the stall speed and the maximum level speed; the turn
+    at the full bank limit (``bank_limit_deg``, the autopilot's clamp, not the planning bank) at the
+    flight speed, ``g tan(bank) / V^2``; the bank limit itself. The clearance and the corridor are the
+    planning limits' (``planning``, default :func:`pipeline.flyability.report.judging_limits`'s rule: the
+    scenario's in aircraft mode), and so is any limit the scenario overrides in aircraft mode."""
+    try:
+        airframe = load_airframe(scenario.aircraft.name)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+    if planning is None:
+        planning = judging_limits(scenario)
+    table, bank = airframe.measured_table, airframe.margins.bank_limit_rad
+    speed = table.values("flight_speed_mps")
+    curvature = G_MPS2 * math.tan(bank) / speed**2
+    along = AltitudeLimits(altitude_m=table.altitude_m, max_curvature_per_m=curvature,
+                           max_climb_rad=table.values("max_climb_rad"), max_descent_rad=table.values("max_descent_rad"))
+    overrides = scenario.limits if scenario.limits.mode == "aircraft" else None
+    for key in ALTITUDE_QUANTITIES:
+        value = getattr(overrides, key, None)
+        if value is not None:
+            along = along.with_constant(key, value)
+    speeds = SpeedLimits(table.altitude_m, table.values("stall_speed_mps"), table.values("max_speed_mps"))
+    reference = airframe.measured
+    return Limits(
+        mode="aircraft", planning_margin=1.0, basis="aircraft", along=along, speeds=speeds, max_bank_rad=bank,
+        max_curvature_per_m=float(np.interp(reference.altitude_m, along.altitude_m, along.max_curvature_per_m)),
+        max_climb_rad=float(np.interp(reference.altitude_m, along.altitude_m, along.max_climb_rad)),
+        max_descent_rad=float(np.interp(reference.altitude_m, along.altitude_m, along.max_descent_rad)),
+        min_clearance_m=planning.min_clearance_m, max_lateral_deviation_m=planning.max_lateral_deviation_m,
+        max_vertical_deviation_m=planning.max_vertical_deviation_m,
+        min_airspeed_mps=reference.stall_speed_mps, max_airspeed_mps=reference.max_speed_mps,
+    )
+
+
+G_MPS2 = 9.80665
+# the energy window: this many of the airframe's airspeed time constants (docs/flyability.md, "The flight in the air mass")
+ENERGY_WINDOW_TIME_CONSTANTS = 4.0
+
+
+def energy_window_s(scenario: Scenario) -> float:
+    """The window a flight's climb through the air is read over: ENERGY_WINDOW_TIME_CONSTANTS times the
+    airframe's airspeed time constant (its energy's: the throttle changes the total energy that fast)."""
+    try:
+        airframe = load_airframe(scenario.aircraft.name)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+    return ENERGY_WINDOW_TIME_CONSTANTS * airframe.time_constants.airspeed_s
 
 
 def flight_margins(scenario: Scenario, limits: Limits) -> tuple[float, float]:

@@ -12,7 +12,6 @@ call: :mod:`pipeline.reporting`.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import traceback as traceback_module
 import types
@@ -28,7 +27,7 @@ from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
 from pipeline.flyability.checker import CheckResult
 from pipeline.flyability.kinds import metres
-from pipeline.flyability.limits import Limits, resolve_limits, scenario_limits
+from pipeline.flyability.limits import Limits, scenario_limits
 from pipeline.flyability.trajectory import Trajectory, planned_trajectory, trajectory_from_path
 from pipeline.flyability.verdict import Verdict, decide, exit_code_for_verdicts
 from pipeline.io import json_safe, provenance
@@ -134,8 +133,9 @@ def error_report(
                   error={"stage": stage, "message": message, "traceback": traceback_text}).to_dict()
 
 
-def planned_from(plan, speed_mps: float) -> Trajectory:
-    """The planned trajectory at ``speed_mps`` of a plan in any of its forms.
+def planned_from(plan, speed_mps: float, wind_mps=None) -> Trajectory:
+    """The planned trajectory at ``speed_mps`` (the airspeed, through ``wind_mps`` when given) of a plan
+    in any of its forms.
 
     ``plan`` is a :class:`pipeline.planning.PlanOutcome` (its ``result.best_path``), a
     :class:`planners.path.Path` (exact derivatives ``d1_m``, ``d2_m``), or anything with
@@ -147,10 +147,10 @@ def planned_from(plan, speed_mps: float) -> Trajectory:
     if path is None:
         raise ValueError("the plan has no path")
     if getattr(path, "d1_m", None) is not None and getattr(path, "d2_m", None) is not None:
-        return trajectory_from_path(path.samples_m, speed_mps, d1_m=path.d1_m, d2_m=path.d2_m)
+        return trajectory_from_path(path.samples_m, speed_mps, d1_m=path.d1_m, d2_m=path.d2_m, wind_mps=wind_mps)
     if isinstance(path, Mapping):
-        return planned_trajectory(path.get("waypoints_m"), path["samples_m"], speed_mps)
-    return planned_trajectory(getattr(path, "waypoints_m", None), path.samples_m, speed_mps)
+        return planned_trajectory(path.get("waypoints_m"), path["samples_m"], speed_mps, wind_mps=wind_mps)
+    return planned_trajectory(getattr(path, "waypoints_m", None), path.samples_m, speed_mps, wind_mps=wind_mps)
 
 
 def planner_summary(plan) -> dict:
@@ -166,26 +166,6 @@ def planner_summary(plan) -> dict:
     get = plan.get if isinstance(plan, Mapping) else (lambda key, default=None: getattr(plan, key, default))
     out = {"name": get("planner"), "seed": get("seed"), "evaluations": get("evaluations"), "fitness": get("fitness")}
     return {k: v for k, v in out.items() if v is not None}
-
-
-def judging_limits(scenario: Scenario) -> Limits:
-    """The limits a report judges flyability by: always the airframe's.
-
-    In aircraft mode these are the scenario's limits (overrides included), the same object the
-    planner used. In paper mode the planner's limits are the paper's (kappa_max = 0.5 per scenario
-    unit, theta_max = pi/3, no clearance), which say nothing about an aircraft; the report then
-    judges by the scenario airframe's envelope (the paper-mode overrides are in the planner's
-    units and are not applied) and records the planner's limits beside them.
-    """
-    if scenario.limits.mode == "aircraft":
-        return scenario_limits(scenario)
-    try:
-        airframe = load_airframe(scenario.aircraft.name)
-    except ValueError as error:
-        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
-    return resolve_limits(dataclasses.replace(scenario.limits, mode="aircraft", max_curvature_per_m=None,
-                                              max_climb_rad=None, max_descent_rad=None, min_clearance_m=None),
-                          airframe.envelope, file=scenario.source, table=airframe.envelope_table)
 
 
 def planning_limits_record(scenario: Scenario) -> dict | None:

@@ -29,7 +29,8 @@ from flightworthy.protocols import Terrain
 from pipeline.config import bounds
 from pipeline.errors import ConfigError
 from planners.geometry import cumulative_arc_length
-from planners.path import SplineBasis
+from planners.path import BSplineBasis, SplineBasis
+from planners.wind import air_kinematics
 
 REQUIRED_COLUMNS = ("t_s", "x_m", "y_m", "z_m")
 VELOCITY_COLUMNS = ("vx_mps", "vy_mps", "vz_mps")
@@ -392,6 +393,7 @@ def trajectory_from_path(
     *,
     d1_m=None,
     d2_m=None,
+    wind_mps=None,
 ) -> Trajectory:
     """A planned path flown at constant ``speed_mps``: ``t = s / V`` with ``s`` the arc length.
 
@@ -401,6 +403,10 @@ def trajectory_from_path(
     ``|v x a| / |v|^3`` is the spline's own curvature at each sample, the quantity the paper's
     fitness penalizes. Without them, an interpolating cubic spline over arc length supplies the
     derivatives analytically.
+
+    ``wind_mps`` (a steady wind, ENU): ``speed_mps`` is then the airspeed; each sample is flown at the
+    ground speed the wind triangle gives along the path (:mod:`planners.wind`), ``t`` is the integral of
+    ``ds / V_g``, and the velocity and acceleration are the ground's (exact, from the same derivatives).
     """
     points = np.asarray(samples_m, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2:
@@ -415,6 +421,8 @@ def trajectory_from_path(
         d1 = np.asarray(d1_m, dtype=float)[keep]
         d2 = np.asarray(d2_m, dtype=float)[keep]
     points, s = points[keep], s[keep]
+    if wind_mps is not None and np.any(np.asarray(wind_mps, float) != 0.0):
+        return _through_wind(points, s, d1, d2, speed_mps, np.asarray(wind_mps, float))
     speed_u = np.linalg.norm(d1, axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
         tangent = d1 / speed_u
@@ -425,6 +433,23 @@ def trajectory_from_path(
         position_m=points,
         velocity_mps=speed_mps * tangent,
         acceleration_mps2=speed_mps**2 * d2r_ds2,
+    )
+
+
+def _through_wind(points: np.ndarray, s: np.ndarray, d1: np.ndarray, d2: np.ndarray, airspeed_mps: float,
+                  wind_mps: np.ndarray) -> Trajectory:
+    if float(np.hypot(wind_mps[0], wind_mps[1])) >= airspeed_mps:
+        raise ValueError(f"a wind of {float(np.linalg.norm(wind_mps)):.1f} m/s is not slower than the airspeed "
+                         f"{airspeed_mps:.1f} m/s: the path cannot be flown over the ground")
+    v_air, a_ground, ground_speed = air_kinematics(tuple(d1.T), tuple(d2.T), tuple(wind_mps), airspeed_mps)
+    ground_speed = np.asarray(ground_speed, float)
+    step_s = np.diff(s) / (0.5 * (ground_speed[1:] + ground_speed[:-1]))
+    velocity = np.column_stack(v_air) + wind_mps
+    return Trajectory(
+        t_s=np.concatenate([[0.0], np.cumsum(step_s)]),
+        position_m=points,
+        velocity_mps=velocity,
+        acceleration_mps2=np.column_stack(a_ground),
     )
 
 
@@ -461,22 +486,27 @@ def trajectory_from_flight_log(log) -> Trajectory:
     )
 
 
-def planned_trajectory(waypoints_m, samples_m, speed_mps: float) -> Trajectory:
-    """The planned path of ``path.json`` at ``speed_mps``, with exact spline derivatives if possible.
+def planned_trajectory(waypoints_m, samples_m, speed_mps: float, *, wind_mps=None) -> Trajectory:
+    """The planned path of ``path.json`` at ``speed_mps`` (through ``wind_mps`` when given), with exact
+    spline derivatives if possible.
 
-    ``samples_m`` are samples of the not-a-knot spline through ``waypoints_m`` at uniform parameter
-    (:class:`planners.path.SplineBasis`); when rebuilding that spline reproduces the samples (to
-    1e-6 m) its analytic derivatives are used, otherwise an arc-length spline through the samples.
+    ``samples_m`` are samples at uniform parameter of the not-a-knot spline through ``waypoints_m``
+    (:class:`planners.path.SplineBasis`, a planner's path) or of the B-spline with those control
+    points (:class:`planners.path.BSplineBasis`, a refined path); when rebuilding either reproduces the
+    samples (to 1e-6 m) its analytic derivatives are used, otherwise an arc-length spline through the samples.
     """
     samples = np.asarray(samples_m, dtype=float)
     d1 = d2 = None
     if waypoints_m is not None:
         waypoints = np.asarray(waypoints_m, dtype=float)
         if waypoints.ndim == 2 and waypoints.shape[1] == 3 and len(waypoints) >= 2 and len(samples) >= 3:
-            basis = SplineBasis(len(waypoints) - 2, len(samples))
-            if np.allclose(basis.B0 @ waypoints, samples, rtol=0.0, atol=1e-6):
-                d1, d2 = basis.B1 @ waypoints, basis.B2 @ waypoints
-    return trajectory_from_path(samples, speed_mps, d1_m=d1, d2_m=d2)
+            kinds = (SplineBasis, BSplineBasis) if len(waypoints) >= 4 else (SplineBasis,)
+            for kind in kinds:
+                basis = kind(len(waypoints) - 2, len(samples))
+                if np.allclose(basis.B0 @ waypoints, samples, rtol=0.0, atol=1e-6):
+                    d1, d2 = basis.B1 @ waypoints, basis.B2 @ waypoints
+                    break
+    return trajectory_from_path(samples, speed_mps, d1_m=d1, d2_m=d2, wind_mps=wind_mps)
 
 
 # ----------------------------------------------------------------------------------------------

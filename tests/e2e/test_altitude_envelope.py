@@ -18,8 +18,7 @@ import pytest
 from aircraft.airframe import load_airframe
 from pipeline.config.scenario import LimitsConfig, load_scenario
 from pipeline.flyability.checker import check
-from pipeline.flyability.limits import make_fitness, scenario_limits
-from pipeline.flyability.report import judging_limits
+from pipeline.flyability.limits import judging_limits, make_fitness, scenario_limits
 from pipeline.flyability.trajectory import trajectory_from_path
 from pipeline.flyability.verdict import FLYABLE, NOT_FLYABLE
 from pipeline.flying import fly_scenario

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from pipeline.config.scenario import load_scenario
-from pipeline.flyability.report import judging_limits
+from pipeline.flyability.limits import judging_limits
 from pipeline.flyability.verdict import FLYABLE
 from pipeline.flying import fly_scenario
 from pipeline.planning import plan

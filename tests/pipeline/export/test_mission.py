@@ -9,7 +9,8 @@ import pytest
 
 from pipeline.config.scenario import parse_scenario
 from pipeline.export.mission import _distance_to_segment, check_mission, flyby_path, mission_waypoints
-from pipeline.flyability.report import cruise_speed_mps, judging_limits
+from pipeline.flyability.limits import judging_limits
+from pipeline.flyability.report import cruise_speed_mps
 
 HILL = {
     "name": "hill",
