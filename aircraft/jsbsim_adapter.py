@@ -229,10 +229,16 @@ def read_position_m(fdm, ref: GeodeticFrame) -> tuple[float, float, float]:
     return ref.geodetic_to_enu(fdm["position/lat-geod-deg"], fdm["position/long-gc-deg"], fdm["position/h-sl-ft"] * FT_M)
 
 
+def wind_in_frame(ref: GeodeticFrame, x: float, y: float, z: float, east_mps: float, north_mps: float) -> tuple[float, float]:
+    """A true east/north vector in the frame's axes (the tangent plane's are true)."""
+    return ref.true_to_grid(x, y, z, east_mps, north_mps)
+
+
 def read_state(fdm, ref: GeodeticFrame, terrain_m: float, position_m=None) -> AircraftState:
     """The aircraft state in ENU (velocity and yaw in the frame's axes); ``position_m`` if the caller has just read it."""
     x, y, z = read_position_m(fdm, ref) if position_m is None else position_m
     vx, vy = ref.true_to_grid(x, y, z, fdm["velocities/v-east-fps"] * FT_M, fdm["velocities/v-north-fps"] * FT_M)
+    wx, wy = wind_in_frame(ref, x, y, z, fdm["atmosphere/total-wind-east-fps"] * FT_M, fdm["atmosphere/total-wind-north-fps"] * FT_M)
     return AircraftState(
         t_s=fdm.get_sim_time(),
         position_m=(x, y, z),
@@ -242,6 +248,7 @@ def read_state(fdm, ref: GeodeticFrame, terrain_m: float, position_m=None) -> Ai
         yaw_rad=math.remainder(ref.grid_yaw(x, y, z, math.pi / 2 - fdm["attitude/psi-rad"]), 2 * math.pi),
         airspeed_mps=fdm["velocities/vt-fps"] * FT_M,
         terrain_m=terrain_m,
+        wind_mps=(wx, wy, -fdm["atmosphere/total-wind-down-fps"] * FT_M),
     )
 
 
@@ -261,10 +268,12 @@ class FastIO:
              "velocities/q-rad_sec", "velocities/r-rad_sec")
     _WRITE = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm", "fcs/throttle-cmd-norm",
               "position/terrain-elevation-asl-ft")
+    _WIND = ("atmosphere/total-wind-east-fps", "atmosphere/total-wind-north-fps", "atmosphere/total-wind-down-fps")
 
     def __init__(self, fdm, ref: GeodeticFrame):
         manager = fdm.get_property_manager()
         self._get = tuple(manager.get_node(name).get_double_value for name in self._READ)
+        self._get_wind = tuple(manager.get_node(name).get_double_value for name in self._WIND)
         (self.set_aileron, self.set_elevator, self.set_rudder, self.set_throttle,
          self._set_terrain_ft) = (manager.get_node(name).set_double_value for name in self._WRITE)
         self._ref = ref
@@ -275,6 +284,11 @@ class FastIO:
 
     def set_terrain_m(self, terrain_m: float) -> None:
         self._set_terrain_ft((terrain_m + self._ref.alt_m) / FT_M)
+
+    def wind_mps(self, x: float, y: float, z: float) -> tuple[float, float, float]:
+        """The air mass's velocity at the aircraft (steady wind and turbulence) in the frame's axes, m/s."""
+        east, north, down = (get() * FT_M for get in self._get_wind)
+        return (*wind_in_frame(self._ref, x, y, z, east, north), -down)
 
     def read(self) -> tuple[float, ...]:
         """``(x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed, flight_path, alpha, beta, p, q, r)`` in ENU/SI/rad."""

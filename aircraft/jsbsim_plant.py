@@ -163,7 +163,7 @@ class JSBSimPlant:
         self._terrain_written_m = written_m
         self.state = AircraftState(t_s=fdm.get_sim_time(), position_m=(x, y, z), velocity_mps=(vx, vy, vz),
                                    roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, airspeed_mps=airspeed,
-                                   terrain_m=terrain_m)
+                                   terrain_m=terrain_m, wind_mps=io.wind_mps(x, y, z))
         return self.state
 
     @property

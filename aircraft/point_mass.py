@@ -175,7 +175,7 @@ class PointMassPlant:
         return AircraftState(
             t_s=self._t_s, position_m=(x, y, z), velocity_mps=velocity, roll_rad=bank,
             pitch_rad=gamma, yaw_rad=math.atan2(math.sin(chi), math.cos(chi)), airspeed_mps=speed,
-            terrain_m=terrain_m,
+            terrain_m=terrain_m, wind_mps=w,
         )
 
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flightworthy.arrays import readonly
+from flightworthy.geodesy import GRAVITY_MPS2 as GRAVITY_MPS2
 
-GRAVITY_MPS2 = 9.80665  # standard gravity, the one value every module uses
 TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")  # the plants' levels; airframe files key margins by them
 
 
@@ -234,10 +234,12 @@ class AircraftState:
     yaw_rad: float
     airspeed_mps: float
     terrain_m: float = field(default=0.0)  # terrain height under the aircraft
+    wind_mps: np.ndarray = field(default=(0.0, 0.0, 0.0))  # (3,) the air mass's velocity here, turbulence included
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position_m", _readonly_vector(self.position_m))
         object.__setattr__(self, "velocity_mps", _readonly_vector(self.velocity_mps))
+        object.__setattr__(self, "wind_mps", _readonly_vector(self.wind_mps))
 
     @property
     def course_rad(self) -> float:

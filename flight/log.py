@@ -23,6 +23,7 @@ FLIGHT_COLUMNS = (
     "arc_length_m", "ref_x_m", "ref_y_m", "ref_z_m",
     "cmd_bank_rad", "cmd_flight_path_rad", "cmd_airspeed_mps",
     "solver_status", "solver_iterations", "solve_time_s", "fallback",
+    "wind_x_mps", "wind_y_mps", "wind_z_mps",
 )
 CONTROLLER_STEP_COLUMNS = ("t_s", "solver_status", "solver_iterations", "solve_time_s", "fallback", "solve_cpu_time_s")
 

@@ -28,7 +28,7 @@ _SLACK_M = 1e-6  # the position test's margin over the goal test's own rounding
 RAW_COLUMNS = (
     "t_s", "x_m", "y_m", "z_m", "vx_mps", "vy_mps", "vz_mps", "roll_rad", "pitch_rad", "yaw_rad",
     "airspeed_mps", "terrain_m", "cmd_bank_rad", "cmd_flight_path_rad", "cmd_airspeed_mps",
-    "solver_status", "solver_iterations", "solve_time_s", "fallback",
+    "solver_status", "solver_iterations", "solve_time_s", "fallback", "wind_x_mps", "wind_y_mps", "wind_z_mps",
 )
 PROJECTION_COLUMNS = ("cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m", "arc_length_m",
                       "ref_x_m", "ref_y_m", "ref_z_m")
@@ -63,9 +63,11 @@ class LogRows:
         """One row at ``state``."""
         x, y, z = state.position_m.tolist()
         vx, vy, vz = state.velocity_mps.tolist()
+        wx, wy, wz = state.wind_mps.tolist()
         self._rows.append((state.t_s, x, y, z, vx, vy, vz, state.roll_rad, state.pitch_rad, state.yaw_rad,
                            state.airspeed_mps, state.terrain_m, command.bank_rad, command.flight_path_rad,
-                           command.airspeed_mps, stats.status, stats.iterations, stats.solve_time_s, stats.fallback))
+                           command.airspeed_mps, stats.status, stats.iterations, stats.solve_time_s, stats.fallback,
+                           wx, wy, wz))
 
     def may_reach_goal(self) -> bool:
         """Whether the last row is within the goal radius of the goal or past the goal's plane (else it

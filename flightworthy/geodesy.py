@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+GRAVITY_MPS2 = 9.80665  # standard gravity (ISO 80000-3), the one value every floor uses
 WGS84_A_M = 6378137.0  # semi-major axis
 WGS84_E2 = 6.69437999014e-3  # first eccentricity squared
 # Where a terrain without geo-reference is placed on Earth, and JSBSim's default point: (longitude, latitude).

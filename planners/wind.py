@@ -30,6 +30,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from flightworthy.geodesy import GRAVITY_MPS2
+
 
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -87,7 +89,7 @@ def ground_speed_mps(v, wind, airspeed: float) -> np.ndarray:
     return ground
 
 
-def bank_for_curvature_rad(curvature_per_m, airspeed_mps, g_mps2: float = 9.80665):
+def bank_for_curvature_rad(curvature_per_m, airspeed_mps, g_mps2: float = GRAVITY_MPS2):
     """The bank of a coordinated turn of air curvature ``kappa_a`` at ``V_a``: ``atan(kappa_a V_a^2 / g)``."""
     return np.arctan(np.asarray(curvature_per_m, float) * np.asarray(airspeed_mps, float) ** 2 / g_mps2)
 

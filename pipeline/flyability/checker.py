@@ -303,7 +303,8 @@ def check(
     else:
         raise ValueError("no terrain given and the trajectory has no terrain_m column")
     samples = Samples(trajectory, velocity_mps=velocity, acceleration_mps2=acceleration, terrain_m=ground, terrain=terrain,
-                      plan_m=plan_m, wind_mps=wind_mps, source=source, energy_window_s=energy_window_s)
+                      plan_m=plan_m, wind_mps=wind_mps, source=source, energy_window_s=energy_window_s,
+                      energy_speed_mps=limits.at_altitudes("flight_speed_mps", position[:, 2]) if limits.speeds is not None else None)
     series, skipped = {}, []
     for kind in kinds():  # the one table of kinds: each computes its own series
         if not kind.applies_to(source):

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flightworthy.geodesy import GRAVITY_MPS2
 from flightworthy.protocols import Terrain
 from pipeline.flyability.trajectory import Trajectory, plan_deviation_m
 from planners.clearance import polyline_clearance_m
@@ -120,7 +121,7 @@ class Samples:
 
     def __init__(self, trajectory: Trajectory, *, velocity_mps: np.ndarray, acceleration_mps2: np.ndarray,
                  terrain_m: np.ndarray, terrain: Terrain | None = None, plan_m=None, wind_mps=None,
-                 source: str = "planned", energy_window_s: float | None = None):
+                 source: str = "planned", energy_window_s: float | None = None, energy_speed_mps=None):
         self.trajectory = trajectory
         self.t_s = trajectory.t_s
         self.position_m = trajectory.position_m
@@ -129,9 +130,18 @@ class Samples:
         self.terrain_m = terrain_m
         self.terrain = terrain
         self.plan_m = plan_m
-        self.wind_mps = np.zeros(3) if wind_mps is None else np.asarray(wind_mps, dtype=float)
+        self.wind_mps = self._mean_wind(trajectory) if wind_mps is None else np.asarray(wind_mps, dtype=float)
         self.source = source
         self.energy_window_s = energy_window_s
+        # the speed each sample's climb limit was measured at (the energy climb is read at it); None: the airspeed
+        self.energy_speed_mps = energy_speed_mps
+
+    @staticmethod
+    def _mean_wind(trajectory: Trajectory) -> np.ndarray:
+        """Without a given wind: the mean of the log's horizontal wind where it has one, else calm."""
+        if trajectory.wind_x_mps is None or trajectory.wind_y_mps is None:
+            return np.zeros(3)
+        return np.array([float(np.mean(trajectory.wind_x_mps)), float(np.mean(trajectory.wind_y_mps)), 0.0])
 
     @functools.cached_property
     def air_velocity_mps(self) -> np.ndarray:
@@ -155,21 +165,31 @@ class Samples:
 
     @functools.cached_property
     def energy_climb_rad(self) -> np.ndarray:
-        """The climb through the air as the aircraft's energy sees it: ``asin(dE/dt / V_a)`` with the energy
-        height ``E = h + V_a^2 / 2 g`` and ``dE/dt`` its least-squares slope over :attr:`energy_window_s`
-        (total-energy control's quantity: a gust or a short exchange of speed for height moves ``h`` and
-        ``V_a`` but not ``E``; docs/flyability.md, "The flight in the air mass")."""
-        airspeed = self.airspeed_mps
-        energy_m = self.position_m[:, 2] + airspeed**2 / (2.0 * G_MPS2)
-        rate = window_slope(self.t_s, energy_m, float(self.energy_window_s))
+        """The climb through the air as the aircraft's energy sees it: ``asin(P_s / V)`` with the specific
+        excess power ``P_s = v_a . (a + g e_z) / g``, the rate of the energy height ``E = h + V_a^2 / 2 g`` that
+        thrust less drag supplies (total-energy control's quantity; docs/flyability.md, "The flight in the air
+        mass"), averaged over :attr:`energy_window_s`, and ``V`` the speed the airframe's climb limit was
+        measured at (:attr:`energy_speed_mps`): the angle the same excess power climbs at there, so that a
+        slower flight's steeper climb for the same power is not read as more than the aircraft can do. ``v_a`` is the ground velocity less the log's wind,
+        gusts included, where it has one: an updraft's lift or a gust's change of airspeed is not the
+        aircraft's climb; a short exchange of speed for height leaves ``E`` as it was."""
+        logged = self.trajectory
+        if logged.wind_x_mps is not None and logged.wind_y_mps is not None and logged.wind_z_mps is not None:
+            air = self.velocity_mps - np.column_stack([logged.wind_x_mps, logged.wind_y_mps, logged.wind_z_mps])
+        else:
+            air = self.air_velocity_mps
+        a = self.acceleration_mps2
+        excess_mps = (air[:, 0] * a[:, 0] + air[:, 1] * a[:, 1] + air[:, 2] * (a[:, 2] + GRAVITY_MPS2)) / GRAVITY_MPS2
+        mean_mps = window_mean(self.t_s, excess_mps, float(self.energy_window_s))
+        speed = self.airspeed_mps if self.energy_speed_mps is None else np.asarray(self.energy_speed_mps, float)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.arcsin(np.clip(rate / airspeed, -1.0, 1.0))
+            return np.arcsin(np.clip(mean_mps / speed, -1.0, 1.0))
 
     @functools.cached_property
     def specific_force_g(self) -> np.ndarray:
         """The load factor: the acceleration less gravity, in g (1 in straight and level flight)."""
         a = self.acceleration_mps2
-        return np.sqrt(a[:, 0] ** 2 + a[:, 1] ** 2 + (a[:, 2] + G_MPS2) ** 2) / G_MPS2
+        return np.sqrt(a[:, 0] ** 2 + a[:, 1] ** 2 + (a[:, 2] + GRAVITY_MPS2) ** 2) / GRAVITY_MPS2
 
     @functools.cached_property
     def plan_deviations(self) -> tuple[np.ndarray | None, np.ndarray | None, str | None]:
@@ -188,21 +208,16 @@ class Samples:
         return self.__dict__["plan_deviations"][2] if "plan_deviations" in self.__dict__ else None
 
 
-G_MPS2 = 9.80665
 
 
-def window_slope(t_s: np.ndarray, values: np.ndarray, window_s: float) -> np.ndarray:
-    """The least-squares slope of ``values`` over the samples within ``window_s / 2`` of each sample's time
-    (a moving linear fit, any spacing of ``t_s``; near the ends the window is what the log has)."""
-    t = np.asarray(t_s, float) - float(t_s[0])
-    y = np.asarray(values, float)
+def window_mean(t_s: np.ndarray, values: np.ndarray, window_s: float) -> np.ndarray:
+    """The mean of ``values`` over the samples within ``window_s / 2`` of each sample's time (any spacing of
+    ``t_s``; near the ends the window is what the log has)."""
+    t = np.asarray(t_s, float)
     lo = np.searchsorted(t, t - 0.5 * window_s, side="left")
     hi = np.searchsorted(t, t + 0.5 * window_s, side="right")
-    sums = [np.concatenate([[0.0], np.cumsum(q)]) for q in (np.ones_like(t), t, y, t * t, t * y)]
-    n, st, sy, stt, sty = (c[hi] - c[lo] for c in sums)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        slope = (n * sty - st * sy) / (n * stt - st * st)
-    return np.where(n >= 2, slope, 0.0)
+    total = np.concatenate([[0.0], np.cumsum(np.asarray(values, float))])
+    return (total[hi] - total[lo]) / np.maximum(hi - lo, 1)
 
 
 def _curvature_per_m(samples: Samples) -> np.ndarray:
@@ -222,7 +237,7 @@ def _bank_rad(samples: Samples) -> np.ndarray:
     horizontal = np.hypot(v[:, 0], v[:, 1])
     with np.errstate(divide="ignore", invalid="ignore"):
         across = np.abs(v[:, 0] * a[:, 1] - v[:, 1] * a[:, 0]) / horizontal
-    return np.arctan2(np.nan_to_num(across), G_MPS2 + a[:, 2])
+    return np.arctan2(np.nan_to_num(across), GRAVITY_MPS2 + a[:, 2])
 
 
 def _load_factor(samples: Samples) -> np.ndarray:

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.airframe import load_airframe
+from flightworthy.geodesy import GRAVITY_MPS2
 from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
 from pipeline.flyability.kinds import kinds
@@ -94,12 +95,13 @@ class Limits:
 
 @dataclass(frozen=True)
 class SpeedLimits:
-    """The stall speed and the maximum level speed (true airspeed, m/s) at ascending altitudes, no margins."""
+    """The stall speed, the maximum level speed and the flight speed (true airspeed, m/s) at ascending altitudes, no margins."""
 
     altitude_m: np.ndarray
     min_airspeed_mps: np.ndarray
     max_airspeed_mps: np.ndarray
-    QUANTITIES = ("min_airspeed_mps", "max_airspeed_mps")
+    flight_speed_mps: np.ndarray  # the speed the sweep measured the climb and descent at (the energy climb's reference)
+    QUANTITIES = ("min_airspeed_mps", "max_airspeed_mps", "flight_speed_mps")
 
     def at(self, name: str, altitude_m) -> np.ndarray:
         return np.interp(altitude_m, self.altitude_m, getattr(self, name))
@@ -230,8 +232,10 @@ def aircraft_limits(scenario: Scenario, planning: Limits | None = None) -> Limit
     """What a flight is judged by: the airframe's own capability at each altitude, without the planning
     margins (docs/flyability.md, "The flight in the air mass").
 
-    From the airframe's measured sweep (``[envelope_table]``, no factors): the sustained climb and the
-    steepest steady descent at the flight speed, the stall speed and the maximum level speed; the turn
+    From the airframe's measured sweep (``[envelope_table]``, no factors): the sustained climb at the
+    flight speed with the excess power of the best-rate speed (:data:`BEST_RATE_EXCESS`: the energy
+    climb reads any speed's excess power at the flight speed), the steepest steady descent there, the
+    stall speed and the maximum level speed; the turn
     at the full bank limit (``bank_limit_deg``, the autopilot's clamp, not the planning bank) at the
     flight speed, ``g tan(bank) / V^2``; the bank limit itself. The clearance and the corridor are the
     planning limits' (``planning``, default :func:`pipeline.flyability.report.judging_limits`'s rule: the
@@ -244,15 +248,16 @@ def aircraft_limits(scenario: Scenario, planning: Limits | None = None) -> Limit
         planning = judging_limits(scenario)
     table, bank = airframe.measured_table, airframe.margins.bank_limit_rad
     speed = table.values("flight_speed_mps")
-    curvature = G_MPS2 * math.tan(bank) / speed**2
+    curvature = GRAVITY_MPS2 * math.tan(bank) / speed**2
+    climb = np.arcsin(np.minimum(BEST_RATE_EXCESS * np.sin(table.values("max_climb_rad")), 1.0))
     along = AltitudeLimits(altitude_m=table.altitude_m, max_curvature_per_m=curvature,
-                           max_climb_rad=table.values("max_climb_rad"), max_descent_rad=table.values("max_descent_rad"))
+                           max_climb_rad=climb, max_descent_rad=table.values("max_descent_rad"))
     overrides = scenario.limits if scenario.limits.mode == "aircraft" else None
     for key in ALTITUDE_QUANTITIES:
         value = getattr(overrides, key, None)
         if value is not None:
             along = along.with_constant(key, value)
-    speeds = SpeedLimits(table.altitude_m, table.values("stall_speed_mps"), table.values("max_speed_mps"))
+    speeds = SpeedLimits(table.altitude_m, table.values("stall_speed_mps"), table.values("max_speed_mps"), speed)
     reference = airframe.measured
     return Limits(
         mode="aircraft", planning_margin=1.0, basis="aircraft", along=along, speeds=speeds, max_bank_rad=bank,
@@ -265,7 +270,9 @@ def aircraft_limits(scenario: Scenario, planning: Limits | None = None) -> Limit
     )
 
 
-G_MPS2 = 9.80665
+# the excess power at the best-rate speed over that at the speed the sweep measured the climb at: up to 1.032
+# (python -m bench.bench_excess_power, 2026-12-24: aerosonde at sea level, c172p at 1 km), rounded up
+BEST_RATE_EXCESS = 1.035
 # the energy window: this many of the airframe's airspeed time constants (docs/flyability.md, "The flight in the air mass")
 ENERGY_WINDOW_TIME_CONSTANTS = 4.0
 

@@ -35,7 +35,7 @@ from planners.wind import air_kinematics
 REQUIRED_COLUMNS = ("t_s", "x_m", "y_m", "z_m")
 VELOCITY_COLUMNS = ("vx_mps", "vy_mps", "vz_mps")
 OPTIONAL_COLUMNS = ("terrain_m", "cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m",
-                    "roll_rad", "pitch_rad", "yaw_rad", "airspeed_mps")
+                    "roll_rad", "pitch_rad", "yaw_rad", "airspeed_mps", "wind_x_mps", "wind_y_mps", "wind_z_mps")
 
 
 def _readonly(array) -> np.ndarray | None:
@@ -66,6 +66,9 @@ class Trajectory:
     pitch_rad: np.ndarray | None = None
     yaw_rad: np.ndarray | None = None
     airspeed_mps: np.ndarray | None = None
+    wind_x_mps: np.ndarray | None = None  # the air mass's velocity at each sample (turbulence included), if logged
+    wind_y_mps: np.ndarray | None = None
+    wind_z_mps: np.ndarray | None = None
     source_file: str | None = None
 
     def __post_init__(self) -> None:
