@@ -35,12 +35,12 @@ from flightworthy.geodesy import DEFAULT_LON_LAT_DEG
 from flightworthy.plugins import PluginError, is_plugin, load_plugin
 from flightworthy.protocols import Terrain
 from flightworthy.settings import SettingsError
+from pipeline.config.air import grid_wind_mps, map_frame
 from pipeline.config.scenario import Scenario, options_error, with_aircraft
 from pipeline.errors import ConfigError
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
 from pipeline.progress import compile_phase
 from pipeline.registry import CONTROLLERS, PLANTS, unknown_name
-from planners.geoframe import GridFrame
 from planners.georef import metres_per_degree
 
 TRACKING_SCHEMA_VERSION = 1
@@ -291,29 +291,6 @@ def plant_reference(terrain: Terrain, *, source: str | None = None):
     return frame, {"jsbsim_reference_lat_deg": frame.lat_deg, "jsbsim_reference_lon_deg": frame.lon_deg,
                    "jsbsim_reference": f"the terrain's geo-reference, {crs}", "jsbsim_reference_offset_max_m": offset_m,
                    **frame.describe()}
-
-
-def map_frame(terrain: Terrain, *, source: str | None = None) -> GridFrame | None:
-    """The geo-referenced terrain's :class:`planners.geoframe.GridFrame` (None without geo-reference);
-    a ConfigError naming ``[terrain] file`` when its CRS needs pyproj and pyproj is missing."""
-    geo = getattr(terrain, "geo", None)
-    if geo is None:
-        return None
-    try:
-        return GridFrame(geo, terrain.x_bounds_m, terrain.y_bounds_m)
-    except ValueError as error:  # a projected CRS without pyproj
-        raise ConfigError(f"[terrain] file: {error}", file=source, key="terrain.file") from None
-
-
-def grid_wind_mps(terrain: Terrain, wind, *, source: str | None = None) -> tuple[float, float, float]:
-    """The wind (its direction from true north) in the map's axes at the map's centre: the controller's
-    and the point-mass model's wind (JSBSim takes the true one). Without geo-reference the axes are true."""
-    east, north = wind.east_north_mps
-    frame = map_frame(terrain, source=source)
-    if frame is None:
-        return (east, north, 0.0)
-    x, y = frame.true_to_grid(*frame.centre_m, 0.0, east, north)
-    return (float(x), float(y), 0.0)
 
 
 def _frame_offset_max_m(terrain: Terrain, geo, frame) -> float:

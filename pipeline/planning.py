@@ -24,10 +24,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from flightworthy.arrays import readonly
+from pipeline.config.air import scenario_wind_mps
 from pipeline.config.bounds import MAX_COORDINATE_M
 from pipeline.config.scenario import Scenario, options_error
 from pipeline.errors import ConfigError
-from pipeline.flyability.limits import Limits, flight_margins, make_fitness, scenario_limits
+from pipeline.flyability.limits import Limits, flight_margins, make_fitness, planning_airspeed_mps, scenario_limits
 from pipeline.io import write_json_atomic
 from pipeline.registry import REFINEMENTS
 from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer, same_planner
@@ -174,6 +175,7 @@ def refine_problem(scenario: Scenario, limits: Limits):
         max_descent_rad=limits.max_descent_rad, min_clearance_m=limits.min_clearance_m,
         ceiling_m=float(scenario.ceiling_m), margin=limits.planning_margin, altitude_limits=limits.along,
         vertical_margin_m=vertical_m, lateral_inset_m=lateral_m,
+        wind_mps=scenario_wind_mps(scenario) or (0.0, 0.0, 0.0), airspeed_mps=planning_airspeed_mps(scenario),
     )
 
 

@@ -19,7 +19,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from aircraft.plant import Wind
 from flightworthy.protocols import Terrain
+from pipeline.config.air import grid_wind_mps
 from pipeline.config.scenario import Scenario, with_aircraft
 from pipeline.flyability.checker import DEFAULT_MIN_DURATION_S, FLOWN_TOLERANCE, CheckResult, check
 from pipeline.flyability.html import render_html
@@ -104,9 +106,6 @@ class CheckRequest:
 
 def mean_wind_mps(scenario: Scenario, tracking: Mapping | None = None) -> tuple[float, float, float] | None:
     """The steady wind of a flight (its tracking summary's, else the scenario's) in the map's axes; None in calm air."""
-    from aircraft.plant import Wind  # noqa: PLC0415
-    from pipeline.flying import grid_wind_mps  # noqa: PLC0415
-
     wind = wind_of(tracking, scenario) if scenario is not None else None
     if wind is None or wind[0] == 0.0:
         return None

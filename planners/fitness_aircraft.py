@@ -56,6 +56,7 @@ from planners.altitude_limits import AltitudeLimits
 from planners.fitness import FitnessTerms
 from planners.geometry import curvature, segment_climb_angles, segment_lengths
 from planners.path import Path, PathSamples, SplineBasis
+from planners.wind import air_climb_rad, air_curvature_per_m
 
 
 def graded_violation(ratio: np.ndarray, weights: np.ndarray, distance: float, weight: float) -> np.ndarray:
@@ -92,6 +93,8 @@ class AircraftFitness:
     altitude_limits: AltitudeLimits | None = None  # limits along the path by altitude (replace the three above)
     vertical_margin_m: float = 0.0  # above the clearance and below the ceiling
     lateral_inset_m: float = 0.0  # inside the map's edge
+    wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the steady wind the path will be flown in (ENU)
+    airspeed_mps: float = 25.0  # the airspeed it will be flown at (its limits hold through the air)
 
     def __post_init__(self) -> None:
         if not (self.max_curvature_per_m > 0 and self.max_climb_rad > 0 and self.max_descent_rad > 0):
@@ -165,11 +168,15 @@ class AircraftFitness:
 
         m = self.planning_margin
         kappa_max, climb_max, descent_max = self._limits_along(points)
-        kappa = curvature(samples.d1_m, samples.d2_m)[..., 1:-1]
-        with np.errstate(invalid="ignore"):
+        windy = any(self.wind_mps)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            if windy:  # the path through the air (planners.wind): the curvature and climbs the aircraft flies
+                kappa = air_curvature_per_m(samples.d1_m[..., 1:-1, :], samples.d2_m[..., 1:-1, :], self.wind_mps, self.airspeed_mps)
+            else:
+                kappa = curvature(samples.d1_m, samples.d2_m)[..., 1:-1]
             r_kappa = np.maximum(kappa / (m * kappa_max) - 1.0, 0.0)
 
-        gamma = segment_climb_angles(points)
+        gamma = air_climb_rad(np.diff(points, axis=-2), self.wind_mps, self.airspeed_mps) if windy else segment_climb_angles(points)
         r_climb = (np.maximum(gamma / (m * climb_max) - 1.0, 0.0)
                    + np.maximum(-gamma / (m * descent_max) - 1.0, 0.0))
 

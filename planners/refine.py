@@ -58,6 +58,7 @@ from planners.refine_corridor import corridor_start
 from planners.refine_start import fit_waypoints, height_change_need, loop_count, remove_loops, spiral_starts
 from planners.refine_terms import smooth_interp, terrain_height
 from planners.resolution import MAX_PATH_SAMPLES, aircraft_spacing_m, samples_for, terrain_spacing_m
+from planners.wind import air_climb_rad, air_curvature_per_m, air_kinematics
 
 CONVERGED = "converged"
 KEPT_RAW = "kept_raw"  # the raw path is feasible and no longer than the refined one
@@ -93,10 +94,16 @@ class RefineProblem:
     altitude_limits: AltitudeLimits | None = None
     vertical_margin_m: float = 0.0
     lateral_inset_m: float = 0.0
+    # the steady wind the path will be flown in (ENU, m/s) and the airspeed it will be flown at: the limits
+    # hold through the air (planners.wind); in calm air the airspeed does not matter
+    wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    airspeed_mps: float = 25.0
 
     def __post_init__(self) -> None:
-        for name in ("start_m", "goal_m"):
+        for name in ("start_m", "goal_m", "wind_mps"):
             object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        if not (math.isfinite(self.airspeed_mps) and math.hypot(*self.wind_mps) < self.airspeed_mps):
+            raise ValueError(f"the airspeed ({self.airspeed_mps} m/s) must be finite and faster than the wind {self.wind_mps}")
         if not 0 < self.margin <= 1:
             raise ValueError(f"margin must be in (0, 1], got {self.margin}")
         if not (self.vertical_margin_m >= 0 and self.lateral_inset_m >= 0):
@@ -298,8 +305,8 @@ def start_violation(w_m: np.ndarray, problem: RefineProblem, samples: int = 200)
     z = path.samples_m[:, 2]
     m = problem.margin
     with np.errstate(invalid="ignore", divide="ignore"):
-        kappa = np.nan_to_num(curvature(path.d1_m, path.d2_m), nan=1e6, posinf=1e6)
-    gamma = velocity_climb_angles(path.d1_m)
+        kappa, gamma = _air_curvature_and_climb(path.d1_m, path.d2_m, problem)
+        kappa = np.nan_to_num(kappa, nan=1e6, posinf=1e6)
     excess = [np.maximum(kappa / (m * problem.limit_at("max_curvature_per_m", z)) - 1.0, 0.0),
               np.maximum(gamma / (m * problem.limit_at("max_climb_rad", z)) - 1.0, 0.0),
               np.maximum(-gamma / (m * problem.limit_at("max_descent_rad", z)) - 1.0, 0.0)]
@@ -520,10 +527,9 @@ def violated_limits(path: Path, problem: RefineProblem, *, room: float = 0.0) ->
     share = 1.0 - room * (1.0 - problem.margin)
     broken = []
     with np.errstate(invalid="ignore", divide="ignore"):
-        kappa = curvature(dense.d1_m, dense.d2_m)
+        kappa, gamma = _air_curvature_and_climb(dense.d1_m, dense.d2_m, problem)
     if np.any(~(kappa <= share * problem.limit_at("max_curvature_per_m", z))):
         broken.append("the curvature limit")
-    gamma = velocity_climb_angles(dense.d1_m)
     if np.any(gamma > share * problem.limit_at("max_climb_rad", z)):
         broken.append("the climb limit")
     if np.any(-gamma > share * problem.limit_at("max_descent_rad", z)):
@@ -540,14 +546,24 @@ def violated_limits(path: Path, problem: RefineProblem, *, room: float = 0.0) ->
     return broken
 
 
+def _air_curvature_and_climb(d1: np.ndarray, d2: np.ndarray, problem: RefineProblem) -> tuple[np.ndarray, np.ndarray]:
+    """The path's curvature and flight-path angle through the air in the problem's wind (:mod:`planners.wind`;
+    in calm air its own curvature and flight-path angle)."""
+    if not any(problem.wind_mps):
+        return curvature(d1, d2), velocity_climb_angles(d1)
+    return (air_curvature_per_m(d1, d2, problem.wind_mps, problem.airspeed_mps),
+            air_climb_rad(d1, problem.wind_mps, problem.airspeed_mps))
+
+
 # an unfinished IPOPT iterate is flown only if it keeps half the planning margins (violated_limits' room)
 ITERATE_ROOM = 0.5
 
 
 # --- the NLP ------------------------------------------------------------------------------------
-# The NLP's parameters: start (3), goal (3) and the scale D (1), so that one solver serves every
-# path refined on the same terrain, limits and basis (a batch worker's jobs on one scenario).
-_ENDS = 7
+# The NLP's parameters: start (3), goal (3), the scale D (1), the wind (3) and the airspeed (1), so that
+# one solver serves every path refined on the same terrain, limits and basis, in any wind (a batch
+# worker's jobs on one scenario).
+_ENDS = 11  # start (3), goal (3), scale (1), wind (3), airspeed (1)
 
 
 # the least parametric speed |dr/du| in scaled units (a straight line's is 1): with the curvature limit
@@ -559,19 +575,23 @@ def _sample_constraints(problem: RefineProblem) -> ca.Function:
     """One sample's five constraints ``g <= 0`` (curvature, climb, descent, speed, clearance) from its
     scaled point, velocity and acceleration and the ends."""
     q, v, a, ends = ca.SX.sym("q", 3), ca.SX.sym("v", 3), ca.SX.sym("a", 3), ca.SX.sym("ends", _ENDS)
-    start_m, scale_m = ends[0:3], ends[6]
+    start_m, scale_m, wind, airspeed = ends[0:3], ends[6], ends[7:10], ends[10]
     p_m = q * scale_m + start_m
     m = problem.margin
-    kappa_max = _limit(problem, "max_curvature_per_m", p_m[2]) * m * scale_m  # in 1 / scale
-    cross = ca.cross(v, a)
+    kappa_max_m = _limit(problem, "max_curvature_per_m", p_m[2]) * m  # 1/m
     speed2 = ca.dot(v, v)
-    # |v x a|^2 <= kappa^2 |v|^6 as a polynomial (no division: the quotient's gradient grows like
-    # |v|^-7 and sent IPOPT's steps from a straight line to 26x the curvature limit)
-    g_curvature = ca.dot(cross, cross) / kappa_max**2 - speed2**3
-    horizontal = ca.sqrt(v[0] ** 2 + v[1] ** 2 + 1e-12)
-    speed = ca.sqrt(speed2)
-    g_climb = (v[2] - ca.tan(m * _limit(problem, "max_climb_rad", p_m[2])) * horizontal) / speed
-    g_descent = (-v[2] - ca.tan(m * _limit(problem, "max_descent_rad", p_m[2])) * horizontal) / speed
+    # the path through the air (planners.wind): its air velocity and ground acceleration, in metres
+    v_air, a_ground, _ = air_kinematics(tuple(v[i] * scale_m for i in range(3)), tuple(a[i] * scale_m for i in range(3)),
+                                        (wind[0], wind[1], wind[2]), airspeed, sqrt=ca.sqrt)
+    cross = ca.cross(ca.vertcat(*v_air), ca.vertcat(*a_ground))
+    kappa2_m = ca.dot(cross, cross) / airspeed**6  # the air curvature squared, 1/m^2
+    # kappa_a^2 <= kappa_max^2 times |v|^6: in calm air exactly |v x a|^2 / kappa^2 - |v|^6 in scaled units, the
+    # polynomial form (no division by |v|: the quotient's gradient grows like |v|^-7 and sent IPOPT's steps from
+    # a straight line to 26x the curvature limit); the speed floor below keeps |v| away from zero
+    g_curvature = speed2**3 * (kappa2_m / kappa_max_m**2 - 1.0)
+    horizontal = ca.sqrt(v_air[0] ** 2 + v_air[1] ** 2 + 1e-12)
+    g_climb = (v_air[2] - ca.tan(m * _limit(problem, "max_climb_rad", p_m[2])) * horizontal) / airspeed
+    g_descent = (-v_air[2] - ca.tan(m * _limit(problem, "max_descent_rad", p_m[2])) * horizontal) / airspeed
     floor_m = problem.planned_clearance_m
     reference_m = ca.fmax(floor_m, 0.01 * scale_m)
     g_clearance = (floor_m - (p_m[2] - terrain_height(problem.terrain)(p_m[0], p_m[1]))) / reference_m
@@ -638,7 +658,7 @@ def _build_solver(problem: RefineProblem, basis: SplineBasis, settings: RefineSe
     k, n = basis.inner_waypoints, basis.samples
     w = ca.MX.sym("w", 3 * k)
     s = ca.MX.sym("s", 9, n)  # rows: q, v, a (scaled)
-    ends = ca.MX.sym("ends", _ENDS)  # start_m, goal_m, scale_m
+    ends = ca.MX.sym("ends", _ENDS)  # start_m, goal_m, scale_m, wind_mps, airspeed_mps
     goal = (ends[3:6] - ends[0:3]) / ends[6]
     controls = ca.vertcat(ca.DM.zeros(1, 3), ca.reshape(w, 3, k).T, goal.T)
     # sparse basis matrices: a B-spline sample touches four control points
@@ -695,7 +715,7 @@ def _bounds(problem: RefineProblem, basis: SplineBasis, scale_m: float, elastic:
     ubx = np.concatenate([np.tile(box_high, k), np.tile(sample_high, n)])
     if elastic:
         lbx, ubx = np.concatenate([lbx, np.zeros(constraints)]), np.concatenate([ubx, np.full(constraints, np.inf)])
-    ends = np.concatenate([start, problem.goal_m, [scale_m]])
+    ends = np.concatenate([start, problem.goal_m, [scale_m], problem.wind_mps, [problem.airspeed_mps]])
     return {"lbg": lower, "ubg": upper, "lbx": lbx, "ubx": ubx, "p": ends}
 
 

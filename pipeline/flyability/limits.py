@@ -10,6 +10,7 @@ import numpy as np
 
 from aircraft.airframe import load_airframe
 from flightworthy.geodesy import GRAVITY_MPS2
+from pipeline.config.air import scenario_wind_mps
 from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
 from pipeline.flyability.kinds import kinds
@@ -303,6 +304,14 @@ def flight_margins(scenario: Scenario, limits: Limits) -> tuple[float, float]:
     return vertical, max(corridor, tracking.lateral_error_m(turbulence))
 
 
+def planning_airspeed_mps(scenario: Scenario) -> float:
+    """The airspeed plans are timed and refined at through the wind: the airframe's cruise speed."""
+    try:
+        return float(load_airframe(scenario.aircraft.name).envelope.cruise_speed_mps)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+
+
 def make_fitness(scenario: Scenario, limits: Limits, basis=None):
     """The planner's fitness: the paper's in paper mode, the scale-free aircraft fitness otherwise.
 
@@ -333,4 +342,6 @@ def make_fitness(scenario: Scenario, limits: Limits, basis=None):
         altitude_limits=limits.along,
         vertical_margin_m=vertical_m,
         lateral_inset_m=lateral_m,
+        wind_mps=scenario_wind_mps(scenario) or (0.0, 0.0, 0.0),
+        airspeed_mps=planning_airspeed_mps(scenario),
     )
