@@ -1,7 +1,7 @@
 """Check, decide, draw and write a flyability report: the one-call entry points of the commands.
 
 * :func:`make_check_report` checks the planned and/or flown trajectory of a :class:`CheckRequest`,
-  decides the verdict and draws the figures (returns the typed report, its dict and HTML, not yet written);
+  decides the verdict and draws the figures (returns the typed report, its dict, HTML and figures, not yet written);
 * :func:`check_plan` and :func:`check_flight` make the report of a plan, or of a plan and its
   flight; the ``plan`` and ``fly`` commands' ``--report`` call :func:`write_plan_report` and
   :func:`write_flight_report`, which also write it;
@@ -97,11 +97,13 @@ class CheckRequest:
 
 @dataclass(frozen=True)
 class CheckedReport:
-    """A report made but not written: the typed report, its ``report.json`` dict and HTML page, the checks and the verdict."""
+    """A report made but not written: the typed report, its ``report.json`` dict and HTML page, the checks and
+    the verdict, and the page's figures (PNG bytes by caption; None when drawn without)."""
 
     content: Report
     report: dict
     html: str
+    figures: Mapping[str, bytes] | None = None
 
     @property
     def planned(self) -> CheckResult | None:
@@ -156,7 +158,7 @@ def make_check_report(request: CheckRequest) -> CheckedReport:
     end_cpu_s = time.process_time()
     logger.info("  checks took %.3f s CPU, figures and page %.3f s CPU (%d figures, page %d kB)",
                 checked_cpu_s - start_cpu_s, end_cpu_s - checked_cpu_s, len(images or ()), len(page) // 1000)
-    return CheckedReport(content, report, page)
+    return CheckedReport(content, report, page, images)
 
 
 def check_plan(scenario: Scenario, plan, *, limits: Limits | None = None, speed_mps: float | None = None,
@@ -184,6 +186,13 @@ def check_flight(scenario: Scenario, plan, flight, *, limits: Limits | None = No
     cruise speed are that airframe's) or a bare :class:`flight.log.FlightLog`. ``plan`` as in
     :func:`planned_from`, or None to check the flight alone.
     """
+    return make_check_report(flight_request(scenario, plan, flight, limits=limits, speed_mps=speed_mps, seed=seed,
+                                            figures=figures))
+
+
+def flight_request(scenario: Scenario, plan, flight, *, limits: Limits | None = None, speed_mps: float | None = None,
+                   seed: int | None = None, figures: bool = True) -> CheckRequest:
+    """What :func:`check_flight` checks: the :class:`CheckRequest` of a plan and its flight (same arguments)."""
     from flight.log import tracking_summary  # noqa: PLC0415 (keeps plan-only reports light)
     log = getattr(flight, "log", flight)
     aircraft = getattr(flight, "aircraft", None)
@@ -196,14 +205,14 @@ def check_flight(scenario: Scenario, plan, flight, *, limits: Limits | None = No
         seed = getattr(flight, "seed", None)
     tracking = dict(getattr(flight, "tracking", None) or tracking_summary(log))
     termination = getattr(log.termination, "value", log.termination)
-    return make_check_report(CheckRequest(
+    return CheckRequest(
         terrain=scenario.terrain, limits=limits,
         planned=planned_from(plan, speed_mps) if plan is not None else None,
         flown=trajectory_from_flight_log(log) if len(log.columns["t_s"]) else None,
         scenario=scenario, termination=termination,
         tracking=tracking, seed=seed if seed is not None else info.get("seed"),
         planner=info, speed_mps=speed_mps, figures=figures,
-    ))
+    )
 
 
 def write_plan_report(out_dir: str | Path, scenario: Scenario, plan, **kwargs) -> dict:

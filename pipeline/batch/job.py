@@ -3,7 +3,10 @@
 Files of a job, in ``OUT/<scenario>/<planner>-<controller>-<aircraft>-<wind>/seed-<k>/``:
 ``path.json``, ``flight.csv``, ``tracking.json``, ``report.html``, ``job.log`` and, written LAST,
 ``report.json``: its presence (parsable, with the job's ``settings_key``) marks the job complete,
-so a batch killed at any moment and resumed re-runs exactly the jobs that had not finished.
+so a batch killed at any moment and resumed re-runs exactly the jobs that had not finished. A job
+that flies its plan N > 1 times (``turbulence_seeds``) has each flight's ``flight.csv``,
+``tracking.json`` and its own check (``report.html``, ``report.json``) in ``flights/seed-<k>/``
+instead, and its ``report.json`` gives P(FLYABLE) (:mod:`pipeline.batch.monte_carlo`).
 
 A job runs in a staging folder beside its own (``.seed-<k>.staging``) that is swapped into place
 whole when its files are written (:func:`pipeline.io.replace_folder`): the job's folder is the
@@ -46,6 +49,42 @@ STATUS_INTERVAL_S = 1.0  # at most one status write a second (a new phase is wri
 
 
 @dataclass(frozen=True)
+class MonteCarloMetrics:
+    """A plan flown N times in turbulence, in brief: its flights, how many were FLYABLE and the worst one
+    (whose numbers the job's other metrics are). P(FLYABLE) and its interval follow from the counts."""
+
+    flights: int
+    flyable: int
+    worst_index: int
+    worst_seed: int
+
+    @property
+    def p_flyable(self) -> float:
+        return self.flyable / self.flights
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        from pipeline.flyability.probability import wilson_interval  # noqa: PLC0415
+
+        return wilson_interval(self.flyable, self.flights)
+
+    @property
+    def worst_folder(self) -> str:
+        from pipeline.flyability.probability import flight_folder  # noqa: PLC0415
+
+        return flight_folder(self.worst_index)
+
+    def cells(self) -> dict[str, Any]:
+        """The job's cells of :data:`MONTE_CARLO_COLUMNS` in summary.csv."""
+        low, high = self.interval
+        return dict(zip(MONTE_CARLO_COLUMNS, (self.flights, self.flyable, self.p_flyable, low, high, self.worst_folder)))
+
+
+# summary.csv's columns of a batch whose plans are flown N > 1 times (after ``verdict``): docs/report-schema.md
+MONTE_CARLO_COLUMNS = ("turbulence_seeds", "flyable_flights", "p_flyable", "p_flyable_low", "p_flyable_high", "worst_flight")
+
+
+@dataclass(frozen=True)
 class JobMetrics:
     """The key numbers of a finished job (``None`` where the job did not get that far)."""
 
@@ -64,6 +103,7 @@ class JobMetrics:
     refinement: str | None = None
     raw_length_m: float | None = None
     straight_m: float | None = None
+    monte_carlo: MonteCarloMetrics | None = None  # a plan flown N > 1 times; None: flown once
 
 
 @dataclass(frozen=True)
@@ -102,12 +142,16 @@ class JobSummary:
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
         data["metrics"]["violations"] = dict(self.metrics.violations)
+        if self.metrics.monte_carlo is None:  # a job that flies once is written as it always was
+            del data["metrics"]["monte_carlo"]
         return data
 
     @classmethod
     def from_dict(cls, data: dict) -> JobSummary:
         metrics = dict(data["metrics"])
         metrics["violations"] = tuple(sorted((str(k), int(v)) for k, v in metrics["violations"].items()))
+        if metrics.get("monte_carlo") is not None:
+            metrics["monte_carlo"] = MonteCarloMetrics(**metrics["monte_carlo"])
         return cls(**{**data, "metrics": JobMetrics(**metrics)})
 
 
@@ -327,11 +371,9 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     from pipeline.batch.jobs import job_scenario  # noqa: PLC0415
     from pipeline.config.scenario import load_scenario  # noqa: PLC0415
     from pipeline.flyability.limits import scenario_limits  # noqa: PLC0415
-    from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from, planner_summary  # noqa: PLC0415
-    from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
-    from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
+    from pipeline.flyability.report import cruise_speed_mps, planned_from  # noqa: PLC0415
     from pipeline.planning import plan, read_path_json, resolve_budget, write_path_json  # noqa: PLC0415
-    from pipeline.reporting import CheckRequest, make_check_report  # noqa: PLC0415
+    from pipeline.reporting import make_check_report  # noqa: PLC0415
 
     phase = PhaseFile(job_dir)
     phase("planning")
@@ -356,42 +398,118 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
                  refinement.get("message"), refinement.get("raw_length_m", math.nan), refinement.get("length_m", math.nan),
                  refinement.get("wall_time_s", 0.0))
 
-    t0, c0 = time.perf_counter(), time.process_time()
-    phase("starting the flight")  # the controller is built first (a cold cache compiles the NMPC's QP once)
-    nominal_s = max(planned.length_m / speed_mps, 1.0)  # the flight's expected duration: the fraction shown
-    flight = fly_scenario(
-        scenario, planned_path.samples_m, aircraft=spec.aircraft, controller=spec.controller,
-        wind=(spec.wind.speed_mps, math.radians(spec.wind.from_deg)), turbulence=spec.wind.turbulence, seed=spec.seed,
-        callback=lambda state, command, stats: phase("flying", min(state.t_s / nominal_s, 0.99)),
-        on_compile=lambda compiling: phase(compiling or "starting the flight"),  # a cold cache: left out of the ETA
-    )
-    write_flight_outputs(job_dir, flight, terrain=scenario.terrain, plot=False)  # report.html has the figures
-    tracking = json.loads((job_dir / "tracking.json").read_text(encoding="utf-8"))
-    termination = tracking.get("termination")
-    # a flight that never started (e.g. trim_failed on a too steep first segment) logs no row
-    flown = read_flight_csv(job_dir / "flight.csv") if has_rows(job_dir / "flight.csv") else None
-    log.info("flew with %s on %s: %s after %.1f s of flight (%.2f s)", spec.controller, spec.aircraft, termination,
-             flown.duration_s if flown else 0.0, time.perf_counter() - t0)
-    log.info("  flying took %.2f s CPU", time.process_time() - c0)
+    job = _JobPlan(spec=spec, scenario=scenario, planned_path=planned_path, planned=planned, speed_mps=speed_mps, phase=phase, log=log)
+    if spec.monte_carlo is not None:
+        return _fly_monte_carlo(job, job_dir)
+    flight = _fly(job, job_dir, spec.seed)
 
     t0, c0 = time.perf_counter(), time.process_time()
     phase("reporting")
     record = _refinement_record(planned_path, scenario, speed_mps)
-    made = make_check_report(CheckRequest(
-        terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
-        termination=termination, tracking=tracking, seed=spec.seed, planner=planner_summary(planned_path), speed_mps=speed_mps,
-        extra={"refinement": record},
-        links=job_page_links(spec.rel_dir),
-    ))
+    made = make_check_report(_request(job, flight, spec.seed, record, job_page_links(spec.rel_dir)))
     log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
     log.info("  checking and drawing took %.2f s CPU", time.process_time() - c0)
-    metrics = _metrics(made, planned_path.fitness["total"], planned.length_m, tracking, termination)
-    metrics = dataclasses.replace(
-        metrics, raw_plan_flyable=record["raw_planned"]["flyable"], refinement=str(record["status"]),
+    return JobResult(report=made.report, html=made.html, metrics=_job_metrics(job, made, record))
+
+
+@dataclass(frozen=True)
+class _JobPlan:
+    """A job's plan, made and read back, with what its flights need."""
+
+    spec: JobSpec
+    scenario: Scenario
+    planned_path: Any  # pipeline.planning.PlannedPath, as read back from path.json
+    planned: Any  # its trajectory at the cruise speed
+    speed_mps: float
+    phase: PhaseFile
+    log: logging.Logger
+
+
+@dataclass(frozen=True)
+class _Flown:
+    """A flight as read back from its files: the trajectory (None: it never started), tracking summary, end."""
+
+    flown: Any
+    tracking: dict
+    termination: str | None
+
+
+def _fly(job: _JobPlan, folder: Path, seed: int, label: str = "flying") -> _Flown:
+    """Fly the plan with ``seed`` into ``folder`` (flight.csv, tracking.json) and read the files back."""
+    from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
+    from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
+
+    spec, phase = job.spec, job.phase
+    t0, c0 = time.perf_counter(), time.process_time()
+    phase("starting the flight")  # the controller is built first (a cold cache compiles the NMPC's QP once)
+    nominal_s = max(job.planned.length_m / job.speed_mps, 1.0)  # the flight's expected duration: the fraction shown
+    flight = fly_scenario(
+        job.scenario, job.planned_path.samples_m, aircraft=spec.aircraft, controller=spec.controller,
+        wind=(spec.wind.speed_mps, math.radians(spec.wind.from_deg)), turbulence=spec.wind.turbulence, seed=seed,
+        callback=lambda state, command, stats: phase(label, min(state.t_s / nominal_s, 0.99)),
+        on_compile=lambda compiling: phase(compiling or "starting the flight"),  # a cold cache: left out of the ETA
+    )
+    write_flight_outputs(folder, flight, terrain=job.scenario.terrain, plot=False)  # report.html has the figures
+    tracking = json.loads((folder / "tracking.json").read_text(encoding="utf-8"))
+    termination = tracking.get("termination")
+    # a flight that never started (e.g. trim_failed on a too steep first segment) logs no row
+    flown = read_flight_csv(folder / "flight.csv") if has_rows(folder / "flight.csv") else None
+    job.log.info("flew with %s on %s: %s after %.1f s of flight (%.2f s)", spec.controller, spec.aircraft, termination,
+                 flown.duration_s if flown else 0.0, time.perf_counter() - t0)
+    job.log.info("  flying took %.2f s CPU", time.process_time() - c0)
+    return _Flown(flown=flown, tracking=tracking, termination=termination)
+
+
+def _request(job: _JobPlan, flight: _Flown, seed: int, record: dict, links):
+    """The check of one flight of the job's plan (the report of a job that flies once)."""
+    from pipeline.flyability.report import judging_limits, planner_summary  # noqa: PLC0415
+    from pipeline.reporting import CheckRequest  # noqa: PLC0415
+
+    return CheckRequest(
+        terrain=job.scenario.terrain, limits=judging_limits(job.scenario), planned=job.planned, flown=flight.flown,
+        scenario=job.scenario, termination=flight.termination, tracking=flight.tracking, seed=seed,
+        planner=planner_summary(job.planned_path), speed_mps=job.speed_mps, extra={"refinement": record}, links=links,
+    )
+
+
+def _job_metrics(job: _JobPlan, made, record: dict, monte_carlo: MonteCarloMetrics | None = None, verdict: str | None = None) -> JobMetrics:
+    """summary.csv's numbers of the job: the flight's (the worst flight's of a plan flown N times)."""
+    scenario, planned = job.scenario, job.planned
+    metrics = _metrics(made, job.planned_path.fitness["total"], planned.length_m, made.report.get("tracking") or {},
+                       made.report.get("termination"))
+    return dataclasses.replace(
+        metrics, verdict=verdict or metrics.verdict, monte_carlo=monte_carlo,
+        raw_plan_flyable=record["raw_planned"]["flyable"], refinement=str(record["status"]),
         raw_length_m=_float_or_none(record.get("raw_length_m", planned.length_m)),
         straight_m=_float_or_none(math.dist(scenario.start_m, scenario.goal_m)),
     )
-    return JobResult(report=made.report, html=made.html, metrics=metrics)
+
+
+def _fly_monte_carlo(job: _JobPlan, job_dir: Path) -> JobResult:
+    """The plan flown with each of the job's turbulence seeds (:mod:`pipeline.batch.monte_carlo`)."""
+    from pipeline.batch.monte_carlo import fly_plan  # noqa: PLC0415
+    from pipeline.flyability.probability import flight_folder  # noqa: PLC0415
+    from pipeline.seeds import turbulence_seeds  # noqa: PLC0415
+
+    spec, log = job.spec, job.log
+    count = spec.monte_carlo.flights
+    record = _refinement_record(job.planned_path, job.scenario, job.speed_mps)  # the same plan for every flight
+
+    def fly_one(index: int, seed: int, folder: Path):
+        log.info("flight %d of %d: turbulence seed %d -> %s", index + 1, count, seed, flight_folder(index))
+        flight = _fly(job, folder, seed, label=f"flight {index + 1}/{count}: flying")
+        return _request(job, flight, seed, record, job_page_links(f"{spec.rel_dir}/{flight_folder(index)}"))
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    made = fly_plan(job_dir, turbulence_seeds(spec.seed, count), fly_one, min_p_flyable=spec.monte_carlo.min_p_flyable,
+                    plan_seed=spec.seed, links=job_page_links(spec.rel_dir))
+    estimate = made.estimate
+    log.info("checked: %s: %s (%.2f s)", estimate.verdict, "; ".join(estimate.reasons()), time.perf_counter() - t0)
+    log.info("  %d flights, their checks and the plan's report took %.2f s CPU", count, time.process_time() - c0)
+    worst = estimate.worst
+    metrics = MonteCarloMetrics(flights=estimate.count, flyable=estimate.flyable, worst_index=worst.index, worst_seed=worst.seed)
+    return JobResult(report=made.report, html=made.html,
+                     metrics=_job_metrics(job, made.worst, record, monte_carlo=metrics, verdict=estimate.verdict))
 
 
 def _plan_summary(check_result) -> dict:
@@ -415,6 +533,16 @@ def _refinement_record(planned_path, scenario: Scenario, speed_mps: float) -> di
                                                                scenario.terrain, source="planned")
     return {"method": "none", "status": "off", **(planned_path.refinement or {}),
             "raw_planned": _plan_summary(raw), "refined_planned": _plan_summary(flown)}
+
+
+def shown_flight_dir(job_dir: Path) -> Path:
+    """The folder of the flight a job's report shows: the job's own, or (a plan flown N times) its worst
+    flight's, as its ``report.json`` says."""
+    try:
+        worst = json.loads((job_dir / REPORT_JSON).read_text(encoding="utf-8"))["monte_carlo"]["worst"]["folder"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return job_dir
+    return job_dir / worst if isinstance(worst, str) and worst.startswith("flights/") and ".." not in worst else job_dir
 
 
 def has_rows(csv_path: Path) -> bool:

@@ -4,7 +4,9 @@ Expansion gives a deterministic list of jobs (scenario as listed, planner, contr
 wind, repetition). Each job's seed comes from :func:`pipeline.seeds.derive_seed` over the root
 seed and the job's own labels, so adding a scenario or a planner never changes the seeds of the
 other jobs. ``settings_key`` hashes the job's fully resolved settings: ``--resume`` re-runs a job
-whose settings changed.
+whose settings changed. A job of a batch with ``turbulence_seeds = N > 1`` flies its plan N times
+(:attr:`JobSpec.monte_carlo`, part of its key); with N = 1 the job, its key and its files are those
+of a job that flies once.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from pipeline import registry
-from pipeline.config.batch_file import BatchConfig, WindCase
+from pipeline.config.batch_file import BatchConfig, MonteCarlo, WindCase
 from pipeline.config.scenario import Scenario, WindConfig, load_scenario, with_aircraft
 from pipeline.errors import ConfigError
 from pipeline.flyability.report import terrain_warnings
@@ -49,6 +51,7 @@ class JobSpec:
     seed: int
     settings_key: str
     refine: str | None = None  # the batch's refinement for every job; None: the scenario's
+    monte_carlo: MonteCarlo | None = None  # N > 1 flights of the plan in turbulence; None: one flight
 
     @property
     def rel_dir(self) -> str:
@@ -58,6 +61,8 @@ class JobSpec:
 
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
+        if self.monte_carlo is None:  # a job that flies once is written as it always was
+            del data["monte_carlo"]
         data["rel_dir"] = self.rel_dir
         return data
 
@@ -104,15 +109,18 @@ def settings_key(resolved_scenario_dict: dict, spec_fields: dict) -> str:
 
 
 def make_job(scenario: Scenario, *, scenario_ref: str, planner: str, controller: str, aircraft: str, wind: WindCase, repetition: int, root_seed: int,
-             refine: str | None = None) -> JobSpec:
+             refine: str | None = None, monte_carlo: MonteCarlo | None = None) -> JobSpec:
     """One job: derive its seed and the key of its resolved settings."""
     seed = derive_seed(root_seed, scenario.name, planner, controller, aircraft, wind.name, repetition)
     draft = JobSpec(
         scenario=scenario.name, scenario_ref=scenario_ref, planner=planner, controller=controller,
         aircraft=aircraft, wind=wind, repetition=repetition, root_seed=root_seed, seed=seed, settings_key="", refine=refine,
+        monte_carlo=monte_carlo,
     )
     resolved = job_scenario(scenario, draft).to_dict()
     fields = {"planner": planner, "controller": controller, "aircraft": aircraft, "wind": wind.to_dict(), "repetition": repetition, "seed": seed}
+    if monte_carlo is not None:  # one flight keeps the key it always had (a resumed batch re-runs nothing)
+        fields["monte_carlo"] = monte_carlo.to_dict()
     return dataclasses.replace(draft, settings_key=settings_key(resolved, fields))
 
 
@@ -155,7 +163,8 @@ def expand_jobs(config: BatchConfig, *, notify=None) -> list[JobSpec]:
                     for wind in config.winds or (scenario_wind_case(scenario),):
                         for k in range(config.seeds):
                             jobs.append(make_job(scenario, scenario_ref=ref, planner=planner, controller=controller, aircraft=aircraft,
-                                                 wind=wind, repetition=k, root_seed=config.root_seed, refine=config.refine))
+                                                 wind=wind, repetition=k, root_seed=config.root_seed, refine=config.refine,
+                                                 monte_carlo=config.monte_carlo))
     return jobs
 
 

@@ -32,9 +32,13 @@ from pipeline.io import write_text_atomic
 from pipeline.progress import Silent, Ticker
 
 
-def summary_columns() -> tuple[str, ...]:
-    """The columns of ``summary.csv``: a job's settings and results, one column per source and violation kind."""
-    return ("scenario", "planner", "controller", "aircraft", "wind", "repetition", "seed", "verdict", "fitness",
+def summary_columns(*, monte_carlo: bool = False) -> tuple[str, ...]:
+    """The columns of ``summary.csv``: a job's settings and results, one column per source and violation kind;
+    with ``monte_carlo`` (plans flown N > 1 times) P(FLYABLE) and its interval after the verdict."""
+    from pipeline.batch.job import MONTE_CARLO_COLUMNS  # noqa: PLC0415
+
+    return ("scenario", "planner", "controller", "aircraft", "wind", "repetition", "seed", "verdict",
+            *(MONTE_CARLO_COLUMNS if monte_carlo else ()), "fitness",
             "path_length_m", *violation_columns(), "cross_track_rms_m", "cross_track_max_m", "min_clearance_m",
             "termination", "wall_s", "cpu_s", "attempts", "report", "error")
 TICK_S = 0.5
@@ -202,6 +206,7 @@ def summary_row(summary: JobSummary) -> dict[str, str]:
         "min_clearance_m": m.min_clearance_m, "termination": m.termination, "wall_s": round(summary.wall_s, 3), "cpu_s": round(summary.cpu_s, 3),
         "attempts": summary.attempts,
         "report": f"{summary.rel_dir}/report.html", "error": m.error,
+        **(m.monte_carlo.cells() if m.monte_carlo is not None else {}),  # an ERROR job's cells stay empty
     }
     return {key: _cell(value) for key, value in row.items()}
 
@@ -209,7 +214,8 @@ def summary_row(summary: JobSummary) -> dict[str, str]:
 def summary_csv(summaries: Sequence[JobSummary]) -> str:
     """One row per finished job, in job order; header first."""
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=summary_columns(), lineterminator="\n")
+    columns = summary_columns(monte_carlo=any(s.metrics.monte_carlo is not None for s in summaries))
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
     writer.writeheader()
     for summary in summaries:
         writer.writerow(summary_row(summary))

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from pipeline.cli.args import output_dir, say_no_compiler
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
+from pipeline.cli.monte_carlo import add_monte_carlo_options, monte_carlo_changes
 from pipeline.config.batch_file import BatchConfig, default_suite, is_batch_file, load_batch, load_suite, scenario_batch
 from pipeline.errors import ConfigError
 from pipeline.executors import EXECUTOR_KINDS, default_workers
@@ -41,6 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_export_option(parser)
     parser.add_argument("--refine", choices=REFINEMENTS, default=None,
                         help="NLP refinement of every planned path (overrides the batch file and the scenarios' [planner] refine)")
+    add_monte_carlo_options(parser, batch=True)
 
 
 def config_from_inputs(inputs: list[str]) -> BatchConfig:
@@ -90,6 +92,7 @@ def apply_overrides(config: BatchConfig, args: argparse.Namespace) -> BatchConfi
         changes["root_seed"] = args.root_seed
     if args.refine is not None:
         changes["refine"] = args.refine
+    changes.update(monte_carlo_changes(args))  # turbulence_seeds, min_p_flyable
     return config.replace(**changes)
 
 
@@ -156,7 +159,7 @@ def make_progress(total: int, *, workers: int, stream=None, tty: bool | None = N
 
 def export_jobs(jobs, out: Path, args: argparse.Namespace) -> None:
     """``--export``: every finished job's plan and flight in each format, beside its outputs."""
-    from pipeline.batch.job import has_rows
+    from pipeline.batch.job import has_rows, shown_flight_dir
     from pipeline.batch.jobs import job_scenario
     from pipeline.config.scenario import load_scenario
     from pipeline.export.writer import read_track
@@ -169,7 +172,7 @@ def export_jobs(jobs, out: Path, args: argparse.Namespace) -> None:
             continue  # a job that failed before planning has nothing to export
         if job.scenario_ref not in scenarios:
             scenarios[job.scenario_ref] = load_scenario(job.scenario_ref)
-        flight = directory / "flight.csv"
+        flight = shown_flight_dir(directory) / "flight.csv"  # a plan flown N times: its worst flight
         flew = flight.is_file() and has_rows(flight)  # a flight that never started has no track
         formats = [f for f in args.export if f != "tacview" or flew]
         write_exports(directory, formats, scenario=job_scenario(scenarios[job.scenario_ref], job),

@@ -9,6 +9,7 @@ from pathlib import Path
 from pipeline import registry
 from pipeline.cli.args import check_names, output_dir, parse_wind, say_no_compiler, say_terrain_notes, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
+from pipeline.cli.monte_carlo import add_monte_carlo_options, fly_monte_carlo, fly_monte_carlo_of
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -31,6 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--report", action="store_true",
                         help="also check the plan and the flight: report.json, report.html (exit 1 if not flyable)")
     add_export_option(parser)
+    add_monte_carlo_options(parser, batch=False)
 
 
 @writes_one_set  # path.json, flight.csv, tracking.json, flight.png and the report: one set
@@ -41,8 +43,9 @@ def run(args: argparse.Namespace) -> int:
 
     check_names(planner=args.planner, aircraft=args.aircraft, controller=args.controller)
     check_export_args(args, have_plan=True, have_flight=True)
+    monte_carlo = fly_monte_carlo_of(args)  # N > 1 flights of one plan: None for one
     scenario = load_scenario(args.scenario)
-    say_terrain_notes(scenario, report=args.report)
+    say_terrain_notes(scenario, report=args.report or monte_carlo is not None)
     if args.aircraft:  # planned, refined and judged for the airframe that flies (its limits and ceiling)
         scenario = with_aircraft(scenario, args.aircraft)
     check_controller_rate(scenario, aircraft=args.aircraft, plant=args.plant)  # before planning
@@ -60,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
         write_path_json(args.out, planned)
         samples = planned.path_to_fly.samples_m
     say_no_compiler(args.controller or scenario.controller.name)
+    if monte_carlo is not None:
+        return fly_monte_carlo(args, scenario, planned, samples, monte_carlo)
     flight = fly_scenario(scenario, samples, aircraft=args.aircraft, controller=args.controller, wind=args.wind,
                           turbulence=args.turbulence, seed=args.seed, plant=args.plant,
                           path_source=str(args.path) if args.path is not None else None,

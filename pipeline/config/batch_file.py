@@ -11,6 +11,8 @@ A batch file is TOML with one ``[batch]`` table::
     controllers = ["nmpc", "l1"]              # optional; default: each scenario's own
     aircraft = ["aerosonde"]                  # optional; default: each scenario's own
     winds = [ { name = "calm", speed_mps = 0.0, from_deg = 270.0, turbulence = "none" } ]  # optional
+    turbulence_seeds = 10                     # optional, default 1: flights of each plan in turbulence
+    min_p_flyable = 0.9                       # optional, default 1: the P(FLYABLE) a plan needs to be FLYABLE
 
 The table is read by the one settings engine (:mod:`flightworthy.settings`): every problem of
 the file at once, the same coercion rules as scenario files, and the same defaults (a wind's
@@ -54,6 +56,18 @@ class WindCase:
 
 
 @dataclass(frozen=True)
+class MonteCarlo:
+    """Each plan flown ``flights`` times with independent turbulence seeds, FLYABLE when at least
+    ``min_p_flyable`` of them are (docs/batch.md, "Flyability as a probability")."""
+
+    flights: int
+    min_p_flyable: float = 1.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
 class BatchConfig:
     """A validated batch: scenario references and the matrix. ``None`` = each scenario's own value."""
 
@@ -67,6 +81,13 @@ class BatchConfig:
     aircraft: tuple[str, ...] | None
     winds: tuple[WindCase, ...] | None
     refine: str | None = None  # "nlp" | "none" for every job; None: each scenario's [planner] refine
+    turbulence_seeds: int = 1  # flights of each plan; 1: one flight, as always
+    min_p_flyable: float = 1.0
+
+    @property
+    def monte_carlo(self) -> MonteCarlo | None:
+        """The jobs' Monte Carlo flights, or None for one flight per plan."""
+        return monte_carlo_of(self.turbulence_seeds, self.min_p_flyable)
 
     def replace(self, **changes) -> BatchConfig:
         return dataclasses.replace(self, **changes)
@@ -152,7 +173,34 @@ BATCH_SPEC = {
     "aircraft": Field("strings", default=None, min_length=1, check=_names_check(plugins=False)),
     "winds": Field("tables", default=None, min_length=1, spec=WIND_SPEC, check=_unique_wind_names),
     "refine": Field("string", default=None, choices=registry.REFINEMENTS),
+    "turbulence_seeds": Field("integer", default=1, low=1, high=bounds.MAX_TURBULENCE_SEEDS),
+    "min_p_flyable": Field("number", default=1.0, low=0.0, open_low=True, high=1.0),
 }
+# the command-line options that set these keys (``fly`` and ``batch``), read through the same fields
+MONTE_CARLO_OPTIONS = {"turbulence_seeds": "--monte-carlo", "min_p_flyable": "--min-p-flyable"}
+
+
+def monte_carlo_of(turbulence_seeds: int, min_p_flyable: float) -> MonteCarlo | None:
+    """The Monte Carlo flights of N seeds, None for one (a plan flown once is judged as it always was)."""
+    return None if turbulence_seeds == 1 else MonteCarlo(turbulence_seeds, min_p_flyable)
+
+
+def monte_carlo_options(turbulence_seeds, min_p_flyable) -> dict[str, Any]:
+    """``--monte-carlo N`` and ``--min-p-flyable P`` (None: not given) through the ``[batch]`` keys' own
+    fields: ``{key: value}`` of those given; a ConfigError naming the option otherwise (exit 2)."""
+    reader, values, problems = Reader(), {}, []
+    for key, given in (("turbulence_seeds", turbulence_seeds), ("min_p_flyable", min_p_flyable)):
+        if given is None:
+            continue
+        seen = len(reader.problems)
+        value = reader.value(given, BATCH_SPEC[key], "", key)
+        if len(reader.problems) == seen:
+            values[key] = value
+        else:
+            problems += [(MONTE_CARLO_OPTIONS[key], f"{MONTE_CARLO_OPTIONS[key]}: {p.message}") for p in reader.problems[seen:]]
+    if problems:
+        raise ConfigError(problems[0][1], key=problems[0][0].lstrip("-"), problems=[text for _, text in problems])
+    return values
 
 
 def parse_batch(table: dict, *, source: str, base_dir: Path) -> BatchConfig:
@@ -173,6 +221,8 @@ def parse_batch(table: dict, *, source: str, base_dir: Path) -> BatchConfig:
         aircraft=values["aircraft"],
         winds=None if winds is None else tuple(WindCase(**w) for w in winds),
         refine=values["refine"],
+        turbulence_seeds=values["turbulence_seeds"],
+        min_p_flyable=float(values["min_p_flyable"]),
     )
 
 

@@ -46,6 +46,10 @@ MAX_FLIGHT_S = 43_200.0  # 12 h of simulated flight: JSBSim at 120 Hz is 5.2 mil
 # ---- batch
 MAX_SEEDS = 1000
 MAX_BATCH_SCENARIOS = 1000
+# Flights of one plan in turbulence (``turbulence_seeds``, ``--monte-carlo``): at 1000 the 95 % Wilson interval of
+# P(FLYABLE) is at most 6.2 points wide, finer than the turbulence model is faithful; each flight is a full
+# simulation (the 30 s golden flight: 0.05-0.2 s of CPU; a 10 min c172p flight: about a minute).
+MAX_TURBULENCE_SEEDS = 1000
 
 # ---- flight logs (``check``)
 MIN_LOG_SAMPLES = 2  # a trajectory has at least one time step

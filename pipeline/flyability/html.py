@@ -245,10 +245,47 @@ def _refinement_table(record: Mapping) -> str:
     return "<table>" + "".join(f"<tr><th>{html.escape(k)}</th><td>{v}</td></tr>" for k, v in rows) + "</table>"
 
 
-def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, links=()) -> str:
+FLIGHT_TABLE_OPEN = 20  # a plan's table of flights is shown open up to this many rows, folded beyond
+
+
+def _figure(caption: str, png: bytes) -> str:
+    data = base64.b64encode(png).decode("ascii")
+    return (f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+
+def _monte_carlo_section(record: Mapping, figure: bytes | None) -> str:
+    """A plan flown N times: P(FLYABLE) with its interval and rule, the tracks, a row per flight linking its report."""
+    interval = record["interval"]
+    worst = record["worst"]
+    parts = [f"<h2>{record['flights']} flights of this plan in turbulence</h2>",
+             f"<p><b>P(FLYABLE) = {record['p_flyable']:.2f}</b> ({record['flyable']} of {record['flights']} flights FLYABLE), "
+             f"{100 * interval['confidence']:.0f} % Wilson score interval {interval['low']:.2f}–{interval['high']:.2f}. "
+             f"Verdict rule: {html.escape(record['rule'])}. Every flight flies the same plan with its own turbulence seed.</p>"]
+    if figure is not None:
+        parts.append(_figure(f"the {record['flights']} flights over the terrain, coloured by verdict; the worst thick", figure))
+    head = ("<tr><th>flight</th><th>turbulence seed</th><th class='l'>verdict</th><th class='l'>termination</th>"
+            "<th>sustained violations (s)</th><th>max cross-track (m)</th></tr>")
+    rows = "".join(
+        f"<tr><td class='l'><a href='{html.escape(f['folder'])}/report.html'>{html.escape(f['folder'])}</a></td>"
+        f"<td>{f['seed']}</td><td class='l' style='color:{VERDICT_COLOURS.get(f['verdict'], '#444')}'><b>{html.escape(f['verdict'])}</b></td>"
+        f"<td class='l'>{_fmt(f['termination'])}</td><td>{_fmt(f['sustained_violation_s'], 3)}</td>"
+        f"<td>{_fmt(f['cross_track_max_m'], 3)}</td></tr>"
+        for f in record["seeds"])
+    opened = " open" if record["flights"] <= FLIGHT_TABLE_OPEN else ""
+    parts.append(f"<details{opened}><summary>every flight</summary><table>{head}{rows}</table></details>")
+    parts.append(f"<p class='muted'>The violations, checks, figures and tracking below are the worst flight's "
+                 f"(<a href='{html.escape(worst['folder'])}/report.html'>{html.escape(worst['folder'])}</a>, turbulence seed "
+                 f"{worst['seed']}; ranked: {html.escape(worst['ranked_by'])}).</p>")
+    return "".join(parts)
+
+
+def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, links=(),
+                monte_carlo_figure: bytes | None = None) -> str:
     """The report as one HTML page; figures are embedded as ``data:image/png;base64`` images.
 
     ``links``: ``(text, relative href)`` pairs shown above the verdict (a batch job's scenario and index).
+    A plan flown N times (``report["monte_carlo"]``) gets its section, with ``monte_carlo_figure``, after the reasons.
     """
     verdict = report["verdict"]
     title = f"{verdict} — {report.get('scenario') or 'job'}"
@@ -268,6 +305,8 @@ def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, lin
     warnings = map_warnings(report)
     if warnings:
         parts.append("<ul class='warnings'>" + "".join(f"<li>{html.escape(w)}</li>" for w in warnings) + "</ul>")
+    if report.get("monte_carlo"):
+        parts.append(_monte_carlo_section(report["monte_carlo"], monte_carlo_figure))
     parts.append(
         f"<p class='muted'>seed {_fmt(report.get('seed'))} · termination {_fmt(report.get('termination'))} · "
         f"planned path timed at {_fmt(report.get('planned_speed_mps'))} m/s · sustained when at least "
@@ -289,9 +328,7 @@ def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, lin
         if planning and planning != report["limits"]:
             parts.append("<p class='muted'>the planner used other limits:</p>" + _limits_table(planning))
     for caption, png in (figures or {}).items():
-        data = base64.b64encode(png).decode("ascii")
-        parts.append(f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
-                     f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+        parts.append(_figure(caption, png))
     if report.get("tracking"):
         parts.append("<h2>Tracking</h2>" + _tracking_tables(report["tracking"]))
     if report.get("planner"):

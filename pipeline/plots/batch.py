@@ -82,13 +82,18 @@ def read_flown(job_dir: Path, max_points: int = 2000) -> np.ndarray | None:
     return None if columns is None else _decimate(columns[:, 1:], max_points)
 
 
-def read_job_tracks(job_dir: Path, *, planner: str, verdict: str, label: str, max_points: int = 2000) -> JobTracks:
-    """A job's planned path, decimated flight and the flight's sustained violations (from report.json)."""
-    columns = _read_flight_columns(job_dir)
+def read_job_tracks(job_dir: Path, *, planner: str, verdict: str, label: str, max_points: int = 2000,
+                    flight_dir: Path | None = None) -> JobTracks:
+    """A job's planned path, decimated flight and the flight's sustained violations (from report.json).
+
+    ``flight_dir`` holds the flight shown and its report (default: the job's folder; a plan flown N
+    times: its worst flight's folder)."""
+    flight_dir = job_dir if flight_dir is None else flight_dir
+    columns = _read_flight_columns(flight_dir)
     violations = []
     if columns is not None:
         try:
-            records = json.loads((job_dir / "report.json").read_text(encoding="utf-8"))["violations"]["flown"]
+            records = json.loads((flight_dir / "report.json").read_text(encoding="utf-8"))["violations"]["flown"]
         except (OSError, ValueError, KeyError, TypeError):
             records = []
         for record in records:

@@ -32,6 +32,13 @@ def test_default_wind_is_the_scenarios_own_and_named_for_it(write_batch):
         ('[batch]\nscenarios = ["nosuchbuiltin"]\n', "neither a scenario file nor a built-in"),
         ('scenarios = ["tiny.toml"]\n', "unknown top-level key 'scenarios'"),
         ('[batch\n', "invalid TOML"),
+        ('[batch]\nscenarios = ["tiny.toml"]\nturbulence_seeds = 0\n', "[batch] turbulence_seeds: expected a value >= 1, got 0"),
+        ('[batch]\nscenarios = ["tiny.toml"]\nturbulence_seeds = 1001\n', "[batch] turbulence_seeds: expected a value <= 1000, got 1001"),
+        ('[batch]\nscenarios = ["tiny.toml"]\nturbulence_seeds = 2.5\n', "[batch] turbulence_seeds: expected an integer, got number 2.5"),
+        ('[batch]\nscenarios = ["tiny.toml"]\nturbulence_seeds = "10"\n', "[batch] turbulence_seeds: expected an integer"),
+        ('[batch]\nscenarios = ["tiny.toml"]\nturbulence_seed = 10\n', "unknown key 'turbulence_seed' (did you mean 'turbulence_seeds'?"),
+        ('[batch]\nscenarios = ["tiny.toml"]\nmin_p_flyable = 0.0\n', "[batch] min_p_flyable: expected a value > 0, got 0"),
+        ('[batch]\nscenarios = ["tiny.toml"]\nmin_p_flyable = 1.5\n', "[batch] min_p_flyable: expected a value <= 1, got 1.5"),
     ],
 )
 def test_bad_batch_files_are_rejected_naming_file_and_key(write_batch, body, expected):

@@ -35,7 +35,7 @@ def test_every_problem_of_a_batch_file_at_once(tmp_path):
     texts = [line[len(str(path)) + 2:] for line in lines]
     assert texts == [
         "[batch] unknown key 'planers' (did you mean 'planners'? known: description, root_seed, scenarios, planners, seeds, "
-        "controllers, aircraft, winds, refine)",
+        "controllers, aircraft, winds, refine, turbulence_seeds, min_p_flyable)",
         "[batch] root_seed: expected an integer, got boolean True",
         "[batch] seeds: expected an integer, got number 2.0",
         "[batch.winds[0]] name: expected a name [a-z0-9_] of at most 64 characters, got 'Gust'",
