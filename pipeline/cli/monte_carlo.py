@@ -38,6 +38,9 @@ def fly_monte_carlo_of(args: argparse.Namespace) -> MonteCarlo | None:
     """``fly``'s Monte Carlo flights, or None for one flight; checked before any work."""
     values = monte_carlo_changes(args)
     monte_carlo = monte_carlo_of(values.get("turbulence_seeds", 1), values.get("min_p_flyable", 1.0))
+    if monte_carlo is None and "min_p_flyable" in values:
+        raise ConfigError("--min-p-flyable judges N > 1 flights of the plan: give --monte-carlo N too (one flight is "
+                          "FLYABLE or not)", key="min-p-flyable")
     if monte_carlo is not None and args.export:
         raise ConfigError("--export writes one flight: with --monte-carlo N > 1 export a flight of its own with "
                           "`fly --path OUT/path.json --seed <its turbulence seed> --export ...`", key="export")

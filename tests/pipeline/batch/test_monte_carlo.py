@@ -151,3 +151,49 @@ def test_resume_skips_a_finished_plan_and_reruns_one_with_other_flights(runs, tm
     assert main([*args, "--monte-carlo", "3", "--min-p-flyable", "0.5", "--quiet"]) in (0, 1)
     again = _json(out / runs["job"].rel_dir / "report.json")["monte_carlo"]
     assert again["min_p_flyable"] == 0.5 and again["verdict"] == (FLYABLE if again["flyable"] >= 2 else NOT_FLYABLE)
+
+
+def test_a_flight_that_fails_makes_the_job_error_and_keeps_the_flights_before_it(runs, tmp_path, monkeypatch):
+    """An exception in flight 2 of 3 (injected: the real flight raising, as a bug would) is the job's ERROR, exit 3,
+    with flight 1's files kept for inspection; --resume runs the job again whole."""
+    import pipeline.flying
+    from pipeline.batch.runner import run_batch
+
+    real, calls = pipeline.flying.fly_scenario, []
+
+    def second_fails(*args, **kwargs):
+        calls.append(kwargs["seed"])
+        if len(calls) == 2:
+            raise RuntimeError("the plant broke")
+        return real(*args, **kwargs)
+
+    (job,) = expand_jobs(load_batch(runs["root"] / "monte_carlo.toml").replace(turbulence_seeds=3))
+    monkeypatch.setattr(pipeline.flying, "fly_scenario", second_fails)
+    result = run_batch([job], tmp_path, executor="serial", scenario_reports=False)
+    assert result.exit_code == 3 and result.summaries[0].verdict == "ERROR"
+    folder = tmp_path / job.rel_dir
+    report = _json(folder / "report.json")
+    assert "RuntimeError: the plant broke" in report["error"]["message"]
+    assert all((folder / "flights/seed-0" / name).is_file() for name in FLIGHT_FILES)
+    assert not (folder / "flights/seed-1/report.json").exists()
+    assert "flight 2 of 3: turbulence seed" in (folder / "job.log").read_text()
+    monkeypatch.setattr(pipeline.flying, "fly_scenario", real)
+    again = run_batch([job], tmp_path, executor="serial", resume=True, scenario_reports=False)
+    assert again.skipped == 0 and _json(folder / "report.json")["monte_carlo"]["flights"] == 3
+
+
+def test_one_flight_of_the_n_is_flown_again_alone_from_its_plan_and_seed(runs, tmp_path, strip_timings):
+    """``fly --path <job>/path.json --seed <its turbulence seed> --report`` (docs/batch.md) is flight k again, with figures."""
+    folder, k = runs["folder"], 2
+    seed = _json(folder / f"flights/seed-{k}/report.json")["seed"]
+    out = tmp_path / "alone"
+    main(["fly", str(runs["root"] / "windy_hill.toml"), "--path", str(folder / "path.json"), "--seed", str(seed), "--report",
+          "--out", str(out)])
+    alone, flown = _json(out / "report.json"), _json(folder / f"flights/seed-{k}/report.json")
+    assert (alone["verdict"], alone["reasons"], alone["seed"]) == (flown["verdict"], flown["reasons"], seed)
+    assert strip_timings(alone["tracking"]) == strip_timings(flown["tracking"])
+    # the batch checks the flight.csv it wrote (9 significant digits), fly --report the flight in memory
+    for mine, theirs in zip(alone["violations"]["flown"], flown["violations"]["flown"], strict=True):
+        assert (mine["kind"], mine["sustained"]) == (theirs["kind"], theirs["sustained"])
+        assert [mine[key] for key in ("t_start_s", "t_end_s", "worst")] == pytest.approx(
+            [theirs[key] for key in ("t_start_s", "t_end_s", "worst")], rel=1e-6, abs=1e-6)

@@ -54,6 +54,7 @@ def test_fly_monte_carlo_1_is_fly(tmp_path):
         (["fly", SCENARIO, "--monte-carlo", "5", "--min-p-flyable", "0"], "--min-p-flyable", "expected a value > 0, got 0"),
         (["fly", SCENARIO, "--monte-carlo", "5", "--min-p-flyable", "nan"], "--min-p-flyable", "finite"),
         (["fly", SCENARIO, "--monte-carlo", "5", "--export", "kml"], "--export", "--monte-carlo N > 1"),
+        (["fly", SCENARIO, "--min-p-flyable", "0.9"], "--min-p-flyable", "give --monte-carlo N too"),
         (["batch", SCENARIO, "--monte-carlo", "-3"], "--monte-carlo", "expected a value >= 1, got -3"),
         (["batch", SCENARIO, "--monte-carlo", "100000"], "--monte-carlo", "expected a value <= 1000"),
         (["batch", SCENARIO, "--min-p-flyable", "1.01"], "--min-p-flyable", "expected a value <= 1, got 1.01"),
