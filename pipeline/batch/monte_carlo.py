@@ -53,7 +53,8 @@ def flight_outcome(index: int, seed: int, made: CheckedReport) -> FlightOutcome:
 
 def fly_plan(folder: Path, seeds: Sequence[int], fly_one: FlyOne, *, min_p_flyable: float, plan_seed: int,
              links: Sequence[tuple[str, str]] = ()) -> PlanReport:
-    """Fly the plan once per seed into ``folder/flights/seed-<k>/`` and make the plan's report.
+    """Fly the plan once per seed into ``folder/flights/seed-<k>/`` and make the plan's report (each
+    request of ``fly_one`` holds the plan as its ``planned`` trajectory).
 
     Each flight's report is written as soon as it is checked (without figures: they cost more CPU
     than a flight, docs/performance.md); only the worst flight's request is kept in memory, and its
@@ -81,9 +82,8 @@ def fly_plan(folder: Path, seeds: Sequence[int], fly_one: FlyOne, *, min_p_flyab
     shown = make_check_report(dataclasses.replace(worst_request, figures=True, links=tuple(links)))
     report = plan_report(shown.report, estimate, plan_seed)
     scenario = worst_request.scenario
-    planned_m = worst_request.planned.position_m if worst_request.planned is not None else tracks[0].position_m
     figure = monte_carlo_figure(
-        worst_request.terrain, planned_m, tracks, worst_index=worst_outcome.index,
+        worst_request.terrain, worst_request.planned.position_m, tracks, worst_index=worst_outcome.index,
         start_m=getattr(scenario, "start_m", None), goal_m=getattr(scenario, "goal_m", None),
         wind=wind_of(worst_request.tracking, scenario), title=f"{estimate.count} flights of one plan: {estimate.text()}")
     html = render_html(report, shown.figures, links=tuple(links), monte_carlo_figure=figure)

@@ -57,6 +57,10 @@ def fly_monte_carlo(args: argparse.Namespace, scenario, planned, samples, monte_
     from pipeline.seeds import turbulence_seeds
 
     count = monte_carlo.flights
+    turbulence = args.turbulence or scenario.wind.turbulence
+    if args.plant != "jsbsim" or turbulence == "none":  # the seeds move JSBSim's turbulence and nothing else
+        why = f"the {args.plant} plant has no turbulence" if args.plant != "jsbsim" else "there is no turbulence"
+        print(f"note: {why}: the {count} flights are one flight {count} times", file=sys.stderr)
 
     def fly_one(index: int, seed: int, folder):
         flight = fly_scenario(scenario, samples, aircraft=args.aircraft, controller=args.controller, wind=args.wind,

@@ -3,7 +3,7 @@
 Plan view (the report pages' hillshaded terrain) and altitude profile (altitude against the
 horizontal distance flown, the terrain under the plan shaded); the plan dashed, each flight a thin
 line in its verdict's colour (green FLYABLE, red NOT_FLYABLE), the worst flight thick on top, the
-wind as an arrow. Many tracks are drawn as one line collection per verdict, each track thinned to
+wind as an arrow; flights that leave the map widen the plan view. Many tracks are drawn as one line collection per verdict, each track thinned to
 at most :data:`MAX_POINTS` points, so a thousand flights draw as fast as a few.
 """
 
@@ -21,6 +21,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.collections import LineCollection
 from matplotlib.colors import Normalize
 from matplotlib.lines import Line2D
+from matplotlib.patches import Rectangle
 
 from flightworthy.protocols import Terrain
 from pipeline.flyability.verdict import ERROR, FLYABLE, NOT_FLYABLE, VERDICT_COLOURS
@@ -63,6 +64,19 @@ def _line_width(count: int) -> float:
     return float(np.clip(2.0 / np.sqrt(max(count, 1)), 0.4, 1.2))
 
 
+def _show_all(ax, terrain: Terrain, tracks: Sequence[np.ndarray]) -> None:
+    """Widen the plan view (3 % margin) to flights that leave the map, and draw the map's edge dotted then."""
+    (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
+    xy = np.vstack([t[:, :2] for t in tracks])
+    low, high = xy.min(axis=0), xy.max(axis=0)
+    if low[0] >= x0 and low[1] >= y0 and high[0] <= x1 and high[1] <= y1:
+        return
+    lo_x, lo_y, hi_x, hi_y = min(x0, low[0]), min(y0, low[1]), max(x1, high[0]), max(y1, high[1])
+    pad = 0.03 * max(hi_x - lo_x, hi_y - lo_y)
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ec="k", lw=1.2, ls=":"))
+    ax.set(xlim=(lo_x - pad, hi_x + pad), ylim=(lo_y - pad, hi_y + pad))
+
+
 def monte_carlo_figure(terrain: Terrain, planned_m: np.ndarray, tracks: Sequence[FlownTrack], *, worst_index: int | None,
                        start_m=None, goal_m=None, wind=None, title: str = "", dpi: int = PAGE_DPI) -> bytes:
     """The N flights over the terrain as PNG bytes (see the module docstring).
@@ -90,6 +104,7 @@ def monte_carlo_figure(terrain: Terrain, planned_m: np.ndarray, tracks: Sequence
         if worst is not None:
             (line,) = _segments([worst], profile)
             axes.plot(line[:, 0], line[:, 1], color=VERDICT_COLOURS.get(worst.verdict, "black"), lw=2.4, zorder=4)
+    _show_all(top, terrain, [planned, *(t.position_m for t in flown)])
     top.plot(planned[:, 0], planned[:, 1], color="white", lw=2.6, alpha=0.8, zorder=2)
     top.plot(planned[:, 0], planned[:, 1], "--", color="black", lw=1.2, zorder=5)
     top.locator_params(nbins=5)

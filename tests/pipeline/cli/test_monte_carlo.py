@@ -34,7 +34,9 @@ def test_fly_monte_carlo_flies_one_plan_n_times_and_reports_p_flyable(tmp_path, 
         csvs.append([line.split(",")[:10] for line in (flight / "flight.csv").read_text().splitlines()])
     assert csvs[0] == csvs[1] == csvs[2]  # the point-mass model has no turbulence: three times the same flight
     assert record["flyable"] in (0, 3) and (out / "path.json").is_file() and not (out / "flight.csv").exists()
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "note: the point-mass plant has no turbulence: the 3 flights are one flight 3 times" in captured.err
+    printed = captured.out
     assert "flight 3/3 (turbulence seed" in printed and f"verdict {report['verdict']}" in printed and "P(FLYABLE) = " in printed
 
 

@@ -37,3 +37,20 @@ def test_the_figure_is_a_page_width_palette_png_and_a_flight_that_never_started_
     assert image.mode == "P" and image.width == 1100 and len(png) < 200_000
     assert png != monte_carlo_figure(scenario.terrain, planned, tracks[:2], worst_index=None)
 
+
+
+def test_a_flight_that_leaves_the_map_widens_the_plan_view_and_draws_the_maps_edge():
+    from pipeline.config.scenario import load_scenario
+    from pipeline.plots.monte_carlo import _show_all
+    from pipeline.plots.reuse import agg_figure
+
+    terrain = load_scenario("open_plains").terrain
+    (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
+    inside, away = _flight(0), _flight(1) + np.array([0.0, 1500.0, 0.0])
+    assert away[:, 1].max() > y1
+    for tracks, widened in (([inside], False), ([inside, away], True)):
+        ax = agg_figure(4.0, 4.0).add_subplot()
+        ax.set(xlim=(x0, x1), ylim=(y0, y1))
+        _show_all(ax, terrain, tracks)
+        assert (ax.get_ylim()[1] > away[:, 1].max()) == widened and (len(ax.patches) == 1) == widened
+        assert ax.get_xlim()[0] <= x0 and ax.get_ylim()[0] <= y0
