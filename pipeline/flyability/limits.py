@@ -239,7 +239,7 @@ def aircraft_limits(scenario: Scenario, planning: Limits | None = None) -> Limit
     stall speed and the maximum level speed; the turn
     at the full bank limit (``bank_limit_deg``, the autopilot's clamp, not the planning bank) at the
     flight speed, ``g tan(bank) / V^2``; the bank limit itself. The clearance and the corridor are the
-    planning limits' (``planning``, default :func:`pipeline.flyability.report.judging_limits`'s rule: the
+    planning limits' (``planning``, default :func:`judging_limits`'s rule: the
     scenario's in aircraft mode), and so is any limit the scenario overrides in aircraft mode."""
     try:
         airframe = load_airframe(scenario.aircraft.name)
