@@ -125,3 +125,28 @@ def test_one_built_solver_serves_other_ends_on_the_same_terrain():
         assert result.converged, result.message
         np.testing.assert_allclose(result.path.samples_m[[0, -1]], [problem.start_m, problem.goal_m])
         assert violated_limits(result.path, problem) == []
+
+
+@pytest.mark.slow
+def test_a_refined_long_route_keeps_its_clearance_between_samples_by_a_dense_independent_sampling():
+    # 34.7 km over the Jacksboro DEM (75 m x 92 m cells): the NLP holds its constraints at one sample a cell,
+    # the written path has one every 33 m; between them the terrain is checked exactly. Here the written path
+    # is sampled every metre along its polyline and the bilinear terrain read at each point.
+    from pipeline.planning import written_spacing_m
+    from planners.path import resample
+
+    scenario = load_scenario("jacksboro_long")
+    limits = scenario_limits(scenario)
+    problem = refine_problem(scenario, limits)
+    result = refine(straight_path(problem, SplineBasis(4, 100)), problem)
+    assert result.converged, result.message
+    written = resample(result.path, written_spacing_m(limits), max_samples=20_000).samples_m
+    gaps = np.linalg.norm(np.diff(written, axis=0), axis=1)
+    assert gaps.max() <= 34.0
+    steps = np.maximum(1, np.ceil(gaps).astype(int))
+    dense = np.vstack([a + np.linspace(0.0, 1.0, k, endpoint=False)[:, None] * (b - a)
+                       for a, b, k in zip(written[:-1], written[1:], steps)])
+    clearance = dense[1:, 2] - scenario.terrain.height(dense[1:, 0], dense[1:, 1])
+    assert clearance.min() >= limits.min_clearance_m - 1e-6
+    samples_only = written[1:-1, 2] - scenario.terrain.height(written[1:-1, 0], written[1:-1, 1])
+    assert samples_only.min() >= clearance.min()  # the dense sampling sees at least as low a point
