@@ -9,7 +9,12 @@ dives or stalls. So every step bounds the commands by the envelope at the aircra
 * while the plan climbs, never below level: it climbs at the best sustainable angle and re-joins
   the plan instead of diving away from it;
 * airspeed first: more than ``SLOW_MARGIN_MPS`` below the minimum speed at that altitude it climbs
-  no more (the energy goes into speed), and the airspeed command never goes below that minimum speed.
+  no more (the energy goes into speed), and the airspeed command never goes below that minimum speed;
+* and while the plan climbs, the airspeed command stays within ``CLIMB_SPEED_MARGIN_MPS`` of the flight
+  speed: the engine's excess power goes into the climb. The controllers' models give a faster aircraft
+  a steeper climb for the same flight-path angle, which the real one, its power spent, cannot fly (an
+  NMPC behind a climbing plan in a tailwind commanded 38 m/s to the aerosonde's 25 and fell 16 m
+  below it; docs/flight.md, "The start in the air mass").
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ CLIMBING_PLAN_RAD = 0.01  # a plan steeper than this (0.6 deg) climbs; shallower
 # how far below its minimum speed an aircraft must be before it stops climbing: the flight speed is
 # that minimum where the minimum exceeds cruise, and a flight at it jitters around it
 SLOW_MARGIN_MPS = 1.0
+CLIMB_SPEED_MARGIN_MPS = 2.0  # while the plan climbs, the airspeed command stays this close to the flight speed
 
 
 @dataclass(frozen=True)
@@ -53,11 +59,14 @@ def command_bound_values(envelope: Envelope, altitude_m: float, airspeed_mps: fl
         min_speed, max_speed = here.min_speed_mps, here.max_speed_mps
         max_climb, max_descent = here.max_climb_rad, here.max_descent_rad
     lowest, highest = -max_descent, max_climb
-    if plan_flight_path_rad > CLIMBING_PLAN_RAD:
+    climbing = plan_flight_path_rad > CLIMBING_PLAN_RAD
+    if climbing:
         lowest = max(lowest, 0.0)
     if airspeed_mps < min_speed - SLOW_MARGIN_MPS:
         highest = min(highest, 0.0)
     lowest = min(lowest, highest)
     v_max = max(max_speed, min_speed)
     flight_speed = min(max(envelope.cruise_speed_mps, min_speed), v_max)
+    if climbing:
+        v_max = min(v_max, flight_speed + CLIMB_SPEED_MARGIN_MPS)
     return lowest, highest, min_speed, v_max, flight_speed

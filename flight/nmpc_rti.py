@@ -43,7 +43,7 @@ from aircraft.types import AircraftState, Command, Envelope, EnvelopeTable
 from flight import rti_step
 from flight.codegen import c_compiler, cache_dir, compiled_function
 from flight.controller import FALLBACK_NONE, STATUS_FAILED, STATUS_ITERATION_LIMIT, ControllerStats
-from flight.energy import CLIMBING_PLAN_RAD, SLOW_MARGIN_MPS, command_bound_values
+from flight.energy import CLIMB_SPEED_MARGIN_MPS, CLIMBING_PLAN_RAD, SLOW_MARGIN_MPS, command_bound_values
 from flight.nmpc import NMPCController
 from flight.nmpc_model import STAGE_PARAMS, interval, unit_ground_velocity
 from flight.nmpc_options import NMPCOptions, block_lengths
@@ -382,7 +382,7 @@ class RTIController(NMPCController):
                    "wind_x": self._wind[0], "wind_y": self._wind[1], "wind_z": self._wind[2],
                    "wind_speed": self._wind_speed_mps, "bank_bound": self._bank_bound_rad,
                    "design_cruise": e.cruise_speed_mps, "climbing_plan": CLIMBING_PLAN_RAD,
-                   "slow_margin": SLOW_MARGIN_MPS, "s": self._s_m,
+                   "slow_margin": SLOW_MARGIN_MPS, "climb_speed_margin": CLIMB_SPEED_MARGIN_MPS, "s": self._s_m,
                    "u_prev_bank": bank, "u_prev_gamma": gamma, "u_prev_speed": speed}
         return rti_step.bind(self._step_library, arrays, sizes, scalars)
 

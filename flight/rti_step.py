@@ -35,7 +35,7 @@ POINTERS = ("x", "y", "z", "table", "tangents", "segments", "params", "guess", "
             "stage_s")
 SIZES = ("table", "stages", "blocks", "levels", "head")
 SCALARS = ("spacing", "length", "dt", "wind_x", "wind_y", "wind_z", "wind_speed", "bank_bound", "design_cruise",
-           "climbing_plan", "slow_margin", "s", "plan_t", "has_plan", "u_prev_bank", "u_prev_gamma",
+           "climbing_plan", "slow_margin", "climb_speed_margin", "s", "plan_t", "has_plan", "u_prev_bank", "u_prev_gamma",
            "u_prev_speed", "gamma_low", "gamma_high", "speed_low", "speed_high", "cruise", "bank", "gamma", "speed")
 
 
@@ -91,15 +91,18 @@ static void fw_bounds(double *const *ptr, const long *n, double *sc, double alti
     double b[4];  /* min speed, max speed, max climb, max descent */
     fw_interp_levels(ptr[P_LEVELS], ptr[P_LEVEL_ROWS], ptr[P_LEVEL_SLOPES], n[N_LEVELS], altitude, b);
     double lowest = -b[3], highest = b[2];
-    if (flight_path > sc[S_CLIMBING_PLAN]) lowest = PY_MAX(lowest, 0.0);
+    int climbing = flight_path > sc[S_CLIMBING_PLAN];
+    if (climbing) lowest = PY_MAX(lowest, 0.0);
     if (airspeed < b[0] - sc[S_SLOW_MARGIN]) highest = PY_MIN(highest, 0.0);
     lowest = PY_MIN(lowest, highest);
     double v_max = PY_MAX(b[1], b[0]);
+    double flight_speed = PY_MIN(PY_MAX(sc[S_DESIGN_CRUISE], b[0]), v_max);
+    if (climbing) v_max = PY_MIN(v_max, flight_speed + sc[S_CLIMB_SPEED_MARGIN]);
     sc[S_GAMMA_LOW] = lowest;
     sc[S_GAMMA_HIGH] = highest;
     sc[S_SPEED_LOW] = b[0];
     sc[S_SPEED_HIGH] = v_max;
-    sc[S_CRUISE] = PY_MIN(PY_MAX(sc[S_DESIGN_CRUISE], b[0]), v_max);
+    sc[S_CRUISE] = flight_speed;
     double *lbu = ptr[P_LBU], *ubu = ptr[P_UBU];
     lbu[1] = lowest; ubu[1] = highest; lbu[2] = b[0]; ubu[2] = v_max;
 }
