@@ -44,3 +44,14 @@ class ConfigError(Exception):
         self.problems = lines or (prefix + message,)
         super().__init__("\n".join(self.problems))
 
+
+class NoPathFound(Exception):
+    """A planner found no path within its budget (its result's ``status`` is ``"no_solution"``,
+    ``best_path`` None): nothing is refined or flown. A batch job is then ERROR at stage
+    ``planning`` with this message, a command exits with :data:`EXIT_JOB_ERROR`
+    (docs/reference-planners.md, "No path found"). ``result`` is the planner's result."""
+
+    def __init__(self, message: str, *, result=None):
+        self.result = result
+        super().__init__(message)
+

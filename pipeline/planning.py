@@ -25,7 +25,7 @@ import numpy as np
 
 from pipeline.config.bounds import MAX_COORDINATE_M
 from pipeline.config.scenario import options_error
-from pipeline.errors import ConfigError
+from pipeline.errors import ConfigError, NoPathFound
 from pipeline.flyability.limits import Limits, make_fitness, scenario_limits
 from pipeline.io import write_json_atomic
 from pipeline.registry import REFINEMENTS
@@ -154,7 +154,8 @@ def plan(
     are that planner's settings); another planner runs with its defaults. ``refine`` (``"nlp"`` or
     ``"none"``) overrides :func:`refine_method`; a refinement that does not converge keeps the
     planner's path (``outcome.path_to_fly``) and says so in ``outcome.refinement``. ``on_refine`` is
-    called when the refinement starts (a batch job's progress phase).
+    called when the refinement starts (a batch job's progress phase). A planner that found no path
+    (``result.best_path`` None) raises :class:`pipeline.errors.NoPathFound` with its message.
     """
     method = refine_method(scenario, refine)
     name = planner or scenario.planner.name
@@ -171,8 +172,10 @@ def plan(
         )
     except SettingsError as error:
         raise options_error(error, scenario.source, "planner") from None
+    if result.best_path is None:  # a planner that found no path (ompl: status "no_solution"): nothing to fly
+        raise NoPathFound(f"planner {name!r} (seed {int(seed)}): {result.message or result.status}", result=result)
     refinement = None
-    if method == "nlp" and result.best_path is not None:
+    if method == "nlp":
         from planners.refine import refine as refine_path  # noqa: PLC0415 (CasADi only when refining)
 
         if on_refine is not None:

@@ -114,8 +114,8 @@ class OptimizeResult:
     ``history_evaluations[i]`` evaluations had been spent when the best-so-far fitness was
     ``history_best[i]`` (one entry per evaluated batch, non-increasing in ``history_best``).
     ``status`` is ``"completed"`` (iterations done), ``"budget_exhausted"`` or ``"stopped"``; a
-    state-space planner (:data:`STATE_SPACE_PLANNERS`) that found no path says ``"no_solution"``
-    (its path is then a stand-in that the checker judges like any other).
+    state-space planner (:data:`STATE_SPACE_PLANNERS`) that found no path says ``"no_solution"``,
+    with ``best_path = None`` (never a stand-in) and the reason in ``message``.
     """
 
     optimizer: str
@@ -374,7 +374,7 @@ OPTIMIZERS: dict[str, Callable[[Mapping[str, Any] | None], Optimizer]] = {
     "abc": _factory("planners.bee_colony", "BeeColony"),
     "afsa": _factory("planners.fish_swarm", "FishSwarm"),
     "cmaes": _factory("planners.cmaes", "CMAES"),  # a reference beside the paper's four (docs/reference-planners.md)
-    "ompl": _optional_factory("planners.ompl_dubins", "OMPLPlanner", "ompl"),  # Dubins-airplane RRT*: flightworthy[ompl]
+    "ompl": _optional_factory("planners.ompl_dubins", "OMPLPlanner", "ompl"),  # Dubins-airplane informed RRT*: flightworthy[ompl]
 }
 # planners whose library is an optional extra: name -> the extra's top-level module (and pip extra)
 PLANNER_EXTRAS = {"ompl": "ompl"}

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from pipeline.batch.jobs import JobSpec
+from pipeline.errors import NoPathFound
 from pipeline.flyability.verdict import ERROR, VERDICTS
 from pipeline.io import REPORT_JSON, OutputError, fresh_staging_folder, replace_folder, staging_folder, write_report_files, write_text_atomic
 
@@ -320,7 +321,9 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
 
     The planner and the flight both get the job's seed, so ``flightworthy plan/fly --seed SEED``
     reproduces one job alone. The checks read back the files just written (path.json,
-    flight.csv, tracking.json): the report is about exactly what is on disk.
+    flight.csv, tracking.json): the report is about exactly what is on disk. A planner that found
+    no path (:class:`pipeline.errors.NoPathFound`) makes an ERROR report at stage ``planning`` with
+    its message; nothing is written or flown.
     """
     # heavy imports (JSBSim, CasADi, matplotlib) only where a job runs
     from pipeline.batch.jobs import job_scenario  # noqa: PLC0415
@@ -341,9 +344,13 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
 
     t0, c0 = time.perf_counter(), time.process_time()
     budget = resolve_budget(scenario, None)  # None: the paper's iteration counts, no fraction known
-    outcome = plan(scenario, planner=spec.planner, seed=spec.seed, limits=limits,
-                   callback=lambda p: phase("planning", p.evaluations / budget if budget else None),
-                   on_refine=lambda: phase("refining"))
+    try:
+        outcome = plan(scenario, planner=spec.planner, seed=spec.seed, limits=limits,
+                       callback=lambda p: phase("planning", p.evaluations / budget if budget else None),
+                       on_refine=lambda: phase("refining"))
+    except NoPathFound as error:  # nothing to fly: ERROR at stage planning, the planner's words as the reason
+        log.error("%s (planning took %.2f s)", error, time.perf_counter() - t0)
+        return error_result(spec, str(error), stage="planning")
     write_path_json(job_dir, outcome)
     planned_path = read_path_json(job_dir / "path.json")
     log.info("planned with %s: fitness %.6g after %d evaluations (%.2f s)", spec.planner, planned_path.fitness["total"],

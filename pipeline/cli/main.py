@@ -3,7 +3,8 @@
 Each command module has a docstring (its first line is the help text), ``add_arguments(parser)``
 and ``run(args) -> int``. Modules are imported only when their command runs, so ``--help`` and
 light commands start fast. Exit codes are :mod:`pipeline.errors`'s. A configuration error prints
-one line per problem; any other exception prints one line and exits with the internal-error code
+one line per problem; a planner that found no path (:class:`pipeline.errors.NoPathFound`) one line
+and exit 3 (a job ERROR); any other exception prints one line and exits with the internal-error code
 (4); ``--debug`` (anywhere on the command line) adds the traceback.
 """
 
@@ -16,7 +17,7 @@ import sys
 import traceback
 
 from pipeline.cli.args import CommandParser
-from pipeline.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, ConfigError
+from pipeline.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_JOB_ERROR, EXIT_OK, EXIT_USAGE, ConfigError, NoPathFound
 
 # name -> (module, help). Help lives here so that --help imports nothing heavy.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -88,6 +89,9 @@ def main(argv: list[str] | None = None) -> int:
         for line in error.problems:
             print(f"{prog}: error: {line}", file=sys.stderr)
         return EXIT_USAGE
+    except NoPathFound as error:  # the planner's answer, not a crash: the job's ERROR, nothing flown
+        print(f"{prog}: {error}", file=sys.stderr)
+        return EXIT_JOB_ERROR
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -1,10 +1,15 @@
 """The ompl reference planner (planners/ompl_dubins.py): a feasible path on a small scenario that passes the
-planned checker (in memory and read back from path.json), repeatable runs with an iteration count, and the
-smoothed altitude profile's bounds. Skipped without the optional extra flightworthy[ompl]."""
+planned checker (in memory and read back from path.json), repeatable runs with an iteration count, the
+smoothed altitude profile's bounds, the motion validator's limits, a helical climb, and no path at all
+(never a stand-in) when the search finds none in its budget, which planning, the command line and a
+batch job report as "no path found". Skipped without the optional extra flightworthy[ompl]."""
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
+from importlib import resources
 
 import numpy as np
 import pytest
@@ -12,11 +17,26 @@ import pytest
 pytest.importorskip("ompl")
 
 from pipeline.config.scenario import load_scenario
+from pipeline.errors import EXIT_JOB_ERROR, NoPathFound
 from pipeline.flyability.checker import check
 from pipeline.flyability.trajectory import planned_trajectory, trajectory_from_path
 from pipeline.planning import build_problem, plan, read_path_json, write_path_json
-from planners.ompl_dubins import smoothed_profile
+from planners.ompl_dubins import (
+    PLANNER_NAMES,
+    OMPLPlanner,
+    OMPLSettings,
+    SampledPath,
+    clearance_test,
+    end_problems,
+    flight_box,
+    path_problems,
+    smoothed_profile,
+    wrap_yaw,
+)
 from planners.optimizer import make_optimizer
+
+# a budget in which no search finds front_spiral's climbing turn (the first path takes thousands of iterations)
+NO_PATH_OPTIONS = {"iterations": 50, "time_s": 30.0, "retries": 0}
 
 REPEATABLE = {"iterations": 100, "time_s": 60.0}  # the count ends the run, not the clock
 
@@ -101,7 +121,7 @@ def test_motion_validator_refuses_states_no_owen_path_joins():
     information = ob.SpaceInformation(space)
     information.setStateValidityChecker(lambda state: True)
     box = (np.zeros(3), np.full(3, 2000.0))
-    validator = TerrainMotionValidator(information, space, lambda points: np.ones(len(points), bool), 10.0, box)
+    validator = TerrainMotionValidator(information, space, lambda points, near, at_end, step: np.ones(len(points)), 10.0, box)
     a, b = space.allocState(), space.allocState()
     a[0], a[1], a[2] = 100.0, 100.0, 100.0
     a.setYaw(0.0)
@@ -113,3 +133,153 @@ def test_motion_validator_refuses_states_no_owen_path_joins():
         verdicts.add((space.getPath(a, b) is None, validator.checkMotion(a, b)))
     assert (True, False) in verdicts and (False, True) in verdicts  # both kinds of pair were tried
     assert (True, True) not in verdicts
+
+
+def test_a_descent_steeper_than_its_limit_is_refused_although_the_space_allows_it():
+    """OMPL's space takes one flight-path limit (the goal direction's); the other direction's is the
+    motion validator's: an Owen edge keeps one flight-path angle, so the test is exact."""
+    from ompl import base as ob
+
+    from planners.ompl_dubins import TerrainMotionValidator, _state
+
+    space = ob.OwenStateSpace(100.0, math.radians(10.0))
+    limits = ob.RealVectorBounds(3)
+    limits.setLow(0.0)
+    limits.setHigh(5000.0)
+    space.setBounds(limits)
+    information = ob.SpaceInformation(space)
+    information.setStateValidityChecker(lambda state: True)
+    box = (np.zeros(3), np.full(3, 5000.0))
+    validator = TerrainMotionValidator(information, space, lambda points, near, at_end, step: np.ones(len(points)), 10.0, box,
+                                       (math.tan(math.radians(10.0)), math.tan(math.radians(5.0))))
+    a = _state(space, (100.0, 1000.0, 1000.0), 0.0)
+    for dz, valid in ((150.0, True), (-60.0, True), (-150.0, False)):  # over 1000 m: 8.5 deg up, 3.4 and 8.5 down
+        b = _state(space, (1100.0, 1000.0, 1000.0 + dz), 0.0)
+        assert validator.checkMotion(a, b) is valid, dz
+
+
+def test_a_heading_due_west_is_inside_ompls_bounds():
+    """OMPL's SO(2) bounds are [-pi, pi): a start due west of its goal (bearing exactly pi) was an invalid
+    start state, and the search ended at once without a path."""
+    from ompl import base as ob
+
+    from planners.ompl_dubins import _state
+
+    assert wrap_yaw(math.pi) == -math.pi and wrap_yaw(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
+    space = ob.OwenStateSpace(100.0, 0.1)
+    limits = ob.RealVectorBounds(3)
+    limits.setLow(0.0)
+    limits.setHigh(1000.0)
+    space.setBounds(limits)
+    assert space.satisfiesBounds(_state(space, (500.0, 500.0, 500.0), math.pi))
+
+
+def test_the_smoothing_change_is_kept_only_near_a_junction_and_the_ends_need_the_planned_clearance():
+    scenario = load_scenario("narrow_valley")
+    fitness = build_problem(scenario).fitness
+    box = flight_box(fitness, OMPLSettings())
+    margin = clearance_test(fitness, box)
+    point = np.array([[2000.0, 1200.0, 0.0]])
+    ground_m = float(scenario.terrain.height(point[:, 0], point[:, 1])[0])
+    point[0, 2] = ground_m + 100.0
+    plain, junction = margin(point, False, False, box.resolution_m)[0], margin(point, True, False, box.resolution_m)[0]
+    assert plain - junction == pytest.approx(box.smoothing_change_m)
+    assert margin(point, False, True, box.resolution_m)[0] == pytest.approx(100.0 - box.planned_clearance_m)
+    assert margin(point, False, False, 1.0)[0] > plain  # a finer check needs less allowance for the terrain between
+    # the start is 35 m above the valley floor: more than the planned clearance, less than a checked state
+    # 8 m from the next one would need; the planner starts there all the same
+    assert end_problems(fitness, box) == ""
+
+
+def test_a_start_below_the_planned_clearance_is_refused_before_any_search(tmp_path):
+    scenario = load_scenario("uav_hills")
+    fitness = build_problem(scenario).fitness
+    box = flight_box(fitness, OMPLSettings())
+    low_start = dataclasses.replace(fitness, start_m=np.array([fitness.start_m[0], fitness.start_m[1],
+                                                             float(scenario.terrain.height(fitness.start_m[:1], fitness.start_m[1:2])[0]) + 10.0]))
+    assert "less than the planned clearance" in end_problems(low_start, box)
+    result = make_optimizer("ompl").minimize(low_start, build_problem(scenario).bounds, rng=np.random.default_rng(1))
+    assert result.status == "no_solution" and result.best_path is None and "no search was made" in result.message
+
+
+def test_the_final_check_finds_a_path_through_the_terrain():
+    scenario = load_scenario("uav_hills")
+    fitness = build_problem(scenario).fitness
+    straight = np.linspace(fitness.start_m, fitness.goal_m, 200)
+    straight[1:-1, 2] = 0.0  # on the ground between the ends
+    d1 = np.gradient(straight, axis=0)
+    problems = path_problems(SampledPath(straight, d1, np.gradient(d1, axis=0)), fitness)
+    assert any("collision" in p for p in problems) and any("above ground" in p for p in problems)
+
+
+def test_a_climb_that_needs_a_helix_is_found_and_flyable_as_planned():
+    """spiral_climb: 450 m up in 1.2 km, the UAV climbs 10.6 deg as planned: at least 2.4 km of path."""
+    scenario = load_scenario("spiral_climb")
+    problem = build_problem(scenario)
+    result = make_optimizer("ompl", {"iterations": 100, "time_s": 60.0}).minimize(problem.fitness, problem.bounds,
+                                                                                    rng=np.random.default_rng(1))
+    assert result.status == "completed", result.message
+    path = result.best_path
+    rise_m = scenario.goal_m[2] - scenario.start_m[2]
+    assert path.length_m >= rise_m / math.tan(problem.limits.planning_margin * problem.fitness.max_climb_rad)
+    planned = check(trajectory_from_path(path.samples_m, 25.0, d1_m=path.d1_m, d2_m=path.d2_m), problem.limits, scenario.terrain)
+    assert planned.violations == ()
+
+
+@pytest.fixture(scope="module")
+def front_spiral_no_path():
+    scenario = load_scenario("front_spiral")
+    problem = build_problem(scenario)
+    planner = OMPLPlanner(OMPLSettings(**NO_PATH_OPTIONS))
+    return scenario, problem, planner.minimize(problem.fitness, problem.bounds, rng=np.random.default_rng(1))
+
+
+def test_no_path_in_the_budget_is_no_path_not_a_stand_in(front_spiral_no_path):
+    """front_spiral (the c172p climbs 700 m in 2.2 km: a climbing turn): in 50 iterations no tree finds it."""
+    _, problem, result = front_spiral_no_path
+    assert result.status == "no_solution" and result.best_path is None
+    assert result.evaluations == 0 and result.best_fitness == math.inf and np.all(np.isnan(result.best_x))
+    message = result.message
+    assert message.startswith(f"no path found: {PLANNER_NAMES[OMPLSettings().planner]} in OMPL's Dubins-airplane space")
+    assert "1 tree of 30 s or 50 iterations" in message
+    assert "8 headings at start and goal" in message and "turn radius" in message
+
+
+def _no_path_scenario(tmp_path):
+    text = resources.files("pipeline.config.scenarios").joinpath("front_spiral.toml").read_text(encoding="utf-8")
+    options = ", ".join(f"{key} = {value}" for key, value in NO_PATH_OPTIONS.items())
+    assert 'name = "ipso"' in text
+    file = tmp_path / "front_spiral_ompl.toml"
+    file.write_text(text.replace('name = "front_spiral"', 'name = "front_spiral_ompl"')
+                    .replace('name = "ipso"', f'name = "ompl"\noptions = {{ {options} }}'), encoding="utf-8")
+    return file
+
+
+def test_planning_raises_no_path_found_and_the_command_exits_3_writing_no_path(tmp_path, capsys):
+    from pipeline.cli.main import main
+
+    file = _no_path_scenario(tmp_path)
+    with pytest.raises(NoPathFound, match=r"planner 'ompl' \(seed 1\): no path found: ") as raised:
+        plan(load_scenario(file), seed=1)
+    assert raised.value.result.status == "no_solution"
+    out = tmp_path / "out"
+    assert main(["plan", str(file), "--seed", "1", "--out", str(out), "--report"]) == EXIT_JOB_ERROR
+    assert "no path found" in capsys.readouterr().err
+    assert not (out / "path.json").exists()
+
+
+def test_a_batch_job_without_a_path_is_error_at_planning_and_flies_nothing(tmp_path):
+    from pipeline.batch.job import run_job
+    from pipeline.batch.jobs import expand_jobs
+    from pipeline.config.batch_file import load_batch
+
+    batch = tmp_path / "batch.toml"
+    batch.write_text(f'[batch]\nscenarios = ["{_no_path_scenario(tmp_path)}"]\nseeds = 1\n', encoding="utf-8")
+    (spec,) = expand_jobs(load_batch(batch))
+    summary = run_job(spec, tmp_path / "out")
+    assert summary.verdict == "ERROR" and "no path found" in summary.metrics.error
+    folder = tmp_path / "out" / spec.rel_dir
+    report = json.loads((folder / "report.json").read_text())
+    assert report["error"]["stage"] == "planning" and report["reasons"][0].startswith("planning failed: planner 'ompl'")
+    assert not report["error"]["traceback"]
+    assert sorted(p.name for p in folder.iterdir()) == ["job.log", "report.html", "report.json"]
