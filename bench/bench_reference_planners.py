@@ -9,7 +9,8 @@ same check of the path read back from ``path.json`` (an arc-length spline throug
 every reader of the file sees it; in the JSON also the sustained ones), the planner's status and
 its wall time; for ``ompl`` also
 whether it found a path, the search time until it found the path it returned (the trees before it
-in full) and how many trees it grew. ``ompl`` needs the optional extra ``flightworthy[ompl]``;
+in full), how many trees it grew and each tree's iterations (in all, and until its first path: a
+count that does not depend on the machine's load). ``ompl`` needs the optional extra ``flightworthy[ompl]``;
 without it its column is skipped.
 
     python -m bench.bench_reference_planners [--planners ompl ipso cpso abc afsa cmaes] [--seeds 1]
@@ -87,9 +88,8 @@ def _ompl(scenario, seed: int, options: dict[str, object]):
     record = planner.plan(problem.fitness, np.random.default_rng(seed))
     result = planner.result_of(record, problem.fitness, problem.bounds, start_s=started)
     search = {"trees": len(record.searches), "search_s": record.search_s, "first_path_s": record.first_path_s,
-              "iterations": [s.iterations for s in record.searches]}
-    if result.best_path is None:
-        raise NoPathFound(result.message, result=result)
+              "iterations": [s.iterations for s in record.searches],
+              "first_path_iterations": [s.first_path_iterations for s in record.searches]}
     return PlanOutcome(scenario.name, "ompl", seed, None, result, problem.limits), search
 
 

@@ -147,13 +147,14 @@ class FlightBox:
 @dataclass(frozen=True)
 class Search:
     """One tree: the solution's states ``(m, 4)`` (x, y, z, yaw), None when it found no path, when
-    its first path was found (seconds after the search began; None: never), its wall time and its
-    iterations."""
+    its first path was found (seconds after the search began, and iterations: None, never), its
+    wall time and its iterations."""
 
     states: np.ndarray | None
     first_path_s: float | None
     wall_s: float
     iterations: int
+    first_path_iterations: int | None = None
 
 
 @dataclass(frozen=True)
@@ -329,14 +330,15 @@ class OMPLPlanner:
         setup.solve(ob.PlannerTerminationCondition(stop))
         wall_s = time.perf_counter() - stop.start_s
         if not setup.haveExactSolutionPath():
-            return Search(None, None, wall_s, stop.count)
+            return Search(None, None, wall_s, stop.count, stop.first_path_count)
         first_s = stop.first_path_s if stop.first_path_s is not None else wall_s
         if s.simplify_s > 0:
             setup.simplifySolution(_termination(s.simplify_s, s.iterations))
         path = setup.getSolutionPath()
         states = np.array([_row(path.getState(i)) for i in range(path.getStateCount())])
         states[0, :3], states[-1, :3] = fitness.start_m, fitness.goal_m  # within 1e-6 of the extent already
-        return Search(_densify(space, path, states), first_s, time.perf_counter() - stop.start_s, stop.count)
+        return Search(_densify(space, path, states), first_s, time.perf_counter() - stop.start_s, stop.count,
+                      stop.first_path_count)
 
 
 def _make_planner(settings: OMPLSettings, information, space):
@@ -371,13 +373,14 @@ class _Stop:
         self.planner, self.time_s, self.improve_s, self.iterations = planner, time_s, improve_s, iterations
         self.start_s = time.perf_counter()
         self.first_path_s: float | None = None
+        self.first_path_count: int | None = None
         self.count = 0
 
     def __call__(self) -> bool:
         self.count += 1
         elapsed_s = time.perf_counter() - self.start_s
         if self.first_path_s is None and math.isfinite(self.planner.bestCost().value()):
-            self.first_path_s = elapsed_s
+            self.first_path_s, self.first_path_count = elapsed_s, self.count
         if self.iterations:  # a repeatable run: the count (time_s a safety net), no improve_s
             return self.count > self.iterations or elapsed_s >= self.time_s
         if elapsed_s >= self.time_s:
