@@ -85,7 +85,7 @@ SAMPLES_PER_RADIUS = 40  # output samples per turn radius of arc
 RANGE_FRACTION = 1.0  # RRT*'s longest edge, a fraction of the space's extent (0.2, OMPL's default, finds fewer paths)
 HEADROOM_CLEARANCES = 3.0  # the space's top: this many planned clearances above the highest terrain or end (10: the
 # c172p's climb limit at that top finds no climbing turn on front_spiral; docs/reference-planners.md)
-CHECK_STEP_M = 1.0  # the final clearance check of the returned path: at most this far between two checked points
+CHECK_STEP_M = 1.0  # the fine checks: around a state the coarse step leaves short, and the returned path's final check
 SLOPE_TOLERANCE = 1e-9  # an Owen edge at exactly the flight-path limit is within it
 
 MAX_TIME_S = 3600.0  # an hour per tree: a planner call is a step of a batch job, not a job of its own
@@ -187,7 +187,7 @@ def _box_text(box: FlightBox) -> str:
 
 
 class OMPLPlanner:
-    """RRT* or BIT* in OMPL's Dubins-airplane space. See the module docstring."""
+    """Informed RRT*, RRT* or BIT* in OMPL's Dubins-airplane space. See the module docstring."""
 
     name = "ompl"
 
@@ -288,40 +288,8 @@ class OMPLPlanner:
         s = self.settings
         ou.setLogLevel(ou.LogLevel.LOG_NONE)
         ou.RNG.setSeed(seed)
-        space = ob.OwenStateSpace(box.turn_radius_m, box.steer_rad)
-        low, high = space_bounds(fitness, box)
-        limits = ob.RealVectorBounds(3)
-        for axis in range(3):
-            limits.setLow(axis, float(low[axis]))
-            limits.setHigh(axis, float(high[axis]))
-        space.setBounds(limits)
-        setup = og.SimpleSetup(space)
-        margin = clearance_test(fitness, box)
-        ends_m = np.array([fitness.start_m, fitness.goal_m], dtype=float)
-
-        def valid_state(state) -> bool:  # a tree vertex is a junction, but for the start and goal themselves;
-            point = np.array([[state[0], state[1], state[2]]])  # its motions check its surroundings
-            at_end = _is_end(point[0], ends_m)
-            return bool(margin(point, not at_end, at_end, CHECK_STEP_M)[0] >= 0.0)
-
-        setup.setStateValidityChecker(valid_state)
+        setup, space = _setup(fitness, box, s.headings)
         information = setup.getSpaceInformation()
-        validator = TerrainMotionValidator(information, space, margin, box.resolution_m, (low, high),
-                                           (math.tan(box.climb_rad), math.tan(box.descent_rad)),
-                                           box.smoothing_width_m / 2.0, ends_m)
-        information.setMotionValidator(validator)
-        # s.headings headings offered at both ends, the first along start -> goal (the flight starts along the
-        # path and ends anywhere on the goal: neither heading is given)
-        bearing = math.atan2(fitness.goal_m[1] - fitness.start_m[1], fitness.goal_m[0] - fitness.start_m[0])
-        yaws = bearing + 2 * math.pi * np.arange(s.headings) / s.headings
-        starts = [_state(space, fitness.start_m, float(yaw)) for yaw in yaws]
-        goals = ob.GoalStates(information)
-        for yaw in yaws:
-            goals.addState(_state(space, fitness.goal_m, float(yaw)))
-        goals.setThreshold(1e-6 * space.getMaximumExtent())
-        for state in starts:
-            setup.addStartState(state)
-        setup.setGoal(goals)
         planner, objective = _make_planner(s, information, space)
         if objective is not None:
             setup.setOptimizationObjective(objective)
@@ -339,6 +307,42 @@ class OMPLPlanner:
         states[0, :3], states[-1, :3] = fitness.start_m, fitness.goal_m  # within 1e-6 of the extent already
         return Search(_densify(space, path, states), first_s, time.perf_counter() - stop.start_s, stop.count,
                       stop.first_path_count)
+
+
+def _setup(fitness, box: FlightBox, headings: int):
+    """OMPL's problem: the Owen space in the box, the validity checkers, ``headings`` start and goal
+    states (evenly spaced, the first along start -> goal: the flight starts along the path and ends
+    anywhere on the goal, so neither heading is given). Returns the ``SimpleSetup`` and the space."""
+    space = ob.OwenStateSpace(box.turn_radius_m, box.steer_rad)
+    low, high = space_bounds(fitness, box)
+    limits = ob.RealVectorBounds(3)
+    for axis in range(3):
+        limits.setLow(axis, float(low[axis]))
+        limits.setHigh(axis, float(high[axis]))
+    space.setBounds(limits)
+    setup = og.SimpleSetup(space)
+    margin = clearance_test(fitness, box)
+    ends_m = np.array([fitness.start_m, fitness.goal_m], dtype=float)
+
+    def valid_state(state) -> bool:  # a tree vertex is a junction, but for the start and goal themselves;
+        point = np.array([[state[0], state[1], state[2]]])  # its motions check its surroundings
+        at_end = _is_end(point[0], ends_m)
+        return bool(margin(point, not at_end, at_end, CHECK_STEP_M)[0] >= 0.0)
+
+    setup.setStateValidityChecker(valid_state)
+    information = setup.getSpaceInformation()
+    information.setMotionValidator(TerrainMotionValidator(
+        information, space, margin, box.resolution_m, (low, high), (math.tan(box.climb_rad), math.tan(box.descent_rad)),
+        box.smoothing_width_m / 2.0, ends_m))
+    bearing = math.atan2(fitness.goal_m[1] - fitness.start_m[1], fitness.goal_m[0] - fitness.start_m[0])
+    yaws = bearing + 2 * math.pi * np.arange(headings) / headings
+    goals = ob.GoalStates(information)
+    for yaw in yaws:
+        setup.addStartState(_state(space, fitness.start_m, float(yaw)))
+        goals.addState(_state(space, fitness.goal_m, float(yaw)))
+    goals.setThreshold(1e-6 * space.getMaximumExtent())
+    setup.setGoal(goals)
+    return setup, space
 
 
 def _make_planner(settings: OMPLSettings, information, space):
