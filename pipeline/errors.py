@@ -54,4 +54,3 @@ class NoPathFound(Exception):
     def __init__(self, message: str, *, result=None):
         self.result = result
         super().__init__(message)
-
