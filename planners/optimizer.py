@@ -117,8 +117,8 @@ class OptimizeResult:
     ``history_evaluations[i]`` evaluations had been spent when the best-so-far fitness was
     ``history_best[i]`` (one entry per evaluated batch, non-increasing in ``history_best``).
     ``status`` is ``"completed"`` (iterations done), ``"budget_exhausted"`` or ``"stopped"``; a
-    state-space planner (:data:`STATE_SPACE_PLANNERS`) that found no path says ``"no_solution"``
-    (its path is then a stand-in that the checker judges like any other).
+    state-space planner (:data:`STATE_SPACE_PLANNERS`) that found no path says ``"no_solution"``,
+    with ``best_path = None`` (never a stand-in) and the reason in ``message``.
     """
 
     optimizer: str
@@ -346,7 +346,7 @@ OPTIMIZERS: dict[str, str] = {
     "abc": "planners.bee_colony:BeeColony",
     "afsa": "planners.fish_swarm:FishSwarm",
     "cmaes": "planners.cmaes:CMAES",  # a reference beside the paper's four (docs/reference-planners.md)
-    "ompl": "planners.ompl_dubins:OMPLPlanner",  # Dubins-airplane RRT*: the optional extra flightworthy[ompl]
+    "ompl": "planners.ompl_dubins:OMPLPlanner",  # Dubins-airplane informed RRT*: the optional extra flightworthy[ompl]
 }
 # planners whose library is an optional extra: name -> the extra's top-level module (and pip extra)
 PLANNER_EXTRAS = {"ompl": "ompl"}
