@@ -72,7 +72,6 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from flightworthy.protocols import Terrain
 from flightworthy.settings import Problem, SettingsError
 from planners.optimizer import MAX_EVALUATIONS, Bounds, OptimizeResult, Progress, require, settings_from_mapping
 from planners.path import Path, PathSamples, SplineBasis

@@ -36,9 +36,9 @@ from pathlib import Path
 from typing import Any
 
 from pipeline.batch.jobs import JobSpec
-from pipeline.errors import NoPathFound
 from pipeline.batch.links import job_page_links
 from pipeline.config.scenario import Scenario
+from pipeline.errors import NoPathFound
 from pipeline.flyability.verdict import ERROR, VERDICTS
 from pipeline.io import REPORT_JSON, OutputError, fresh_staging_folder, replace_folder, staging_folder, write_report_files, write_text_atomic
 
