@@ -14,7 +14,7 @@ dives or stalls. So every step bounds the commands by the envelope at the aircra
   speed: the engine's excess power goes into the climb. The controllers' models give a faster aircraft
   a steeper climb for the same flight-path angle, which the real one, its power spent, cannot fly (an
   NMPC behind a climbing plan in a tailwind commanded 38 m/s to the aerosonde's 25 and fell 16 m
-  below it; docs/flight.md, "The start in the air mass").
+  below it; docs/flyability.md, "The flight in the air mass").
 """
 
 from __future__ import annotations
