@@ -206,7 +206,44 @@ def scenario_limits(scenario: Scenario) -> Limits:
         except ValueError as error:  # unknown airframe or malformed airframe file
             raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
         envelope, table = airframe.envelope, airframe.envelope_table
-    return resolve_limits(scenario.limits, envelope, file=scenario.source, table=table)
+    limits = resolve_limits(scenario.limits, envelope, file=scenario.source, table=table)
+    if scenario.limits.mode != "aircraft" or limits.along is None:
+        return limits
+    return with_turbulence_reserve(limits, airframe, scenario.wind.turbulence, scenario.limits)
+
+
+def climb_reserve_mps(turbulence: str, altitude_m) -> np.ndarray:
+    """The climb rate a plan leaves unused in ``turbulence`` at each altitude (m/s; 0 in calm air):
+    :data:`CLIMB_RESERVE_MPS` interpolated in altitude above sea level, clamped at its ends."""
+    return np.interp(altitude_m, CLIMB_RESERVE_ALTITUDES_M, CLIMB_RESERVE_MPS[turbulence])
+
+
+def with_turbulence_reserve(limits: Limits, airframe, turbulence: str, overrides=None) -> Limits:
+    """``limits`` with the planned climb and descent lowered so that the airframe keeps, above what a plan
+    asks, the climb rate a sustained downdraft (an updraft in a descent) takes in ``turbulence``
+    (docs/algorithms.md, "Margins for the flight"): at each level of the table the planned rate is at most
+    the airframe's own rate there (the measured sweep, no factors) less :func:`climb_reserve_mps`; never
+    below a tenth of a degree. A limit the scenario sets itself is kept as it is."""
+    if turbulence == "none":
+        return limits
+    along, table, margin = limits.along, airframe.measured_table, limits.planning_margin
+    speed = np.interp(along.altitude_m, table.altitude_m, table.values("flight_speed_mps"))
+    reserve = climb_reserve_mps(turbulence, along.altitude_m)
+    lowered = {}
+    for key, raw in (("max_climb_rad", "max_climb_rad"), ("max_descent_rad", "max_descent_rad")):
+        if getattr(overrides, key, None) is not None:
+            continue
+        capability = np.interp(along.altitude_m, table.altitude_m, table.values(raw))
+        rate = np.maximum(speed * np.sin(capability) - reserve, speed * np.sin(RESERVE_FLOOR_RAD))
+        # the planners fly margin x the limit: the limit is the reserve's angle over the margin
+        lowered[key] = np.minimum(getattr(along, key), np.arcsin(np.minimum(rate / speed, 1.0)) / margin)
+    if not lowered:
+        return limits
+    along = AltitudeLimits(along.altitude_m, along.max_curvature_per_m, lowered.get("max_climb_rad", along.max_climb_rad),
+                           lowered.get("max_descent_rad", along.max_descent_rad))
+    reference = airframe.measured.altitude_m
+    return dataclasses.replace(limits, along=along, **{key: float(np.interp(reference, along.altitude_m, getattr(along, key)))
+                                                       for key in lowered})
 
 
 def judging_limits(scenario: Scenario) -> Limits:
@@ -271,6 +308,17 @@ def aircraft_limits(scenario: Scenario, planning: Limits | None = None) -> Limit
     )
 
 
+# The climb a plan leaves for turbulence: the 99th percentile of the downdraft averaged over 10 s in JSBSim's
+# Milspec turbulence, the larger of the two airframes', by altitude above sea level (JSBSim sets the gusts'
+# intensity by it), rounded up to 0.1 m/s (python -m bench.bench_turbulence_reserve, 2026-12-24)
+CLIMB_RESERVE_ALTITUDES_M = (150.0, 300.0, 600.0, 1000.0, 1500.0, 2500.0, 4000.0)
+CLIMB_RESERVE_MPS = {
+    "none": (0.0,) * 7,
+    "light": (1.0, 1.2, 3.8, 4.1, 4.1, 3.7, 2.9),
+    "moderate": (2.1, 2.5, 5.4, 6.0, 6.1, 5.8, 4.9),
+    "severe": (3.2, 3.8, 12.3, 10.7, 10.9, 11.1, 10.5),
+}
+RESERVE_FLOOR_RAD = math.radians(0.1)
 # the excess power at the best-rate speed over that at the speed the sweep measured the climb at: up to 1.032
 # (python -m bench.bench_excess_power, 2026-12-24: aerosonde at sea level, c172p at 1 km), rounded up
 BEST_RATE_EXCESS = 1.035
