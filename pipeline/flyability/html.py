@@ -64,7 +64,7 @@ def _violations_table(report: dict) -> str:
     rows = []
     for source in SOURCES:
         for v in report["violations"][source]:
-            kind = v["kind"] + (" (terrain strike)" if v.get("terrain_strike") else "")
+            kind = v["kind"] + (f" (hits the ground at {v['terrain_strike_t_s']:.2f} s)" if v.get("terrain_strike") else "")
             pos = ", ".join(f"{c:.0f}" for c in v["position_m"])
             rows.append(
                 f"<tr class='{'sustained' if v['sustained'] else 'transient'}'>"

@@ -146,7 +146,12 @@ class ReasonGroup:
     def _count_text(self) -> str:
         n = len(self.violations)
         noun = "interval" if n == 1 else "intervals"
-        return f"{n} {noun} below ground" if self.strike else f"{n} sustained {noun}"
+        if not self.strike:
+            return f"{n} sustained {noun}"
+        # a strike's interval is the clearance interval it lies in: below ground only from the strike on (the
+        # strike's own words say when), the rest of it below the floor only (the ground itself when none is required)
+        where = "below ground" if all(v.limit <= 0.0 for v in self.violations) else "below the clearance floor"
+        return f"{n} {noun} {where}"
 
 
 def reason_groups(result: CheckResult) -> list[ReasonGroup]:

@@ -79,7 +79,7 @@ def test_one_line_per_kind_strikes_first_then_the_termination():
     assert [r.split(";")[0].split(":")[:2] for r in reasons] == [
         ["flown", " terrain strike"], ["flown", " turns too tight"], ["flown", " too close to the terrain"],
         ["the flight did not reach the goal (termination", " timeout)"]]
-    assert "2 intervals below ground at t = 150.0–250.5 s" in reasons[0]
+    assert "2 intervals below the clearance floor at t = 150.0–250.5 s" in reasons[0]
     assert "80 sustained intervals" in reasons[1] and "4 sustained intervals at t = 50.0–303.0 s" in reasons[2]
     assert len(made.report["violations"]["flown"]) == 80 + 4 + 2
 
@@ -98,10 +98,28 @@ def test_clearance_and_strike_reasons_say_above_and_below_ground_strike_first():
     reasons = decide(flown=flown, termination="goal_reached").reasons
     assert reasons == (
         "flown: terrain strike: hits the ground at t = 15.00 s, down to 1.5 m below ground (20.0 m above ground "
-        "required); 1 interval below ground at t = 15.0–15.2 s",
+        "required); 1 interval below the clearance floor at t = 15.0–15.2 s",
         "flown: too close to the terrain: 10.0 m above ground, 20.0 m required; 1 sustained interval at t = 25.0–30.0 s",
     )
     assert not any("below the limit" in r or "above the limit" in r for r in reasons)
+
+
+def test_a_strike_says_below_ground_only_for_the_part_below_ground():
+    # a glide from 100 m through the 20 m clearance floor into the ground and up again: the interval starts at
+    # the floor (t = 24 s), the ground is hit 4 s later (t = 28 s)
+    flown = line(altitude_m=100.0)
+    z = flown.position_m.copy()
+    t = flown.t_s
+    z[:, 2] = np.where(np.abs(t - 30.0) <= 2.0, -5.0, np.where(np.abs(t - 30.0) <= 6.0, 10.0, 100.0))
+    result = check(Trajectory(t, z, flown.velocity_mps), LIMITS, Flat(), source="flown")
+    (strike, *_) = decide(flown=result, termination="goal_reached").reasons
+    assert "hits the ground at t = 28.00 s" in strike
+    assert "1 interval below the clearance floor at t = 24.0–36.0 s" in strike and "interval below ground" not in strike
+    # no clearance required: the floor is the ground, the interval below it
+    floorless = check(Trajectory(t, z, flown.velocity_mps), dataclasses.replace(LIMITS, min_clearance_m=0.0), Flat(),
+                      source="flown")
+    (strike,) = decide(flown=floorless, termination="goal_reached").reasons
+    assert "1 interval below ground at t = 28.0–32.0 s" in strike
 
 
 def test_a_strike_grazing_the_ground_is_not_worded_as_minus_zero():
