@@ -159,7 +159,7 @@ def print_split(split: dict) -> None:
 def replay_job(job_dir: Path) -> dict:
     """The report step of one finished job again (pipeline.batch.job.plan_and_fly's make_check_report
     call, from the files the job wrote): its check and report CPU and the page's bytes."""
-    from pipeline.batch.job import _refinement_record, has_rows  # noqa: PLC0415
+    from pipeline.batch.job import has_rows  # noqa: PLC0415
     from pipeline.batch.jobs import JobSpec, job_scenario  # noqa: PLC0415
     from pipeline.batch.links import job_page_links  # noqa: PLC0415
     from pipeline.config.batch_file import WindCase  # noqa: PLC0415
@@ -168,7 +168,7 @@ def replay_job(job_dir: Path) -> dict:
     from pipeline.flyability.report import cruise_speed_mps, planned_from, planner_summary  # noqa: PLC0415
     from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
     from pipeline.planning import read_path_json  # noqa: PLC0415
-    from pipeline.reporting import CheckRequest, make_check_report  # noqa: PLC0415
+    from pipeline.reporting import CheckRequest, make_check_report, mean_wind_mps, refinement_record  # noqa: PLC0415
 
     fields = dict(json.loads((job_dir / "report.json").read_text(encoding="utf-8"))["batch"]["job"])
     fields.pop("rel_dir", None)
@@ -176,10 +176,11 @@ def replay_job(job_dir: Path) -> dict:
     scenario = job_scenario(load_scenario(spec.scenario_ref), spec)
     speed_mps = cruise_speed_mps(scenario)
     planned_path = read_path_json(job_dir / "path.json")
-    planned = planned_from(planned_path, speed_mps)
+    wind_mps = mean_wind_mps(scenario)  # as the job: the plan timed through the job's wind
+    planned = planned_from(planned_path, speed_mps, wind_mps)
     tracking = json.loads((job_dir / "tracking.json").read_text(encoding="utf-8"))
     flown = read_flight_csv(job_dir / "flight.csv") if has_rows(job_dir / "flight.csv") else None
-    record = _refinement_record(planned_path, scenario, speed_mps)
+    record = refinement_record(planned_path, scenario, speed_mps, wind_mps)
     handler = _LineCatcher()
     reporting_logger = logging.getLogger("pipeline.reporting")
     reporting_logger.addHandler(handler)
@@ -189,6 +190,7 @@ def replay_job(job_dir: Path) -> dict:
             terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
             termination=tracking.get("termination"), tracking=tracking, seed=spec.seed,
             planner=planner_summary(planned_path), speed_mps=speed_mps, extra={"refinement": record},
+            wind_mps=wind_mps, planned_calm=planned_from(planned_path, speed_mps) if wind_mps is not None else None,
             links=job_page_links(spec.rel_dir),
         ))
     finally:

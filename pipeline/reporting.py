@@ -30,6 +30,7 @@ from pipeline.flyability.report import (
     Report,
     cruise_speed_mps,
     map_warnings,
+    operating_speeds,
     outside_map_record,
     planned_from,
     planner_summary,
@@ -153,8 +154,9 @@ def make_check_report(request: CheckRequest) -> CheckedReport:
            "wind_mps": list(r.wind_mps) if r.wind_mps is not None else [0.0, 0.0, 0.0]}
     if r.planned_calm is not None and r.wind_mps is not None:
         calm = check(r.planned_calm, r.limits, r.terrain, source="planned", min_duration_s=r.min_duration_s)
-        air["planned_in_calm_air"] = {"flyable": decide(planned=calm).verdict == "FLYABLE",
-                                      "reasons": list(decide(planned=calm).reasons), "summary": calm.summary()}
+        air["planned_in_calm_air"] = planned_verdict_record(calm)
+        if planned_check is not None:  # the same plan in the wind, beside it (the page's table of the two)
+            air["planned_in_wind"] = planned_verdict_record(planned_check)
     verdict = decide(planned=planned_check, flown=flown_check, termination=r.termination)
     tracking = tracking_from_trajectory(r.flown) if r.tracking is None else r.tracking
     content = Report(
@@ -179,12 +181,53 @@ def make_check_report(request: CheckRequest) -> CheckedReport:
             r.terrain, planned=planned_check, flown=flown_check, cross_track=cross,
             start_m=getattr(r.scenario, "start_m", None), goal_m=getattr(r.scenario, "goal_m", None),
             ceiling_m=getattr(r.scenario, "ceiling_m", None), wind=wind_of(tracking, r.scenario),
+            operating=operating_speeds(r.scenario) if flown_check is not None else None, energy_window_s=energy_s,
         )
     page = render_html(report, images, links=r.links)
     end_cpu_s = time.process_time()
     logger.info("  checks took %.3f s CPU, figures and page %.3f s CPU (%d figures, page %d kB)",
                 checked_cpu_s - start_cpu_s, end_cpu_s - checked_cpu_s, len(images or ()), len(page) // 1000)
     return CheckedReport(content, report, page)
+
+
+def planned_verdict_record(planned: CheckResult) -> dict:
+    """A planned check judged alone, as ``report.json``'s ``air`` records it: ``flyable``, ``reasons``, ``summary``."""
+    verdict = decide(planned=planned)
+    return {"flyable": verdict.verdict == "FLYABLE", "reasons": list(verdict.reasons), "summary": planned.summary()}
+
+
+def _sustained_by_kind(planned: CheckResult) -> dict:
+    """Sustained planned violations by kind and whether the plan alone would be judged FLYABLE."""
+    counts: dict[str, int] = {}
+    for violation in planned.sustained:
+        counts[violation.kind] = counts.get(violation.kind, 0) + 1
+    return {"flyable": decide(planned=planned).verdict == "FLYABLE", "violations": counts}
+
+
+def refinement_record(plan, scenario: Scenario, speed_mps: float, wind_mps=None) -> dict | None:
+    """``report.json``'s ``refinement``: the plan's refinement record (path.json's, docs/report-schema.md) and
+    the planned checks, in ``wind_mps``, of the planner's own path (``raw_planned``) and of the path flown
+    (``refined_planned``); None for a plan that records no planner run (a bare path).
+
+    ``plan`` is a :class:`pipeline.planning.PlanOutcome` or a read ``path.json``
+    (:class:`pipeline.planning.PlannedPath`): a batch job's, and ``plan``, ``fly`` and ``check --path``'s alike.
+    """
+    from pipeline.planning import PlannedPath, PlanOutcome  # noqa: PLC0415
+    from pipeline.planning import refinement_record as path_refinement_record  # noqa: PLC0415
+
+    if isinstance(plan, PlanOutcome):
+        record, raw = path_refinement_record(plan), plan.raw_path
+        same = plan.refinement is None or not plan.refinement.converged
+    elif isinstance(plan, PlannedPath):
+        record, raw = {"method": "none", "status": "off", **(plan.refinement or {})}, plan.raw
+        same = raw is plan
+    else:
+        return None
+    limits = judging_limits(scenario)
+    flown = check(planned_from(plan, speed_mps, wind_mps), limits, scenario.terrain, source="planned", wind_mps=wind_mps)
+    raw_check = flown if same else check(planned_from(raw, speed_mps, wind_mps), limits, scenario.terrain, source="planned",
+                                         wind_mps=wind_mps)
+    return {**record, "raw_planned": _sustained_by_kind(raw_check), "refined_planned": _sustained_by_kind(flown)}
 
 
 def check_plan(scenario: Scenario, plan, *, limits: Limits | None = None, speed_mps: float | None = None,
@@ -198,10 +241,12 @@ def check_plan(scenario: Scenario, plan, *, limits: Limits | None = None, speed_
     speed_mps = speed_mps or cruise_speed_mps(scenario)
     info = planner_summary(plan)
     wind = mean_wind_mps(scenario)
+    record = refinement_record(plan, scenario, speed_mps, wind)
     return make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=limits, planned=planned_from(plan, speed_mps, wind), scenario=scenario,
         seed=info.get("seed"), planner=info, speed_mps=speed_mps, figures=figures, wind_mps=wind,
         planned_calm=planned_from(plan, speed_mps) if wind is not None else None,
+        extra={"refinement": record} if record is not None else None,
     ))
 
 
@@ -227,6 +272,7 @@ def check_flight(scenario: Scenario, plan, flight, *, limits: Limits | None = No
     tracking = dict(getattr(flight, "tracking", None) or tracking_summary(log))
     termination = getattr(log.termination, "value", log.termination)
     wind = mean_wind_mps(scenario, tracking)
+    record = refinement_record(plan, scenario, speed_mps, wind) if plan is not None else None
     return make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=limits, wind_mps=wind,
         planned=planned_from(plan, speed_mps, wind) if plan is not None else None,
@@ -234,7 +280,7 @@ def check_flight(scenario: Scenario, plan, flight, *, limits: Limits | None = No
         flown=trajectory_from_flight_log(log) if len(log.columns["t_s"]) else None,
         scenario=scenario, termination=termination,
         tracking=tracking, seed=seed if seed is not None else info.get("seed"),
-        planner=info, speed_mps=speed_mps, figures=figures,
+        planner=info, speed_mps=speed_mps, figures=figures, extra={"refinement": record} if record is not None else None,
     ))
 
 

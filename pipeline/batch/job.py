@@ -34,7 +34,6 @@ from typing import Any
 
 from pipeline.batch.jobs import JobSpec
 from pipeline.batch.links import job_page_links
-from pipeline.config.scenario import Scenario
 from pipeline.flyability.verdict import ERROR, VERDICTS
 from pipeline.io import REPORT_JSON, OutputError, fresh_staging_folder, replace_folder, staging_folder, write_report_files, write_text_atomic
 
@@ -254,6 +253,7 @@ def error_result(spec: JobSpec, message: str, details: str = "", *, stage: str =
         from pipeline.flyability.report import error_report  # noqa: PLC0415
 
         report = error_report(message, stage=stage, seed=spec.seed, traceback_text=details or None)
+        report["batch"] = {"job": spec.to_dict()}  # the page's title says which job failed (the full record follows)
         page = render_html(report, links=job_page_links(spec.rel_dir))
     except Exception:  # noqa: BLE001 (the report module itself may be what is broken)
         report = {
@@ -331,7 +331,7 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     from pipeline.flyability.trajectory import read_flight_csv  # noqa: PLC0415
     from pipeline.flying import fly_scenario, write_flight_outputs  # noqa: PLC0415
     from pipeline.planning import plan, read_path_json, resolve_budget, write_path_json  # noqa: PLC0415
-    from pipeline.reporting import CheckRequest, make_check_report, mean_wind_mps  # noqa: PLC0415
+    from pipeline.reporting import CheckRequest, make_check_report, mean_wind_mps, refinement_record  # noqa: PLC0415
 
     phase = PhaseFile(job_dir)
     phase("planning")
@@ -377,7 +377,7 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
 
     t0, c0 = time.perf_counter(), time.process_time()
     phase("reporting")
-    record = _refinement_record(planned_path, scenario, speed_mps, wind_mps)
+    record = refinement_record(planned_path, scenario, speed_mps, wind_mps)
     made = make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=spec.seed, planner=planner_summary(planned_path), speed_mps=speed_mps,
@@ -394,31 +394,6 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
         straight_m=_float_or_none(math.dist(scenario.start_m, scenario.goal_m)),
     )
     return JobResult(report=made.report, html=made.html, metrics=metrics)
-
-
-def _plan_summary(check_result) -> dict:
-    """Sustained planned violations by kind and whether the plan alone would be judged FLYABLE."""
-    from pipeline.flyability.verdict import FLYABLE, decide  # noqa: PLC0415
-
-    counts: dict[str, int] = {}
-    for violation in check_result.sustained:
-        counts[violation.kind] = counts.get(violation.kind, 0) + 1
-    return {"flyable": decide(planned=check_result).verdict == FLYABLE, "violations": counts}
-
-
-def _refinement_record(planned_path, scenario: Scenario, speed_mps: float, wind_mps=None) -> dict:
-    """report.json's ``refinement``: path.json's record and the planned checks (in the job's wind) of the raw
-    and the flown path."""
-    from pipeline.flyability.checker import check  # noqa: PLC0415
-    from pipeline.flyability.limits import judging_limits  # noqa: PLC0415
-    from pipeline.flyability.report import planned_from  # noqa: PLC0415
-
-    limits = judging_limits(scenario)
-    flown = check(planned_from(planned_path, speed_mps, wind_mps), limits, scenario.terrain, source="planned", wind_mps=wind_mps)
-    raw = flown if planned_path.raw is planned_path else check(planned_from(planned_path.raw, speed_mps, wind_mps), limits,
-                                                               scenario.terrain, source="planned", wind_mps=wind_mps)
-    return {"method": "none", "status": "off", **(planned_path.refinement or {}),
-            "raw_planned": _plan_summary(raw), "refined_planned": _plan_summary(flown)}
 
 
 def has_rows(csv_path: Path) -> bool:

@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     )
     from pipeline.flyability.trajectory import check_terrain_column
     from pipeline.planning import read_path_json
-    from pipeline.reporting import CheckRequest, make_check_report, mean_wind_mps
+    from pipeline.reporting import CheckRequest, make_check_report, mean_wind_mps, refinement_record
 
     tolerance = FLOWN_TOLERANCE if args.tolerance is None else args.tolerance
     if not (0 <= args.min_duration_s <= MAX_LOG_SPAN_S and 0 <= tolerance <= 10.0
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     speed_mps = args.speed_mps if args.speed_mps is not None else cruise_speed_mps(scenario)
     tracking = _sidecar_tracking(args.flight_csv)
     wind_mps = mean_wind_mps(scenario, tracking)  # the flight's wind (its tracking.json's), else the scenario's
-    planned, planned_calm, planner = None, None, None
+    planned, planned_calm, planner, refinement = None, None, None, None
     if args.path is not None:
         plan = read_path_json(args.path)
         from pipeline.flying import check_path_belongs
@@ -93,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
         planned = planned_from(plan, speed_mps, wind_mps)
         planned_calm = planned_from(plan, speed_mps) if wind_mps is not None else None
         planner = planner_summary(plan)
+        refinement = refinement_record(plan, scenario, speed_mps, wind_mps)
     termination = args.termination or (tracking or {}).get("termination")
     if termination is None:
         termination = infer_termination(flown, scenario, planned, speed_mps)
@@ -101,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
         termination=termination, tracking=tracking, seed=(planner or {}).get("seed"), planner=planner,
         speed_mps=speed_mps, min_duration_s=args.min_duration_s, flown_tolerance=tolerance, figures=not args.no_figures,
         wind_mps=wind_mps, planned_calm=planned_calm,
-        extra={"judged_part": part.to_dict()},
+        extra={"judged_part": part.to_dict(), **({"refinement": refinement} if refinement is not None else {})},
     ))
     paths = made.write(args.out)
     print(f"{made.verdict.verdict}: {scenario.name}")

@@ -18,7 +18,7 @@ from pipeline.flyability.kinds import SOURCES, kinds
 from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.log_part import judged_part_text
 from pipeline.flyability.report import map_warnings
-from pipeline.flyability.verdict import VERDICT_COLOURS
+from pipeline.flyability.verdict import VERDICT_CELL_COLOURS, VERDICT_COLOURS
 
 _DEG = 180.0 / math.pi
 
@@ -35,6 +35,8 @@ figcaption{font-size:13px;color:#555}
 pre{background:#f6f6f6;padding:10px;overflow-x:auto;font-size:12px}
 .muted{color:#666;font-size:13px}
 ul.warnings li{color:#8a4b00} p.links{font-size:13px;margin:0 0 8px 0}
+h1.verdict span.who{display:block;font-size:15px;font-weight:normal;margin-top:4px}
+td.l ul{margin:0;padding-left:18px}
 """
 
 
@@ -122,14 +124,24 @@ def _skipped(skipped) -> str:
     return "<br>".join(f"{html.escape(str(name))}: {html.escape(str(why))}" for name, why in skipped.items())
 
 
-def _limits_table(limits: dict | None) -> str:
-    """One line per kind (an infinite limit, e.g. no corridor, is null in report.json: "none"), and the turn radius."""
-    if not limits:
-        return ""
-    rows = [("mode", _fmt(limits["mode"]))]
-    rows += [(k.row_label, "none" if limits.get(k.limit) is None else k.text(limits[k.limit])) for k in kinds()]
-    rows.append(("min turn radius (m)", _fmt(limits["min_turn_radius_m"])))
-    return "<table>" + _rows(rows) + "</table>"
+def _limits_table(columns: Mapping[str, tuple[Mapping, str]]) -> str:
+    """One line per kind, one column per set of limits and the check it judges (``(limits, source)``): an
+    infinite limit (e.g. no corridor, null in report.json) is "none", a kind that does not apply to that
+    check "–", a limit read from the airspeed flown (the load factor's) says so; then the turn radius."""
+    def cell(limits: Mapping, source: str, k) -> str:
+        if not k.applies_to(source) or k.limit not in limits:
+            return "–"
+        if k.limit_from is not None:
+            return "by the airspeed"
+        return "none" if limits[k.limit] is None else k.text(limits[k.limit])
+
+    rows = [("mode", [_fmt(c.get("mode")) for c, _ in columns.values()])]
+    rows += [(k.row_label, [cell(c, source, k) for c, source in columns.values()]) for k in kinds()]
+    rows.append(("min turn radius (m)", [_fmt(c.get("min_turn_radius_m")) for c, _ in columns.values()]))
+    head = "<tr><th class='l'></th>" + "".join(f"<th>{html.escape(name)}</th>" for name in columns) + "</tr>"
+    body = "".join(f"<tr><th class='l'>{html.escape(label)}</th>" + "".join(f"<td>{v}</td>" for v in values) + "</tr>"
+                   for label, values in rows)
+    return f"<table>{head}{body}</table>"
 
 
 # tracking.json key -> (label, unit shown, scale from the key's unit), in sections in reading order.
@@ -245,18 +257,106 @@ def _refinement_table(record: Mapping) -> str:
     return "<table>" + "".join(f"<tr><th>{html.escape(k)}</th><td>{v}</td></tr>" for k, v in rows) + "</table>"
 
 
+def wind_text(speed_mps, from_deg, turbulence) -> str:
+    """"wind 6 m/s from 270°, moderate turbulence", "calm", "calm, light turbulence"."""
+    turbulent = bool(turbulence) and turbulence != "none"
+    if speed_mps:
+        text = f"wind {float(speed_mps):g} m/s from {float(from_deg) % 360:.0f}°"
+    else:
+        text = "calm"
+    return f"{text}, {turbulence} turbulence" if turbulent else text
+
+
+def page_identity(report: Mapping) -> tuple[str, list[str]]:
+    """What a report is about: its scenario, and the job's planner, controller (when flown), aircraft,
+    wind and seed, each where the report knows it: the plan's record, the flight's tracking summary,
+    a batch job's record, the scenario's settings."""
+    settings = (report.get("provenance") or {}).get("settings") or {}
+    job = (report.get("batch") or {}).get("job") or {}
+    tracking = report.get("tracking") or {}
+    scenario = report.get("scenario") or job.get("scenario") or "job"
+    parts = []
+    planner = (report.get("planner") or {}).get("name") or job.get("planner")
+    if planner:
+        parts.append(str(planner))
+    flown = "controller" in tracking or report.get("basis") == "flown"
+    controller = tracking.get("controller") or job.get("controller")
+    if controller and flown:
+        parts.append(str(controller))
+    aircraft = tracking.get("aircraft") or job.get("aircraft") or (settings.get("aircraft") or {}).get("name")
+    if aircraft:
+        parts.append(str(aircraft))
+    if "wind_speed_mps" in tracking:
+        parts.append(wind_text(tracking["wind_speed_mps"], tracking.get("wind_from_deg", 0.0), tracking.get("turbulence")))
+    elif job.get("wind") or settings.get("wind"):
+        wind = job.get("wind") or settings["wind"]
+        parts.append(wind_text(wind.get("speed_mps"), wind.get("from_deg", 0.0), wind.get("turbulence")))
+    seed = report.get("seed") if report.get("seed") is not None else job.get("seed")
+    if seed is not None:
+        parts.append(f"seed {seed}")
+    return str(scenario), parts
+
+
+def _planned_air_table(air: Mapping) -> str:
+    """The plan judged in the wind beside the same plan in calm air: verdict and reasons of each."""
+    calm, windy = air.get("planned_in_calm_air"), air.get("planned_in_wind")
+    if not calm or not windy:
+        return ""
+    wind_x, wind_y = (air.get("wind_mps") or (0.0, 0.0))[:2]
+    head = (f"<tr><th class='l'></th><th class='l'>in the wind ({math.hypot(wind_x, wind_y):.1f} m/s)</th>"
+            "<th class='l'>in calm air</th></tr>")
+
+    def verdict(record) -> str:
+        name = "FLYABLE" if record.get("flyable") else "NOT_FLYABLE"
+        return f"<td class='l' style='background:{VERDICT_CELL_COLOURS[name]}'><b>{name}</b></td>"
+
+    def reasons(record) -> str:
+        if record.get("flyable"):  # a plan judged alone has one note for a reason: no violation
+            return "<td class='l'>within the planning limits</td>"
+        return "<td class='l'><ul>" + "".join(f"<li>{html.escape(r)}</li>" for r in record.get("reasons", [])) + "</ul></td>"
+
+    return (f"<table>{head}<tr><th class='l'>planned check</th>{verdict(windy)}{verdict(calm)}</tr>"
+            f"<tr><th class='l'>reasons</th>{reasons(windy)}{reasons(calm)}</tr></table>")
+
+
+def _air_section(report: Mapping) -> str:
+    """The air the job met: the wind and turbulence, what the flight is judged by, and the plan in the wind beside calm air."""
+    air = report.get("air")
+    if not air:
+        return ""
+    tracking = report.get("tracking") or {}
+    settings = (report.get("provenance") or {}).get("settings") or {}
+    if "wind_speed_mps" in tracking:
+        wind = wind_text(tracking["wind_speed_mps"], tracking.get("wind_from_deg", 0.0), tracking.get("turbulence"))
+    else:
+        w = settings.get("wind") or {}
+        wind = wind_text(w.get("speed_mps"), w.get("from_deg", 0.0), w.get("turbulence"))
+    east, north = (round(float(c), 1) + 0.0 for c in (air.get("wind_mps") or (0.0, 0.0))[:2])  # + 0.0: no "-0.0"
+    lines = [f"{wind[0].upper()}{wind[1:]}" + (f" (map axes: {east:.1f} m/s east, {north:.1f} m/s north)" if east or north else "")
+             + "; the plan is timed at its airspeed through the steady wind."]
+    if report.get("checks", {}).get("flown") is not None:
+        window = air.get("energy_window_s")
+        lines.append("The flight is judged by the airframe's own limits (bank, airspeed, load factor and the climb "
+                     "through the air"
+                     + (f", read from the rate of energy height over {window:.1f} s" if window else "")
+                     + "), the plan by the planning limits.")
+    return "<h2>Air</h2><p>" + " ".join(html.escape(x) for x in lines) + "</p>" + _planned_air_table(air)
+
+
 def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, links=()) -> str:
     """The report as one HTML page; figures are embedded as ``data:image/png;base64`` images.
 
     ``links``: ``(text, relative href)`` pairs shown above the verdict (a batch job's scenario and index).
     """
     verdict = report["verdict"]
-    title = f"{verdict} — {report.get('scenario') or 'job'}"
+    scenario, who = page_identity(report)
+    title = f"{verdict} — {scenario}" + "".join(f" · {part}" for part in who)
     parts = [
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
         f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
         _links(links),
-        f"<h1 class='verdict' style='background:{VERDICT_COLOURS.get(verdict, '#444')}'>{html.escape(title)}</h1>",
+        f"<h1 class='verdict' style='background:{VERDICT_COLOURS.get(verdict, '#444')}'>{html.escape(verdict)} — "
+        f"{html.escape(scenario)}<span class='who'>{html.escape(' · '.join(who))}</span></h1>",
         f"<p><b>Judged on:</b> {html.escape(str(report.get('basis')))} trajectory. "
         f"<b>Diagnosis:</b> {html.escape(str(report.get('diagnosis') or '–'))}.</p>",
     ]
@@ -279,15 +379,21 @@ def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, lin
         if err.get("traceback"):
             parts.append(f"<pre>{html.escape(err['traceback'])}</pre>")
     parts.append("<h2>Violations</h2>" + _violations_table(report))
+    parts.append(_air_section(report))
     if report.get("refinement"):
         parts.append("<h2>Refinement</h2>" + _refinement_table(report["refinement"]))
     if any(report["checks"].values()):
         parts.append("<h2>Checks</h2>" + _checks_table(report))
     if report.get("limits"):
-        parts.append("<h2>Limits judged by</h2>" + _limits_table(report["limits"]))
+        # the plan is judged by the planning limits, the flight by the airframe's own (docs/flyability.md)
+        columns = {"the plan (planning limits)": (report["limits"], "planned")}
+        aircraft = (report.get("air") or {}).get("aircraft_limits")
+        if aircraft and (report.get("checks") or {}).get("flown") is not None:
+            columns["the flight (the airframe's own)"] = (aircraft, "flown")
+        parts.append("<h2>Limits judged by</h2>" + _limits_table(columns))
         planning = report.get("planning_limits")
         if planning and planning != report["limits"]:
-            parts.append("<p class='muted'>the planner used other limits:</p>" + _limits_table(planning))
+            parts.append("<p class='muted'>the planner used other limits:</p>" + _limits_table({"planner": (planning, "planned")}))
     for caption, png in (figures or {}).items():
         data = base64.b64encode(png).decode("ascii")
         parts.append(f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"

@@ -178,6 +178,32 @@ def planning_limits_record(scenario: Scenario) -> dict | None:
         return None
 
 
+@dataclass(frozen=True)
+class OperatingSpeeds:
+    """The speeds the airframe is planned and flown between, by ascending altitude (true airspeed, m/s): its
+    minimum and maximum operating speed (the measured stall and maximum level speed times the airframe's
+    factors, ``[envelope]``), the planning margins beside the limits a flight is judged by."""
+
+    altitude_m: np.ndarray
+    min_speed_mps: np.ndarray
+    max_speed_mps: np.ndarray
+
+    def at(self, altitude_m) -> tuple[np.ndarray, np.ndarray]:
+        """The minimum and maximum operating speed at each altitude of ``altitude_m``."""
+        return (np.interp(altitude_m, self.altitude_m, self.min_speed_mps),
+                np.interp(altitude_m, self.altitude_m, self.max_speed_mps))
+
+
+def operating_speeds(scenario: Scenario | None) -> OperatingSpeeds | None:
+    """The scenario airframe's :class:`OperatingSpeeds` (its envelope table); None without a scenario or a known airframe."""
+    try:
+        table = load_airframe(scenario.aircraft.name).envelope_table
+    except (AttributeError, ValueError):  # no scenario, or an unknown or malformed airframe (its report says so elsewhere)
+        return None
+    return OperatingSpeeds(np.asarray(table.altitude_m, float), np.asarray(table.min_speed_mps, float),
+                           np.asarray(table.max_speed_mps, float))
+
+
 def cruise_speed_mps(scenario: Scenario) -> float:
     """The scenario airframe's cruise speed: the speed planned paths are time-parameterized at."""
     try:

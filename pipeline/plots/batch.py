@@ -2,9 +2,9 @@
 
 Top view (the job pages' hillshaded terrain, contours) and an altitude profile along the track,
 one colour per planner; planned paths dashed, flown trajectories solid; each job's verdict as a
-marker shape on its track (circle FLYABLE, cross NOT_FLYABLE, square ERROR), the flights'
-sustained violations in their kind's colour, the wind as an arrow, the map's edge when a track
-leaves it.
+marker shape on its track (circle FLYABLE, cross NOT_FLYABLE, square ERROR), start (a flag) and goal
+in the legend, the flights' sustained violations in their kind's colour, the wind as an arrow, the
+map's edge when a track leaves it.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from pipeline.flyability.kinds import kind_names
 from pipeline.flyability.verdict import ERROR, VERDICT_MARKERS
 from pipeline.plots.report import PAGE_DPI, PAGE_WIDTH_IN, TOP_VIEW_RESOLUTION
 from pipeline.plots.reuse import Skeleton, agg_figure, show_colour_scale, skeleton
-from pipeline.plots.terrain import draw_top_view, draw_wind_arrow, figure_png_bytes, mark_endpoints
+from pipeline.plots.terrain import GOAL_STYLE, START_STYLE, draw_top_view, draw_wind_arrow, figure_png_bytes, mark_endpoints
 
 
 @dataclass(frozen=True)
@@ -154,13 +154,18 @@ def _scenario_skeleton() -> Skeleton:
 
 
 def scenario_figure(scenario: Scenario, tracks: list[JobTracks], *, wind=None, dpi: int = PAGE_DPI, reuse: bool = True) -> bytes:
-    """The scenario's terrain with every job's paths, as PNG bytes (the page embeds them).
+    """The scenario's terrain with every job's paths, as PNG bytes (the page embeds them): :func:`draw_scenario_figure`."""
+    return figure_png_bytes(draw_scenario_figure(scenario, tracks, wind=wind, reuse=reuse), dpi=dpi, palette=True)
 
-    Colour = planner; planned dashed, flown solid; the verdict as the marker's shape; the
-    flights' sustained violations as thick segments in the kind's colour; ``wind`` as
-    ``(speed_mps, from_rad, turbulence)`` draws an arrow; tracks that leave the map widen the view
-    and the map's edge is drawn. ``reuse``: on the axes of the process's previous scenario figure
-    (:mod:`pipeline.plots.reuse`), the same picture as on new ones.
+
+def draw_scenario_figure(scenario: Scenario, tracks: list[JobTracks], *, wind=None, reuse: bool = True):
+    """The scenario's terrain with every job's paths: the figure.
+
+    Colour = planner; planned dashed, flown solid; the verdict as the marker's shape; start (a flag)
+    and goal in the legend; the flights' sustained violations as thick segments in the kind's colour;
+    ``wind`` as ``(speed_mps, from_rad, turbulence)`` draws an arrow; tracks that leave the map widen
+    the view and the map's edge is drawn. ``reuse``: on the axes of the process's previous scenario
+    figure (:mod:`pipeline.plots.reuse`), the same picture as on new ones.
     """
     terrain = scenario.terrain
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
@@ -214,6 +219,7 @@ def scenario_figure(scenario: Scenario, tracks: list[JobTracks], *, wind=None, d
 
     handles = [Line2D([], [], color=colours[p], lw=2, label=p) for p in planners]
     handles += [Line2D([], [], color="k", ls="--", lw=1, label="planned"), Line2D([], [], color="k", ls="-", lw=1.6, label="flown")]
+    handles += [Line2D([], [], ls="", **style) for style in (START_STYLE, GOAL_STYLE)]
     handles += [Line2D([], [], ls="", marker=m, color="lightgrey", mec="black", ms=8, label=v) for v, (m, _) in VERDICT_MARKERS.items()]
     handles += [Line2D([], [], color=kind_of(k).colour, lw=5, alpha=0.75, label=f"{kind_of(k).label} violation")
                 for k in kind_names() if k in kinds_seen]
@@ -221,4 +227,4 @@ def scenario_figure(scenario: Scenario, tracks: list[JobTracks], *, wind=None, d
                frameon=False)
     side.text(0.0, 1.01, "altitude profiles (thin lines, shaded: terrain under each track)", transform=side.transAxes,
               fontsize=8, va="bottom")
-    return figure_png_bytes(fig, dpi=dpi, palette=True)
+    return fig

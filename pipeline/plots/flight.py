@@ -19,7 +19,7 @@ import numpy as np
 
 from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
-from pipeline.plots.terrain import draw_top_view, figure_png_bytes
+from pipeline.plots.terrain import draw_top_view, figure_png_bytes, fit_to_canvas
 from planners.geometry import cumulative_arc_length
 
 
@@ -75,7 +75,7 @@ def flight_figure(outcome, terrain: Terrain):
             f"turbulence {outcome.turbulence}")
     fig.suptitle(f"{outcome.scenario}: {outcome.aircraft} flown by {outcome.controller} on {outcome.plant} "
                  f"({wind}; end: {t['termination']})", fontsize=11)
-    return fig
+    return fit_to_canvas(fig)
 
 
 def write_flight_png(path: str | Path, outcome, terrain: Terrain) -> Path:

@@ -14,11 +14,11 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.ticker import FormatStrFormatter, MaxNLocator
+from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
 from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
-from pipeline.plots.terrain import draw_top_view, figure_png_bytes
+from pipeline.plots.terrain import draw_top_view, figure_png_bytes, fit_to_canvas
 
 _NS = {"kml": "http://www.opengis.net/kml/2.2"}
 _STYLES = {"planned path": ("tab:blue", "-", 3.2), "mission": ("gold", "--", 1.8), "flown track": ("tab:red", "-", 0.9)}
@@ -53,7 +53,7 @@ def kml_map_figure(terrain: Terrain, geo, kml_file, *, title: str = ""):
     fig.colorbar(mappable, ax=ax, shrink=0.8, label="terrain height above mean sea level (m)")
     ax.legend(loc="lower left", fontsize=8, framealpha=0.85)
     ax.set_title(title, fontsize=10)
-    return fig
+    return fit_to_canvas(fig)
 
 
 def _lon_lat_axes(ax, terrain: Terrain, geo) -> None:
@@ -68,7 +68,10 @@ def _lon_lat_axes(ax, terrain: Terrain, geo) -> None:
     right = ax.secondary_yaxis("right", functions=(lambda y: a_lat * y + b_lat, lambda v: (v - b_lat) / a_lat))
     for axis in (top.xaxis, right.yaxis):
         axis.set_major_locator(MaxNLocator(5))
-        axis.set_major_formatter(FormatStrFormatter("%.3f"))
+        # as many decimals as the ticks need to differ (a 100 m map's are 1e-4 deg apart), in plain degrees
+        formatter = ScalarFormatter(useOffset=False)
+        formatter.set_scientific(False)
+        axis.set_major_formatter(formatter)
     top.set_xlabel("longitude (deg)")
     right.set_ylabel("latitude (deg)")
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
-from pipeline.plots.terrain import Z_LABEL_ROOM, draw_surface, draw_top_view, figure_png_bytes
+from pipeline.plots.terrain import Z_LABEL_ROOM, draw_surface, draw_top_view, figure_png_bytes, fit_to_canvas
 
 PATH_STYLE = {"color": "tab:blue", "linewidth": 2.2, "label": "planned path"}
 WAYPOINT_STYLE = {"marker": "s", "color": "white", "markeredgecolor": "tab:blue", "markersize": 6, "linestyle": "none", "label": "inner waypoints"}
@@ -47,7 +47,7 @@ def path_figure(terrain: Terrain, samples_m, waypoints_m, *, ceiling_m=None, tit
     ax_3d.legend(loc="upper left", fontsize=8)
     if title:
         fig.suptitle(title)
-    return fig
+    return fit_to_canvas(fig)
 
 
 def _include(ax, samples: np.ndarray) -> None:

@@ -26,8 +26,10 @@ from flightworthy.protocols import Terrain
 from pipeline.flyability.checker import CheckResult
 from pipeline.flyability.kinds import kind as kind_of
 from pipeline.flyability.kinds import kind_names
+from pipeline.flyability.report import OperatingSpeeds
 from pipeline.plots.reuse import Skeleton, agg_figure, show_colour_scale, skeleton
 from pipeline.plots.terrain import draw_surface, draw_top_view, draw_wind_arrow, figure_png_bytes
+from planners.wind import bank_for_curvature_rad
 
 PAGE_WIDTH_IN = 11.0  # figure width; at PAGE_DPI it fills the report page (max-width 1180 px) without scaling
 PAGE_DPI = 100
@@ -287,10 +289,11 @@ def limits_figure(*, planned=None, flown=None, title="", reuse: bool = False):
     # y given: matplotlib then skips measuring the tick labels to place the title
     ax_k.set_title(f"curvature ({methods}); limit {_limit_label('turn radius >=', 1.0 / kappa_limit, 'm', '.0f')}",
                    fontsize=9, y=1.0)
-    ax_g.set_title(f"flight-path angle; {_limit_label('max climb', climb_deg, 'deg', '.1f')}, "
+    ax_g.set_title(f"climb through the air ({'planned: flight-path angle, flown: energy climb' if flown is not None else 'flight-path angle'}); "
+                   f"{_limit_label('max climb', climb_deg, 'deg', '.1f')}, "
                    f"{_limit_label('max descent', descent_deg, 'deg', '.1f')}", fontsize=9, y=1.0)
     ax_k.set_ylabel("curvature (1/m)")
-    ax_g.set_ylabel("flight-path angle (deg)")
+    ax_g.set_ylabel("climb angle (deg)")
     ax_g.set_xlabel(f"distance along track ({unit}); the planned path's violations: band at the bottom"
                     if planned is not None and flown is not None else f"distance along track ({unit})")
     ax_g.locator_params(axis="y", nbins=5)
@@ -302,6 +305,147 @@ def limits_figure(*, planned=None, flown=None, title="", reuse: bool = False):
         ("tab:red", "max curvature"), ("tab:orange", "max climb"), ("tab:purple", "max descent"))]
     handles += [Patch(**SUSTAINED_SHADE, label="sustained violation"), Patch(**TRANSIENT_SHADE, label="transient exceedance")]
     fig.legend(handles=handles, loc="upper center", ncol=len(handles), fontsize=8, frameon=False)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+AIRCRAFT_LIMIT_STYLE = {"linestyle": ":", "linewidth": 1.5}  # what the flight is judged by: the airframe's own
+PLANNING_LIMIT_STYLE = {"linestyle": "-.", "linewidth": 1.1, "alpha": 0.8}  # the planning limits, where they differ
+PLAN_AIR_STYLE = {"color": "tab:blue", "linestyle": "--", "linewidth": 1.1}
+
+
+def _air_skeleton() -> Skeleton:
+    fig = agg_figure(PAGE_WIDTH_IN, 6.4)
+    axes = tuple(fig.subplots(3, 1, sharex=True))
+    fig.subplots_adjust(left=0.075, right=0.985, bottom=0.075, top=0.885, hspace=0.36)
+    return Skeleton(fig, axes, axes)
+
+
+def _shade_time(ax, check: CheckResult, kinds: tuple[str, ...], band: tuple[float, float] = (0.0, 1.0)) -> None:
+    """Shade the check's violations of ``kinds`` over their time span, over the axes' height fraction ``band``."""
+    t = check.t_s
+    half = 0.5 * float(np.median(np.diff(t))) if len(t) > 1 else 0.0  # a one-sample interval shows
+    for v in check.violations:
+        if v.kind in kinds:
+            ax.axvspan(t[v.i_start] - half, t[v.i_end] + half, ymin=band[0], ymax=band[1],
+                       **(SUSTAINED_SHADE if v.sustained else TRANSIENT_SHADE), linewidth=0)
+
+
+def _differs(a: np.ndarray, b: np.ndarray) -> bool:
+    return bool(np.all(np.isfinite(a)) and np.all(np.isfinite(b)) and not np.allclose(a, b, rtol=1e-3))
+
+
+def _range_text(values: np.ndarray, spec: str) -> str:
+    """``30`` or ``20.7-21.7`` (a limit that varies with the altitudes flown)."""
+    low, high = f"{float(np.min(values)):{spec}}", f"{float(np.max(values)):{spec}}"
+    return high if low == high else f"{low}-{high}"
+
+
+def _plan_air(planned: CheckResult) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's airspeed and the bank its turns need through the wind, ``atan(kappa_a V_a^2 / g)`` (a coordinated
+    turn, Beard & McLain 2012, sec. 9.2; docs/flyability.md, "The flight in the air mass")."""
+    airspeed = np.linalg.norm(np.asarray(planned.velocity_mps) - np.asarray(planned.wind_mps), axis=1)
+    kappa = np.where(np.isfinite(planned.curvature_per_m), planned.curvature_per_m, np.nan)
+    return airspeed, bank_for_curvature_rad(kappa, airspeed)
+
+
+def air_figure(*, flown: CheckResult, planned: CheckResult | None = None, operating: OperatingSpeeds | None = None,
+               energy_window_s: float | None = None, title: str = "", reuse: bool = False):
+    """The flight in the air against time: bank (top), airspeed (middle), climb through the air (bottom).
+
+    Each against what the flight is judged by (``flown.limit_series``: the airframe's own limits,
+    dotted) and, where they differ, the planning limits (dash-dot): the planned check's turn at its
+    bank (from ``planned.limits``' curvature at the flight speed), the minimum and maximum operating
+    speed (``operating``), the planned climb and descent. The plan's own bank and climb through the
+    air (timed at its airspeed through the wind) are dashed. The flight's violations shade the whole
+    height, the plan's a band at the bottom.
+    """
+    sk = skeleton("report air", _air_skeleton, reuse=reuse)
+    fig, (ax_b, ax_v, ax_c) = sk.figure, sk.axes
+    series, limit = flown.series, flown.limit_series
+    t, z = flown.t_s, flown.position_m[:, 2]
+    deg = np.degrees
+    speeds = flown.limits.speeds
+    flight_speed = flown.limits.at_altitudes("flight_speed_mps", z) if speeds is not None else None
+    # bank
+    bank_words = ["bank (deg)"]
+    if "bank" in series:
+        ax_b.plot(t, deg(series["bank"]), **FLOWN_STYLE)
+        bank_words.append(f"flown up to {deg(float(np.max(series['bank']))):.1f}")
+        if np.all(np.isfinite(limit["bank"])):  # limits without a bank limit (not an airframe's) draw none
+            ax_b.plot(t, deg(limit["bank"]), color="tab:red", **AIRCRAFT_LIMIT_STYLE)
+            bank_words[-1] += f", limit {_range_text(deg(limit['bank']), '.0f')}"
+    if planned is not None:
+        plan_speed, plan_bank = _plan_air(planned)
+        ax_b.plot(planned.t_s, deg(plan_bank), **PLAN_AIR_STYLE)
+        if flight_speed is not None:
+            turn = bank_for_curvature_rad(planned.limits.at_altitudes("max_curvature_per_m", z), flight_speed)
+            if "bank" not in limit or not np.all(np.isfinite(limit["bank"])) or _differs(turn, limit["bank"]):
+                ax_b.plot(t, deg(turn), color="tab:red", **PLANNING_LIMIT_STYLE)
+                bank_words.append(f"planned turns {_range_text(deg(turn), '.0f')}")
+        _shade_time(ax_b, planned, ("curvature",), (0.0, 0.06))
+    if "load_factor" in series and np.all(np.isfinite(limit["load_factor"])):
+        bank_words.append(f"load factor up to {float(np.max(series['load_factor'])):.2f} g "
+                          f"(the wing holds {float(np.min(limit['load_factor'])):.2f} g or more)")
+    _shade_time(ax_b, flown, ("bank", "load_factor"))
+    ax_b.set_title("; ".join(bank_words), fontsize=9, y=1.0)
+    ax_b.set_ylim(bottom=0.0)
+    # airspeed
+    speed_words = ["airspeed (m/s)"]
+    if "low_airspeed" in series:
+        ax_v.plot(t, series["low_airspeed"], **FLOWN_STYLE)
+        speed_words.append(f"flown {float(np.min(series['low_airspeed'])):.1f}-{float(np.max(series['low_airspeed'])):.1f}")
+        stall = limit["low_airspeed"]
+        if np.any(stall > 0):
+            ax_v.plot(t, stall, color="tab:red", **AIRCRAFT_LIMIT_STYLE)
+            speed_words.append(f"stall {_range_text(stall, '.1f')}")
+    if "high_airspeed" in limit and np.all(np.isfinite(limit["high_airspeed"])):
+        ax_v.plot(t, limit["high_airspeed"], color="tab:purple", **AIRCRAFT_LIMIT_STYLE)
+        speed_words.append(f"max level speed {_range_text(limit['high_airspeed'], '.1f')}")
+    if operating is not None:
+        low, high = operating.at(z)
+        ax_v.plot(t, low, color="tab:red", **PLANNING_LIMIT_STYLE)
+        ax_v.plot(t, high, color="tab:purple", **PLANNING_LIMIT_STYLE)
+        speed_words.append(f"operating {_range_text(low, '.1f')} to {_range_text(high, '.1f')}")
+    if planned is not None:
+        ax_v.plot(planned.t_s, plan_speed, **PLAN_AIR_STYLE)
+    _shade_time(ax_v, flown, ("low_airspeed", "high_airspeed"))
+    ax_v.set_title("; ".join(speed_words), fontsize=9, y=1.0)
+    # climb through the air
+    climb_words = ["climb through the air (deg)"]
+    energy = bool(energy_window_s)  # the flown check read its climb from the energy height over this window
+    if "climb" in series:
+        ax_c.plot(t, deg(series["climb"]), **FLOWN_STYLE)
+        ax_c.plot(t, deg(limit["climb"]), color="tab:orange", **AIRCRAFT_LIMIT_STYLE)
+        ax_c.plot(t, -deg(limit["descent"]), color="tab:purple", **AIRCRAFT_LIMIT_STYLE)
+        climb_words.append(f"flown{f' (energy climb over {energy_window_s:.1f} s)' if energy else ''}: "
+                           f"limits {_range_text(deg(limit['climb']), '.1f')} up, {_range_text(deg(limit['descent']), '.1f')} down")
+    if planned is not None:
+        ax_c.plot(planned.t_s, deg(planned.climb_rad), **PLAN_AIR_STYLE)
+        plan_climb = deg(planned.limits.at_altitudes("max_climb_rad", z))
+        plan_descent = deg(planned.limits.at_altitudes("max_descent_rad", z))
+        if "climb" not in limit or _differs(plan_climb, deg(limit["climb"])) or _differs(plan_descent, deg(limit["descent"])):
+            ax_c.plot(t, plan_climb, color="tab:orange", **PLANNING_LIMIT_STYLE)
+            ax_c.plot(t, -plan_descent, color="tab:purple", **PLANNING_LIMIT_STYLE)
+            climb_words.append(f"planned {_range_text(plan_climb, '.1f')} up, {_range_text(plan_descent, '.1f')} down")
+        _shade_time(ax_c, planned, ("climb", "descent"), (0.0, 0.06))
+    _shade_time(ax_c, flown, ("climb", "descent"))
+    ax_c.set_title("; ".join(climb_words), fontsize=9, y=1.0)
+    ax_c.axhline(0.0, color="grey", linewidth=0.6)
+    ax_c.set_xlabel("time (s)" + ("; the plan's violations: band at the bottom" if planned is not None else ""))
+    t_end = max(float(t[-1]), float(planned.t_s[-1]) if planned is not None else 0.0)
+    ax_c.set_xlim(0.0, t_end)
+    for ax in (ax_b, ax_v, ax_c):
+        ax.locator_params(axis="y", nbins=4)
+        ax.grid(alpha=0.3)
+    handles = [plt.Line2D([], [], **FLOWN_STYLE)]
+    if planned is not None:
+        handles.append(plt.Line2D([], [], **PLAN_AIR_STYLE, label="plan (timed at its airspeed through the wind)"))
+    handles += [plt.Line2D([], [], color="dimgrey", **AIRCRAFT_LIMIT_STYLE, label="airframe's limit (the flight's)"),
+                plt.Line2D([], [], color="dimgrey", **PLANNING_LIMIT_STYLE, label="planning limit"),
+                Patch(**SUSTAINED_SHADE, label="sustained violation"), Patch(**TRANSIENT_SHADE, label="transient exceedance")]
+    fig.legend(handles=handles, loc="upper center", ncol=(len(handles) + 1) // 2, fontsize=8, frameon=False)
     if title:
         fig.suptitle(title)
     return fig
@@ -332,11 +476,13 @@ def cross_track_figure(t_s, series_m: dict, *, title="", reuse: bool = False):
 
 
 def report_figures(terrain: Terrain, *, planned=None, flown=None, cross_track=None, start_m=None, goal_m=None,
-                   ceiling_m=None, wind=None, dpi: int = PAGE_DPI, reuse: bool = True) -> dict[str, bytes]:
+                   ceiling_m=None, wind=None, operating: OperatingSpeeds | None = None, energy_window_s: float | None = None,
+                   dpi: int = PAGE_DPI, reuse: bool = True) -> dict[str, bytes]:
     """All figures of a report as ``{caption: PNG bytes}``, in reading order.
 
     ``cross_track`` is ``(t_s, {column name: errors})`` of the flight, if known; ``wind`` as in
-    :func:`overview_figure`. Each figure is drawn once at the page's width and written as a
+    :func:`overview_figure`; with a flight, :func:`air_figure` (``operating``, ``energy_window_s``: its
+    planning speeds and the energy window of its climb). Each figure is drawn once at the page's width and written as a
     256-colour PNG (docs/performance.md, "Jobs and reports"); ``reuse``: on the axes of the
     process's previous report (:mod:`pipeline.plots.reuse`), the same picture as on new ones.
     """
@@ -345,9 +491,12 @@ def report_figures(terrain: Terrain, *, planned=None, flown=None, cross_track=No
             terrain, planned=planned, flown=flown, start_m=start_m, goal_m=goal_m, ceiling_m=ceiling_m, wind=wind,
             reuse=reuse),
         "Altitude along the track": lambda: altitude_profile_figure(planned=planned, flown=flown, reuse=reuse),
-        "Curvature and flight-path angle along the track": lambda: limits_figure(planned=planned, flown=flown,
+        "Curvature and climb along the track": lambda: limits_figure(planned=planned, flown=flown,
                                                                                   reuse=reuse),
     }
+    if flown is not None:
+        makers["The flight in the air: bank, airspeed and climb through the air against their limits"] = lambda: air_figure(
+            flown=flown, planned=planned, operating=operating, energy_window_s=energy_window_s, reuse=reuse)
     if cross_track is not None:
         makers["Cross-track error"] = lambda: cross_track_figure(*cross_track, reuse=reuse)
     return {caption: figure_png_bytes(make(), dpi=dpi, palette=True) for caption, make in makers.items()}

@@ -20,12 +20,24 @@ import matplotlib.colors
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.colors import LightSource
+from matplotlib.path import Path as MarkerPath
 
 from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
 
 TERRAIN_CMAP = "terrain"
-START_STYLE = {"marker": "o", "color": "tab:green", "markeredgecolor": "black", "markersize": 9, "label": "start"}
+
+
+def _flag_marker() -> MarkerPath:
+    """A flag whose pole stands on the marked point: a shape no verdict or violation marker has (a batch's
+    scenario figure marks each job's verdict with a filled circle, cross or square)."""
+    pole = MarkerPath([(-0.07, 0.0), (0.07, 0.0), (0.07, 1.0), (-0.07, 1.0), (-0.07, 0.0)], closed=True)
+    pennant = MarkerPath([(0.07, 1.0), (0.95, 0.78), (0.07, 0.56), (0.07, 1.0)], closed=True)
+    return MarkerPath.make_compound_path(pole, pennant)
+
+
+START_STYLE = {"marker": _flag_marker(), "color": "tab:green", "markeredgecolor": "black", "markersize": 20,
+               "label": "start"}
 GOAL_STYLE = {"marker": "*", "color": "tab:red", "markeredgecolor": "black", "markersize": 14, "label": "goal"}
 
 
@@ -118,17 +130,22 @@ def label_3d_axes(ax3d) -> None:
 
 
 def draw_wind_arrow(ax, speed_mps: float, from_rad: float, turbulence: str | None = None) -> None:
-    """An arrow in the top view's upper right corner pointing where the wind blows, labelled with
-    its speed and meteorological direction (where it blows from, clockwise from north); nothing in calm air."""
-    if not speed_mps or speed_mps <= 0.0:
+    """An arrow in the top view's upper right corner pointing where the wind blows, labelled with its
+    speed, meteorological direction (where it blows from, clockwise from north) and the turbulence level;
+    in calm air nothing, or only the turbulence where there is some."""
+    turbulent = bool(turbulence) and turbulence != "none"
+    windy = bool(speed_mps) and speed_mps > 0.0
+    if not windy and not turbulent:
         return
-    to_east, to_north = -np.sin(from_rad), -np.cos(from_rad)  # blows towards the opposite of "from"
     x_c, y_c, half = 0.88, 0.86, 0.07  # axes fraction
-    ax.annotate("", xy=(x_c + half * to_east, y_c + half * to_north), xytext=(x_c - half * to_east, y_c - half * to_north),
-                xycoords="axes fraction", arrowprops={"arrowstyle": "-|>", "color": "navy", "lw": 2.2})
-    text = f"wind {speed_mps:g} m/s\nfrom {np.degrees(from_rad) % 360:.0f} deg"
-    if turbulence and turbulence != "none":
-        text += f"\n{turbulence} turbulence"
+    if windy:
+        to_east, to_north = -np.sin(from_rad), -np.cos(from_rad)  # blows towards the opposite of "from"
+        ax.annotate("", xy=(x_c + half * to_east, y_c + half * to_north), xytext=(x_c - half * to_east, y_c - half * to_north),
+                    xycoords="axes fraction", arrowprops={"arrowstyle": "-|>", "color": "navy", "lw": 2.2})
+        text = f"wind {speed_mps:g} m/s\nfrom {np.degrees(from_rad) % 360:.0f} deg\n"
+    else:
+        text = "calm\n"
+    text += f"{turbulence} turbulence" if turbulent else "no turbulence"
     ax.text(x_c, y_c - 0.11, text, transform=ax.transAxes, ha="center", va="top", fontsize=7, color="navy",
             bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.75})
 
@@ -165,6 +182,43 @@ def terrain_figure(terrain: Terrain, *, start_m=None, goal_m=None, ceiling_m=Non
     ax_3d.set_title("3-D surface" + (f" (z axis up to ceiling {ceiling_m:g} m)" if ceiling_m is not None else ""))
     if title:
         fig.suptitle(title)
+    return fit_to_canvas(fig)
+
+
+def overflow_in(fig) -> tuple[float, float, float, float]:
+    """How far the drawn figure's artists reach beyond its canvas, inches: ``(left, bottom, right, top)``
+    (0 where they stay on it), from the figure's tight bounding box after a layout pass."""
+    fig.draw_without_rendering()
+    box = fig.get_tightbbox(fig.canvas.get_renderer())
+    width_in, height_in = fig.get_size_inches()
+    return (max(0.0, -box.x0), max(0.0, -box.y0), max(0.0, box.x1 - width_in), max(0.0, box.y1 - height_in))
+
+
+def fit_to_canvas(fig, *, pad_in: float = 0.03, rounds: int = 4):
+    """Keep a constrained-layout figure's labels on its canvas; returns the figure.
+
+    The layout does not always see what it has to leave room for (mplot3d's axes, equal-aspect maps,
+    a 3-D title beside a map: ``plan paper``'s path.png lost its x label), so where the drawn figure's
+    tight bounding box leaves the canvas the layout's rectangle shrinks by the overflow (and ``pad_in``)
+    and the figure is laid out again. A 3-D axes' extent depends on where the last layout put it, so one
+    draw's result may differ from the next's: the figure is done when two draws in a row stay on the canvas."""
+    engine = fig.get_layout_engine()
+    if engine is None or "rect" not in engine.get():
+        return fig
+    width_in, height_in = fig.get_size_inches()
+    clean = 0
+    for _ in range(2 * rounds):
+        left, bottom, right, top = overflow_in(fig)
+        if max(left, bottom, right, top) <= 0.0:
+            clean += 1
+            if clean == 2:
+                break
+            continue
+        clean = 0
+        dx0, dy0 = (left + pad_in) / width_in if left else 0.0, (bottom + pad_in) / height_in if bottom else 0.0
+        dx1, dy1 = (right + pad_in) / width_in if right else 0.0, (top + pad_in) / height_in if top else 0.0
+        x0, y0, w, h = engine.get()["rect"]
+        engine.set(rect=(x0 + dx0, y0 + dy0, w - dx0 - dx1, h - dy0 - dy1))
     return fig
 
 

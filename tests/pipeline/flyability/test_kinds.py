@@ -71,7 +71,7 @@ def test_a_new_kind_is_checked_reported_and_drawn():
         assert made.report["checks"]["flown"]["max_ground_speed_mps"] == violation.worst
         # the HTML tables: the violation's row in its units, the limit and the flight's extreme
         assert "<td class='l'>ground_speed</td>" in made.html and "<td>35.0</td><td>30.0</td><td>-5.0</td><td class='l'>m/s</td>" in made.html
-        assert "<th class='l'>max ground speed (m/s)</th><td class='l'>30.0</td>" in made.html
+        assert "<th class='l'>max ground speed (m/s)</th><td>30.0</td><td>30.0</td>" in made.html  # the plan's and the flight's
         assert "<th class='l'>max ground speed (m/s)</th><td>35.0</td>" in made.html
         # the overview figure marks the interval in the kind's colour and names it in the legend
         from matplotlib.colors import to_rgba

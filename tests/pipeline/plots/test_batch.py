@@ -63,3 +63,30 @@ def test_a_flight_log_is_read_by_its_column_names_and_a_broken_one_gives_no_trac
     for text in ("", "t_s,x_m,y_m,z_m\n", "t_s,x_m,y_m\n0,1,2\n", "t_s,x_m,y_m,z_m\n0,1,2,x\n", "t_s,x_m,y_m,z_m\n0,1,2,3\n1,2\n"):
         log.write_text(text)
         assert read_flown(tmp_path) is None, repr(text)
+
+
+def test_start_and_goal_are_in_the_legend_and_the_start_looks_like_no_verdict():
+    from matplotlib.markers import MarkerStyle
+
+    from pipeline.config.scenario import load_scenario
+    from pipeline.flyability.verdict import VERDICT_MARKERS
+    from pipeline.plots.batch import draw_scenario_figure
+
+    fig = draw_scenario_figure(load_scenario("open_plains"), [_track("cmaes", "FLYABLE", 0.0)], reuse=False)
+    (legend,) = fig.legends
+    entries = {text.get_text(): handle for text, handle in zip(legend.get_texts(), legend.legend_handles)}
+    assert {"start", "goal", "FLYABLE", "NOT_FLYABLE", "ERROR"} <= set(entries)
+
+    def outline(marker) -> np.ndarray:
+        style = MarkerStyle(marker)
+        return style.get_path().transformed(style.get_transform()).vertices
+
+    start = outline(entries["start"].get_marker())
+    for verdict, (marker, _) in VERDICT_MARKERS.items():
+        shape = outline(marker)
+        assert shape.shape != start.shape or not np.allclose(shape, start), f"the start marker is {verdict}'s"
+    # and on the map the start is drawn with that marker at the scenario's start
+    top = fig.axes[0]
+    (start_line,) = [line for line in top.lines if line.get_label() == "start"]
+    assert np.allclose(outline(start_line.get_marker()), start)
+    assert tuple(start_line.get_xydata()[0]) == (150.0, 150.0)

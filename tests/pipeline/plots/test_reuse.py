@@ -52,10 +52,11 @@ def _figures(job: dict, *, reuse: bool) -> dict[str, bytes]:
 
 
 @pytest.fixture(scope="module")
-def jobs() -> tuple[dict, dict]:
-    """Two reports that differ in everything drawn: a plan and a weaving flight with violations, wind and
+def jobs() -> tuple[dict, dict, dict]:
+    """Three reports that differ in everything drawn: a plan and a weaving flight with violations, wind and
     a climb (a log curvature axis), against a turn planned alone that leaves the map (a linear curvature axis,
-    no flight, no cross-track figure)."""
+    no flight, no air or cross-track figure), and a turning flight judged by an airframe's own limits (its
+    bank, airspeed and climb against limit lines the first flight's limits do not have)."""
     planned_a = line(climb_rate_mps=6.0, climb_window=(10.0, 14.0))
     flown_a = _weave(line(climb_rate_mps=5.0, climb_window=(11.0, 15.0)), 40.0, 20.0)
     made_a = make_check_report(CheckRequest(terrain=Hills(), limits=LIMITS, planned=planned_a, flown=flown_a, figures=False))
@@ -64,23 +65,32 @@ def jobs() -> tuple[dict, dict]:
     planned_b = _arc(500.0, 60.0, 80.0)
     made_b = make_check_report(CheckRequest(terrain=Hills(), limits=LIMITS, planned=planned_b, figures=False))
     job_b = {"planned": made_b.planned, "start_m": (0.0, 0.0, 80.0), "goal_m": (70.6, 995.0, 80.0), "ceiling_m": 300.0}
-    return job_a, job_b
+    from pipeline.config.scenario import load_scenario
+    from pipeline.flyability.limits import aircraft_limits
+
+    flown_c = _arc(150.0, 50.0, 120.0)
+    made_c = make_check_report(CheckRequest(terrain=Hills(), limits=LIMITS, flown=flown_c, figures=False,
+                                            flown_limits=aircraft_limits(load_scenario("open_plains"))))
+    job_c = {"flown": made_c.flown, "start_m": (0.0, 0.0, 120.0), "wind": (3.0, math.radians(90.0), "light")}
+    return job_a, job_b, job_c
 
 
 def test_a_report_drawn_on_reused_axes_is_the_picture_drawn_on_new_ones(jobs):
-    job_a, job_b = jobs
-    new_a, new_b = _figures(job_a, reuse=False), _figures(job_b, reuse=False)
+    job_a, job_b, job_c = jobs
+    new_a, new_b, new_c = (_figures(job, reuse=False) for job in jobs)
     forget_skeletons()
     first_a = _figures(job_a, reuse=True)
     then_b = _figures(job_b, reuse=True)
+    then_c = _figures(job_c, reuse=True)
     again_a = _figures(job_a, reuse=True)
-    assert list(new_a) == list(first_a) == list(again_a) and len(new_a) == 4 and len(new_b) == 3
+    assert list(new_a) == list(first_a) == list(again_a) and len(new_a) == 5 and len(new_b) == 3 and len(new_c) == 4
     for caption in new_a:
         assert first_a[caption] == new_a[caption], caption
-        assert again_a[caption] == new_a[caption], f"{caption}: drawn again after another report, it changed"
-    for caption in new_b:  # nothing of report A left on B's figures (its flight, legend, colour scale, limits)
-        assert then_b[caption] == new_b[caption], caption
-    assert all(then_b[c] != new_a[c] for c in new_b)
+        assert again_a[caption] == new_a[caption], f"{caption}: drawn again after other reports, it changed"
+    for later, new in ((then_b, new_b), (then_c, new_c)):  # nothing of an earlier report left (its flight, legend, limits)
+        for caption in new:
+            assert later[caption] == new[caption], caption
+        assert all(later[c] != new_a[c] for c in new)
 
 
 def test_report_figures_are_page_width_palette_pngs(jobs):
