@@ -96,7 +96,7 @@ def test_job_files_summary_and_html_pages(runs):
 
 def test_pages_link_each_other_relatively_and_stay_small(runs):
     """job -> its scenario and the index, scenario -> index and jobs; every link relative; a job page
-    with its four figures under 400 kB (docs/performance.md, "Jobs and reports")."""
+    with its five figures under 400 kB (docs/performance.md, "Jobs and reports")."""
     out = runs["root"] / "process"
     scenario = runs["jobs"][0].scenario
     assert "href='../index.html'" in (out / scenario / "report.html").read_text()
@@ -105,4 +105,4 @@ def test_pages_link_each_other_relatively_and_stay_small(runs):
         assert "<a href='../../report.html'>" in page and "<a href='../../../index.html'>" in page
         assert (out / job.rel_dir / "../../report.html").resolve() == (out / scenario / "report.html").resolve()
         assert not re.search(r"href=['\"](/|https?:|file:)", page)
-        assert page.count("data:image/png;base64,") == 4 and len(page.encode()) <= 400_000
+        assert page.count("data:image/png;base64,") == 5 and len(page.encode()) <= 400_000

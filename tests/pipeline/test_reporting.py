@@ -64,7 +64,7 @@ def test_report_html_is_self_contained(made, tmp_path):
     first_heading = re.search(r"<h1[^>]*>(.*?)</h1>", text).group(1)
     assert first_heading.startswith(NOT_FLYABLE)
     sources = re.findall(r"src=['\"]([^'\"]*)['\"]", text)
-    assert len(sources) == 4  # overview, altitude profile, curvature/climb, cross-track
+    assert len(sources) == 5  # overview, altitude profile, curvature/climb, the flight in the air, cross-track
     assert all(s.startswith("data:image/png;base64,") for s in sources)
     assert not re.search(r"(href|src)=['\"](https?:|//|file:)", text)
     assert "<link" not in text and "<script" not in text
