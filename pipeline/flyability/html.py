@@ -332,8 +332,9 @@ def _air_section(report: Mapping) -> str:
         w = settings.get("wind") or {}
         wind = wind_text(w.get("speed_mps"), w.get("from_deg", 0.0), w.get("turbulence"))
     east, north = (round(float(c), 1) + 0.0 for c in (air.get("wind_mps") or (0.0, 0.0))[:2])  # + 0.0: no "-0.0"
-    lines = [f"{wind[0].upper()}{wind[1:]}" + (f" (map axes: {east:.1f} m/s east, {north:.1f} m/s north)" if east or north else "")
-             + "; the plan is timed at its airspeed through the steady wind."]
+    windy = bool(east or north)
+    lines = [f"{wind[0].upper()}{wind[1:]}" + (f" (map axes: {east:.1f} m/s east, {north:.1f} m/s north)" if windy else "")
+             + "; the plan is timed at its airspeed" + (" through the steady wind." if windy else ".")]
     if report.get("checks", {}).get("flown") is not None:
         window = air.get("energy_window_s")
         lines.append("The flight is judged by the airframe's own limits (bank, airspeed, load factor and the climb "
