@@ -9,7 +9,7 @@ import re
 import pytest
 
 from pipeline.flyability.html import page_identity, render_html
-from tests.pipeline.plots.figure_cases import windy_turn_report
+from tests.helpers.figure_cases import windy_turn_report
 
 
 def _title(page: str) -> str:

@@ -11,7 +11,7 @@ import pytest
 
 from pipeline.flyability.report import operating_speeds
 from pipeline.plots.report import air_figure
-from tests.pipeline.plots.figure_cases import windy_turn_report
+from tests.helpers.figure_cases import windy_turn_report
 
 
 @pytest.fixture(scope="module")

@@ -1,14 +1,14 @@
 """Every figure keeps its labels on its canvas: the drawn figure's tight bounding box (every artist: tick
 labels, axis labels, titles, legends, colour bars) against the figure's own box. The report figures
 (pipeline/plots/report.py), ``plan paper``'s path.png, ``export --map-png``, a batch scenario page's
-figure and terrain.png, drawn from realistic inputs (tests/pipeline/plots/figure_cases.py)."""
+figure and terrain.png, drawn from realistic inputs (tests/helpers/figure_cases.py)."""
 
 from __future__ import annotations
 
 import pytest
 
 from pipeline.plots.terrain import overflow_in
-from tests.pipeline.plots.figure_cases import figure_makers
+from tests.helpers.figure_cases import figure_makers
 
 PIXEL_IN = 0.01  # one pixel at the pages' 100 dpi
 
