@@ -299,6 +299,7 @@ def error_result(spec: JobSpec, message: str, details: str = "", *, stage: str =
         from pipeline.flyability.report import error_report  # noqa: PLC0415
 
         report = error_report(message, stage=stage, seed=spec.seed, traceback_text=details or None)
+        report["batch"] = {"job": spec.to_dict()}  # the page's title says which job failed (the full record follows)
         page = render_html(report, links=job_page_links(spec.rel_dir))
     except Exception:  # noqa: BLE001 (the report module itself may be what is broken)
         report = {
@@ -376,7 +377,7 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
     from pipeline.flyability.limits import scenario_limits  # noqa: PLC0415
     from pipeline.flyability.report import cruise_speed_mps, planned_from  # noqa: PLC0415
     from pipeline.planning import plan, read_path_json, resolve_budget, write_path_json  # noqa: PLC0415
-    from pipeline.reporting import make_check_report, mean_wind_mps  # noqa: PLC0415
+    from pipeline.reporting import make_check_report, mean_wind_mps, refinement_record  # noqa: PLC0415
 
     phase = PhaseFile(job_dir)
     phase("planning")
@@ -414,7 +415,7 @@ def plan_and_fly(spec: JobSpec, job_dir: Path, log: logging.Logger) -> JobResult
 
     t0, c0 = time.perf_counter(), time.process_time()
     phase("reporting")
-    record = _refinement_record(planned_path, scenario, speed_mps, job.wind_mps)
+    record = refinement_record(planned_path, scenario, speed_mps, job.wind_mps)
     made = make_check_report(_request(job, flight, spec.seed, record, job_page_links(spec.rel_dir)))
     log.info("checked: %s (%s) (%.2f s)", made.verdict.verdict, "; ".join(made.verdict.reasons) or "no violation", time.perf_counter() - t0)
     log.info("  checking and drawing took %.2f s CPU", time.process_time() - c0)
@@ -506,7 +507,7 @@ def _fly_monte_carlo(job: _JobPlan, job_dir: Path) -> JobResult:
 
     spec, log = job.spec, job.log
     count = spec.monte_carlo.flights
-    record = _refinement_record(job.planned_path, job.scenario, job.speed_mps)  # the same plan for every flight
+    record = refinement_record(job.planned_path, job.scenario, job.speed_mps, job.wind_mps)  # the same plan for every flight
 
     def fly_one(index: int, seed: int, folder: Path):
         log.info("flight %d of %d: turbulence seed %d -> %s", index + 1, count, seed, flight_folder(index))
@@ -523,31 +524,6 @@ def _fly_monte_carlo(job: _JobPlan, job_dir: Path) -> JobResult:
     metrics = MonteCarloMetrics(flights=estimate.count, flyable=estimate.flyable, worst_index=worst.index, worst_seed=worst.seed)
     return JobResult(report=made.report, html=made.html,
                      metrics=_job_metrics(job, made.worst, record, monte_carlo=metrics, verdict=estimate.verdict))
-
-
-def _plan_summary(check_result) -> dict:
-    """Sustained planned violations by kind and whether the plan alone would be judged FLYABLE."""
-    from pipeline.flyability.verdict import FLYABLE, decide  # noqa: PLC0415
-
-    counts: dict[str, int] = {}
-    for violation in check_result.sustained:
-        counts[violation.kind] = counts.get(violation.kind, 0) + 1
-    return {"flyable": decide(planned=check_result).verdict == FLYABLE, "violations": counts}
-
-
-def _refinement_record(planned_path, scenario: Scenario, speed_mps: float, wind_mps=None) -> dict:
-    """report.json's ``refinement``: path.json's record and the planned checks (in the job's wind) of the raw
-    and the flown path."""
-    from pipeline.flyability.checker import check  # noqa: PLC0415
-    from pipeline.flyability.limits import judging_limits  # noqa: PLC0415
-    from pipeline.flyability.report import planned_from  # noqa: PLC0415
-
-    limits = judging_limits(scenario)
-    flown = check(planned_from(planned_path, speed_mps, wind_mps), limits, scenario.terrain, source="planned", wind_mps=wind_mps)
-    raw = flown if planned_path.raw is planned_path else check(planned_from(planned_path.raw, speed_mps, wind_mps), limits,
-                                                               scenario.terrain, source="planned", wind_mps=wind_mps)
-    return {"method": "none", "status": "off", **(planned_path.refinement or {}),
-            "raw_planned": _plan_summary(raw), "refined_planned": _plan_summary(flown)}
 
 
 def shown_flight_dir(job_dir: Path) -> Path:
