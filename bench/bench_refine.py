@@ -32,6 +32,7 @@ if __package__ in (None, ""):  # allow `python bench/bench_refine.py`
 from bench.machine import cpu_ticks, steal_share
 from pipeline.config.batch_file import default_suite, load_suite
 from pipeline.config.scenario import load_scenario
+from pipeline.errors import NoPathFound
 from pipeline.flyability.limits import scenario_limits
 from pipeline.io import write_json_atomic
 from pipeline.planning import plan, refine_problem, refine_settings
@@ -49,7 +50,11 @@ def measure(name: str, planner: str, seed: int, first: bool) -> dict:
     scenario = load_scenario(name)
     limits = scenario_limits(scenario)
     t0, c0 = time.perf_counter(), time.process_time()
-    raw = plan(scenario, planner=planner, seed=seed, limits=limits, refine="none").result.best_path
+    try:
+        raw = plan(scenario, planner=planner, seed=seed, limits=limits, refine="none").result.best_path
+    except NoPathFound as error:  # nothing to refine (a batch job's ERROR at stage planning)
+        return {"scenario": name, "planner": planner, "seed": seed, "status": "no_path", "no_path": str(error),
+                "plan_wall_s": time.perf_counter() - t0, "plan_cpu_s": time.process_time() - c0, "first_in_scenario": first}
     plan_wall_s, plan_cpu_s = time.perf_counter() - t0, time.process_time() - c0
     problem = refine_problem(scenario, limits)
     c0 = time.process_time()
@@ -69,12 +74,14 @@ def measure(name: str, planner: str, seed: int, first: bool) -> dict:
     }
 
 
-def summary(rows: list[dict]) -> dict:
+def summary(all_rows: list[dict]) -> dict:
+    rows = [r for r in all_rows if r["status"] != "no_path"]
     wall = np.array([r["refine_wall_s"] for r in rows])
     cpu = np.array([r["refine_cpu_s"] for r in rows])
     converged = [r for r in rows if r["converged"]]
     return {
-        "paths": len(rows),
+        "paths": len(rows), "planner_found_no_path": len(all_rows) - len(rows),
+        "converged_or_raw_kept_rate": sum(r["status"] in ("converged", "kept_raw") for r in rows) / len(rows),
         "refine_wall_median_s": float(np.median(wall)), "refine_wall_p95_s": float(np.percentile(wall, 95)),
         "refine_cpu_median_s": float(np.median(cpu)), "refine_cpu_p95_s": float(np.percentile(cpu, 95)),
         "refine_cpu_median_first_in_scenario_s": float(np.median([r["refine_cpu_s"] for r in rows if r["first_in_scenario"]])),
@@ -108,6 +115,9 @@ def main(argv: list[str] | None = None) -> int:
             for seed in range(args.seed, args.seed + args.seeds):
                 r = measure(name, planner, seed, first=planner == planners[0] and seed == args.seed)
                 rows.append(r)
+                if r["status"] == "no_path":
+                    print(f"{name:16s} {planner:8s} {seed:4d} no path found by the planner ({r['plan_wall_s']:.1f} s)", flush=True)
+                    continue
                 print(f"{r['scenario']:16s} {r['planner']:8s} {seed:4d} {r['status']:14s} {r['iterations']:4d} {r['plan_wall_s']:7.2f} "
                       f"{r['refine_wall_s']:8.2f} {r['refine_cpu_s']:6.2f} {r['raw_length_ratio']:7.3f} {r['flown_length_ratio']:6.3f}  "
                       f"{len(r['raw_violations'])} -> {len(r['flown_violations'])}  {r['start']}", flush=True)

@@ -23,6 +23,9 @@ Feasible by construction, within these bounds (all at the fitness's planning mar
 * turns: OMPL's turn radius ``R_h = 1 / (HORIZONTAL_SHARE m kappa_max)``, ``kappa_max`` the
   largest curvature limit over the altitudes the path may use (from the lowest of the ends and the
   terrain up to HEADROOM_CLEARANCES planned clearances above the highest, or the ceiling);
+* in a steady wind (the fitness's ``wind_mps``) the limits are the ground track's that keep the
+  air-relative ones on every course (:func:`planners.wind.ground_track_limits`: the curvature times
+  ``(V_a / (V_a + W))^2``, the climb and descent as ground gradients at ``V_a + W``);
 * climb and descent: ``m`` times the smallest climb and descent limits over those altitudes. OMPL's
   space takes one symmetric flight-path limit (the wheel binds only that constructor): the limit of
   the goal's direction (the climb limit when the goal is above the start), so that its helices climb
@@ -75,6 +78,7 @@ from ompl import util as ou
 from flightworthy.settings import Problem, SettingsError
 from planners.optimizer import MAX_EVALUATIONS, Bounds, OptimizeResult, Progress, require, settings_from_mapping
 from planners.path import Path, PathSamples, SplineBasis
+from planners.wind import ground_track_limits
 
 HORIZONTAL_SHARE = 0.8  # of the planned curvature limit, for turns (OMPL's radius; 0.7 finds no climbing turn on front_spiral)
 VERTICAL_SHARE = 0.32  # for the smoothed pull-ups and push-overs; together sqrt(0.8^2 + 0.32^2) = 0.86: room for the
@@ -451,7 +455,8 @@ def flight_box(fitness, settings: OMPLSettings) -> FlightBox:
     # clearances (a smaller space to search, and the better limits of lower air); never above the ceiling
     needed_m = max(fitness.start_m[2], fitness.goal_m[2], float(heights.max())) + HEADROOM_CLEARANCES * fitness.planned_clearance_m
     high_m = min(fitness.ceiling_m, needed_m)
-    kappa, climb, descent = _worst_limits(fitness, low_m, high_m)
+    # the fitness judges the path through the air: a ground-track plan keeps that on every course
+    kappa, climb, descent = ground_track_limits(*_worst_limits(fitness, low_m, high_m), fitness.wind_mps, fitness.airspeed_mps)
     m = fitness.planning_margin
     turn_radius_m = 1.0 / (HORIZONTAL_SHARE * m * kappa)
     climb, descent = m * climb, m * descent

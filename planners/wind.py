@@ -93,3 +93,25 @@ def bank_for_curvature_rad(curvature_per_m, airspeed_mps, g_mps2: float = GRAVIT
     """The bank of a coordinated turn of air curvature ``kappa_a`` at ``V_a``: ``atan(kappa_a V_a^2 / g)``."""
     return np.arctan(np.asarray(curvature_per_m, float) * np.asarray(airspeed_mps, float) ** 2 / g_mps2)
 
+
+
+def ground_track_limits(max_curvature_per_m: float, max_climb_rad: float, max_descent_rad: float, wind_mps,
+                        airspeed_mps: float) -> tuple[float, float, float]:
+    """Limits on a ground track that keep the air-relative ones on every course through a steady wind.
+
+    With ``W`` the horizontal wind speed the ground speed is at most ``V_a + W``; a ground-track
+    curvature ``kappa_g`` needs at most ``kappa_a = kappa_g V_g^2 / V_a^2`` through the air (the ground
+    acceleration is the air's, ``|v_a x a| <= V_a |a|``), so ``kappa_g <= kappa_max (V_a / (V_a + W))^2``
+    keeps the turn; a climb at ``gamma_a`` gains ``V_a sin(gamma_a)`` per second over at most
+    ``V_a cos(gamma_a) + W`` of ground, so the ground gradient ``tan(gamma_g) <= sin(gamma) / (cos(gamma)
+    + W / V_a)`` keeps the climb (and the descent alike). For a planner whose paths are built from
+    ground-track primitives (Dubins and Owen paths): conservative where the wind is not behind."""
+    wind_h_mps = float(np.hypot(wind_mps[0], wind_mps[1]))
+    if wind_h_mps == 0.0:
+        return max_curvature_per_m, max_climb_rad, max_descent_rad
+    ratio = airspeed_mps / (airspeed_mps + wind_h_mps)
+
+    def gradient(angle_rad: float) -> float:
+        return float(np.arctan2(np.sin(angle_rad), np.cos(angle_rad) + wind_h_mps / airspeed_mps))
+
+    return max_curvature_per_m * ratio**2, gradient(max_climb_rad), gradient(max_descent_rad)
