@@ -503,6 +503,7 @@ def _fly_monte_carlo(job: _JobPlan, job_dir: Path) -> JobResult:
     """The plan flown with each of the job's turbulence seeds (:mod:`pipeline.batch.monte_carlo`)."""
     from pipeline.batch.monte_carlo import fly_plan  # noqa: PLC0415
     from pipeline.flyability.probability import flight_folder  # noqa: PLC0415
+    from pipeline.reporting import refinement_record  # noqa: PLC0415
     from pipeline.seeds import turbulence_seeds  # noqa: PLC0415
 
     spec, log = job.spec, job.log

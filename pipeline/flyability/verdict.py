@@ -177,7 +177,9 @@ def describe(violation: Violation) -> str:
 
 
 def _span(t_start_s: float, t_end_s: float) -> str:
-    return f"{t_start_s:.1f}–{t_end_s:.1f}"
+    # Rounded to the microsecond first: a log's clock sums its steps (1.8499999999999983 for 1.85),
+    # its CSV holds 9 digits, and both must read the same.
+    return f"{round(t_start_s, 6):.1f}–{round(t_end_s, 6):.1f}"
 
 
 # ----------------------------------------------------------------------------------------------

@@ -95,7 +95,8 @@ def test_p_flyable_its_interval_the_verdict_and_the_worst_flight_come_from_the_f
     assert report["reasons"][0].startswith(f"P(FLYABLE) = {flyable / FLIGHTS:.2f} ({flyable} of {FLIGHTS} flights)")
     assert report["reasons"][1:] == [f"worst flight (seed-{worst.index}, seed {worst.seed}): {r}" for r in shown["reasons"]]
     page = (folder / "report.html").read_text()
-    assert f"{FLIGHTS} flights of this plan in turbulence" in page and page.count("data:image/png;base64,") == 5
+    # the job's page: all the flights over the terrain, then the worst flight's five (as a job of one flight)
+    assert f"{FLIGHTS} flights of this plan in turbulence" in page and page.count("data:image/png;base64,") == 6
     assert runs["codes"]["monte_carlo"] == (0 if report["verdict"] == FLYABLE else 1)
 
 
