@@ -196,11 +196,32 @@ def set_terrain_m(fdm, terrain_m: float, ref: GeodeticReference) -> None:
     fdm["position/terrain-elevation-asl-ft"] = (terrain_m + ref.alt_m) / FT_M
 
 
-def set_wind(fdm, east_mps: float, north_mps: float) -> None:
-    """Steady wind as the air-mass velocity (where it blows TO). Must be set after trimming."""
-    fdm["atmosphere/wind-east-fps"] = east_mps / FT_M
-    fdm["atmosphere/wind-north-fps"] = north_mps / FT_M
-    fdm["atmosphere/wind-down-fps"] = 0.0
+def start_in_wind(fdm, east_mps: float, north_mps: float) -> None:
+    """Re-start a model trimmed in still air in a steady wind (true east and north, where it blows TO) with the
+    same state relative to the air: the trimmed attitude, body rates and controls, the ground velocity the
+    trimmed air velocity plus the wind.
+
+    A uniform steady wind changes nothing relative to the air mass, so the still-air trim is the trim in
+    the wind (JSBSim's own trim cannot trim in wind: it moves the initial condition's angles through its
+    airspeed vector, which ``FGInitialCondition`` keeps as ground velocity *plus* the wind while
+    ``FGAuxiliary`` computes the airspeed as ground velocity *minus* it; measured with JSBSim 1.3.3).
+    The initial condition's wind (``ic/vw-mag-fps``, ``ic/vw-dir-deg``: the direction it blows TO, set
+    after the ground velocity, which they keep) is what ``run_ic`` hands to the atmosphere, so the
+    re-initialized model and its integrator's first derivatives already see the wind.
+    """
+    east_fps, north_fps = east_mps / FT_M, north_mps / FT_M
+    attitude = {name: fdm[f"attitude/{name}-rad"] for name in ("phi", "theta", "psi")}
+    rates = {name: fdm[f"velocities/{name}-rad_sec"] for name in ("p", "q", "r")}
+    v_north, v_east, v_down = (fdm[f"velocities/v-{axis}-fps"] for axis in ("north", "east", "down"))
+    fdm["ic/phi-rad"], fdm["ic/theta-rad"], fdm["ic/psi-true-rad"] = attitude["phi"], attitude["theta"], attitude["psi"]
+    fdm["ic/vn-fps"] = v_north + north_fps  # the NED ground velocity last: the angles above keep it then
+    fdm["ic/ve-fps"] = v_east + east_fps
+    fdm["ic/vd-fps"] = v_down
+    fdm["ic/vw-mag-fps"] = math.hypot(east_fps, north_fps)
+    fdm["ic/vw-dir-deg"] = math.degrees(math.atan2(east_fps, north_fps))
+    for name, value in rates.items():
+        fdm[f"ic/{name}-rad_sec"] = value
+    fdm.run_ic()
 
 
 def set_turbulence(fdm, level: str, *, model: str = "milspec") -> None:
@@ -252,7 +273,10 @@ class FastIO:
     (``FGPropertyManager.get_node(name).get_double_value``) skips that lookup (about 3x cheaper
     per property). Values and units are those of :func:`read_state` (and of the autopilot's
     :class:`~aircraft.autopilot.Measurements`).
-    Build it after the model is loaded (one per FGFDMExec).
+    Build it after the model is loaded (one per FGFDMExec). The flight-path angle is the climb through
+    the steady air mass (``wind_east_north_mps``, true, where it blows TO; the autopilot's flight-path
+    loop holds what the point-mass model and the controllers command: the climb through the air),
+    relative to the mean wind, not to the turbulence.
     """
 
     _READ = ("position/lat-geod-deg", "position/long-gc-deg", "position/h-sl-ft", "velocities/v-east-fps",
@@ -262,8 +286,9 @@ class FastIO:
     _WRITE = ("fcs/aileron-cmd-norm", "fcs/elevator-cmd-norm", "fcs/rudder-cmd-norm", "fcs/throttle-cmd-norm",
               "position/terrain-elevation-asl-ft")
 
-    def __init__(self, fdm, ref: GeodeticFrame):
+    def __init__(self, fdm, ref: GeodeticFrame, wind_east_north_mps: tuple[float, float] = (0.0, 0.0)):
         manager = fdm.get_property_manager()
+        self._wind_east_fps, self._wind_north_fps = (float(v) / FT_M for v in wind_east_north_mps)
         self._get = tuple(manager.get_node(name).get_double_value for name in self._READ)
         (self.set_aileron, self.set_elevator, self.set_rudder, self.set_throttle,
          self._set_terrain_ft) = (manager.get_node(name).set_double_value for name in self._WRITE)
@@ -277,7 +302,8 @@ class FastIO:
         self._set_terrain_ft((terrain_m + self._ref.alt_m) / FT_M)
 
     def read(self) -> tuple[float, ...]:
-        """``(x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed, flight_path, alpha, beta, p, q, r)`` in ENU/SI/rad."""
+        """``(x, y, z, vx, vy, vz, roll, pitch, yaw, airspeed, flight_path, alpha, beta, p, q, r)`` in ENU/SI/rad
+        (the flight-path angle through the steady air mass)."""
         g = self._get
         lat, lon, h_ft, ve, vn, vd, phi, theta = g[0](), g[1](), g[2](), g[3](), g[4](), g[5](), g[6](), g[7]()
         psi, vt, alpha, beta, p, q, r = g[8](), g[9](), g[10](), g[11](), g[12](), g[13](), g[14]()
@@ -289,7 +315,7 @@ class FastIO:
         v_up = -vd
         return (x, y, z, ve * FT_M, vn * FT_M, -vd * FT_M, phi, theta,
                 math.remainder(math.pi / 2 - psi, 2 * math.pi), vt * FT_M,
-                math.atan2(v_up, math.hypot(ve, vn)), alpha, beta, p, q, r)
+                math.atan2(v_up, math.hypot(ve - self._wind_east_fps, vn - self._wind_north_fps)), alpha, beta, p, q, r)
 
     def _read_frame(self) -> tuple[float, ...]:
         """:meth:`read` through a :class:`GeodeticFrame`: position, velocity and yaw in its axes."""
@@ -304,4 +330,4 @@ class FastIO:
         c, s = math.cos(true_yaw), math.sin(true_yaw)
         return (x, y, z, g00 * ve_mps + g01 * vn_mps, g10 * ve_mps + g11 * vn_mps, -vd * FT_M, phi, theta,
                 math.remainder(math.atan2(g10 * c + g11 * s, g00 * c + g01 * s), 2 * math.pi), vt * FT_M,
-                math.atan2(-vd, math.hypot(ve, vn)), alpha, beta, p, q, r)
+                math.atan2(-vd, math.hypot(ve - self._wind_east_fps, vn - self._wind_north_fps)), alpha, beta, p, q, r)

@@ -45,8 +45,11 @@ class JSBSimPlant:
 
     ``wind`` is any object with ``speed_mps`` and ``from_rad`` (e.g. :class:`aircraft.plant.Wind`);
     ``turbulence`` one of none/light/moderate/severe (MIL-F-8785C via JSBSim's Milspec model, or
-    Tustin with ``turbulence_model="tustin"``). Wind and turbulence start after the trim; the wind's
-    direction is from true north (JSBSim's), whatever the map's grid. ``reference`` places the ENU
+    Tustin with ``turbulence_model="tustin"``). The trim is in still air, and the flight starts with
+    the trimmed state relative to the air mass in the steady wind (:func:`aircraft.jsbsim_adapter.start_in_wind`:
+    ground velocity = trimmed air velocity + wind, no transient at t = 0); turbulence starts after
+    the trim. The wind's direction is from true north (JSBSim's), whatever the map's grid. The
+    autopilot holds the climb through the steady air mass. ``reference`` places the ENU
     frame on Earth (:class:`aircraft.jsbsim_adapter.GeodeticFrame`; a map's own frame, or a tangent
     plane at JSBSim's default point).
     ``dt_s`` defaults to the airframe's rate (:func:`plant_rate_hz`).
@@ -103,14 +106,16 @@ class JSBSimPlant:
             f"at {initial.airspeed_mps:.1f} m/s, flight path {math.degrees(initial.flight_path_rad):.1f} deg, "
             f"altitude {z:.0f} m",
         )
-        # Wind, turbulence and seeds after the trim: run_ic/do_trim reset the wind.
-        js.set_seed(fdm, seed)
+        # The trim is in still air (do_trim resets the wind); in a steady wind the flight starts with the
+        # same state relative to the air mass, the wind already blowing. Turbulence and seeds after.
+        wind_east_north = (0.0, 0.0)
         if self.wind is not None and self.wind.speed_mps != 0.0:
-            east, north = Wind(float(self.wind.speed_mps), float(self.wind.from_rad)).east_north_mps
-            js.set_wind(fdm, east, north)
+            wind_east_north = Wind(float(self.wind.speed_mps), float(self.wind.from_rad)).east_north_mps
+            js.start_in_wind(fdm, *wind_east_north)
+        js.set_seed(fdm, seed)
         js.set_turbulence(fdm, self.turbulence, model=self.turbulence_model)
         self._autopilot = Autopilot(af.autopilot, af.envelope, self.dt_s, js.read_controls(fdm))
-        self._io = js.FastIO(fdm, self.reference)
+        self._io = js.FastIO(fdm, self.reference, wind_east_north)
         self._values = self._io.read()
         self._terrain_now_m = terrain_m
         self._terrain_written_m = math.nan  # the height last written into JSBSim (NaN: none yet)

@@ -1,7 +1,7 @@
 """The closed loop: a controller at its own rate commanding a plant stepped at its rate (120 Hz).
 
-The aircraft starts trimmed on the path start, aligned with the path tangent, at the cruise
-airspeed (:func:`initial_condition`). The flight ends when the aircraft is within
+The aircraft starts trimmed on the path start at the cruise airspeed through the air mass, its
+ground track along the path tangent, with the wind already blowing (:func:`initial_condition`). The flight ends when the aircraft is within
 ``goal_radius_m`` of the goal (while projected near the path's end) or has passed the end of the
 path (``GOAL_REACHED``), when the plant
 reports a termination (terrain strike, stall, ...), or at ``max_time_s`` (``TIMEOUT``).
@@ -27,6 +27,7 @@ import numpy as np
 
 from aircraft.plant import advance
 from aircraft.types import Command, InitialCondition, Termination, TrimError
+from aircraft.wind_triangle import air_velocity, crab_course_rad
 from flight.controller import ControllerStats
 from flight.log import CONTROLLER_STEP_COLUMNS, FlightLog
 from flight.log_rows import LogRows
@@ -51,23 +52,28 @@ def check_rates(controller_rate_hz: float, plant_dt_s: float) -> None:
                          f"got {controller_rate_hz:g}")
 
 
-def initial_condition(reference: Reference, airspeed_mps: float, wind_mps=(0.0, 0.0, 0.0)) -> InitialCondition:
-    """Trimmed on the path start at ``airspeed_mps``, its ground track along the path tangent.
+def initial_condition(reference: Reference, airspeed_mps: float, wind_mps=(0.0, 0.0, 0.0), *,
+                      max_climb_rad: float = math.inf, max_descent_rad: float = math.inf) -> InitialCondition:
+    """Trimmed on the path start at ``airspeed_mps`` through the air mass, its ground track along the path tangent.
 
-    With a known steady wind the air course is crabbed into it (wind correction angle), so the
-    flight does not start by drifting off the path.
+    In a known steady wind (``wind_mps``, the air-mass velocity in the path's axes) the course and
+    the climb angle are the air-relative ones the path's start needs (:mod:`aircraft.wind_triangle`):
+    crabbed into the wind, climbing through the air at the angle that makes the path's gradient over
+    the ground. The climb is held within ``[-max_descent_rad, max_climb_rad]`` (a plan that starts
+    steeper is then followed as well as it can be) and the crab is the one for the climb held.
     """
     ref = reference.at(0.0)
     t = ref.tangent
-    course = math.atan2(t[1], t[0])
+    gamma = float(ref.flight_path_rad)
     w = np.asarray(wind_mps, dtype=float).reshape(3)
-    w_left = -t[1] * w[0] + t[0] * w[1]
-    horizontal_air = max(airspeed_mps * math.cos(float(ref.flight_path_rad)), 1.0)
-    course -= math.asin(max(-1.0, min(1.0, w_left / horizontal_air)))
-    return InitialCondition(
-        position_m=ref.position_m, course_rad=course, flight_path_rad=float(ref.flight_path_rad),
-        airspeed_mps=float(airspeed_mps),
-    )
+    if np.any(w != 0.0):
+        air = air_velocity(t, airspeed_mps, w)
+        if air is not None:  # else the wind is stronger than the airspeed along the path: its gradient as it is
+            gamma = air.flight_path_rad
+    gamma = min(max(gamma, -max_descent_rad), max_climb_rad)
+    course = crab_course_rad(t, airspeed_mps, gamma, w)
+    return InitialCondition(position_m=ref.position_m, course_rad=course, flight_path_rad=gamma,
+                            airspeed_mps=float(airspeed_mps))
 
 
 def fly(plant: Plant, controller: Controller, reference: Reference, *, initial: InitialCondition, seed: int | None,

@@ -8,8 +8,10 @@ coordinated-turn bank for it. Park et al. show that, linearized about a straight
 is a PD loop with damping 1/sqrt(2) and natural frequency sqrt(2) V / L1. Like ArduPilot's
 ``AP_L1_Control`` we pick ``L1 = damping * period * V / pi`` from a period and damping.
 
-Vertical: ``gamma_c = gamma_path + atan(-dz / (T_h V))`` (first-order convergence of the height
-error with time constant ``T_h``), clipped to the envelope. Airspeed: the cruise speed.
+Vertical: ``gamma_c = gamma_air + atan(-dz / (T_h V))`` (first-order convergence of the height
+error with time constant ``T_h``), clipped to the envelope; ``gamma_air`` is the climb through the
+air that the path's gradient needs in the known steady wind (:func:`aircraft.wind_triangle.air_flight_path_rad`;
+the path's own flight-path angle in still air). Airspeed: the cruise speed.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 
 from aircraft.point_mass import GRAVITY_MPS2
 from aircraft.types import AircraftState, Command, Envelope
+from aircraft.wind_triangle import air_flight_path_rad
 from flight.controller import FALLBACK_NONE, STATUS_NOT_APPLICABLE, ControllerStats
 from flight.energy import command_bounds
 from flight.reference import Reference
@@ -68,11 +71,12 @@ def l1_reference_point(reference: Reference, position_m, s_proj_m: float, l1_m: 
 
 
 def l1_command(reference: Reference, state: AircraftState, s_proj_m: float, envelope: Envelope,
-               options: L1Options, envelope_table=None) -> Command:
+               options: L1Options, envelope_table=None, wind_mps=None) -> Command:
     """The L1 lateral and flight-path guidance command for ``state`` projected at ``s_proj_m``.
 
     The flight-path and airspeed commands stay within :func:`flight.energy.command_bounds` at the
-    aircraft's altitude (``envelope_table``: the airframe's envelope by altitude, if known).
+    aircraft's altitude (``envelope_table``: the airframe's envelope by altitude, if known). With a
+    known steady wind (``wind_mps``, the map's axes) the climb feed-forward is through the air.
     """
     v = state.velocity_mps
     ground_speed = max(math.hypot(v[0], v[1]), 1.0)
@@ -87,8 +91,11 @@ def l1_command(reference: Reference, state: AircraftState, s_proj_m: float, enve
     bank = max(-bank_limit, min(bank_limit, bank))
     ref = reference.at(s_proj_m)
     dz = state.position_m[2] - ref.position_m[2]
-    gamma = float(ref.flight_path_rad) + math.atan(-dz / (options.height_time_constant_s * max(state.airspeed_mps, 1.0)))
     bounds = command_bounds(envelope, state, float(ref.flight_path_rad), envelope_table)
+    gamma_path = float(ref.flight_path_rad)
+    if wind_mps is not None and any(w != 0.0 for w in wind_mps):
+        gamma_path = float(air_flight_path_rad(ref.tangent, bounds.flight_speed_mps, wind_mps))
+    gamma = gamma_path + math.atan(-dz / (options.height_time_constant_s * max(state.airspeed_mps, 1.0)))
     gamma = max(bounds.min_flight_path_rad, min(bounds.max_flight_path_rad, gamma))
     return Command(bank_rad=bank, flight_path_rad=gamma, airspeed_mps=bounds.flight_speed_mps)
 
@@ -102,6 +109,7 @@ class L1Controller:
                  envelope_table=None):
         self.envelope = envelope
         self.envelope_table = envelope_table
+        self.wind_mps = None if wind_mps is None else tuple(float(w) for w in np.asarray(wind_mps, dtype=float).reshape(3))
         self.options = options if isinstance(options, L1Options) else l1_options(options)
         if self.options.bank_margin_rad >= envelope.max_bank_rad:
             raise ValueError(f"L1 option bank_margin ({math.degrees(self.options.bank_margin_rad):g} deg) leaves no bank below "
@@ -116,5 +124,6 @@ class L1Controller:
     def step(self, state: AircraftState) -> tuple[Command, ControllerStats]:
         window = 4.0 * max(state.ground_speed_mps, 1.0) + 50.0
         self._s_m = self._reference.project(state.position_m, self._s_m, window).s_m
-        command = l1_command(self._reference, state, self._s_m, self.envelope, self.options, self.envelope_table)
+        command = l1_command(self._reference, state, self._s_m, self.envelope, self.options, self.envelope_table,
+                             self.wind_mps)
         return command, ControllerStats(STATUS_NOT_APPLICABLE, 0, 0.0, FALLBACK_NONE)

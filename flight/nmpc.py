@@ -24,7 +24,9 @@ Gauss-Newton Hessian is passed through its ``hess_lag`` option. Residuals per st
   at the predicted arc length (the along-track offset is left free);
 * direction error: unit ground velocity minus the path's unit tangent (never wraps);
 * bank command minus the coordinated-turn bank of the path's curvature (feed-forward), climb
-  command minus the path's flight-path angle, airspeed command minus cruise speed;
+  command minus the climb through the air the path's gradient needs in the wind
+  (:func:`aircraft.wind_triangle.air_flight_path_rad`; the path's flight-path angle in still air),
+  airspeed command minus cruise speed;
 * command rates (including the step from the previously applied command);
 * optional soft terrain clearance ``z_k >= h_k + clearance - slack_k``, ``slack_k >= 0``, with
   ``h_k`` the terrain height under the reference horizon (parameters: cheap and smooth).
@@ -47,6 +49,7 @@ import numpy as np
 
 from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLags
 from aircraft.types import AircraftState, Command, Envelope
+from aircraft.wind_triangle import air_flight_path_rad
 from flight.controller import (
     FALLBACK_GUIDANCE_LAW,
     FALLBACK_NONE,
@@ -237,6 +240,7 @@ class NMPCController:
         self._stage_index = np.arange(1, self.options.horizon_steps + 1, dtype=float)
         self._node_index = np.arange(self.options.horizon_steps + 1)
         self._wind_speed_mps = float(np.linalg.norm(self.wind_mps))
+        self._calm = not np.any(self.wind_mps != 0.0)  # still air: the path's own climb angles, as they are
         self._reference: Reference | None = None
         self._build()
 
@@ -260,7 +264,9 @@ class NMPCController:
         self._w = None
         self._lam_x = None
         self._lam_g = None
-        self._u_prev = np.array([0.0, state0.flight_path_rad, state0.airspeed_mps])
+        # The command the trimmed start flies: wings level, its climb through the air mass, its airspeed.
+        gamma0 = state0.flight_path_rad if self._calm else self._measured_values(state0)[4]
+        self._u_prev = np.array([0.0, gamma0, state0.airspeed_mps])
         self._steps = 0
 
     def step(self, state: AircraftState) -> tuple[Command, ControllerStats]:
@@ -325,7 +331,8 @@ class NMPCController:
             k = int((state.t_s - self._plan_t_s) / self.options.dt_s + 1e-9)
             if k < self.problem.N:
                 return np.array(self._plan_U[:, k]), FALLBACK_SHIFTED_PLAN
-        command = l1_command(self._reference, state, self._s_m, self.envelope, self.l1_options, self.envelope_table)
+        command = l1_command(self._reference, state, self._s_m, self.envelope, self.l1_options, self.envelope_table,
+                             self._wind)
         return np.array([command.bank_rad, command.flight_path_rad, command.airspeed_mps]), FALLBACK_GUIDANCE_LAW
 
     def _measured_state(self, state: AircraftState) -> np.ndarray:
@@ -366,7 +373,8 @@ class NMPCController:
         # Coordinated-turn bank for the path's horizontal curvature (positive bank turns right).
         phi_ff = -np.arctan(ref.horizontal_curvature_per_m * along * cruise / GRAVITY_MPS2)
         np.minimum(np.maximum(phi_ff, -self._bank_bound_rad), self._bank_bound_rad, out=stage[:, 6])
-        stage[:, 7] = ref.flight_path_rad
+        # The climb through the air that the path's gradient needs in the wind (the path's own in still air).
+        stage[:, 7] = ref.flight_path_rad if self._calm else air_flight_path_rad(ref.tangent, cruise, self.wind_mps)
         if self.terrain is not None and o.terrain_clearance_m is not None:
             stage[:, 8] = np.asarray(self.terrain.height(stage[:, 0], stage[:, 1]), dtype=float).reshape(N)
         else:

@@ -40,6 +40,7 @@ import numpy as np
 
 from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLags
 from aircraft.types import AircraftState, Command, Envelope, EnvelopeTable
+from aircraft.wind_triangle import air_flight_path_rad
 from flight import rti_step
 from flight.codegen import c_compiler, cache_dir, compiled_function
 from flight.controller import FALLBACK_NONE, STATUS_FAILED, STATUS_ITERATION_LIMIT, ControllerStats
@@ -110,7 +111,7 @@ class _CondensedQP:
         p = ca.vertcat(x0, wind, u_prev, v_ref, along, s0, length, ca.vec(rows), terrain_heights)
         # how far each stage's arc length (RTIController._write_parameters' formula) lies past the path's end
         beyond = ca.vertcat(*[ca.fmax((k + 1) * (along * o.dt_s) + s0 - length, 0.0) for k in range(N)])
-        stage = self._stage_parameters(rows, beyond, terrain_heights, along, v_ref, bank_bound)
+        stage = self._stage_parameters(rows, beyond, terrain_heights, along, v_ref, bank_bound, wind)
         self.blocks = block_lengths(o)  # stages per command (move blocking)
         self.first_stage = np.cumsum((0,) + self.blocks[:-1])  # each block's first stage
         n_b = self.n_b = len(self.blocks)
@@ -164,8 +165,9 @@ class _CondensedQP:
         self.ubu = np.array([bank_bound, envelope.max_climb_rad, envelope.max_speed_mps])
 
     @staticmethod
-    def _stage_parameters(rows, beyond, terrain_heights, along, cruise, bank_bound):
+    def _stage_parameters(rows, beyond, terrain_heights, along, cruise, bank_bound, wind):
         """:meth:`flight.nmpc.NMPCController._parameters`' stage block (9 x N) from the interpolated path rows."""
+        calm = (wind[0] == 0) * (wind[1] == 0) * (wind[2] == 0)  # still air: the path's own climb angles
         stages = []
         for k in range(rows.shape[1]):
             raw = rows[3:6, k]
@@ -175,7 +177,8 @@ class _CondensedQP:
             # Coordinated-turn bank for the path's horizontal curvature (positive bank turns right).
             phi_ff = -ca.atan(rows[7, k] * along * cruise / GRAVITY_MPS2)
             phi_ff = ca.fmin(ca.fmax(phi_ff, -bank_bound), bank_bound)
-            gamma = ca.asin(ca.fmin(ca.fmax(tangent[2], -1.0), 1.0))
+            gamma = ca.if_else(calm, ca.asin(ca.fmin(ca.fmax(tangent[2], -1.0), 1.0)),
+                               air_flight_path_rad(tangent, cruise, wind, m=ca))
             stages.append(ca.vertcat(position, tangent, phi_ff, gamma, terrain_heights[k]))
         return ca.horzcat(*stages)
 

@@ -134,13 +134,14 @@ def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, te
         raise ConfigError(f"[controller] options: {error}", file=source, key="controller.options") from None
 
 
-def _start(reference, table, wind_mps) -> InitialCondition:
-    """Trimmed on the path's start at the flight speed there, climbing no steeper than the aircraft
-    can sustain at that altitude (a plan that starts steeper is then followed as well as it can be)."""
+def start_condition(reference, table, wind_mps) -> InitialCondition:
+    """Trimmed on the path's start at the flight speed there through the air mass (``wind_mps``: the
+    wind in the map's axes, as the controller knows it), crabbed into the wind, climbing through the
+    air at the angle the path's start needs, no steeper than the aircraft can sustain at that altitude
+    (a plan that starts steeper is then followed as well as it can be)."""
     here = table.at(float(reference.at(0.0).position_m[2]))
-    initial = initial_condition(reference, here.cruise_speed_mps, wind_mps)
-    gamma = min(max(initial.flight_path_rad, -here.max_descent_rad), here.max_climb_rad)
-    return dataclasses.replace(initial, flight_path_rad=gamma)
+    return initial_condition(reference, here.cruise_speed_mps, wind_mps, max_climb_rad=here.max_climb_rad,
+                             max_descent_rad=here.max_descent_rad)
 
 
 def flight_limits(scenario: Scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:
@@ -251,7 +252,7 @@ def _fly_scenario(scenario, path_samples_m, *, aircraft, controller, wind, turbu
         where = {}
     goal_radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, rate_hz, reference.length_m)
     try:
-        log = fly(sim, control, reference, initial=_start(reference, airframe.envelope_table, wind_mps),
+        log = fly(sim, control, reference, initial=start_condition(reference, airframe.envelope_table, wind_mps),
                   seed=int(seed), controller_rate_hz=rate_hz, goal_radius_m=goal_radius_m, max_time_s=max_time_s,
                   terrain=terrain, callback=callback)
     finally:

@@ -38,7 +38,7 @@ def _nmpc(*, envelope, lags, options, wind_mps, terrain: Terrain, envelope_table
 def _l1(*, envelope, lags, options, wind_mps, terrain: Terrain, envelope_table=None):
     from flight.l1 import L1Controller  # noqa: PLC0415
 
-    return L1Controller(envelope, options, envelope_table=envelope_table)
+    return L1Controller(envelope, options, wind_mps=wind_mps, envelope_table=envelope_table)
 
 
 # name -> factory(envelope=, lags=, options=, wind_mps=, terrain=, envelope_table=) -> controller

@@ -170,6 +170,51 @@ def test_steady_wind_moves_the_air_mass(from_deg):
         assert np.mean([s.velocity_mps[0] for s in states]) == pytest.approx(40.0, abs=1.0)
 
 
+@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("from_deg", [0.0, 90.0, 180.0, 270.0])
+def test_a_flight_in_wind_starts_with_the_trimmed_state_relative_to_the_air(name, from_deg, airframe_or_skip):
+    """The still-air trim started in the wind (aircraft.jsbsim_adapter.start_in_wind): the same airspeed, angle of
+    attack, sideslip and attitude, the ground velocity the air velocity plus the wind; hands off it keeps them."""
+    airframe = airframe_or_skip(name)
+    cruise = airframe.margins.cruise_speed_mps
+    start = InitialCondition(np.array([0.0, 0.0, 1000.0]), 0.3, math.radians(3.0), cruise)
+    wind = Wind(0.4 * cruise, math.radians(from_deg))
+    calm, windy = JSBSimPlant(airframe, Flat()), JSBSimPlant(airframe, Flat(), wind=wind)
+    still, moving = calm.reset(start, seed=0), windy.reset(start, seed=0)
+    aero = ("aero/alpha-rad", "aero/beta-rad", "velocities/p-rad_sec", "velocities/q-rad_sec", "velocities/r-rad_sec")
+    assert [windy._fdm[p] for p in aero] == pytest.approx([calm._fdm[p] for p in aero], abs=1e-6)
+    assert windy._fdm["atmosphere/total-wind-east-fps"] * 0.3048 == pytest.approx(wind.east_north_mps[0], abs=1e-9)
+    assert moving.airspeed_mps == pytest.approx(still.airspeed_mps, abs=1e-6) == cruise
+    assert (moving.roll_rad, moving.pitch_rad, moving.yaw_rad) == pytest.approx((still.roll_rad, still.pitch_rad, still.yaw_rad), abs=1e-9)
+    np.testing.assert_allclose(moving.velocity_mps, still.velocity_mps + np.array([*wind.east_north_mps, 0.0]), atol=1e-6)
+    states = _fly(windy, Command(0.0, start.flight_path_rad, cruise), 5.0)
+    assert windy.termination is None
+    assert np.max(np.abs([s.airspeed_mps - cruise for s in states])) < 0.05
+    air = np.array([s.velocity_mps for s in states]) - np.array([*wind.east_north_mps, 0.0])
+    climb = np.arctan2(air[:, 2], np.hypot(air[:, 0], air[:, 1]))
+    assert np.max(np.abs(climb - start.flight_path_rad)) < math.radians(0.1)
+    assert np.max(np.abs(np.arctan2(air[:, 1], air[:, 0]) - start.course_rad)) < math.radians(0.2)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_autopilot_holds_the_climb_through_the_air_in_a_headwind(name, airframe_or_skip):
+    """The flight-path loop holds the commanded climb through the steady air mass (what the point-mass model and
+    the controllers command), not over the ground, which a headwind steepens."""
+    airframe = airframe_or_skip(name)
+    cruise = airframe.margins.cruise_speed_mps
+    wind = Wind(0.4 * cruise, math.radians(90.0))  # from the east: a headwind for the eastbound start
+    plant = JSBSimPlant(airframe, Flat(), wind=wind)
+    plant.reset(_start(airframe), seed=0)
+    climb = math.radians(4.0)
+    states = [s for s in _fly(plant, Command(0.0, climb, cruise), 30.0) if s.t_s > 15.0]
+    assert plant.termination is None
+    air = np.array([s.velocity_mps for s in states]) - np.array([*wind.east_north_mps, 0.0])
+    through_air = np.arctan2(air[:, 2], np.hypot(air[:, 0], air[:, 1]))
+    assert np.max(np.abs(through_air - climb)) < math.radians(0.3)
+    over_ground = np.array([s.flight_path_rad for s in states])
+    assert np.min(over_ground) > climb + math.radians(1.5)
+
+
 def test_plant_is_silent_and_writes_no_files(tmp_path, monkeypatch, capfd):
     monkeypatch.chdir(tmp_path)
     airframe = load_airframe("c172p")
