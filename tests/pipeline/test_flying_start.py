@@ -1,6 +1,6 @@
-"""A flight starts in the air mass (pipeline.flying.fly_scenario, docs/flight.md#the-start): trimmed at its
-cruise airspeed through the air with the wind already blowing, crabbed into it, climbing through the air at the
-angle the path's start needs, and the controller's first command that state's: no transient at t = 0."""
+"""A flight starts in the air mass (pipeline.flying.fly_scenario; docs/flight.md, "The start in the air mass"):
+trimmed at its cruise airspeed through the air with the wind already blowing, crabbed into it, climbing through
+the air at the angle the path's start needs, and the controller's first command that state's: no transient at t = 0."""
 
 from __future__ import annotations
 
@@ -139,3 +139,26 @@ def test_the_start_flies_the_paths_gradient_over_the_ground_through_the_wind(fro
     assert held.flight_path_rad == math.radians(2.0)
     ground = 25.0 * math.cos(held.flight_path_rad) * np.array([math.cos(held.course_rad), math.sin(held.course_rad)]) + wind[:2]
     assert abs(ground[0] * tangent[1] - ground[1] * tangent[0]) < 1e-9  # still on the track, if below the gradient
+
+
+@pytest.mark.jsbsim
+@pytest.mark.slow
+@pytest.mark.parametrize("from_deg", [0.0, 90.0])
+def test_on_a_projected_map_the_start_in_wind_is_crabbed_in_the_maps_own_frame(tmp_path, from_deg):
+    """2 deg of grid convergence (UTM 32N far east of its meridian): the crab from the wind in grid axes and
+    JSBSim's true wind and heading agree, so the start keeps its airspeed and its track."""
+    pytest.importorskip("pyproj")
+    import dataclasses
+
+    from pipeline.config.scenario import load_scenario
+    from tests.helpers.geo_terrain import write_far_scenario
+
+    scenario = load_scenario(write_far_scenario(tmp_path, "utm32n"))
+    scenario = dataclasses.replace(scenario, flight=dataclasses.replace(scenario.flight, max_time_s=WINDOW_S))
+    path = np.linspace(scenario.start_m, scenario.goal_m, 200)
+    outcome = fly_scenario(scenario, path, aircraft="aerosonde", wind=(10.0, math.radians(from_deg)), seed=1)
+    c = outcome.log.columns
+    assert abs(outcome.tracking["grid_convergence_deg"]) > 1.9
+    assert np.max(np.abs(c["airspeed_mps"] - c["airspeed_mps"][0])) < 0.1
+    assert np.max(np.abs(c["lateral_cross_track_m"])) < 0.05  # crabbed for the true wind's axes instead: 0.13 m
+    assert np.max(np.abs(c["vertical_cross_track_m"])) < 0.05
