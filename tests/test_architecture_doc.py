@@ -88,7 +88,7 @@ def test_every_name_the_page_points_into_a_file_is_defined_there():
 def test_every_dotted_project_name_the_page_mentions_exists():
     dotted = {t for t in re.findall(r"`([\w.]+)`", TEXT) if t.count(".") >= 1 and t.split(".")[0] in PACKAGES
               and not re.search(r"\.(py|toml|md)$", t)}
-    assert dotted  # e.g. pipeline.flyability.report.judging_limits
+    assert dotted  # e.g. pipeline.flyability.limits.judging_limits
     missing = []
     for name in sorted(dotted):
         parts = name.split(".")
