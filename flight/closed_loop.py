@@ -27,12 +27,12 @@ import numpy as np
 
 from aircraft.plant import advance
 from aircraft.types import Command, InitialCondition, Termination, TrimError
-from aircraft.wind_triangle import air_velocity, crab_course_rad
 from flight.controller import ControllerStats
 from flight.log import CONTROLLER_STEP_COLUMNS, FlightLog
 from flight.log_rows import LogRows
 from flight.reference import Reference
 from flightworthy.protocols import Controller, HeightField, Plant
+from flightworthy.wind import air_velocity, crab_course_rad
 
 CPU_BUDGET_BASE_S = 30.0  # CPU seconds every flight may take, whatever its length (start-up, trim)
 CPU_BUDGET_PER_SIMULATED_S = 0.5  # and per simulated second: at least 2x real time
@@ -57,7 +57,7 @@ def initial_condition(reference: Reference, airspeed_mps: float, wind_mps=(0.0, 
     """Trimmed on the path start at ``airspeed_mps`` through the air mass, its ground track along the path tangent.
 
     In a known steady wind (``wind_mps``, the air-mass velocity in the path's axes) the course and
-    the climb angle are the air-relative ones the path's start needs (:mod:`aircraft.wind_triangle`):
+    the climb angle are the air-relative ones the path's start needs (:mod:`flightworthy.wind`):
     crabbed into the wind, climbing through the air at the angle that makes the path's gradient over
     the ground. The climb is held within ``[-max_descent_rad, max_climb_rad]`` (a plan that starts
     steeper is then followed as well as it can be) and the crab is the one for the climb held.

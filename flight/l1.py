@@ -10,7 +10,7 @@ is a PD loop with damping 1/sqrt(2) and natural frequency sqrt(2) V / L1. Like A
 
 Vertical: ``gamma_c = gamma_air + atan(-dz / (T_h V))`` (first-order convergence of the height
 error with time constant ``T_h``), clipped to the envelope; ``gamma_air`` is the climb through the
-air that the path's gradient needs in the known steady wind (:func:`aircraft.wind_triangle.air_flight_path_rad`;
+air that the path's gradient needs in the known steady wind (:func:`flightworthy.wind.air_flight_path_rad`;
 the path's own flight-path angle in still air). Airspeed: the cruise speed.
 """
 
@@ -23,11 +23,11 @@ import numpy as np
 
 from aircraft.point_mass import GRAVITY_MPS2
 from aircraft.types import AircraftState, Command, Envelope
-from aircraft.wind_triangle import air_flight_path_rad
 from flight.controller import FALLBACK_NONE, STATUS_NOT_APPLICABLE, ControllerStats
 from flight.energy import command_bounds
 from flight.reference import Reference
 from flightworthy.settings import settings_from_mapping
+from flightworthy.wind import air_flight_path_rad
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ Gauss-Newton Hessian is passed through its ``hess_lag`` option. Residuals per st
 * direction error: unit ground velocity minus the path's unit tangent (never wraps);
 * bank command minus the coordinated-turn bank of the path's curvature (feed-forward), climb
   command minus the climb through the air the path's gradient needs in the wind
-  (:func:`aircraft.wind_triangle.air_flight_path_rad`; the path's flight-path angle in still air),
+  (:func:`flightworthy.wind.air_flight_path_rad`; the path's flight-path angle in still air),
   airspeed command minus cruise speed;
 * command rates (including the step from the previously applied command);
 * optional soft terrain clearance ``z_k >= h_k + clearance - slack_k``, ``slack_k >= 0``, with
@@ -49,7 +49,6 @@ import numpy as np
 
 from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLags
 from aircraft.types import AircraftState, Command, Envelope
-from aircraft.wind_triangle import air_flight_path_rad
 from flight.controller import (
     FALLBACK_GUIDANCE_LAW,
     FALLBACK_NONE,
@@ -65,6 +64,7 @@ from flight.nmpc_model import STAGE_PARAMS, interval, unit_ground_velocity
 from flight.nmpc_options import NMPCOptions, block_lengths, nmpc_options
 from flight.reference import Reference
 from flightworthy.protocols import HeightField
+from flightworthy.wind import air_flight_path_rad
 
 QP_MAX_ITER = 200  # qrqp iterations per QP (it needs tens here; its default of 1000 lets a bad QP run long)
 class _Problem:

@@ -40,7 +40,6 @@ import numpy as np
 
 from aircraft.point_mass import GRAVITY_MPS2, N_COMMANDS, N_STATES, InnerLoopLags
 from aircraft.types import AircraftState, Command, Envelope, EnvelopeTable
-from aircraft.wind_triangle import air_flight_path_rad
 from flight import rti_step
 from flight.codegen import c_compiler, cache_dir, compiled_function
 from flight.controller import FALLBACK_NONE, STATUS_FAILED, STATUS_ITERATION_LIMIT, ControllerStats
@@ -48,6 +47,7 @@ from flight.energy import CLIMBING_PLAN_RAD, SLOW_MARGIN_MPS, command_bound_valu
 from flight.nmpc import NMPCController
 from flight.nmpc_model import STAGE_PARAMS, interval, unit_ground_velocity
 from flight.nmpc_options import NMPCOptions, block_lengths
+from flightworthy.wind import air_flight_path_rad
 
 _HEAD = N_STATES + 10  # the parameters before the path rows (layout of _CondensedQP)
 _INFINITY = 1e20  # "no bound" for the QP solvers (daqp takes finite numbers)

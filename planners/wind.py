@@ -22,8 +22,9 @@ is read in the air:
 In calm air ``V_g = V_a``, ``kappa_a`` is the path's own curvature ``|v x a| / |v|^3`` and
 ``gamma_a`` its flight-path angle. The functions work coordinate by coordinate on numpy arrays or on
 CasADi symbols alike (``sqrt`` is passed in), so the planners' fitness, the refinement's NLP and the
-checker compute one quantity. A wind as fast as the airspeed has no triangle: ``V_g`` is then not
-real (NaN in numpy).
+checker compute one quantity; the triangle itself is :func:`flightworthy.wind.along_track`, the one
+the flight's start and the controllers use. A wind as fast as the airspeed has no triangle: ``V_g`` is
+then not real (NaN in numpy).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from flightworthy.geodesy import GRAVITY_MPS2
+from flightworthy.wind import along_track
 
 
 def _dot(a, b):
@@ -48,14 +50,11 @@ def air_kinematics(v, a, wind, airspeed, *, sqrt=np.sqrt):
     tangent = tuple(c / speed for c in v)
     along = _dot(a, tangent)
     d_tangent = tuple((a[i] - along * tangent[i]) / speed for i in range(3))
-    t_w = _dot(tangent, wind)
-    root = sqrt(t_w * t_w - _dot(wind, wind) + airspeed * airspeed)
-    ground_speed = t_w + root
+    t_w, root, ground_speed, v_air = along_track(tangent, wind, airspeed, sqrt=sqrt)
     gain = 1.0 + t_w / root
     d_ground_speed = gain * _dot(wind, d_tangent)  # (grad_T V_g) . dT/du
     rate = ground_speed / speed  # du/dt
     a_ground = tuple(rate * (d_ground_speed * tangent[i] + ground_speed * d_tangent[i]) for i in range(3))
-    v_air = tuple(ground_speed * tangent[i] - wind[i] for i in range(3))
     return v_air, a_ground, ground_speed
 
 

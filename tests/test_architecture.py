@@ -1,6 +1,6 @@
 """The packages import each other as a DAG (README, "Architecture"), checked by parsing every module's imports.
 
-The ground floor ``flightworthy`` (settings engine, geodesy, read-only arrays, protocols) imports
+The ground floor ``flightworthy`` (settings engine, geodesy, the wind triangle, read-only arrays, protocols) imports
 nothing of the project, and every package may import it. Above it: planners and aircraft import no
 sibling; flight imports only aircraft; pipeline may import all of them. Nothing reaches upwards.
 The face, ``flightworthy.api`` and ``flightworthy.__main__`` (the public API and ``python -m

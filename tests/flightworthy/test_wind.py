@@ -1,5 +1,6 @@
-"""The wind triangle (aircraft/wind_triangle.py): known answers for head, tail and cross winds, the climb
-through the air a ground gradient needs, and the numpy and CasADi forms against the scalar one."""
+"""The wind triangle (flightworthy/wind.py): known answers for head, tail and cross winds, the climb through the
+air a ground gradient needs, the numpy and CasADi forms against the scalar one, and the planners' climb through
+the air (planners.wind) the same triangle."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from aircraft.wind_triangle import air_flight_path_rad, air_velocity, crab_course_rad
+from flightworthy.wind import air_flight_path_rad, air_velocity, crab_course_rad
 
 EAST = (1.0, 0.0, 0.0)
 
@@ -68,3 +69,15 @@ def test_the_array_and_casadi_climb_angles_are_the_scalar_ones():
     t, v, w = ca.SX.sym("t", 3), ca.SX.sym("v"), ca.SX.sym("w", 3)
     f = ca.Function("gamma", [t, v, w], [air_flight_path_rad(t, v, w, m=ca)])
     np.testing.assert_allclose([float(f(row, 22.0, wind)) for row in tangents], expected, atol=1e-12)
+
+
+def test_the_planners_climb_through_the_air_is_the_same_triangle():
+    from planners.wind import air_climb_rad, ground_speed_mps
+
+    rng = np.random.default_rng(3)
+    gamma, course = rng.uniform(-0.25, 0.25, 50), rng.uniform(-math.pi, math.pi, 50)
+    tangents = np.stack([np.cos(gamma) * np.cos(course), np.cos(gamma) * np.sin(course), np.sin(gamma)], axis=1)
+    wind = np.array([-7.0, 4.0, 0.0])
+    np.testing.assert_allclose(air_climb_rad(tangents, wind, 25.0), air_flight_path_rad(tangents, 25.0, wind), atol=1e-15)
+    np.testing.assert_allclose(ground_speed_mps(tangents, wind, 25.0),
+                               [air_velocity(t, 25.0, wind).ground_speed_mps for t in tangents], rtol=1e-12)
