@@ -30,20 +30,21 @@ changes nothing there).
 
 Measured per flight from the log's ``vertical_cross_track_m`` and ``lateral_cross_track_m`` (20 Hz
 rows): the maximum and 99th percentile of the absolute error after the first :data:`START_S`
-seconds, and the maximum within them (``start``). The start is measured apart because in wind it
-dominates: the aircraft is trimmed in still air and the wind switched on after the trim, so a
-crosswind throws it 11-24 m sideways in the first seconds and a 10 m/s tailwind stalls the
-aerosonde at once. A flight that ends inside the start window is listed and left out; one that
-ends later counts with the errors it had.
+seconds, and the maximum within them (``start``). The start is measured apart: until every flight
+started in the air mass (docs/flight.md, "The start in the air mass") the aircraft was trimmed in
+still air and the wind switched on after the trim, so a crosswind threw it 11-24 m sideways in the
+first seconds and a 10 m/s tailwind stalled the aerosonde at once; now the window holds little but
+the turbulence's own error. A flight that ends inside the start window is listed and left out; one
+that ends later counts with the errors it had.
 
 Printed: one row per airframe, turbulence level and case (all paths, directions and seeds pooled:
 the largest maximum and its flight, the p99 of all rows, the start window's maximum, the lowest
 height above the ground); the largest errors per path; and the margins for the airframe files: the
 maximum over ``calm`` and ``wind_limits`` (:data:`MARGIN_CASES`) rounded up to :data:`ROUND_TO_M`,
 beside the airframe file's ``[tracking]`` values and the maximum of ``wind``. Writes
-``bench/results/tracking_margins.json`` (every flight, every row, the margins). 2176 flights, 6 CPU
-minutes: 14 minutes wall on 2 cores at load average 4-5 (2026-12-24); ``--quick`` (2 seeds, wind
-from 0, 90 and 225 deg, 392 flights) 2 minutes.
+``bench/results/tracking_margins.json`` (every flight, every row, the margins). 2176 flights, 6-11 CPU
+minutes: 14 minutes wall on 2 cores at load average 4-5, 31 at 6-11 (2026-12-24); ``--quick`` (2 seeds,
+wind from 0, 90 and 225 deg, 392 flights) 2 minutes.
 
     python -m bench.bench_tracking_margins [--quick] [--seeds N] [--airframe NAME]
 """
