@@ -15,8 +15,9 @@ from aircraft.plant import Wind
 from aircraft.point_mass import PointMassPlant
 from flight.closed_loop import initial_condition
 from flight.reference import reference_from_samples
+from pipeline.config.air import grid_wind_mps
 from pipeline.config.scenario import parse_scenario
-from pipeline.flying import fly_scenario, grid_wind_mps, make_controller, start_condition
+from pipeline.flying import fly_scenario, make_controller, start_condition
 
 WIND_MPS = {"aerosonde": 10.0, "c172p": 12.0}  # 40 % and 24 % of their cruise speeds
 DIRECTIONS_DEG = (0.0, 90.0, 180.0, 270.0)  # the path runs east: 90 a headwind, 270 a tailwind
