@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import sys
 import traceback
 
 from pipeline.cli.args import CommandParser
-from pipeline.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, ConfigError
+from pipeline.cli.console import guarded_console
+from pipeline.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_USAGE, ConfigError
 
 # name -> (module, help). Help lives here so that --help imports nothing heavy.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -74,14 +74,19 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = DEBUG_FLAG in argv
     argv = [a for a in argv if a != DEBUG_FLAG]
+    with guarded_console():  # a closed stdout (`| head -1`) never decides whether files are written
+        return _run(argv, debug)
+
+
+def _run(argv: list[str], debug: bool) -> int:
     selected = next((a for a in argv if a in COMMANDS), None)
-    parser = build_parser(selected)
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return EXIT_USAGE
-    prog = f"flightworthy {args.command}"
+    prog = f"flightworthy {selected}" if selected else "flightworthy"
     try:
+        parser = build_parser(selected)
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return EXIT_USAGE
         module = importlib.import_module(COMMANDS[args.command][0])
         return int(module.run(args))
     except ConfigError as error:
@@ -91,9 +96,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    except BrokenPipeError:  # the reader went away (`| head`): not an error of ours
-        sys.stdout = open(os.devnull, "w")  # the interpreter's final flush is then silent too
-        return EXIT_OK
     except Exception as error:  # noqa: BLE001 (the one place that turns any failure into a line and a code)
         if debug:
             traceback.print_exc(file=sys.stderr)
