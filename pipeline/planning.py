@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -27,6 +26,7 @@ from pipeline.config.bounds import MAX_COORDINATE_M
 from pipeline.config.scenario import options_error
 from pipeline.errors import ConfigError
 from pipeline.flyability.limits import Limits, make_fitness, scenario_limits
+from pipeline.inputs import read_json_file
 from pipeline.io import write_json_atomic
 from pipeline.registry import REFINEMENTS
 from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer
@@ -282,16 +282,7 @@ class PlannedPath:
 def read_path_json(file: str | Path) -> PlannedPath:
     """Read and validate a ``path.json``; :class:`ConfigError` names the file and the bad key."""
     file = Path(file)
-    try:
-        data = json.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError("file not found", file=str(file)) from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise ConfigError(f"not valid JSON ({error})", file=str(file)) from None
-    except IsADirectoryError:
-        raise ConfigError("is a folder, expected a path.json file", file=str(file)) from None
-    except OSError as error:
-        raise ConfigError(f"cannot read the file: {error.strerror or error}", file=str(file)) from None
+    data = read_json_file(file, what="a path.json file")  # regular, UTF-8, bounded nesting and integers
     if not isinstance(data, dict):
         raise ConfigError("expected a JSON object", file=str(file))
 

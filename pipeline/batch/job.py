@@ -33,7 +33,9 @@ from pathlib import Path
 from typing import Any
 
 from pipeline.batch.jobs import JobSpec
+from pipeline.errors import ConfigError
 from pipeline.flyability.verdict import ERROR, VERDICTS
+from pipeline.inputs import read_json_file
 from pipeline.io import REPORT_JSON, OutputError, fresh_staging_folder, replace_folder, staging_folder, write_report_files, write_text_atomic
 
 logger = logging.getLogger(__name__)
@@ -289,12 +291,12 @@ def read_job_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | None:
     (missing, broken, other settings, an unknown verdict)."""
     path = job_dir_of(spec, out_root) / REPORT_JSON
     try:
-        report = json.loads(path.read_text(encoding="utf-8"))
+        report = read_json_file(path, what="a job report")  # never a FIFO's endless wait
         batch = report["batch"]
         if batch["settings_key"] != spec.settings_key:
             return None
         summary = JobSummary.from_dict(batch["summary"])
-    except (OSError, ValueError, KeyError, TypeError):
+    except (ConfigError, OSError, ValueError, KeyError, TypeError):
         return None
     return summary if summary.verdict in VERDICTS else None
 

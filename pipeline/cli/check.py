@@ -18,7 +18,6 @@ Exit codes: 0 FLYABLE, 1 NOT_FLYABLE, 2 a malformed input or an output that cann
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
@@ -130,8 +129,7 @@ def _sidecar_tracking(flight_csv: Path) -> dict | None:
     sidecar = flight_csv.parent / "tracking.json"
     if not sidecar.is_file():
         return None
-    try:
-        data = json.loads(sidecar.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError) as error:
-        raise ConfigError(f"cannot read tracking summary: {error}", file=str(sidecar)) from None
+    from pipeline.inputs import read_json_file
+
+    data = read_json_file(sidecar, what="a tracking summary (tracking.json)")
     return data if isinstance(data, dict) else None

@@ -32,6 +32,7 @@ from pipeline.config import bounds
 from pipeline.config.scenario import DEFAULT_WIND_FROM_DEG, config_error, read_toml
 from pipeline.config.settings import Field, Reader
 from pipeline.errors import ConfigError
+from pipeline.inputs import read_regular_bytes
 
 DEFAULT_SUITE = Path(__file__).with_name("suites") / "default.toml"
 
@@ -91,11 +92,9 @@ def load_batch(path: str | Path) -> BatchConfig:
 
 def is_batch_file(path: str | Path) -> bool:
     """True when ``path`` is a TOML file with a top-level ``[batch]`` table (else: a scenario)."""
-    try:
-        if Path(path).stat().st_size > bounds.MAX_FILE_BYTES:
-            return False  # loading it as a scenario then says why
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, MemoryError):
+    try:  # a FIFO, a device or a file too large is not a batch file: loading it as a scenario then says why
+        data = tomllib.loads(read_regular_bytes(path, max_bytes=bounds.MAX_FILE_BYTES).decode("utf-8"))
+    except (ConfigError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, MemoryError):
         return False
     return isinstance(data.get("batch"), dict)
 

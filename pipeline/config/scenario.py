@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import os
 import re
 import tomllib
 from collections.abc import Callable, Mapping
@@ -43,6 +44,7 @@ from pipeline.config.settings import (
     to_mapping,
 )
 from pipeline.errors import ConfigError
+from pipeline.inputs import read_regular_bytes, regular_file, side_file_problem
 from planners import dem as dem_io
 from planners.fitness import CURVATURE_READINGS
 from planners.optimizer import MAX_EVALUATIONS
@@ -466,8 +468,9 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
             resolved = ref
         else:
             path = Path(ref) if Path(ref).is_absolute() else base_dir / ref
-            if not path.is_file():
-                reader.fail("terrain", "file", f"DEM file not found: {path}")
+            problem = _dem_file_problem(path)
+            if problem:
+                reader.fail("terrain", "file", problem)
                 return None
             if path.suffix.lower() not in (".asc", ".npz", *RASTER_SUFFIXES):
                 reader.fail("terrain", "file", f"unsupported DEM format '{path.suffix}' (expected .asc, .npz or a "
@@ -499,6 +502,19 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
         grid_sha256=digest.hexdigest(), nodata_filled=dem.nodata_filled, crs=crs,
     )
     return terrain, config
+
+
+def _dem_file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be read as a DEM without waiting forever (not a regular file, or a FIFO
+    beside it that its reader would open), or None."""
+    if not os.path.exists(path):
+        return f"DEM file not found: {path}"
+    try:
+        regular_file(path, what="a DEM")
+    except ConfigError as error:
+        return f"{path}: {error.problems[0].split(': ', 1)[-1]}"
+    side = side_file_problem(path)
+    return f"{path}: {side}" if side else None
 
 
 def _load_dem_file(path: Path, crs: str | None):
@@ -660,7 +676,7 @@ def builtin_names() -> list[str]:
 def load_scenario(ref: str | Path) -> Scenario:
     """Load and validate a scenario from a file path or a built-in name; raises ConfigError."""
     path = Path(ref)
-    if path.is_file():
+    if _names_something(path):  # a FIFO or a device is refused by the reader, not taken for a name
         return _load_file(path, label=str(ref), source=str(path))
     if isinstance(ref, str) and ref in builtin_names():
         return _load_file(_scenario_dir() / f"{ref}.toml", label=f"{ref}.toml", source=f"builtin:{ref}")
@@ -670,22 +686,25 @@ def load_scenario(ref: str | Path) -> Scenario:
     raise ConfigError(f"'{ref}' is neither a scenario file nor a built-in scenario{hint} (built-ins: {', '.join(builtin_names())})")
 
 
+def _names_something(path: Path) -> bool:
+    """Whether ``path`` exists as anything but a folder (a name the system refuses, too long or with a NUL byte, does not)."""
+    return os.path.exists(path) and not os.path.isdir(path)
+
+
 def read_toml(path: Path, *, label: str) -> dict[str, Any]:
     """A TOML file parsed, within :data:`bounds.MAX_FILE_BYTES` and :data:`bounds.MAX_NESTING`;
     every failure (unreadable, too large, invalid, nested too deeply, out of memory) a ConfigError."""
+    raw = read_regular_bytes(path, max_bytes=bounds.MAX_FILE_BYTES, what="a scenario or batch file (a few kB of TOML)")
     try:
-        size = path.stat().st_size
-        if size > bounds.MAX_FILE_BYTES:
-            raise ConfigError(f"the file has {size} bytes, more than {bounds.MAX_FILE_BYTES} (a scenario or batch file is a few kB)", file=label)
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(raw.decode("utf-8"))
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"invalid TOML: {error}", file=label) from None
     except RecursionError:
         raise ConfigError(f"invalid TOML: nested more than {bounds.MAX_NESTING} levels deep", file=label) from None
     except MemoryError:
         raise ConfigError("the file is too large for this machine's memory", file=label) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"cannot read the file: {error}", file=label) from None
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"not UTF-8 text (byte {error.start}): a TOML file is UTF-8", file=label) from None
     depth = nesting_depth(data)
     if depth > bounds.MAX_NESTING:
         raise ConfigError(f"tables and arrays nested {depth} levels deep, more than {bounds.MAX_NESTING}", file=label)

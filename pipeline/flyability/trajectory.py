@@ -26,6 +26,7 @@ import numpy as np
 
 from pipeline.config import bounds
 from pipeline.errors import ConfigError
+from pipeline.inputs import read_regular_bytes, regular_file
 from planners.arrays import readonly
 from planners.geometry import cumulative_arc_length
 from planners.path import SplineBasis
@@ -149,6 +150,7 @@ def read_flight_csv(path: str | Path) -> Trajectory:
 
 def read_flight_log(path: str | Path, geo=None) -> Trajectory:
     """A flight log by its suffix: a PX4 ULog (``.ulg``, in the frame of ``geo``) or a CSV (:func:`read_flight_csv`)."""
+    regular_file(path, what="a flight log")  # a FIFO or a device would block the reader forever
     if Path(path).suffix.lower() == ".ulg":
         from pipeline.flyability.ulog import read_ulog  # noqa: PLC0415 (pyulog only for ULogs)
 
@@ -159,19 +161,8 @@ def read_flight_log(path: str | Path, geo=None) -> Trajectory:
 def _log_lines(path: Path, name: str) -> tuple[bytes, bytes, np.ndarray, bool]:
     """The header line, the data block (bytes; blank and ``#`` comment lines dropped), the 1-based
     file line number of each data row, and whether the block is the file's lines after the first."""
-    try:
-        size = path.stat().st_size
-        if size > MAX_LOG_BYTES:
-            raise ConfigError(f"flight log has {size} bytes, more than {MAX_LOG_BYTES} ({bounds.MAX_LOG_ROWS} rows)", file=name)
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ConfigError("file not found", file=name) from None
-    except IsADirectoryError:
-        raise ConfigError("is a folder, expected a flight log (CSV)", file=name) from None
-    except OSError as error:
-        raise ConfigError(f"cannot read flight log: {error.strerror or error}", file=name) from None
-    except MemoryError:
-        raise ConfigError("flight log is too large for this machine's memory", file=name) from None
+    # a regular file only (a FIFO would block forever), at most MAX_LOG_BYTES (MAX_LOG_ROWS rows)
+    raw = read_regular_bytes(path, max_bytes=MAX_LOG_BYTES, what="a flight log (CSV)")
     if raw.startswith(b"\xef\xbb\xbf"):  # a UTF-8 byte-order mark
         raw = raw[3:]
     if raw[-1:].isspace():

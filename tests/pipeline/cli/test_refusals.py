@@ -1,0 +1,170 @@
+"""Bad input through the real commands: exit 2 naming the file and the key, never an internal error or a hang.
+
+Each case is one of the hostile inputs of docs/hardening.md ("Files read", "Outputs", "Bounds on the
+command line"), run through ``pipeline.cli.main.main`` in this process under a time limit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import signal
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.cli.main import main
+from pipeline.errors import EXIT_USAGE
+
+LIMIT_S = 120
+
+
+class _Hang(BaseException):
+    pass
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float):
+    def alarm(signum, frame):
+        raise _Hang(f"still running after {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def run_cli(argv, capsys) -> tuple[int, str]:
+    with _time_limit(LIMIT_S):
+        code = main([str(a) for a in argv])
+    return code, capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    """A plan and a point-mass flight of uav_hills: path.json, flight.csv, tracking.json."""
+    folder = tmp_path_factory.mktemp("flown")
+    code = main(["fly", "uav_hills", "--planner", "cpso", "--plant", "point-mass", "--seed", "0", "--out", str(folder)])
+    assert code in (0, 1)
+    return folder
+
+
+def _edited_path(flown: Path, folder: Path, edit) -> Path:
+    data = json.loads((flown / "path.json").read_text())
+    edit(data)
+    path = folder / "edited.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def _assert_refused(code: int, err: str, *fragments: str) -> None:
+    assert code == EXIT_USAGE, err
+    assert "internal error" not in err and "Traceback" not in err
+    for fragment in fragments:
+        assert fragment in err, (fragment, err)
+
+
+BIG = 10**400
+
+
+@pytest.mark.parametrize(("key", "edit"), [
+    ("waypoints_m[1][0]", lambda d: d["waypoints_m"][1].__setitem__(0, BIG)),
+    ("samples_m[1][0]", lambda d: d["samples_m"][1].__setitem__(0, BIG)),
+    ("fitness.total", lambda d: d["fitness"].__setitem__("total", BIG)),
+    ("history.best[0]", lambda d: d["history"]["best"].__setitem__(0, BIG)),
+])
+@pytest.mark.parametrize("command", ["fly", "check", "export"])
+def test_integers_beyond_float_range_in_path_json(flown, tmp_path, capsys, key, edit, command):
+    path = _edited_path(flown, tmp_path, edit)
+    argv = {
+        "fly": ["fly", "uav_hills", "--path", path, "--plant", "point-mass", "--out", tmp_path / "out"],
+        "check": ["check", flown / "flight.csv", "--scenario", "uav_hills", "--path", path, "--no-figures", "--out", tmp_path / "out"],
+        "export": ["export", path, "--scenario", "uav_hills", "--format", "kml", "--out", tmp_path / "out.kml"],
+    }[command]
+    code, err = run_cli(argv, capsys)
+    _assert_refused(code, err, str(path), key, "64-bit")
+
+
+@pytest.mark.parametrize("text", ["[" * 100_000 + "]" * 100_000, '{"a":' * 100_000 + "1" + "}" * 100_000])
+def test_json_nested_100000_deep(flown, tmp_path, capsys, text):
+    path = tmp_path / "deep.json"
+    path.write_text(text)
+    code, err = run_cli(["check", flown / "flight.csv", "--scenario", "uav_hills", "--path", path, "--no-figures",
+                         "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, str(path), "nested more than")
+
+
+@pytest.mark.parametrize("content", [b"t_s\xe9,x_m,y_m,z_m\n0,1,2,3\n0.1,2,2,3\n", "t_s,x_m,y_m,z_m\n0,1,2,3\n".encode("utf-16")])
+def test_flight_log_not_utf8(tmp_path, capsys, content):
+    log = tmp_path / "flight.csv"
+    log.write_bytes(content)
+    code, err = run_cli(["check", log, "--scenario", "uav_hills", "--no-figures", "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, str(log), "header")
+
+
+# ------------------------------------------------------------------------------------------ FIFOs
+
+
+def _fifo(path: Path) -> Path:
+    os.mkfifo(path)  # nobody writes it: a reader that opens it waits forever
+    return path
+
+
+def test_fifo_flight_log(tmp_path, capsys):
+    log = _fifo(tmp_path / "flight.csv")
+    code, err = run_cli(["check", log, "--scenario", "uav_hills", "--no-figures", "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, str(log), "FIFO")
+
+
+def test_fifo_ulog(tmp_path, capsys):
+    log = _fifo(tmp_path / "flight.ulg")
+    code, err = run_cli(["check", log, "--scenario", "uav_hills", "--no-figures", "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, str(log), "FIFO")
+
+
+@pytest.mark.parametrize("command", ["fly", "check", "export"])
+def test_fifo_path_json(flown, tmp_path, capsys, command):
+    path = _fifo(tmp_path / "path.json")
+    argv = {
+        "fly": ["fly", "uav_hills", "--path", path, "--plant", "point-mass", "--out", tmp_path / "out"],
+        "check": ["check", flown / "flight.csv", "--scenario", "uav_hills", "--path", path, "--no-figures", "--out", tmp_path / "out"],
+        "export": ["export", path, "--scenario", "uav_hills", "--format", "kml", "--out", tmp_path / "out.kml"],
+    }[command]
+    code, err = run_cli(argv, capsys)
+    _assert_refused(code, err, str(path), "FIFO")
+
+
+def test_fifo_scenario_and_batch_file(tmp_path, capsys):
+    scenario = _fifo(tmp_path / "s.toml")
+    code, err = run_cli(["plan", scenario, "--seed", "0", "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, str(scenario), "FIFO")
+    code, err = run_cli(["batch", scenario, "--executor", "serial", "--quiet", "--out", tmp_path / "b"], capsys)
+    _assert_refused(code, err, str(scenario), "FIFO")
+
+
+GRID = 'name = "g"\n[terrain]\nkind = "dem"\nfile = "{file}"\nceiling_m = 400.0\n[start]\nposition_m = [100.0, 100.0, 120.0]\n' \
+       '[goal]\nposition_m = [900.0, 900.0, 120.0]\n[aircraft]\nname = "aerosonde"\n'
+
+
+def _npz(path: Path, z=None) -> Path:
+    x = np.arange(0.0, 1000.0, 10.0)
+    np.savez(path, x_m=x, y_m=x, z_m=np.full((len(x), len(x)), 10.0) if z is None else z)
+    return path
+
+
+@pytest.mark.parametrize("side", [None, "dem.prj", "dem.npz.aux.xml"])
+def test_fifo_dem_or_its_side_file(tmp_path, capsys, side):
+    if side is None:
+        _fifo(tmp_path / "dem.npz")
+    else:
+        _npz(tmp_path / "dem.npz")
+        _fifo(tmp_path / side)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(GRID.format(file="dem.npz"))
+    code, err = run_cli(["plan", scenario, "--seed", "0", "--budget", "30", "--quiet", "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, str(scenario), "[terrain] file", "FIFO", side or "dem.npz")
