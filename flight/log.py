@@ -146,10 +146,15 @@ def _time_shares(log: FlightLog, solve_s: float) -> dict:
     }
 
 
-def flight_csv_text(log: FlightLog) -> str:
-    """``flight.csv`` content: a header line, then one row per logged step (``%.10g``)."""
+def flight_csv_text(log: FlightLog, comment: str | None = None) -> str:
+    """``flight.csv`` content: ``comment`` (a ``#`` line, if given), a header line, then one row per
+    logged step (``%.10g``)."""
     table = np.column_stack([log.columns[name] for name in FLIGHT_COLUMNS])
     buffer = io.StringIO()
+    if comment is not None:
+        if not comment.startswith("#") or "\n" in comment:
+            raise ValueError(f"a flight log's comment is one line starting with '#', got {comment[:40]!r}")
+        buffer.write(comment + "\n")
     buffer.write(",".join(FLIGHT_COLUMNS) + "\n")
     np.savetxt(buffer, table, fmt="%.10g", delimiter=",")
     return buffer.getvalue()

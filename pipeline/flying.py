@@ -31,6 +31,7 @@ from flight.reference import distinct_samples, reference_from_samples
 from pipeline.config.scenario import options_error, with_aircraft
 from pipeline.config.settings import SettingsError
 from pipeline.errors import ConfigError
+from pipeline.flyability.termination import LogRecord, goal_radius_m, log_record
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
 from pipeline.registry import CONTROLLERS, PLANTS, PluginError, is_plugin, load_plugin, unknown_name
 from planners.georef import DEFAULT_LON_LAT_DEG
@@ -132,9 +133,10 @@ def _start(reference, table, wind_mps) -> InitialCondition:
     return dataclasses.replace(initial, flight_path_rad=gamma)
 
 
-def flight_limits(scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:
-    """Goal radius and time-out: the scenario's, or automatic when 0 (see the scenario schema)."""
-    radius = scenario.flight.goal_radius_m or max(3.0 * cruise_speed_mps / rate_hz, 0.02 * path_length_m)
+def flight_limits(scenario, cruise_speed_mps: float, path_length_m: float) -> tuple[float, float]:
+    """Goal radius (:func:`pipeline.flyability.termination.goal_radius_m`, from the planned path's
+    length) and time-out: the scenario's, or automatic when 0 (see the scenario schema)."""
+    radius = goal_radius_m(scenario, cruise_speed_mps=cruise_speed_mps, length_m=path_length_m)
     max_time = scenario.flight.max_time_s or 2.0 * path_length_m / cruise_speed_mps + 60.0
     return float(radius), float(max_time)
 
@@ -213,10 +215,10 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
                           dt_s=dt_s, reference=geodetic)
     else:
         sim = PointMassPlant.from_airframe(airframe, wind_mps=wind_mps, terrain=terrain, dt_s=dt_s)
-    goal_radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, rate_hz, reference.length_m)
+    radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, reference.length_m)
     try:
         log = fly(sim, control, reference, initial=_start(reference, airframe.envelope_table, wind_mps),
-                  seed=int(seed), controller_rate_hz=rate_hz, goal_radius_m=goal_radius_m, max_time_s=max_time_s,
+                  seed=int(seed), controller_rate_hz=rate_hz, goal_radius_m=radius_m, max_time_s=max_time_s,
                   terrain=terrain, callback=callback)
     finally:
         sim.close()
@@ -226,8 +228,10 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
         path_samples_m=np.asarray(path_samples_m, dtype=float), log=log, tracking={},
     )
     merged = len(path_samples_m) - len(distinct_samples(path_samples_m))  # repeated samples, flown as one
+    record = log_record(log.columns, log.goal_radius_m)  # the log's first line says the same: they belong together
     object.__setattr__(outcome, "tracking", {**tracking_summary(log), **outcome.settings(),
                                              "path_samples_merged": merged, **(where or {}),
+                                             "run_id": record.run_id, "log_rows": record.rows,
                                              "schema_version": TRACKING_SCHEMA_VERSION})
     return outcome
 
@@ -274,16 +278,24 @@ def _ltp_offset_max_m(terrain, geo, reference, js) -> float:
     return worst
 
 
-def write_flight_csv(path: str | Path, log: FlightLog) -> Path:
-    """``flight.csv``: header, then one row per logged step (columns: :data:`flight.log.FLIGHT_COLUMNS`)."""
-    return write_text_atomic(path, flight_csv_text(log))
+def write_flight_csv(path: str | Path, log: FlightLog, tracking: Mapping | None = None) -> Path:
+    """``flight.csv``: the log's record (run id, rows, goal radius: :mod:`pipeline.flyability.termination`),
+    the header, then one row per logged step (columns: :data:`flight.log.FLIGHT_COLUMNS`).
+
+    The run id and row count are ``tracking``'s when it has them (the flight's summary), else computed."""
+    tracking = tracking or {}
+    if "run_id" in tracking and "log_rows" in tracking:
+        record = LogRecord(str(tracking["run_id"]), int(tracking["log_rows"]), float(log.goal_radius_m))
+    else:
+        record = log_record(log.columns, log.goal_radius_m)
+    return write_text_atomic(path, flight_csv_text(log, record.line()))
 
 
 def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terrain=None, plot: bool = True) -> dict:
     """Write ``flight.csv``, ``tracking.json`` and (with ``terrain``) ``flight.png``; returns their paths."""
     directory = Path(directory)
     files = {
-        "flight.csv": write_flight_csv(directory / "flight.csv", outcome.log),
+        "flight.csv": write_flight_csv(directory / "flight.csv", outcome.log, outcome.tracking),
         "tracking.json": write_json_atomic(directory / "tracking.json", json_safe(dict(outcome.tracking))),
     }
     if plot and terrain is not None:

@@ -103,6 +103,24 @@ def read_regular_bytes(path: str | os.PathLike, *, max_bytes: int, what: str = "
     return data
 
 
+def read_regular_head(path: str | os.PathLike, max_bytes: int) -> bytes:
+    """The first ``max_bytes`` bytes of a regular file (ConfigError otherwise, as :func:`read_regular_bytes`)."""
+    name = str(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    except (OSError, ValueError) as error:
+        raise (_open_error(error, name, "a file") if isinstance(error, OSError) else ConfigError("not a file name", file=name)) from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise _not_regular(mode, name, "a file")
+        return os.read(fd, max_bytes)
+    except OSError as error:
+        raise ConfigError(f"cannot read the file: {error.strerror or error}", file=name) from None
+    finally:
+        os.close(fd)
+
+
 def read_json_file(path: str | os.PathLike, *, what: str = "a JSON file", max_bytes: int = MAX_JSON_BYTES):
     """A JSON document from a regular UTF-8 file, nested at most :data:`MAX_JSON_NESTING` deep,
     every integer within +-:data:`MAX_JSON_INT`; ConfigError naming the file (and the key) otherwise."""

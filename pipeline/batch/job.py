@@ -419,9 +419,10 @@ def _refinement_record(planned_path, scenario, speed_mps: float) -> dict:
 
 
 def has_rows(csv_path: Path) -> bool:
-    """Whether a flight.csv holds at least one data row (a flight that never started writes the header only)."""
+    """Whether a flight.csv holds at least one data row (a flight that never started writes its record
+    line and the header only)."""
     with csv_path.open(encoding="utf-8") as handle:
-        return sum(1 for line in handle if line.strip()) > 1
+        return sum(1 for line in handle if line.strip() and not line.startswith("#")) > 1
 
 
 def _count_sustained(check_result, source: str) -> list[tuple[str, int]]:

@@ -8,9 +8,11 @@ log's ``lateral_cross_track_m`` / ``vertical_cross_track_m``, or ``--path``).
 
 The CSV needs ``t_s, x_m, y_m, z_m`` (and uses ``vx_mps, vy_mps, vz_mps``, ``terrain_m`` and the
 cross-track columns when present), so logs from another simulator can be checked too. How the
-flight ended comes from ``tracking.json`` beside the CSV (written by ``flightworthy fly``), else
-from ``--termination``, else from the distance of the last sample to the goal (within the
-scenario's goal radius: ``goal_reached``, otherwise ``goal_not_reached``).
+flight ended (:func:`how_it_ended`) comes from ``--termination``, else from the tracking summary
+named by ``--tracking`` or lying beside the log when it is provably of this log (the same run id
+and row count, :mod:`pipeline.flyability.termination`), else from the log alone: its last sample
+within the goal radius the flight recorded (or the scenario's rule) is ``goal_reached``,
+otherwise ``goal_not_reached``; the same with and without ``--path``.
 Exit codes: 0 FLYABLE, 1 NOT_FLYABLE, 2 a malformed input or an output that cannot be written
 (report.html and report.json are one set: both appear, or neither replaces its earlier copy).
 """
@@ -19,11 +21,23 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+from dataclasses import dataclass
 from pathlib import Path
 
 from pipeline.cli.args import output_dir, writes_one_set
 from pipeline.config.bounds import MAX_GROUND_SPEED_MPS, MAX_LOG_SPAN_S
 from pipeline.errors import ConfigError
+
+
+def _termination(text: str) -> str:
+    """An argparse type: a flight's termination (aircraft.types.Termination) or ``goal_not_reached``."""
+    from pipeline.flyability.termination import GOAL_NOT_REACHED, TERMINATIONS
+
+    known = (*TERMINATIONS, GOAL_NOT_REACHED)
+    if text not in known:
+        raise argparse.ArgumentTypeError(f"expected one of {', '.join(known)}, got {text!r}")
+    return text
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -38,8 +52,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="fraction a flown sample may exceed a curvature/climb/descent limit by (default 0.02)")
     parser.add_argument("--speed-mps", type=float, default=None,
                         help="speed the planned path is timed at (default: the airframe's cruise speed)")
-    parser.add_argument("--termination", default=None,
-                        help="how the flight ended, e.g. goal_reached (default: tracking.json or goal distance)")
+    parser.add_argument("--tracking", type=Path, default=None, metavar="TRACKING_JSON",
+                        help="the flight's tracking summary (default: tracking.json beside the log, if it is of this log)")
+    parser.add_argument("--termination", default=None, type=_termination,
+                        help="how the flight ended, e.g. goal_reached (default: the tracking summary, else the log's last sample)")
     parser.add_argument("--no-figures", action="store_true", help="write the report without figures (faster)")
 
 
@@ -77,17 +93,19 @@ def run(args: argparse.Namespace) -> int:
         check_path_belongs(plan, scenario, str(args.path))
         planned = planned_from(plan, speed_mps)
         planner = planner_summary(plan)
-    tracking = _sidecar_tracking(args.flight_csv)
-    termination = args.termination or (tracking or {}).get("termination")
-    if termination is None:
-        termination = infer_termination(flown, scenario, planned, speed_mps)
+    ended = how_it_ended(args, flown, scenario, speed_mps)
+    for note in ended.notes:
+        print(f"note: {note}")
+    termination, tracking = ended.termination, ended.tracking
     made = make_check_report(
         terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=(planner or {}).get("seed"), planner=planner,
         speed_mps=speed_mps, min_duration_s=args.min_duration_s, flown_tolerance=tolerance, figures=not args.no_figures,
+        extra={"termination_source": ended.source},
     )
     paths = made.write(args.out)
     print(f"{made.verdict.verdict}: {scenario.name}")
+    print(f"  how the flight ended: {termination} ({ended.source})")
     for reason in made.verdict.reasons:
         print(f"  - {reason}")
     if made.verdict.diagnosis:
@@ -110,26 +128,74 @@ def _skipped_corridor(flown_check, limits) -> list[tuple[str, str]]:
     return [(name, why) for name, why in flown_check.skipped if math.isfinite(kind_of(name).limit_of(limits))]
 
 
-def infer_termination(flown, scenario, planned, speed_mps: float) -> str:
-    """``goal_reached`` if the last sample is within the goal radius, else ``goal_not_reached``.
+@dataclass(frozen=True)
+class Ending:
+    """How the checked flight ended, where that came from, the tracking summary used (None: the log
+    alone) and notes for the console (a side file not used, a log cut short)."""
 
-    The radius is the scenario's ``[flight] goal_radius_m``, or automatically
-    ``max(3 * cruise speed * controller period, 2 % of the path length)`` (the scenario schema).
-    """
-    radius = scenario.flight.goal_radius_m
-    if radius <= 0:
-        length = planned.length_m if planned is not None else flown.length_m
-        radius = max(3.0 * speed_mps / scenario.controller.rate_hz, 0.02 * length)
-    last = flown.position_m[-1]
-    distance = math.dist(last, scenario.goal_m)
-    return "goal_reached" if distance <= radius else "goal_not_reached"
+    termination: str
+    source: str
+    tracking: dict | None
+    notes: tuple[str, ...] = ()
 
 
-def _sidecar_tracking(flight_csv: Path) -> dict | None:
-    sidecar = flight_csv.parent / "tracking.json"
-    if not sidecar.is_file():
-        return None
+def how_it_ended(args: argparse.Namespace, flown, scenario, speed_mps: float) -> Ending:
+    """The termination of the checked flight (docs/flyability.md, "How the flight ended"):
+    ``--termination``, else the tracking summary named by ``--tracking`` or lying beside the log and
+    provably of this log (the same run id and row count), else inferred from the log's last sample
+    with the goal radius the flight recorded (its summary, its log's first line), or the scenario's
+    rule for a log that recorded none. Never from a summary of another run."""
+    from pipeline.flyability.termination import (
+        goal_radius_m,
+        infer_termination,
+        read_log_record,
+        recorded_radius_m,
+        run_id,
+        termination_of,
+        tracking_mismatch,
+    )
     from pipeline.inputs import read_json_file
 
-    data = read_json_file(sidecar, what="a tracking summary (tracking.json)")
-    return data if isinstance(data, dict) else None
+    rows, flown_id = len(flown), run_id(flown.t_s, flown.position_m)
+    record = read_log_record(args.flight_csv) if args.flight_csv.suffix.lower() != ".ulg" else None
+    notes = []
+    if record is not None and (record.rows, record.run_id) != (rows, flown_id):
+        notes.append(f"the log holds {rows} rows (run {flown_id}); its first line announces {record.rows} rows of run "
+                     f"{record.run_id}: it was cut short or edited, and is judged as it is")
+    tracking, tracking_file = None, None
+    if args.tracking is not None:
+        tracking_file = str(args.tracking)
+        tracking = read_json_file(args.tracking, what="a tracking summary (tracking.json)")
+        if not isinstance(tracking, dict):
+            raise ConfigError("expected a JSON object (the tracking summary `flightworthy fly` writes)", file=tracking_file)
+        mismatch = tracking_mismatch(tracking, flown_id, rows)
+        if mismatch is not None and "run_id" in tracking:
+            raise ConfigError(f"not the summary of this log: {mismatch}", file=tracking_file, key="run_id")
+        if mismatch is not None:
+            notes.append(f"{tracking_file}: {mismatch}; used because it was named")
+    else:
+        sidecar = args.flight_csv.parent / "tracking.json"
+        if os.path.lexists(sidecar):
+            try:
+                candidate = read_json_file(sidecar, what="a tracking summary (tracking.json)")
+                why = tracking_mismatch(candidate, flown_id, rows) if isinstance(candidate, dict) else "it is not a JSON object"
+            except ConfigError as error:
+                candidate, why = None, error.problems[0].split(": ", 1)[-1]
+            if why is None:
+                tracking, tracking_file = candidate, str(sidecar)
+            else:
+                notes.append(f"{sidecar} not used: {why}")
+    if args.termination is not None:
+        return Ending(args.termination, "--termination", tracking, tuple(notes))
+    if tracking is not None:
+        return Ending(termination_of(tracking, tracking_file), f"{tracking_file}, the summary of run {flown_id}", tracking, tuple(notes))
+    radius_m = recorded_radius_m(None, record)
+    radius_source = "recorded in the log's first line"
+    if radius_m is None:
+        straight_m = math.dist(scenario.start_m, scenario.goal_m)
+        radius_m = goal_radius_m(scenario, cruise_speed_mps=speed_mps, length_m=straight_m)
+        radius_source = ("the scenario's [flight] goal_radius_m" if scenario.flight.goal_radius_m > 0
+                         else f"the automatic rule for the straight start-to-goal distance, {straight_m:.0f} m")
+    termination, distance_m = infer_termination(flown.position_m[-1], scenario.goal_m, radius_m)
+    source = f"inferred from the log: its last sample is {distance_m:.1f} m from the goal, goal radius {radius_m:.1f} m ({radius_source})"
+    return Ending(termination, source, None, tuple(notes))

@@ -83,8 +83,13 @@ def run(args: argparse.Namespace) -> int:
             print("note: no tacview file: the flight never started")
         write_exports(args.out, formats, scenario=scenario, planned_m=samples,
                       track=track_from_columns(flight.log.columns) if flew else None, tolerance_m=args.tolerance_m, rtl=args.rtl)
-    if not args.report:
-        return 0
+    if not args.report:  # the flight's end still decides: a strike or a time-out is not flyable
+        from pipeline.flyability.verdict import GOAL_REACHED, termination_exit_code
+
+        termination = flight.tracking["termination"]
+        if termination != GOAL_REACHED:
+            print(f"NOT_FLYABLE: the flight did not reach the goal (termination: {termination}); --report checks the limits too")
+        return termination_exit_code(termination)
     from pipeline.flyability.report import exit_code
     from pipeline.reporting import verdict_lines, write_flight_report
 

@@ -117,7 +117,7 @@ def read_flight_csv(path: str | Path) -> Trajectory:
     """
     path = Path(path)
     name = str(path)
-    header_line, block, data_numbers, direct = _log_lines(path, name)
+    header_line, block, data_numbers, skip = _log_lines(path, name)
     header = _header(header_line, name)
     rows = len(data_numbers)
     if not rows:
@@ -134,7 +134,7 @@ def read_flight_csv(path: str | Path) -> Trajectory:
     wanted = list(REQUIRED_COLUMNS) + present_velocity + [c for c in OPTIONAL_COLUMNS if c in header]
     _scan(block, data_numbers, header, name)
     # numpy reads the file itself when the data are its lines after the header (memory: the columns)
-    source = path if direct else block.decode("ascii").splitlines()
+    source = (path, skip) if skip is not None else block.decode("ascii").splitlines()
     del block
     values = _parse_columns(source, data_numbers, header, wanted, name)
     check_log_physics(values, data_numbers, name)
@@ -158,28 +158,35 @@ def read_flight_log(path: str | Path, geo=None) -> Trajectory:
     return read_flight_csv(path)
 
 
-def _log_lines(path: Path, name: str) -> tuple[bytes, bytes, np.ndarray, bool]:
+def _log_lines(path: Path, name: str) -> tuple[bytes, bytes, np.ndarray, int | None]:
     """The header line, the data block (bytes; blank and ``#`` comment lines dropped), the 1-based
-    file line number of each data row, and whether the block is the file's lines after the first."""
+    file line number of each data row, and how many lines come before the data when the block is
+    the file's lines after them (the leading ``#`` lines, such as the log's own record, and the
+    header), else None."""
     # a regular file only (a FIFO would block forever), at most MAX_LOG_BYTES (MAX_LOG_ROWS rows)
     raw = read_regular_bytes(path, max_bytes=MAX_LOG_BYTES, what="a flight log (CSV)")
     if raw.startswith(b"\xef\xbb\xbf"):  # a UTF-8 byte-order mark
         raw = raw[3:]
     if raw[-1:].isspace():
         raw = raw.rstrip()
-    gaps = any(mark in raw for mark in (b"#", b"\n\n", b"\n\r", b"\n ", b"\n\t")) or raw[:1].isspace()
+    start, lead = 0, 0
+    while raw.startswith(b"#", start):  # leading comment lines (our logs' record): skipped without a copy
+        end = raw.find(b"\n", start)
+        start, lead = (len(raw) if end < 0 else end + 1), lead + 1
+    gaps = any(raw.find(mark, start) >= 0 for mark in (b"#", b"\n\n", b"\n\r", b"\n ", b"\n\t")) or raw[start:start + 1].isspace()
     if gaps:  # the rare log with comments, blank lines or lines that start blank: line by line
         kept = [(i + 1, line) for i, line in enumerate(raw.split(b"\n")) if line.strip() and not line.lstrip().startswith(b"#")]
         if not kept:
             raise ConfigError("empty flight log (expected a header row and data rows)", file=name)
         numbers, lines = zip(*kept)
-        return lines[0], b"\n".join(lines[1:]), np.asarray(numbers[1:], dtype=np.int64), False
-    if not raw:
+        return lines[0], b"\n".join(lines[1:]), np.asarray(numbers[1:], dtype=np.int64), None
+    if start >= len(raw):
         raise ConfigError("empty flight log (expected a header row and data rows)", file=name)
-    header, _, block = raw.partition(b"\n")
+    end = raw.find(b"\n", start)
+    header, block = (raw[start:], b"") if end < 0 else (raw[start:end], raw[end + 1:])
     del raw
     rows = block.count(b"\n") + 1 if block else 0
-    return header, block, np.arange(2, rows + 2, dtype=np.int64), True
+    return header, block, np.arange(lead + 2, lead + rows + 2, dtype=np.int64), lead + 1
 
 
 def _header(line: bytes, name: str) -> list[str]:
@@ -238,11 +245,11 @@ def _scan(block: bytes, numbers: np.ndarray, header: list[str], name: str) -> No
 
 
 def _parse_columns(source, numbers: np.ndarray, header: list[str], wanted: list[str], name: str) -> dict[str, np.ndarray]:
-    """The wanted columns of the scanned data (``source``: the file, read after its header, or the
+    """The wanted columns of the scanned data (``source``: ``(the file, lines before the data)``, or the
     data lines) as float arrays. numpy's C reader converts only those columns (the others passed the
     byte scan) and refuses malformed numbers (``1e``, ``1.2.3``, empty cells)."""
     index = [header.index(column) for column in wanted]
-    skip = 1 if isinstance(source, Path) else 0
+    source, skip = source if isinstance(source, tuple) else (source, 0)
     try:  # latin-1 decodes any byte: the header (skipped) may be UTF-8, the data are ASCII
         table = np.loadtxt(source, delimiter=",", dtype=float, ndmin=2, usecols=index, comments=None, skiprows=skip,
                            encoding="latin-1")

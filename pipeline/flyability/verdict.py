@@ -56,6 +56,12 @@ def exit_code_for_verdicts(verdicts: Iterable[str]) -> int:
 GOAL_REACHED = "goal_reached"
 
 
+def termination_exit_code(termination: str | None) -> int:
+    """The exit code a flight's end alone decides (``fly`` without ``--report``): 0 for
+    ``goal_reached``, else 1, as :func:`decide` makes any other end NOT_FLYABLE."""
+    return EXIT_OK if termination == GOAL_REACHED else EXIT_NOT_FLYABLE
+
+
 @dataclass(frozen=True)
 class Verdict:
     """The verdict, the reasons behind it, what it was judged on and the planned-vs-flown diagnosis."""

@@ -59,7 +59,8 @@ def _read_flight_columns(job_dir: Path) -> np.ndarray | None:
 
     numpy's C reader: the csv module's rows of dicts were a sixth of a scenario page's CPU."""
     try:
-        header, *lines = (job_dir / "flight.csv").read_text(encoding="utf-8").splitlines()
+        header, *lines = [line for line in (job_dir / "flight.csv").read_text(encoding="utf-8").splitlines()
+                          if not line.startswith("#")]  # the log's record line
         names = header.strip().split(",")
         columns = [names.index(name) for name in ("t_s", "x_m", "y_m", "z_m")]
         rows = [line for line in lines if line.strip()]

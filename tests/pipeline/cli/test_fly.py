@@ -41,7 +41,7 @@ def test_fly_writes_flight_csv_and_tracking_json(tmp_path, controller):
                  "--controller", controller, "--wind", "3@200", "--out", str(out)])
     assert code == 0
     with open(out / "flight.csv", newline="") as handle:
-        rows = list(csv.reader(handle))
+        rows = list(csv.reader(line for line in handle if not line.startswith("#")))  # the log's record line
     header = rows[0]
     assert set(REQUIRED) <= set(header) and tuple(header) == FLIGHT_COLUMNS
     table = np.array(rows[1:], dtype=float)

@@ -107,6 +107,29 @@ def test_flight_log_not_utf8(tmp_path, capsys, content):
     _assert_refused(code, err, str(log), "header")
 
 
+@pytest.mark.parametrize(("content", "fragment"), [
+    (b'{"termination": "goal_reached\xe9"}', "not UTF-8"),
+    (b"[" * 100_000 + b"]" * 100_000, "nested more than"),
+    (b'{"termination": "goal_reached", "goal_radius_m": ' + b"9" * 400 + b"}", "goal_radius_m"),
+])
+def test_bad_tracking_json_beside_the_log(flown, tmp_path, capsys, content, fragment):
+    (tmp_path / "flight.csv").write_bytes((flown / "flight.csv").read_bytes())
+    (tmp_path / "tracking.json").write_bytes(content)
+    code, err = run_cli(["check", tmp_path / "flight.csv", "--scenario", "uav_hills", "--tracking", tmp_path / "tracking.json",
+                         "--no-figures", "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, "tracking.json", fragment)
+
+
+def test_unreadable_tracking_json_beside_the_log_is_not_used(flown, tmp_path, capsys):
+    """Not named: a broken side file is no summary of this log; the log is judged alone, with a note."""
+    (tmp_path / "flight.csv").write_bytes((flown / "flight.csv").read_bytes())
+    (tmp_path / "tracking.json").write_bytes(b"[" * 100_000)
+    with _time_limit(LIMIT_S):
+        code = main(["check", str(tmp_path / "flight.csv"), "--scenario", "uav_hills", "--no-figures", "--out", str(tmp_path / "out")])
+    out = capsys.readouterr().out
+    assert code in (0, 1) and "tracking.json not used" in out and "inferred from the log" in out
+
+
 # ------------------------------------------------------------------------------------------ FIFOs
 
 
@@ -137,6 +160,14 @@ def test_fifo_path_json(flown, tmp_path, capsys, command):
     }[command]
     code, err = run_cli(argv, capsys)
     _assert_refused(code, err, str(path), "FIFO")
+
+
+def test_fifo_tracking_json(flown, tmp_path, capsys):
+    (tmp_path / "flight.csv").write_bytes((flown / "flight.csv").read_bytes())
+    tracking = _fifo(tmp_path / "tracking.json")
+    code, err = run_cli(["check", tmp_path / "flight.csv", "--scenario", "uav_hills", "--tracking", tracking,
+                         "--no-figures", "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, str(tracking), "FIFO")
 
 
 def test_fifo_scenario_and_batch_file(tmp_path, capsys):
