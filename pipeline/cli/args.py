@@ -4,18 +4,21 @@ parsing, so a bad value stops before any work.
 * :class:`CommandParser`: argparse with a did-you-mean for options, commands and choices
   (the registry's one matcher), and values that start with ``-`` and a digit read as values
   (``--wind -5@270`` reaches its type, which says what is wrong, instead of "expected one argument");
-* :func:`output_dir`, :func:`parse_wind`: types; :func:`check_names`: registry names;
+* :func:`output_dir`, :func:`output_file`, :func:`parse_wind`: types; :func:`check_names`: registry names;
 * :func:`writes_one_set`: a command's files written as one set (:func:`pipeline.io.file_set`).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import math
 import os
 import re
+import stat
 import sys
+import tempfile
 from pathlib import Path
 
 from pipeline.config.bounds import MAX_WIND_MPS
@@ -115,26 +118,115 @@ def parse_wind(text: str) -> tuple[float, float]:
     return speed, math.radians(from_deg)
 
 
+MAX_NAME_BYTES = 255  # a file or folder name on every common file system (ext4, XFS, APFS, NTFS)
+MAX_PATH_BYTES = 4096  # Linux's PATH_MAX
+
+
+def _kind_of(path: Path) -> str:
+    mode = os.stat(path).st_mode
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "a file"
+
+
+def _name_problem(text: str) -> str | None:
+    if not text.strip():
+        return "an empty name"
+    if "\x00" in text:
+        return "a name with a NUL byte"
+    encoded = os.fsencode(text)
+    if len(encoded) > MAX_PATH_BYTES:
+        return f"a path of {len(encoded)} bytes (at most {MAX_PATH_BYTES})"
+    long = next((part for part in Path(text).parts if len(os.fsencode(part)) > MAX_NAME_BYTES), None)
+    if long is not None:
+        return f"a name of {len(os.fsencode(long))} bytes ({long[:24]}...; at most {MAX_NAME_BYTES} per name)"
+    return None
+
+
+def _first_existing(path: Path) -> Path:
+    """``path`` or its nearest ancestor that exists (a dangling symlink counts as existing)."""
+    existing = path
+    while not os.path.lexists(existing) and existing.parent != existing:
+        existing = existing.parent
+    return existing
+
+
+def _folder_problem(path: Path, shown: str, *, below: bool = False) -> str | None:
+    """Why files cannot be written into the folder ``path`` (made if missing), or None; ``shown``
+    names what was given (``path`` itself, or a file in it when ``below``).
+
+    Below a file, a dangling symlink, a device, a FIFO: refused by looking; the rest (a read-only
+    or special file system such as /proc, permissions that bind even for root) by trying: the missing
+    folders are made, a file is created in the last one, then all of it is removed again."""
+    existing = _first_existing(path)
+    itself = existing == path and not below
+    if os.path.islink(existing) and not os.path.exists(existing):
+        if itself:
+            return f"{shown} is a symlink to {os.readlink(existing)}, which does not exist"
+        return f"{shown} is below the symlink {existing} to {os.readlink(existing)}, which does not exist"
+    if os.path.exists(existing) and not os.path.isdir(existing):
+        if itself:
+            return f"{shown} is {_kind_of(existing)}, expected a folder"
+        return f"{shown} is below the file {existing}, expected a folder"
+    made: list[Path] = []
+    try:
+        for folder in reversed([path, *path.parents]):
+            if not os.path.lexists(folder):
+                folder.mkdir()
+                made.append(folder)
+        fd, probe = tempfile.mkstemp(prefix=".flightworthy-probe-", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as error:
+        return f"cannot write into {error.filename or shown} ({error.strerror or error})"
+    finally:
+        for folder in reversed(made):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+    return None
+
+
 def output_dir(text: str) -> Path:
     """``--out DIR``: a folder that exists or can be created, and can be written.
 
-    Refused (exit 2, before any work): an empty name, an existing file, a path below a file, and a
-    folder (or its nearest existing parent) that this user cannot write.
+    Refused (exit 2, before any work): an empty or overlong name, an existing file, device or FIFO,
+    a path below a file or a dangling symlink, and a folder that cannot be made or written (a
+    read-only or special file system such as /proc or /sys, permissions): :func:`_folder_problem`.
     """
-    if not text.strip():
-        raise argparse.ArgumentTypeError("expected a folder, got an empty name")
+    problem = _name_problem(text)
+    if problem:
+        raise argparse.ArgumentTypeError(f"expected a folder, got {problem}")
     path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text} is a file, expected a folder")
-    existing = path
-    while not existing.exists():
-        if existing.parent == existing:
-            break
-        existing = existing.parent
-    if existing.exists() and not existing.is_dir():
-        raise argparse.ArgumentTypeError(f"{text} is below the file {existing}, expected a folder")
-    if existing.exists() and not os.access(existing, os.W_OK | os.X_OK):
-        raise argparse.ArgumentTypeError(f"cannot write into {existing} (permission denied)")
+    problem = _folder_problem(path, text)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
+    return path
+
+
+def output_file(text: str) -> Path:
+    """``--out FILE`` of ``export`` (and ``--map-png``): a regular file (or none yet) in a folder that
+    can be written. Refused before any work: a folder, a device (``/dev/null``, a symlink to
+    ``/dev/full``), a FIFO, a dangling symlink, an overlong name, and what :func:`output_dir` refuses
+    for its folder. A symlink to a regular file is written through (the link stays)."""
+    problem = _name_problem(text)
+    if problem:
+        raise argparse.ArgumentTypeError(f"expected a file, got {problem}")
+    path = Path(text)
+    if os.path.islink(path) and not os.path.exists(path):
+        raise argparse.ArgumentTypeError(f"{text} is a symlink to {os.readlink(path)}, which does not exist")
+    if os.path.exists(path):
+        if os.path.isdir(path):
+            raise argparse.ArgumentTypeError(f"{text} is a folder, expected a file")
+        if not os.path.isfile(path):
+            raise argparse.ArgumentTypeError(f"{text} is {_kind_of(path)}, expected a regular file (nothing would be written)")
+        path = Path(os.path.realpath(path))  # the file a symlink names: the atomic rename replaces it, not the link
+    problem = _folder_problem(path.parent, text, below=True)
+    if problem:
+        raise argparse.ArgumentTypeError(problem)
     return path
 
 

@@ -15,6 +15,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pipeline.cli.args import output_file
+from pipeline.config.bounds import MAX_EXPORT_TOLERANCE_M, MIN_EXPORT_TOLERANCE_M
 from pipeline.errors import ConfigError
 from pipeline.export.formats import DEFAULT_TOLERANCE_M, FORMATS
 
@@ -26,9 +28,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="path.json (from plan) or flight.csv (from fly)")
     parser.add_argument("--scenario", required=True, help="scenario file or built-in name the path belongs to")
     parser.add_argument("--format", required=True, choices=FORMAT_NAMES, help="output format")
-    parser.add_argument("--out", metavar="FILE", required=True, type=Path, help="file to write")
+    parser.add_argument("--out", metavar="FILE", required=True, type=output_file, help="file to write")
     parser.add_argument("--path", type=Path, default=None, help="with a flight.csv: its path.json (the plan on the map)")
-    parser.add_argument("--map-png", type=Path, default=None, metavar="PNG",
+    parser.add_argument("--map-png", type=output_file, default=None, metavar="PNG",
                         help="with --format kml: draw the written KML, read back, over the terrain")
     _add_mission_options(parser)
 
@@ -50,8 +52,9 @@ def check_export_args(args, *, have_plan: bool, have_flight: bool) -> None:
     """ConfigError before any work: a format without its input, a bad tolerance."""
     from pipeline.export.writer import check_formats
 
-    if not args.tolerance_m > 0:
-        raise ConfigError(f"--tolerance-m must be > 0, got {args.tolerance_m:g}", key="tolerance_m")
+    if not MIN_EXPORT_TOLERANCE_M <= args.tolerance_m <= MAX_EXPORT_TOLERANCE_M:  # NaN and infinities too
+        raise ConfigError(f"--tolerance-m: expected {MIN_EXPORT_TOLERANCE_M:g} to {MAX_EXPORT_TOLERANCE_M:g} m "
+                          f"(how far the mission's legs may be from the plan), got {args.tolerance_m:g}", key="tolerance_m")
     check_formats(args.export if hasattr(args, "export") else [args.format], have_plan=have_plan, have_flight=have_flight)
 
 
@@ -85,8 +88,6 @@ def run(args: argparse.Namespace) -> int:
     check_export_args(args, have_plan=path_json is not None, have_flight=not is_plan)
     if args.map_png is not None and args.format != "kml":
         raise ConfigError("--map-png needs --format kml", key="map_png")
-    if args.out.exists() and args.out.is_dir():
-        raise ConfigError("--out must be a file, not a folder", file=str(args.out), key="out")
     scenario = load_scenario(args.scenario)
     planned = None
     if path_json is not None:

@@ -47,6 +47,10 @@ MAX_FLIGHT_S = 43_200.0  # 12 h of simulated flight: JSBSim at 120 Hz is 5.2 mil
 MAX_SEEDS = 1000
 MAX_BATCH_SCENARIOS = 1000
 
+# ---- exports
+# A mission's legs within 1 cm of the plan: finer than any autopilot's position estimate; at most the widest corridor.
+MIN_EXPORT_TOLERANCE_M, MAX_EXPORT_TOLERANCE_M = 0.01, MAX_CORRIDOR_M
+
 # ---- flight logs (``check``)
 MIN_LOG_SAMPLES = 2  # a trajectory has at least one time step
 MAX_LOG_ROWS = 10_000_000  # MAX_FLIGHT_S at ~230 Hz

@@ -41,7 +41,10 @@ def test_export_kml_map_png_reads_the_kml_back(tmp_path, capsys, paper_plan):
     "extra, message",
     [
         (["--format", "tacview"], "a replay needs a flown track"),
-        (["--format", "kml", "--map-png", "x.png", "--tolerance-m", "0"], "--tolerance-m must be > 0"),
+        (["--format", "kml", "--map-png", "x.png", "--tolerance-m", "0"], "--tolerance-m: expected 0.01 to 10000 m"),
+        (["--format", "qgc-plan", "--tolerance-m", "inf"], "got inf"),
+        (["--format", "qgc-plan", "--tolerance-m", "1e-300"], "got 1e-300"),
+        (["--format", "qgc-plan", "--tolerance-m", "nan"], "got nan"),
         (["--format", "geojson", "--map-png", "x.png"], "--map-png needs --format kml"),
     ],
 )

@@ -40,8 +40,12 @@ def _time_limit(seconds: float):
 
 
 def run_cli(argv, capsys) -> tuple[int, str]:
+    """The exit code (argparse's usage errors included) and stderr of ``flightworthy argv``."""
     with _time_limit(LIMIT_S):
-        code = main([str(a) for a in argv])
+        try:
+            code = main([str(a) for a in argv])
+        except SystemExit as stop:  # argparse: a bad argument value
+            code = stop.code
     return code, capsys.readouterr().err
 
 
@@ -199,3 +203,72 @@ def test_fifo_dem_or_its_side_file(tmp_path, capsys, side):
     scenario.write_text(GRID.format(file="dem.npz"))
     code, err = run_cli(["plan", scenario, "--seed", "0", "--budget", "30", "--quiet", "--out", tmp_path / "out"], capsys)
     _assert_refused(code, err, str(scenario), "[terrain] file", "FIFO", side or "dem.npz")
+
+
+# ------------------------------------------------------------------------------------------ outputs
+
+
+def _outputs(tmp_path: Path) -> dict[str, Path | str]:
+    (tmp_path / "a_file").write_text("x")
+    os.symlink(tmp_path / "nowhere", tmp_path / "dangling")
+    os.symlink("/dev/full", tmp_path / "to_full")
+    os.mkfifo(tmp_path / "fifo")
+    return {
+        "below a file": tmp_path / "a_file" / "sub",
+        "a dangling symlink": tmp_path / "dangling",
+        "below a dangling symlink": tmp_path / "dangling" / "sub",
+        "a 300-byte name": tmp_path / ("x" * 300),
+        "a device": Path("/dev/null"),
+        "a symlink to /dev/full": tmp_path / "to_full",
+        "a FIFO": tmp_path / "fifo",
+        "in /proc": Path("/proc/flightworthy-out"),
+        "in /sys": Path("/sys/flightworthy-out"),
+        "an empty name": "",
+    }
+
+
+OUTPUT_CASES = ["below a file", "a dangling symlink", "below a dangling symlink", "a 300-byte name", "a device",
+                "a symlink to /dev/full", "a FIFO", "in /proc", "in /sys", "an empty name"]
+
+
+def _untouched(tmp_path: Path) -> None:
+    assert os.path.islink(tmp_path / "to_full") and os.readlink(tmp_path / "to_full") == "/dev/full"
+    assert (tmp_path / "a_file").read_text() == "x"
+    assert os.path.islink(tmp_path / "dangling") and not os.path.exists(tmp_path / "dangling")
+    assert os.path.exists("/dev/null") and not os.path.isfile("/dev/null")
+
+
+@pytest.mark.parametrize("case", OUTPUT_CASES)
+def test_export_out_that_cannot_be_written(flown, tmp_path, capsys, case):
+    out = _outputs(tmp_path)[case]
+    code, err = run_cli(["export", flown / "path.json", "--scenario", "uav_hills", "--format", "qgc-plan", "--out", out], capsys)
+    _assert_refused(code, err, "--out")
+    _untouched(tmp_path)
+
+
+@pytest.mark.parametrize("case", [c for c in OUTPUT_CASES if c not in ("a device", "a symlink to /dev/full")] + ["a device"])
+@pytest.mark.parametrize("command", ["plan", "batch"])
+def test_out_folder_that_cannot_be_written_stops_before_any_work(tmp_path, capsys, command, case):
+    out = _outputs(tmp_path)[case]
+    argv = {"plan": ["plan", "uav_hills", "--seed", "0", "--budget", "30", "--quiet", "--out", out],
+            "batch": ["batch", "uav_hills", "--executor", "serial", "--quiet", "--out", out]}[command]
+    code, err = run_cli(argv, capsys)
+    _assert_refused(code, err, "--out")
+    assert "planning" not in err and "jobs" not in err  # refused while parsing, before any work
+    _untouched(tmp_path)
+    assert not os.path.exists("/proc/flightworthy-out")
+
+
+def test_map_png_to_a_device_is_refused(flown, tmp_path, capsys):
+    os.symlink("/dev/full", tmp_path / "to_full")
+    code, err = run_cli(["export", flown / "path.json", "--scenario", "uav_hills", "--format", "kml",
+                         "--out", tmp_path / "m.kml", "--map-png", tmp_path / "to_full"], capsys)
+    _assert_refused(code, err, "--map-png", "device")
+    assert not (tmp_path / "m.kml").exists()
+
+
+def test_out_folder_probe_leaves_nothing_behind(tmp_path, capsys):
+    """A refused command whose --out did not exist leaves no folder (the check made and removed it)."""
+    out = tmp_path / "new" / "deeper"
+    code, err = run_cli(["plan", "no_such_scenario", "--seed", "0", "--out", out], capsys)
+    assert code == EXIT_USAGE and not (tmp_path / "new").exists()
