@@ -134,6 +134,31 @@ def make_executor(kind: str, workers: int, dask_address: str | None = None) -> c
     return _make_dask_executor(workers, dask_address)
 
 
+DASK_ADDRESS_EXAMPLE = "tcp://10.0.0.5:8786"
+
+
+def check_dask_address(address: str) -> str:
+    """``--dask-address`` parsed as Dask parses it (``scheme://host:port``, the scheme ``tcp`` by
+    default), before any job; ConfigError naming the option. Connecting is tried when the batch starts."""
+    try:
+        from distributed.comm.addressing import parse_address, parse_host_port  # noqa: PLC0415
+        from distributed.comm.registry import backends  # noqa: PLC0415
+    except ImportError:
+        raise ConfigError("--executor dask needs the dask extra: pip install 'flightworthy[dask]'", key="executor") from None
+    try:
+        scheme, location = parse_address(address)
+        if scheme not in backends:
+            raise ValueError(f"unknown scheme {scheme!r}, expected one of {', '.join(sorted(backends))}")
+        if scheme in ("tcp", "tls", "ws", "wss"):
+            host, _ = parse_host_port(location)
+            if not host or any(c.isspace() for c in host):
+                raise ValueError(f"no host name in {address!r}")
+    except (ValueError, TypeError) as error:
+        raise ConfigError(f"--dask-address: not a Dask scheduler address ({error}); expected e.g. {DASK_ADDRESS_EXAMPLE}",
+                          key="dask-address") from None
+    return address
+
+
 def _make_dask_executor(workers: int, dask_address: str | None) -> DaskExecutor:
     try:
         import distributed  # noqa: PLC0415
@@ -141,8 +166,8 @@ def _make_dask_executor(workers: int, dask_address: str | None) -> DaskExecutor:
         raise ConfigError("--executor dask needs the dask extra: pip install 'flightworthy[dask]'", key="executor") from None
     if dask_address:
         try:
-            client = distributed.Client(dask_address, timeout="10s")
-        except (OSError, TimeoutError) as error:
+            client = distributed.Client(check_dask_address(dask_address), timeout="10s")
+        except (OSError, TimeoutError, ValueError) as error:
             raise ConfigError(f"cannot connect to the Dask scheduler at {dask_address}: {error}", key="dask-address") from None
         client.run(_worker_initializer)
         return DaskExecutor(client)

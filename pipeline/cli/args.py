@@ -21,7 +21,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from pipeline.config.bounds import MAX_WIND_MPS
+from pipeline.config.bounds import MAX_SEED, MAX_WIND_MPS
 from pipeline.errors import EXIT_USAGE, ConfigError
 
 _UNRECOGNIZED = "unrecognized arguments: "
@@ -244,8 +244,6 @@ def check_names(**names: str | None) -> None:
         raise ConfigError(problems[0], problems=problems)
 
 
-MAX_SEED = 2**63 - 1  # numpy's SeedSequence takes any non-negative integer; path.json and TOML hold 64 bits
-
 
 def seed(text: str) -> int:
     """An argparse type: a seed is an integer in [0, 2^63 - 1] (``--seed -1`` stopped numpy later, exit 4)."""
@@ -256,3 +254,26 @@ def seed(text: str) -> int:
     if not 0 <= value <= MAX_SEED:
         raise argparse.ArgumentTypeError(f"expected a seed in [0, 2^63 - 1], got {value}")
     return value
+
+
+def overrides(args: argparse.Namespace, spec, options: dict[str, str]) -> dict:
+    """Command-line overrides read by the same :class:`pipeline.config.settings.Field` as the files
+    (one bounds table: ``--seeds 1001`` is refused as ``seeds = 1001`` in a batch file is):
+    ``{key: value}`` of the options given (``options``: argparse ``dest`` -> key of ``spec``); every
+    problem at once, each naming its option, not a file."""
+    from pipeline.config.settings import INVALID, Reader
+
+    reader, values, problems = Reader(), {}, []
+    for dest, key in options.items():
+        given = getattr(args, dest, None)
+        if given is None:
+            continue
+        seen = len(reader.problems)
+        value = reader.value(list(given) if isinstance(given, (list, tuple)) else given, spec[key], "", key)
+        if value is INVALID:
+            problems += [f"--{dest.replace('_', '-')}: {p.message}" for p in reader.problems[seen:]]
+        else:
+            values[key] = value
+    if problems:
+        raise ConfigError(problems[0], key=problems[0].split(":", 1)[0].lstrip("-"), problems=problems)
+    return values

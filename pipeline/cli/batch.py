@@ -16,11 +16,12 @@ import logging
 import sys
 from pathlib import Path
 
-from pipeline.cli.args import output_dir
+from pipeline.cli.args import output_dir, overrides
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
-from pipeline.config.batch_file import BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
+from pipeline.config.batch_file import BATCH_SPEC, BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
+from pipeline.config.bounds import MAX_WORKERS
 from pipeline.errors import ConfigError
-from pipeline.executors import EXECUTOR_KINDS, default_workers
+from pipeline.executors import EXECUTOR_KINDS, check_dask_address, default_workers
 from pipeline.registry import REFINEMENTS
 
 
@@ -61,21 +62,28 @@ def config_from_inputs(inputs: list[str]) -> BatchConfig:
     return scenario_batch(list(inputs))
 
 
-def apply_overrides(config: BatchConfig, args: argparse.Namespace) -> BatchConfig:
-    changes = {}
-    if args.seeds is not None:
-        if args.seeds < 1:
-            raise ConfigError(f"--seeds must be >= 1, got {args.seeds}", key="seeds")
-        changes["seeds"] = args.seeds
+OVERRIDES = {"seeds": "seeds", "planners": "planners", "root_seed": "root_seed", "refine": "refine"}  # option -> [batch] key
+
+
+def check_overrides(args: argparse.Namespace) -> dict:
+    """The batch file's keys the command line overrides, through the batch file's own bounds
+    (:data:`pipeline.config.batch_file.BATCH_SPEC`); ConfigError naming the option."""
+    from pipeline import registry
+
+    problems = []
     if args.planners is not None:
-        changes["planners"] = tuple(dict.fromkeys(args.planners))
-    if args.root_seed is not None:
-        if args.root_seed < 0:
-            raise ConfigError(f"--root-seed must be >= 0, got {args.root_seed}", key="root-seed")
-        changes["root_seed"] = args.root_seed
-    if args.refine is not None:
-        changes["refine"] = args.refine
-    return config.replace(**changes)
+        args.planners = list(dict.fromkeys(args.planners))
+        problems = [f"--planners: {problem}" for name in args.planners if (problem := registry.check_name("planner", name))]
+    try:
+        values = overrides(args, BATCH_SPEC, OVERRIDES)
+    except ConfigError as error:
+        problems += error.problems
+    if problems:  # every option's problem at once
+        raise ConfigError(problems[0], key=problems[0].split(":", 1)[0].lstrip("-"), problems=problems)
+    return values
+
+
+
 
 
 def run(args: argparse.Namespace) -> int:
@@ -83,12 +91,15 @@ def run(args: argparse.Namespace) -> int:
     from pipeline.batch.runner import run_batch
 
     workers = default_workers() if args.workers is None else args.workers
-    if workers < 1:
-        raise ConfigError(f"--workers must be >= 1, got {workers}", key="workers")
+    if not 1 <= workers <= MAX_WORKERS:
+        raise ConfigError(f"--workers: expected 1 to {MAX_WORKERS}, got {workers}", key="workers")
     if args.dask_address and args.executor != "dask":
         raise ConfigError("--dask-address needs --executor dask", key="dask-address")
+    if args.dask_address:
+        check_dask_address(args.dask_address)  # before any job: a typo stopped the batch after it started
     check_export_args(args, have_plan=True, have_flight=True)
-    config = apply_overrides(config_from_inputs(args.inputs), args)
+    changes = check_overrides(args)  # the options' own errors first, naming the option, not the batch file
+    config = config_from_inputs(args.inputs).replace(**changes)
     jobs = expand_jobs(config)  # validates the batch and every scenario before any job starts
     say = (lambda text: None) if args.quiet else (lambda text: print(f"flightworthy batch: {text}", file=sys.stderr))
     parallel = 1 if args.executor == "serial" else workers

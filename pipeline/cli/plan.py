@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pipeline.cli.args import check_names, output_dir, seed, writes_one_set
+from pipeline.cli.args import check_names, output_dir, overrides, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 from pipeline.registry import REFINEMENTS
 
@@ -62,12 +62,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 @writes_one_set
 def run(args: argparse.Namespace) -> int:
-    from pipeline.config.scenario import load_scenario
+    from pipeline.config.scenario import PLANNER_SPEC, load_scenario
     from pipeline.planning import plan, write_path_json
     from pipeline.plots.path import write_path_png
 
     check_names(planner=args.planner)
     check_export_args(args, have_plan=True, have_flight=False)
+    if isinstance(args.budget, int):  # the bounds of [planner] evaluations (--budget 1000001 ran)
+        overrides(args, PLANNER_SPEC, {"budget": "evaluations"})
     scenario = load_scenario(args.scenario)
     name = args.planner or scenario.planner.name
 

@@ -13,52 +13,57 @@ import time
 from pathlib import Path
 
 from pipeline.cli.args import output_dir
+from pipeline.config import bounds
 from pipeline.errors import ConfigError
 from pipeline.progress import Progress
+from planners.optimizer import MAX_EVALUATIONS
 
 DEFAULT_ROOT_SEED = 20261213
 DEFAULT_SCENARIO = "paper"
 
 
-def _int_at_least(low: int, what: str):
-    """An argparse type: an integer >= ``low``, described as ``what`` in the error message."""
+def _int_in(low: int, high: int, what: str):
+    """An argparse type: an integer in [``low``, ``high``] (pipeline.config.bounds), described as ``what``."""
 
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected {what}, got {value}")
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"expected {what} in [{low}, {high}], got {value}")
         return value
 
     return parse
 
 
-_positive_int = _int_at_least(1, "a positive integer")
-_seed = _int_at_least(0, "a non-negative integer seed")
+_runs = _int_in(1, bounds.MAX_SEEDS, "a number of runs")  # runs per algorithm: a batch's seeds
+_seed = _int_in(0, bounds.MAX_SEED, "a non-negative integer seed")
+_evaluations = _int_in(1, MAX_EVALUATIONS, "a number of fitness evaluations")
+_replicates = _int_in(1, bounds.MAX_REPLICATES, "a number of replicate swarms")
+_workers = _int_in(1, bounds.MAX_WORKERS, "a number of worker processes")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from pipeline.reproduce.runner import EQUAL_EVALUATIONS
 
     parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
-    parser.add_argument("--runs", type=_positive_int, default=60, help="independent runs per algorithm (default 60, as the paper)")
+    parser.add_argument("--runs", type=_runs, default=60, help="independent runs per algorithm (default 60, as the paper)")
     parser.add_argument("--root-seed", type=_seed, default=DEFAULT_ROOT_SEED, help=f"root seed of all runs (default {DEFAULT_ROOT_SEED})")
     parser.add_argument(
         "--budget", choices=("paper", "equal"), default="paper",
         help="paper: each optimizer's iteration count of the paper (Table 3); equal: the same number of fitness evaluations for all",
     )
     parser.add_argument(
-        "--evaluations", type=_positive_int, default=EQUAL_EVALUATIONS,
+        "--evaluations", type=_evaluations, default=EQUAL_EVALUATIONS,
         help=f"fitness evaluations per run with --budget equal (default {EQUAL_EVALUATIONS} = IPSO's 50 particles x 100 iterations)",
     )
     parser.add_argument("--ablation", action="store_true", help="run IPSO with each mechanism switched off in turn instead of the comparison")
     parser.add_argument("--compare", action="store_true",
                         help="run the paper's four algorithms and the CMA-ES reference row (the default unless --ablation or --init-study)")
     parser.add_argument("--init-study", action="store_true", help="the initialization study (paper's Table 1): discrepancy and coverage of initial swarms")
-    parser.add_argument("--replicates", type=_positive_int, default=500, help="replicate swarms per method in the initialization study (default 500)")
-    parser.add_argument("--workers", type=_positive_int, default=1, help="worker processes (results are identical to --workers 1)")
+    parser.add_argument("--replicates", type=_replicates, default=500, help="replicate swarms per method in the initialization study (default 500)")
+    parser.add_argument("--workers", type=_workers, default=1, help="worker processes (results are identical to --workers 1)")
     parser.add_argument("--scenario", default=DEFAULT_SCENARIO, help=f"scenario file or built-in name (default {DEFAULT_SCENARIO!r}, the paper's set-up)")
 
 

@@ -141,7 +141,7 @@ WIND_SPEC = {
 }
 BATCH_SPEC = {
     "description": Field("string", default="", max_length=bounds.MAX_DESCRIPTION_CHARS),
-    "root_seed": Field("integer", default=0, low=0),
+    "root_seed": Field("integer", default=0, low=0, high=bounds.MAX_SEED),
     "scenarios": Field("strings", min_length=1, check=_scenario_refs),
     "planners": Field("strings", default=None, min_length=1, check=_names_check(plugins=True)),
     "seeds": Field("integer", default=1, low=1, high=bounds.MAX_SEEDS),

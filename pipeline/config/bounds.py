@@ -46,6 +46,9 @@ MAX_FLIGHT_S = 43_200.0  # 12 h of simulated flight: JSBSim at 120 Hz is 5.2 mil
 # ---- batch
 MAX_SEEDS = 1000
 MAX_BATCH_SCENARIOS = 1000
+MAX_SEED = 2**63 - 1  # numpy's SeedSequence takes any non-negative integer; path.json and TOML hold 64 bits
+MAX_WORKERS = 1024  # more processes than any one machine has cores; a cluster is given by --dask-address
+MAX_REPLICATES = 100_000  # the initialization study's swarms per method (the paper's Table 1 used 500)
 
 # ---- exports
 # A mission's legs within 1 cm of the plan: finer than any autopilot's position estimate; at most the widest corridor.

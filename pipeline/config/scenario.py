@@ -719,13 +719,16 @@ def _load_file(path: Path, *, label: str, source: str) -> Scenario:
         raise ConfigError(f"the file asks for more than this machine has ({type(error).__name__})", file=label) from None
 
 
-def _check_options(section: str, config, reader: Reader) -> None:
-    """``[section] options`` read by the registered planner's or controller's own settings."""
-    read = registry.options_reader(section, config.name)
-    if read is None or not config.options:
+def _check_options(section: str, values: Mapping[str, Any] | None, reader: Reader) -> None:
+    """``[section] options`` read by the registered planner's or controller's own settings, whenever
+    its ``name`` and ``options`` are themselves valid: reported with the file's other problems."""
+    if values is None or values["name"] is INVALID or values["options"] is INVALID or not values["options"]:
+        return
+    read = registry.options_reader(section, values["name"])
+    if read is None:
         return
     try:
-        read(config.options.to_dict())
+        read(_thaw(values["options"]) if isinstance(values["options"], FrozenMapping) else dict(values["options"]))
     except SettingsError as error:
         reader.problems.extend(options_problems(error, section))
 
@@ -759,14 +762,13 @@ def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source
             reader.fail("", None, f"missing required table [{required}]")
     built = _read_terrain(data["terrain"], reader, Path(base_dir)) if "terrain" in data else None
     ends = {name: reader.table(data[name], POSITION_SPEC, name) for name in ("start", "goal") if name in data}
-    sections = {}
+    sections, read_values = {}, {}
     for name, (cls, spec) in SECTIONS.items():
-        values = reader.table(data.get(name, {}), spec, name)
+        values = read_values[name] = reader.table(data.get(name, {}), spec, name)
         if values is not None and not any(v is INVALID for v in values.values()):
             sections[name] = build(cls, values, spec)
-    for section in ("planner", "controller"):  # the registered ones validate their own options now
-        if section in sections:
-            _check_options(section, sections[section], reader)
+    for section in ("planner", "controller"):  # the registered ones validate their own options now, with the rest
+        _check_options(section, read_values[section], reader)
     terrain_built = built[0] if built is not None else None
     resolved = {name: _endpoint(name, v, terrain_built, reader) for name, v in ends.items() if v is not None}
     positions = {name: r[0] for name, r in resolved.items() if r is not None}

@@ -259,10 +259,15 @@ def _range_problem(value, fld: Field) -> str | None:
         return None
     for v in value if isinstance(value, tuple) else (value,):
         if fld.low is not None and (v <= fld.low if fld.open_low else v < fld.low):
-            return f"expected a value {'>' if fld.open_low else '>='} {fld.low:g}, got {v:g}"
+            return f"expected a value {'>' if fld.open_low else '>='} {_number(fld.low)}, got {_number(v)}"
         if fld.high is not None and v > fld.high:
-            return f"expected a value <= {fld.high:g}, got {v:g}"
+            return f"expected a value <= {_number(fld.high)}, got {_number(v)}"
     return None
+
+
+def _number(value) -> str:
+    """A bound or a value as a message shows it: integers exactly (1000001, not 1e+06), others short."""
+    return str(value) if isinstance(value, int) else f"{value:g}"
 
 
 def _plain_problem(value) -> str | None:

@@ -272,3 +272,29 @@ def test_out_folder_probe_leaves_nothing_behind(tmp_path, capsys):
     out = tmp_path / "new" / "deeper"
     code, err = run_cli(["plan", "no_such_scenario", "--seed", "0", "--out", out], capsys)
     assert code == EXIT_USAGE and not (tmp_path / "new").exists()
+
+
+# ------------------------------------------------------------------------------------------ the command line's bounds
+
+
+@pytest.mark.parametrize(("argv", "fragments"), [
+    (["batch", "uav_hills", "--seeds", "1001"], ["--seeds: expected a value <= 1000, got 1001"]),
+    (["batch", "uav_hills", "--root-seed", str(2**64)], ["--root-seed: expected a value <= 9223372036854775807"]),
+    (["batch", "uav_hills", "--root-seed", "-1", "--seeds", "0"], ["--root-seed: expected a value >= 0", "--seeds: expected a value >= 1"]),
+    (["batch", "uav_hills", "--workers", "100000"], ["--workers: expected 1 to 1024"]),
+    (["batch", "--planners", "ipos"], ["--planners: unknown planner 'ipos' (did you mean 'ipso'?)"]),
+    (["batch", "uav_hills", "--planners", "ipos", "abcd", "--seeds", "0"], ["'ipos'", "'abcd'", "--seeds"]),
+    (["batch", "uav_hills", "--executor", "dask", "--dask-address", "not an address"], ["--dask-address: not a Dask scheduler address"]),
+    (["batch", "uav_hills", "--executor", "dask", "--dask-address", "foo://h:1"], ["unknown scheme 'foo'"]),
+    (["plan", "uav_hills", "--seed", "0", "--budget", "1000001"], ["--budget: expected a value <= 1000000, got 1000001"]),
+    (["reproduce", "--runs", "100000"], ["--runs", "[1, 1000]"]),
+    (["reproduce", "--root-seed", str(2**64)], ["--root-seed"]),
+    (["reproduce", "--evaluations", "1000001"], ["--evaluations"]),
+    (["reproduce", "--workers", "5000"], ["--workers"]),
+])
+def test_command_line_overrides_have_the_files_bounds(tmp_path, capsys, argv, fragments):
+    """Refused before any job or run starts, naming the option (never the batch or suite file)."""
+    code, err = run_cli([*argv, "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, *fragments)
+    assert "default.toml" not in err and "command line:" not in err
+    assert not (tmp_path / "out").exists()

@@ -282,6 +282,19 @@ def test_controller_options_out_of_range_are_refused_when_the_scenario_loads(tmp
             load_scenario(path)
 
 
+def test_options_typos_are_reported_with_the_sections_other_problems(tiny_scenario):
+    """A typo in [planner] or [controller] options is reported at once with the file's other errors
+    (it used to appear only once the section's other keys were fixed)."""
+    path = tiny_scenario('[planner]\nname = "ipso"\nwaypoints = 0\noptions = { swarm_sise = 10 }\n'
+                         '[controller]\nname = "nmpc"\nrate_hz = 0.1\noptions = { horizon_sise = 3 }\n')
+    with pytest.raises(ConfigError) as caught:
+        load_scenario(path)
+    text = str(caught.value)
+    for fragment in ("[planner] waypoints", "[planner.options] unknown key 'swarm_sise'", "[controller] rate_hz",
+                     "[controller.options] unknown key 'horizon_sise'"):
+        assert fragment in text, (fragment, text)
+
+
 def test_a_malformed_airframe_file_is_a_configuration_error_in_every_mode(tmp_path, monkeypatch):
     import aircraft.airframe as airframe_module
 
