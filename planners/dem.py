@@ -50,7 +50,12 @@ from planners.georef import GeoReference, flat_earth_reference, metres_per_degre
 from planners.terrain import GridTerrain
 
 _ASC_KNOWN = {"ncols", "nrows", "xllcorner", "xllcenter", "yllcorner", "yllcenter", "cellsize", "dx", "dy", "nodata_value"}
-MAX_NODES = 200_000_000  # 1.6 GB of float64 heights: larger grids are refused, not half-allocated
+# A grid is refused, before a byte of it is decoded, when reading it would take more than MAX_GRID_BYTES:
+# its cells x PEAK_BYTES_PER_NODE, the peak memory of the readers per node (measured 2026-12-24 on
+# sparse 3000 x 3000 grids, mostly NODATA: a float32 GeoTIFF 36 B, .asc 26 B, .npz 25 B; docs/hardening.md, "Grids").
+MAX_GRID_BYTES = 4 * 2**30
+PEAK_BYTES_PER_NODE = 40
+MAX_NODES = MAX_GRID_BYTES // PEAK_BYTES_PER_NODE  # 107 million nodes, e.g. 10 000 x 10 000
 MAX_EXTENT_M = 4.0e7  # the Earth's circumference: a wider grid is a broken header
 _CHUNK_BYTES = 1 << 20
 
@@ -125,6 +130,7 @@ def load_npz(path: str | Path, *, crs: str | None = None) -> Dem:
     path = Path(path)
     if not zipfile.is_zipfile(path):  # np.load would try to unpickle anything else
         raise ValueError("not an .npz archive (expected a zip of x_m, y_m, z_m arrays)")
+    _check_npz_headers(path)  # dtypes and shapes from the arrays' headers, before any is decompressed
     try:
         with np.load(path, allow_pickle=False) as archive:
             x, y, z = _npz_axes(archive)
@@ -143,6 +149,47 @@ def load_npz(path: str | Path, *, crs: str | None = None) -> Dem:
     terrain = GridTerrain(x_m=x - x[0], y_m=y - y[0], z_m=z_m, geo=geo)
     spacing = (float(np.mean(np.diff(x))), float(np.mean(np.diff(y))))
     return Dem(terrain, (float(x[0]), float(y[0])), spacing, filled, str(path))
+
+
+_NPZ_ARRAYS = ("z_m", "x_m", "y_m", "dx_m", "dy_m", "x0_m", "y0_m")
+
+
+def _npy_header(archive: zipfile.ZipFile, member: str) -> tuple[tuple[int, ...], np.dtype]:
+    """Shape and dtype of an ``.npy`` member, read from its header (a few hundred bytes) alone."""
+    from numpy.lib import format as npy_format  # noqa: PLC0415
+
+    with archive.open(member) as stream:
+        version = npy_format.read_magic(stream)
+        if version == (1, 0):
+            shape, _, dtype = npy_format.read_array_header_1_0(stream)
+        elif version == (2, 0):
+            shape, _, dtype = npy_format.read_array_header_2_0(stream)
+        else:  # 3.0: UTF-8 field names, i.e. a structured array
+            raise ValueError(f"array {member[:-4]}: .npy format {version[0]}.{version[1]}; expected an array of plain numbers")
+    return tuple(int(n) for n in shape), dtype
+
+
+def _check_npz_headers(path: Path) -> None:
+    """ValueError unless the grid's arrays hold plain real numbers (no structured, complex, object or
+    string dtype) and the grid is within :func:`check_grid_size`, judged from their headers: a zip
+    bomb (a small file that decompresses to gigabytes) is refused before it is decompressed."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = {name[:-4]: name for name in archive.namelist() if name.endswith(".npy")}
+            headers = {key: _npy_header(archive, members[key]) for key in _NPZ_ARRAYS if key in members}
+    except (OSError, EOFError, zipfile.BadZipFile, NotImplementedError, RuntimeError) as error:
+        raise ValueError(f"not a readable .npz archive ({error})") from None
+    for key, (shape, dtype) in headers.items():
+        if dtype.names is not None or dtype.subdtype is not None or dtype.kind not in "iuf":
+            raise ValueError(f"array {key} has dtype {dtype}; expected plain real numbers (integers or floats)")
+        if key == "z_m" and len(shape) == 2:
+            check_grid_size(shape[1], shape[0], "array z_m")
+        elif len(shape) > 2 or math.prod(shape) > MAX_NODES:
+            raise ValueError(f"array {key} has shape {shape}; expected at most 2 dimensions and {MAX_NODES} values")
+    z_shape = headers.get("z_m", ((),))[0]
+    axes = tuple(headers[key][0] for key in ("y_m", "x_m") if key in headers)
+    if len(z_shape) == 2 and len(axes) == 2 and axes != ((z_shape[0],), (z_shape[1],)):
+        raise ValueError(f"z_m has shape {z_shape}, expected (len(y_m), len(x_m)) = {(axes[0][:1] or (0,))[0], (axes[1][:1] or (0,))[0]}")
 
 
 def _npz_axes(archive) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -287,12 +334,21 @@ def _asc_shape(header: dict[str, float]) -> tuple[int, int, float, float]:
     ncols, nrows = _positive_int(header, "ncols"), _positive_int(header, "nrows")
     if ncols < 2 or nrows < 2:
         raise ValueError(f"grid must be at least 2 x 2 nodes, got ncols={ncols}, nrows={nrows}")
-    if ncols * nrows > MAX_NODES:
-        raise ValueError(f"header key 'ncols' x 'nrows' = {ncols * nrows} nodes is more than {MAX_NODES} "
-                         "(crop the grid with a GIS first)")
+    check_grid_size(ncols, nrows, "header key 'ncols' x 'nrows'")
     keys = ("cellsize", "cellsize") if "cellsize" in header else ("dx", "dy")
     sizes = [_cell_size(header, key, n) for key, n in zip(keys, (ncols, nrows))]
     return ncols, nrows, sizes[0], sizes[1]
+
+
+def check_grid_size(ncols: int, nrows: int, what: str) -> None:
+    """ValueError, before anything is read, when a grid of ``ncols x nrows`` nodes would take more
+    than :data:`MAX_GRID_BYTES` to read (what it decodes to, not its file size: a sparse GeoTIFF of
+    24 kB holds 14000 x 14000 cells)."""
+    nodes = int(ncols) * int(nrows)
+    if nodes > MAX_NODES:
+        raise ValueError(f"{what} = {ncols} x {nrows} = {nodes} nodes is more than {MAX_NODES}: reading it would take about "
+                         f"{nodes * PEAK_BYTES_PER_NODE / 2**30:.1f} GiB ({PEAK_BYTES_PER_NODE} B per node; at most "
+                         f"{MAX_GRID_BYTES / 2**30:g} GiB); crop the grid with a GIS first")
 
 
 def _cell_size(header: dict[str, float], key: str, count: int) -> float:
@@ -389,5 +445,5 @@ def fill_nodata(z: np.ndarray, invalid: np.ndarray) -> tuple[np.ndarray, int]:
         return z, 0
     if count == invalid.size:
         raise ValueError("every grid value is NODATA")
-    _, (iy, ix) = ndimage.distance_transform_edt(invalid, return_indices=True)
+    iy, ix = ndimage.distance_transform_edt(invalid, return_distances=False, return_indices=True)
     return z[iy, ix], count

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planners.dem import MAX_EXTENT_M, MAX_NODES, Dem, fill_nodata
+from planners.dem import MAX_EXTENT_M, Dem, check_grid_size, fill_nodata
 from planners.georef import GeoReference, local_transverse_mercator
 from planners.terrain import GridTerrain
 
@@ -52,8 +52,9 @@ def load_raster(path: str | Path, *, crs: str | None = None) -> Dem:
             source_crs = source.crs or (CRS.from_user_input(crs) if crs else None)
             if source_crs is None:
                 raise ValueError("the raster has no CRS: give [terrain] crs")
-            if source.width < 2 or source.height < 2 or source.width * source.height > MAX_NODES:
-                raise ValueError(f"raster is {source.width} x {source.height} cells (expected 2 x 2 to {MAX_NODES} cells)")
+            if source.width < 2 or source.height < 2:
+                raise ValueError(f"raster is {source.width} x {source.height} cells (expected at least 2 x 2)")
+            check_grid_size(source.width, source.height, "the raster")  # what it decodes to, before reading
             transform = source_transform = source.transform
             rotated = transform.b != 0.0 or transform.d != 0.0 or transform.e > 0.0
             if source_crs.is_geographic or rotated:
@@ -105,7 +106,8 @@ def _reprojected(source, source_crs):
     cell_m = 0.5 * (abs(default.a) + abs(default.e))
     transform, width, height = calculate_default_transform(source_crs, target, source.width, source.height,
                                                            *source.bounds, resolution=(cell_m, cell_m))
-    if width * height > MAX_NODES or max(width, height) * cell_m > MAX_EXTENT_M:
+    check_grid_size(width, height, "the reprojected raster")
+    if max(width, height) * cell_m > MAX_EXTENT_M:
         raise ValueError(f"the reprojected raster would be {width} x {height} cells of {cell_m:g} m")
     heights, _ = _band(source)
     cols, rows = np.meshgrid(np.arange(width) + 0.5, np.arange(height) + 0.5)

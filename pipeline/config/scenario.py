@@ -344,6 +344,16 @@ WIND_SPEC = {
     "from_deg": Field("number", default=DEFAULT_WIND_FROM_DEG, low=-360.0, high=360.0, attr="from_rad", inward=degrees_in, outward=degrees_out),
     "turbulence": Field("string", default="none", check=_registered("turbulence")),
 }
+GOAL_PERIODS = 3.0  # the automatic goal radius is at least 3 controller periods of flight at cruise speed
+GOAL_FRACTION = 0.02  # ... or 2 % of the planned path's length
+
+
+def automatic_goal_radius_m(cruise_speed_mps: float, rate_hz: float, length_m: float) -> float:
+    """``[flight] goal_radius_m = 0``: ``max(3 x cruise speed / controller rate, 2 % of length_m)`` (the
+    planned path's length; docs/flyability.md, "How the flight ended")."""
+    return float(max(GOAL_PERIODS * cruise_speed_mps / rate_hz, GOAL_FRACTION * length_m))
+
+
 FLIGHT_SPEC = {  # the goal radius is also smaller than the start-to-goal distance
     "goal_radius_m": Field("number", default=0.0, low=0.0, high=bounds.MAX_GOAL_RADIUS_M,
                            check=_zero_or_at_least(bounds.MIN_GOAL_RADIUS_M, "m")),
@@ -458,6 +468,10 @@ def _dem_extent_problem(terrain) -> str | None:
 
 def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, TerrainConfig] | None:
     ref, crop, crs = values["file"], values["crop_m"], values["crs"]
+    problem = crs_problem(crs) if crs is not None else None
+    if problem:  # for every command, before the grid is read (EPSG:999999 planned, and only fly refused it)
+        reader.fail("terrain", "crs", problem)
+        return None
     try:
         if ref.startswith(PACKAGE_PREFIX):
             name = ref[len(PACKAGE_PREFIX):]
@@ -491,6 +505,11 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
             reader.fail("terrain", "crop_m", str(error))
             return None
     terrain = dem.terrain
+    geo = terrain.geo
+    problem = crs_problem(geo.crs) if geo is not None and not geo.geographic and geo.crs != crs else None
+    if problem:  # the CRS of a .prj sidecar or of the raster itself
+        reader.fail("terrain", "file", f"DEM '{ref}': its CRS: {problem}")
+        return None
     problem = _dem_extent_problem(terrain)
     if problem:
         reader.fail("terrain", "file", f"DEM '{ref}': {problem}")
@@ -502,6 +521,37 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
         grid_sha256=digest.hexdigest(), nodata_filled=dem.nodata_filled, crs=crs,
     )
     return terrain, config
+
+
+METRE_UNITS = ("metre", "meter", "metres", "meters", "m")
+
+
+def crs_problem(text: str) -> str | None:
+    """Why a terrain's CRS cannot be used (None when it can): PROJ cannot build it; it is not a
+    horizontal CRS; its horizontal unit is not the metre (EPSG:2263, US survey feet, was read as
+    metres). A geographic CRS (degrees) is fine: such grids are reprojected. Vertical units (a
+    compound CRS's height, a band's unit) are the DEM readers' concern (docs/geo.md). Without pyproj
+    nothing is checked: positions in the CRS need no PROJ, latitude/longitude say they need pyproj."""
+    shown = text if len(text) <= 60 else text[:57] + "..."
+    try:
+        from pyproj import CRS  # noqa: PLC0415 (optional: the geo extra)
+        from pyproj.exceptions import CRSError  # noqa: PLC0415
+    except ImportError:  # checked when a conversion needs PROJ (which says then that it needs pyproj)
+        return None
+    try:
+        crs = CRS.from_user_input(text)
+    except CRSError as error:
+        return f"PROJ cannot build the CRS '{shown}' ({' '.join(str(error).split())[:160]})"
+    horizontal = crs.sub_crs_list[0] if crs.is_compound and crs.sub_crs_list else crs
+    if horizontal.is_geographic:
+        return None
+    if not horizontal.is_projected:
+        return f"'{shown}' is a {horizontal.type_name}, not a horizontal (projected or geographic) CRS"
+    units = {axis.unit_name.lower() for axis in horizontal.axis_info[:2]}
+    if not units <= set(METRE_UNITS):
+        return (f"'{shown}' has its horizontal coordinates in {', '.join(sorted(units))}, not metres; the terrain's "
+                "grid and positions are in metres: reproject the DEM to a CRS in metres (a UTM zone, a national grid in metres)")
+    return None
 
 
 def _dem_file_problem(path: Path) -> str | None:
@@ -734,16 +784,35 @@ def _check_options(section: str, values: Mapping[str, Any] | None, reader: Reade
 
 
 def _check_reach(sections: Mapping[str, Any], positions: Mapping[str, tuple], ceiling_m: float | None, reader: Reader) -> None:
-    """Settings that bound each other: a goal radius inside the trip, a clearance below the ceiling."""
+    """Settings that bound each other: a goal radius inside the trip (the start outside the goal, also
+    for the automatic radius: a goal 1 um from the start planned a 0 m path), a clearance below the ceiling."""
     flight, limits = sections.get("flight"), sections.get("limits")
-    if flight is not None and flight.goal_radius_m > 0 and len(positions) == 2:
-        distance_m = math.dist(positions["start"], positions["goal"])
+    distance_m = math.dist(positions["start"], positions["goal"]) if len(positions) == 2 else None
+    if flight is not None and flight.goal_radius_m > 0 and distance_m is not None:
         if flight.goal_radius_m >= distance_m:
             reader.fail("flight", "goal_radius_m", f"{flight.goal_radius_m:g} m reaches the start: expected less than "
                                                    f"the start-to-goal distance {distance_m:.1f} m")
+    elif flight is not None and distance_m is not None and 0.0 < distance_m:
+        least_m = _least_automatic_radius_m(sections)
+        if least_m is not None and distance_m <= least_m:
+            reader.fail("goal", None, f"is {distance_m:.3g} m from [start]: the flight ends within the goal radius, at least "
+                                      f"{least_m:.1f} m here (3 controller periods at cruise speed), so start and goal must be "
+                                      f"farther apart than that (or set [flight] goal_radius_m)")
     if limits is not None and limits.min_clearance_m is not None and ceiling_m is not None and limits.min_clearance_m >= ceiling_m:
         reader.fail("limits", "min_clearance_m", f"{limits.min_clearance_m:g} m leaves no airspace: expected less than "
                                                  f"the ceiling ({ceiling_m:g} m)")
+
+
+def _least_automatic_radius_m(sections: Mapping[str, Any]) -> float | None:
+    """The smallest automatic goal radius of the scenario's airframe and controller (None if unknown)."""
+    aircraft, controller = sections.get("aircraft"), sections.get("controller")
+    if aircraft is None or controller is None:
+        return None
+    try:
+        cruise_mps = load_airframe(aircraft.name).envelope.cruise_speed_mps
+    except ValueError:  # a malformed airframe file: reported by the ceiling's check
+        return None
+    return automatic_goal_radius_m(cruise_mps, controller.rate_hz, 0.0)
 
 
 def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source: str) -> Scenario:

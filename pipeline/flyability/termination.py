@@ -28,10 +28,9 @@ from pathlib import Path
 import numpy as np
 
 from aircraft.types import Termination
+from pipeline.config.scenario import automatic_goal_radius_m
 from pipeline.errors import ConfigError
 
-GOAL_PERIODS = 3.0  # the goal radius is at least 3 controller periods of flight at cruise speed
-GOAL_FRACTION = 0.02  # ... or 2 % of the planned path's length
 RECORD_PREFIX = "# flightworthy flight log:"
 RECORD_READ_BYTES = 4096  # the record is one short line
 TERMINATIONS = tuple(t.value for t in Termination)
@@ -44,7 +43,7 @@ def goal_radius_m(scenario, *, cruise_speed_mps: float, length_m: float) -> floa
     ``[flight] goal_radius_m``, or automatically ``max(3 V / rate_hz, 2 % of length_m)``."""
     if scenario.flight.goal_radius_m > 0:
         return float(scenario.flight.goal_radius_m)
-    return float(max(GOAL_PERIODS * cruise_speed_mps / scenario.controller.rate_hz, GOAL_FRACTION * length_m))
+    return automatic_goal_radius_m(cruise_speed_mps, scenario.controller.rate_hz, length_m)
 
 
 def run_id(t_s, position_m) -> str:

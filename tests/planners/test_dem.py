@@ -250,3 +250,60 @@ def test_npz_with_dx_dy_spacing(tmp_path):
     np.savez(tmp_path / "bad.npz", z_m=z, dx_m=-1.0, dy_m=20.0)
     with pytest.raises(ValueError, match="dx_m must be one finite number > 0"):
         dem_io.load_dem(tmp_path / "bad.npz")
+
+
+def _npz_with_header(path, shape, dtype="<f8", data: bytes = b""):
+    """An .npz whose z_m.npy has the header of ``shape`` and ``dtype`` and only ``data`` after it (what a zip
+    bomb looks like before it is decompressed), beside plain axes."""
+    import io
+    import zipfile
+
+    def npy(array) -> bytes:
+        buffer = io.BytesIO()
+        np.save(buffer, array)
+        return buffer.getvalue()
+
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": dtype, "fortran_order": False, "shape": shape})
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr("x_m.npy", npy(np.arange(shape[-1], dtype=float)))
+        archive.writestr("y_m.npy", npy(np.arange(shape[0], dtype=float)))
+        archive.writestr("z_m.npy", header.getvalue() + data)
+    return path
+
+
+def test_npz_zip_bomb_is_refused_from_its_header(tmp_path):
+    """20000 x 20000 float64 heights (3.2 GB once decompressed; a zip bomb reached 6.6 GB before failing):
+    refused from the array's header, before decompression."""
+    path = _npz_with_header(tmp_path / "bomb.npz", (20000, 20000), data=b"\0" * (1 << 20))
+    with pytest.raises(ValueError, match=r"array z_m = 20000 x 20000 = 400000000 nodes is more than \d+: .* GiB"):
+        dem_io.load_dem(path)
+
+
+@pytest.mark.parametrize(("z", "fragment"), [
+    (np.zeros((4, 4), dtype=[("a", float), ("b", float)]), "dtype [('a', '<f8'), ('b', '<f8')]"),
+    (np.zeros((4, 4), dtype=complex), "dtype complex128"),
+    (np.full((4, 4), "ab"), "dtype <U2"),
+    (np.zeros((4, 4), dtype=bool), "dtype bool"),
+    (np.zeros((4, 4, 2)), "at most 2 dimensions"),
+])
+def test_npz_arrays_must_be_plain_real_numbers(tmp_path, z, fragment):
+    path = tmp_path / "grid.npz"
+    np.savez(path, x_m=np.arange(4.0) * 10, y_m=np.arange(4.0) * 10, z_m=z)
+    with pytest.raises(ValueError) as caught:
+        dem_io.load_dem(path)
+    assert fragment in str(caught.value)
+
+
+def test_npz_object_array_is_refused_without_unpickling(tmp_path):
+    path = tmp_path / "grid.npz"
+    np.savez(path, x_m=np.arange(4.0), y_m=np.arange(4.0), z_m=np.array([1, "a", None], dtype=object))
+    with pytest.raises(ValueError, match="dtype object"):
+        dem_io.load_dem(path)
+
+
+def test_npz_axes_that_disagree_with_the_grid_are_refused(tmp_path):
+    path = tmp_path / "g.npz"
+    np.savez(path, x_m=np.arange(5.0), y_m=np.arange(3.0), z_m=np.zeros((3, 4)))
+    with pytest.raises(ValueError, match=r"z_m has shape \(3, 4\), expected \(len\(y_m\), len\(x_m\)\) = \(3, 5\)"):
+        dem_io.load_dem(path)

@@ -68,3 +68,15 @@ def test_unreadable_raster_is_a_value_error(tmp_path):
     path.write_bytes(b"not a tiff")
     with pytest.raises(ValueError, match="not a readable raster"):
         load_raster(path)
+
+
+def test_sparse_raster_is_refused_by_what_it_decodes_to(tmp_path):
+    """A 14000 x 14000 float32 GeoTIFF with no tile written is 24 kB on disk; read, it took 5 GB. Refused
+    from its size in cells before a byte is read."""
+    path = tmp_path / "sparse.tif"
+    with rasterio.open(path, "w", driver="GTiff", width=14000, height=14000, count=1, dtype="float32", crs="EPSG:32617",
+                       transform=from_origin(500000, 4000000, 10, 10), nodata=-9999, tiled=True, sparse_ok=True, compress="deflate"):
+        pass  # no tile written
+    assert path.stat().st_size < 100_000
+    with pytest.raises(ValueError, match=r"14000 x 14000 = 196000000 nodes is more than .* GiB"):
+        load_raster(path)

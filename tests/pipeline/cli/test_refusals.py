@@ -298,3 +298,37 @@ def test_command_line_overrides_have_the_files_bounds(tmp_path, capsys, argv, fr
     _assert_refused(code, err, *fragments)
     assert "default.toml" not in err and "command line:" not in err
     assert not (tmp_path / "out").exists()
+
+
+# ------------------------------------------------------------------------------------------ grids and CRSs
+
+
+@pytest.mark.parametrize("command", ["plan", "fly", "check", "export", "batch", "terrain"])
+def test_a_crs_proj_cannot_build_is_refused_by_every_command(flown, tmp_path, capsys, command):
+    pytest.importorskip("pyproj")
+    _npz(tmp_path / "dem.npz")
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(GRID.format(file="dem.npz").replace('ceiling_m = 400.0', 'ceiling_m = 400.0\ncrs = "EPSG:999999"'))
+    out = tmp_path / "out"
+    argv = {
+        "plan": ["plan", scenario, "--seed", "0", "--budget", "30", "--quiet", "--out", out],
+        "fly": ["fly", scenario, "--plant", "point-mass", "--out", out],
+        "check": ["check", flown / "flight.csv", "--scenario", scenario, "--no-figures", "--out", out],
+        "export": ["export", flown / "path.json", "--scenario", scenario, "--format", "kml", "--out", tmp_path / "m.kml"],
+        "batch": ["batch", scenario, "--executor", "serial", "--quiet", "--out", out],
+        "terrain": ["terrain", scenario, "--out", out],
+    }[command]
+    code, err = run_cli(argv, capsys)
+    _assert_refused(code, err, str(scenario), "[terrain] crs", "PROJ cannot build the CRS 'EPSG:999999'")
+
+
+@pytest.mark.parametrize(("z", "fragment"), [
+    (np.zeros((100, 100), dtype=[("a", float), ("b", float)]), "expected plain real numbers"),
+    (np.zeros((100, 100), dtype=complex), "dtype complex128"),
+])
+def test_npz_dem_with_a_structured_or_complex_dtype(tmp_path, capsys, z, fragment):
+    _npz(tmp_path / "dem.npz", z)
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(GRID.format(file="dem.npz"))
+    code, err = run_cli(["plan", scenario, "--seed", "0", "--budget", "30", "--quiet", "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, "[terrain] file", fragment)

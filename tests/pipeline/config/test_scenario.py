@@ -295,6 +295,24 @@ def test_options_typos_are_reported_with_the_sections_other_problems(tiny_scenar
         assert fragment in text, (fragment, text)
 
 
+@pytest.mark.parametrize(("goal", "fragment"), [
+    ("[100.0, 100.0, 120.0]", "[goal] position_m: is the same point as [start] position_m"),
+    ("[100.0, 100.000001, 120.0]", "[goal] is 1e-06 m from [start]"),
+    ("[100.5, 100.0, 120.0]", "[goal] is 0.5 m from [start]: the flight ends within the goal radius, at least 7.5 m"),
+])
+def test_a_goal_within_reach_of_the_start_is_refused(tiny_scenario, goal, fragment):
+    """A goal 1 um from the start was 'refined' from 3449 m to a 0 m path and judged FLYABLE on the plan."""
+    path = tiny_scenario(replace={"[900.0, 900.0, 120.0]": goal})
+    with pytest.raises(ConfigError) as caught:
+        load_scenario(path)
+    assert fragment in str(caught.value)
+
+
+def test_a_short_trip_is_accepted_with_an_explicit_goal_radius(tiny_scenario):
+    path = tiny_scenario("[flight]\ngoal_radius_m = 1.0\n", replace={"[900.0, 900.0, 120.0]": "[105.0, 100.0, 120.0]"})
+    assert load_scenario(path).goal_m == (105.0, 100.0, 120.0)
+
+
 def test_a_malformed_airframe_file_is_a_configuration_error_in_every_mode(tmp_path, monkeypatch):
     import aircraft.airframe as airframe_module
 

@@ -133,3 +133,31 @@ def test_position_lla_without_pyproj_is_a_config_error_with_the_install_hint(tmp
     # position_m and position_crs need no pyproj, and the settings still say where the CRS origin is
     scenario = load_scenario(_scenario(tmp_path, "position_crs = [500075.0, 4000125.0, 200.0]"))
     assert scenario.to_dict()["terrain"]["geo"]["origin_crs"] == [500050.0, 4000050.0]
+
+
+@pytest.mark.parametrize(("crs", "fragment"), [
+    ("EPSG:999999", "PROJ cannot build the CRS 'EPSG:999999'"),
+    ("not a crs", "PROJ cannot build the CRS"),
+    ("EPSG:2263", "'EPSG:2263' has its horizontal coordinates in us survey foot, not metres"),
+    ("EPSG:6360", "not a horizontal (projected or geographic) CRS"),
+])
+@pytest.mark.parametrize("where", ["[terrain] crs", ".prj sidecar"])
+def test_a_crs_proj_cannot_use_is_refused_when_the_scenario_loads(tmp_path, crs, fragment, where):
+    """Refused for every command at load time (EPSG:999999 planned with exit 0, and only fly refused it;
+    EPSG:2263, US survey feet, was read as metres)."""
+    pytest.importorskip("pyproj")
+    if where == "[terrain] crs":
+        path = _scenario(tmp_path, "position_m = [50.0, 50.0, 200.0]", terrain_extra=f'crs = "{crs}"', prj=None)
+        key = "[terrain] crs"
+    else:
+        path = _scenario(tmp_path, "position_m = [50.0, 50.0, 200.0]", prj=crs)
+        key = "[terrain] file"
+    with pytest.raises(ConfigError) as caught:
+        load_scenario(path)
+    assert key in str(caught.value) and fragment in str(caught.value)
+
+
+def test_a_crs_in_metres_with_a_vertical_part_is_accepted(tmp_path):
+    pytest.importorskip("pyproj")
+    path = _scenario(tmp_path, "position_m = [50.0, 50.0, 200.0]", terrain_extra='crs = "EPSG:32616+5703"', prj=None)
+    assert load_scenario(path).terrain.geo.crs == "EPSG:32616+5703"
