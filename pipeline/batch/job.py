@@ -36,7 +36,16 @@ from pipeline.batch.jobs import JobSpec
 from pipeline.errors import ConfigError
 from pipeline.flyability.verdict import ERROR, VERDICTS
 from pipeline.inputs import read_json_file
-from pipeline.io import REPORT_JSON, OutputError, fresh_staging_folder, replace_folder, staging_folder, write_report_files, write_text_atomic
+from pipeline.io import (
+    REPORT_HTML,
+    REPORT_JSON,
+    OutputError,
+    fresh_staging_folder,
+    replace_folder,
+    staging_folder,
+    write_report_files,
+    write_text_atomic,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -243,7 +252,9 @@ def _write_job_files(spec: JobSpec, folder: Path, summary: JobSummary, result: J
     if log_lines is not None:
         write_text_atomic(folder / JOB_LOG, "\n".join(log_lines) + "\n")
     report = dict(result.report)
-    report["batch"] = {"settings_key": spec.settings_key, "job": spec.to_dict(), "summary": summary.to_dict()}
+    files = sorted({p.name for p in folder.iterdir() if not p.name.startswith(".") and p.is_file()} | {REPORT_HTML, REPORT_JSON})
+    report["batch"] = {"settings_key": spec.settings_key, "job": spec.to_dict(), "summary": summary.to_dict(),
+                       "files": files}  # the job's file set: --resume re-runs a folder that lacks one
     write_report_files(folder, report, result.html)  # report.json last: the completion marker
 
 
@@ -286,9 +297,9 @@ def write_died_report(spec: JobSpec, out_root: str | Path, message: str) -> JobS
     return finish_job(spec, out_root, error_result(spec, message), log_lines=lines, wall_s=0.0)
 
 
-def read_job_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | None:
-    """The summary in the job's ``report.json`` if it was written with the same settings, else None
-    (missing, broken, other settings, an unknown verdict)."""
+def _read_job_report(spec: JobSpec, out_root: str | Path) -> tuple[JobSummary, list] | None:
+    """The summary and file set in the job's ``report.json`` if it was written with the same
+    settings, else None (missing, broken, other settings, an unknown verdict)."""
     path = job_dir_of(spec, out_root) / REPORT_JSON
     try:
         report = read_json_file(path, what="a job report")  # never a FIFO's endless wait
@@ -296,16 +307,46 @@ def read_job_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | None:
         if batch["settings_key"] != spec.settings_key:
             return None
         summary = JobSummary.from_dict(batch["summary"])
+        files = batch.get("files", [REPORT_HTML, REPORT_JSON])  # reports written before the file set was recorded
+        if not isinstance(files, list) or not all(isinstance(name, str) for name in files):
+            return None
     except (ConfigError, OSError, ValueError, KeyError, TypeError):
         return None
-    return summary if summary.verdict in VERDICTS else None
+    return (summary, files) if summary.verdict in VERDICTS else None
+
+
+def read_job_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | None:
+    """The summary in the job's ``report.json`` if it was written with the same settings, else None
+    (missing, broken, other settings, an unknown verdict)."""
+    read = _read_job_report(spec, out_root)
+    return read[0] if read is not None else None
+
+
+def missing_files(spec: JobSpec, out_root: str | Path, files: list[str]) -> list[str]:
+    """The names of ``files`` (a report's file set) that are not non-empty regular files in the job's folder."""
+    folder = job_dir_of(spec, out_root)
+    missing = []
+    for name in files:
+        path = folder / name
+        try:
+            if path.parent != folder or not path.is_file() or path.stat().st_size == 0:
+                missing.append(name)
+        except OSError:
+            missing.append(name)
+    return missing
 
 
 def read_complete_summary(spec: JobSpec, out_root: str | Path) -> JobSummary | None:
-    """The summary of a completed job with the same settings, or None (missing, broken, other settings, ERROR)."""
-    summary = read_job_summary(spec, out_root)
-    if summary is None or summary.verdict == ERROR:
+    """The summary of a completed job with the same settings and its whole file set, or None
+    (missing, broken, other settings, ERROR, a file of its set missing or empty)."""
+    read = _read_job_report(spec, out_root)
+    if read is None or read[0].verdict == ERROR:
         return None  # errors may be transient (a worker killed by the OOM killer): run them again
+    summary, files = read
+    missing = missing_files(spec, out_root, files)
+    if missing:
+        logger.warning("%s: its folder lacks %s of its report's file set: run again", spec.rel_dir, ", ".join(missing))
+        return None
     return summary
 
 

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from pipeline.batch.job import JobSummary, error_result, finish_job, read_complete_summary, read_job_summary, read_phase, run_job, write_died_report
 from pipeline.batch.jobs import JobSpec
+from pipeline.batch.lock import batch_lock
 from pipeline.errors import EXIT_INTERRUPTED
 from pipeline.executors import WorkerDied, make_executor, run_supervised
 from pipeline.flyability.kinds import VIOLATION_COLUMNS
@@ -88,11 +89,18 @@ def run_batch(
 ) -> BatchResult:
     """Run ``jobs`` into ``out_root``; see the module docstring. Never raises for a job's failure."""
     out = Path(out_root).resolve()
-    out.mkdir(parents=True, exist_ok=True)
     order = {spec.rel_dir: i for i, spec in enumerate(jobs)}
     if len(order) != len(jobs):
         raise ValueError("two jobs share an output folder")
     progress = progress or Silent()
+    with batch_lock(out, on_note=progress.note):  # one batch per folder, for the batch's life
+        return _run_locked(jobs, out, order, executor=executor, workers=workers, dask_address=dask_address, resume=resume,
+                           job_function=job_function, progress=progress, scenario_reports=scenario_reports)
+
+
+def _run_locked(jobs: Sequence[JobSpec], out: Path, order: dict[str, int], *, executor: str, workers: int,
+                dask_address: str | None, resume: bool, job_function: JobFunction, progress: Silent,
+                scenario_reports: bool) -> BatchResult:
     finished: dict[str, JobSummary] = {}
     todo = []
     for spec in jobs:

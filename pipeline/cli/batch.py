@@ -87,8 +87,7 @@ def check_overrides(args: argparse.Namespace) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from pipeline.batch.jobs import expand_jobs
-    from pipeline.batch.runner import run_batch
+    from pipeline.batch.lock import batch_lock
 
     workers = default_workers() if args.workers is None else args.workers
     if not 1 <= workers <= MAX_WORKERS:
@@ -99,9 +98,17 @@ def run(args: argparse.Namespace) -> int:
         check_dask_address(args.dask_address)  # before any job: a typo stopped the batch after it started
     check_export_args(args, have_plan=True, have_flight=True)
     changes = check_overrides(args)  # the options' own errors first, naming the option, not the batch file
+    say = (lambda text: None) if args.quiet else (lambda text: print(f"flightworthy batch: {text}", file=sys.stderr))
+    with batch_lock(args.out, on_note=say):  # one batch per folder: a second one is refused here, naming the holder
+        return _run_batch(args, workers, changes, say)
+
+
+def _run_batch(args: argparse.Namespace, workers: int, changes: dict, say) -> int:
+    from pipeline.batch.jobs import expand_jobs
+    from pipeline.batch.runner import run_batch
+
     config = config_from_inputs(args.inputs).replace(**changes)
     jobs = expand_jobs(config)  # validates the batch and every scenario before any job starts
-    say = (lambda text: None) if args.quiet else (lambda text: print(f"flightworthy batch: {text}", file=sys.stderr))
     parallel = 1 if args.executor == "serial" else workers
     say(f"{len(jobs)} jobs from {config.source} on {args.executor} x{parallel} -> {args.out}")
     progress = None if args.quiet else make_progress(len(jobs), workers=parallel)

@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository, 
 from pipeline.batch.job import JobMetrics, JobResult, execute_job
 from pipeline.batch.jobs import JobSpec, settings_key
 from pipeline.config.batch_file import WindCase
+from pipeline.errors import EXIT_INTERRUPTED, EXIT_USAGE, ConfigError
 
 SLOW_S = float(os.environ.get("FW_TESTKIT_SLOW_S", "0.2"))
 PHASE_SEEN = threading.Event()
@@ -103,7 +104,14 @@ def main(argv=None) -> int:
     parser.add_argument("--resume", action="store_true")
     args = parser.parse_args(argv)
     jobs = toy_jobs(planners=("slow", "good"), scenarios=("alpha", "beta", "gamma"), seeds=3)
-    result = run_batch(jobs, args.out, executor=args.executor, workers=args.workers, resume=args.resume, job_function=job, scenario_reports=False)
+    try:
+        result = run_batch(jobs, args.out, executor=args.executor, workers=args.workers, resume=args.resume, job_function=job,
+                           scenario_reports=False)
+    except ConfigError as error:  # as the command reports it: one line, exit 2 (e.g. the folder is another batch's)
+        print(f"batch_testkit: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:  # interrupted outside the jobs (e.g. while the lock is taken)
+        return EXIT_INTERRUPTED
     return result.exit_code
 
 
