@@ -33,6 +33,7 @@ from collections.abc import Callable, Iterable
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
+from pipeline import interrupt
 from pipeline.errors import ConfigError
 
 EXECUTOR_KINDS = ("serial", "process", "dask")
@@ -94,16 +95,22 @@ def _worker_initializer(parent_pid: int | None = None) -> None:
     """``parent_pid``: the pool's process, passed in: a worker still importing when the batch process
     is killed would otherwise read its new parent (init) here and watch that forever."""
     pin_native_threads()
+    interrupt.ignore_in_worker()  # the batch process handles Ctrl-C: it stops its workers itself
     watch_parent(parent_pid)
 
 
 class DaskExecutor(cf.Executor):
-    """A Dask client's executor that also closes the client (and its local cluster) on shutdown."""
+    """A Dask client's executor that also closes the client (and its local cluster) on shutdown.
+
+    ``finishes_running_jobs``: on a cluster of its own the running jobs stop with the cluster; on a
+    scheduler given by address nothing can stop a task that runs, so an interrupted batch waits for
+    them (docs/batch.md, "Ctrl-C")."""
 
     def __init__(self, client, cluster=None) -> None:
         self.client = client
         self._cluster = cluster
         self._inner = client.get_executor(pure=False)
+        self.finishes_running_jobs = cluster is None
 
     def submit(self, fn, /, *args, **kwargs) -> cf.Future:
         return self._inner.submit(fn, *args, **kwargs)
@@ -173,6 +180,7 @@ def _make_dask_executor(workers: int, dask_address: str | None) -> DaskExecutor:
         return DaskExecutor(client)
     cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.ERROR)
     client = distributed.Client(cluster)
+    client.run(interrupt.ignore_in_worker)  # the batch process handles Ctrl-C (the terminal sends it to the workers too)
     return DaskExecutor(client, cluster)
 
 
@@ -211,6 +219,7 @@ def run_supervised(
     on_death: Callable[[object, WorkerDied], None],
     on_failure: Callable[[object, BaseException], None],
     on_rerun: Callable[[list, str], None] | None = None,
+    on_wait: Callable[[int], None] | None = None,
 ) -> None:
     """Run every item through executors from ``make``, at most ``window`` submissions in flight.
 
@@ -220,7 +229,10 @@ def run_supervised(
     worker dies with several items in flight, ``on_rerun(items, message)`` is called before they
     are re-run one at a time. On
     ``KeyboardInterrupt`` pending submissions are cancelled, running workers are stopped and the
-    interrupt is re-raised: items not reported did not finish.
+    interrupt is re-raised: items not reported did not finish. An executor whose running jobs cannot
+    be stopped (``finishes_running_jobs``: a Dask scheduler given by address) is waited for first,
+    each item that finished reported (``on_wait(n)`` is told first); a second ``KeyboardInterrupt``
+    stops the wait.
     """
     todo = deque(items)
     suspects: deque = deque()  # items in flight at a pool break: re-run alone to find the culprit
@@ -267,11 +279,27 @@ def run_supervised(
                 if on_rerun is not None:
                     on_rerun([item for item, _ in broken], f"a worker process died with {len(broken)} jobs in flight: {broken[0][1]}")
     except BaseException:
-        for future in in_flight:
-            future.cancel()
-        _discard(executor)
+        try:
+            if getattr(executor, "finishes_running_jobs", False) and in_flight:
+                if on_wait is not None:
+                    on_wait(len(in_flight))
+                _let_finish(in_flight, on_result)
+        finally:
+            for future in in_flight:
+                future.cancel()
+            _discard(executor)
         raise
     executor.shutdown(wait=True)
+
+
+def _let_finish(in_flight: dict, on_result) -> None:
+    """Wait for the submissions in flight and report each that finished with a result (the others run
+    again when the batch is resumed)."""
+    cf.wait(list(in_flight))
+    for future, item in list(in_flight.items()):
+        if not future.cancelled() and future.exception() is None:
+            on_result(item, future.result())
+            del in_flight[future]
 
 
 def _discard(executor: cf.Executor) -> None:

@@ -28,6 +28,7 @@ from aircraft.types import InitialCondition
 from flight.closed_loop import check_rates, fly, initial_condition
 from flight.log import FlightLog, flight_csv_text, tracking_summary
 from flight.reference import distinct_samples, reference_from_samples
+from pipeline import interrupt
 from pipeline.config.scenario import options_error, with_aircraft
 from pipeline.config.settings import SettingsError
 from pipeline.errors import ConfigError
@@ -216,12 +217,19 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
     else:
         sim = PointMassPlant.from_airframe(airframe, wind_mps=wind_mps, terrain=terrain, dt_s=dt_s)
     radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, reference.length_m)
+
+    def step(state, command, stats) -> None:
+        interrupt.check()  # a Ctrl-C the controller's solver swallowed stops the flight at the next step
+        if callback is not None:
+            callback(state, command, stats)
+
     try:
         log = fly(sim, control, reference, initial=_start(reference, airframe.envelope_table, wind_mps),
                   seed=int(seed), controller_rate_hz=rate_hz, goal_radius_m=radius_m, max_time_s=max_time_s,
-                  terrain=terrain, callback=callback)
+                  terrain=terrain, callback=step)
     finally:
         sim.close()
+    interrupt.check()
     outcome = FlightOutcome(
         scenario=scenario.name, aircraft=aircraft_name, controller=controller_name, plant=plant, seed=int(seed),
         wind_speed_mps=float(speed_mps), wind_from_rad=float(from_rad), turbulence=turbulence,

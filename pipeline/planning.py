@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from pipeline import interrupt
 from pipeline.config.bounds import MAX_COORDINATE_M
 from pipeline.config.scenario import options_error
 from pipeline.errors import ConfigError
@@ -165,12 +166,18 @@ def plan(
         raise options_error(error, scenario.source, "planner") from None
     problem = build_problem(scenario, limits)
     evaluations = resolve_budget(scenario, budget)
+
+    def progress(p: Progress):
+        interrupt.check()  # a Ctrl-C a library swallowed stops the run here
+        return callback(p) if callback is not None else None
+
     try:  # a planner may refuse the problem itself (ompl needs aircraft-mode limits)
         result = optimizer.minimize(
-            problem.fitness, problem.bounds, rng=np.random.default_rng(int(seed)), budget=evaluations, callback=callback
+            problem.fitness, problem.bounds, rng=np.random.default_rng(int(seed)), budget=evaluations, callback=progress
         )
     except SettingsError as error:
         raise options_error(error, scenario.source, "planner") from None
+    interrupt.check()
     refinement = None
     if method == "nlp" and result.best_path is not None:
         from planners.refine import refine as refine_path  # noqa: PLC0415 (CasADi only when refining)
@@ -178,6 +185,7 @@ def plan(
         if on_refine is not None:
             on_refine()
         refinement = refine_path(result.best_path, refine_problem(scenario, problem.limits), refine_settings(scenario))
+        interrupt.check()  # IPOPT turns a Ctrl-C into a failed solve: never a result
     return PlanOutcome(scenario.name, name, int(seed), evaluations, result, problem.limits, refinement, method)
 
 

@@ -4,7 +4,7 @@ Between packages: planners and aircraft import no sibling; flight imports only a
 may import all of them. Library packages may reach into pipeline only through the dependency-free
 settings engine ``pipeline.config.settings``.
 
-Inside pipeline: the foundation modules (errors, io, inputs, seeds, progress, executors, registry) import no
+Inside pipeline: the foundation modules (errors, interrupt, io, inputs, seeds, progress, executors, registry) import no
 sub-package; config imports only the foundation; flyability adds config; reproduce adds the
 planning glue; plots (the only importer of matplotlib) adds flyability and reproduce; the glue
 modules (planning, flying, reporting) add plots; batch everything but cli; cli is imported by nobody.
@@ -27,7 +27,7 @@ ALLOWED = {
 }
 LEAF_FOR_LIBRARIES = "pipeline.config.settings"
 
-FOUNDATION = {"errors", "io", "inputs", "seeds", "progress", "executors", "registry"}
+FOUNDATION = {"errors", "interrupt", "io", "inputs", "seeds", "progress", "executors", "registry"}
 GLUE = {"planning", "flying", "reporting"}
 # pipeline unit (sub-package or top-level module) -> the units it may import
 LAYERS = {

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pipeline import interrupt
 from pipeline.batch.jobs import JobSpec
 from pipeline.errors import ConfigError
 from pipeline.flyability.verdict import ERROR, VERDICTS
@@ -196,8 +197,10 @@ def execute_job(spec: JobSpec, out_root: str | Path, body: JobBody) -> JobSummar
         try:
             result = body(spec, work, job_logger)
         except Exception as error:  # noqa: BLE001 (every failure becomes an ERROR report)
+            interrupt.check()  # after a Ctrl-C, the interrupt surfacing as another exception: cancelled, not ERROR
             job_logger.error("job failed: %s: %s\n%s", type(error).__name__, error, traceback.format_exc())
             result = error_result(spec, f"{type(error).__name__}: {error}", traceback.format_exc())
+        interrupt.check()  # a result reached after a swallowed Ctrl-C (an unrefined path) is not this job's
     finally:
         root.removeHandler(handler)
         root.setLevel(previous_level)

@@ -22,6 +22,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from pipeline import interrupt
 from pipeline.batch.job import JobSummary, error_result, finish_job, read_complete_summary, read_job_summary, read_phase, run_job, write_died_report
 from pipeline.batch.jobs import JobSpec
 from pipeline.batch.lock import batch_lock
@@ -93,7 +94,8 @@ def run_batch(
     if len(order) != len(jobs):
         raise ValueError("two jobs share an output folder")
     progress = progress or Silent()
-    with batch_lock(out, on_note=progress.note):  # one batch per folder, for the batch's life
+    # one batch per folder, for the batch's life; Ctrl-C always stops it (pipeline/interrupt.py)
+    with interrupt.handling(), batch_lock(out, on_note=progress.note):
         return _run_locked(jobs, out, order, executor=executor, workers=workers, dask_address=dask_address, resume=resume,
                            job_function=job_function, progress=progress, scenario_reports=scenario_reports)
 
@@ -138,6 +140,7 @@ def _run_locked(jobs: Sequence[JobSpec], out: Path, order: dict[str, int], *, ex
         progress.update(summary.verdict, labels[spec.rel_dir])
 
     def on_death(spec: JobSpec, death: WorkerDied) -> None:
+        interrupt.check()  # a worker that a terminal's Ctrl-C ended: the batch is interrupted, the job not ERROR
         progress.note(f"{labels[spec.rel_dir]}: ERROR, {death.message}")
         on_result(spec, write_died_report(spec, out, death.message))
 
@@ -150,10 +153,16 @@ def _run_locked(jobs: Sequence[JobSpec], out: Path, order: dict[str, int], *, ex
         progress.note(f"{message}; running them again one at a time: {', '.join(labels[s.rel_dir] for s in specs)}")
 
     def on_failure(spec: JobSpec, error: BaseException) -> None:
+        interrupt.check()
         message = f"job function raised {type(error).__name__}: {error}"
         on_result(spec, finish_job(spec, out, error_result(spec, message), log_lines=[message], wall_s=0.0))
 
-    interrupted = False
+    def on_wait(count: int) -> None:
+        waited.extend(labels[spec.rel_dir] for spec in running.values())
+        progress.note(f"interrupted: waiting for the {count} running job{'s' if count != 1 else ''} to finish (a Dask "
+                      "scheduler given by address cannot stop them; Ctrl-C again to leave them running there)")
+
+    interrupted, cancelled, waited = False, [], []
     ticker = Ticker(progress.tick, phases, period_s=TICK_S).start()
     try:
         if todo:
@@ -161,23 +170,40 @@ def _run_locked(jobs: Sequence[JobSpec], out: Path, order: dict[str, int], *, ex
             run_supervised(
                 todo, submit, lambda: make_executor(executor, workers, dask_address),
                 window=window, on_result=on_result, on_death=on_death, on_failure=on_failure, on_rerun=on_rerun,
+                on_wait=on_wait,
             )
+        interrupted = interrupt.requested()
     except KeyboardInterrupt:
         interrupted = True
-        # A job can finish while the interrupt stops the workers: its files swapped in, its result
-        # never received. The workers are gone now; the summary lists every report on disk.
+        # The first Ctrl-C stops dispatching and cancels the running jobs (their workers stopped, a
+        # serial job interrupted): each keeps its earlier folder and runs again with --resume. A job
+        # can finish while its worker is being stopped (its files swapped in, its result never
+        # received): the summary lists every report on disk.
         with lock:
             unreported = list(running.values())
         for spec in unreported:
             landed = read_job_summary(spec, out)
             if landed is not None:
                 finished[spec.rel_dir] = landed
+            else:
+                cancelled.append(labels[spec.rel_dir])
     finally:
         ticker.stop()
     summaries = tuple(sorted(finished.values(), key=lambda s: order[s.rel_dir]))
-    progress.finish("interrupted: the summary covers the finished jobs; run again with --resume" if interrupted else "")
+    let_finish = [label for label in waited if label not in cancelled]
+    progress.finish(_interrupted_text(cancelled, let_finish) if interrupted else "")
     write_batch_outputs(out, jobs, summaries, interrupted=interrupted, scenario_reports=scenario_reports)
     return BatchResult(summaries=summaries, total=len(jobs), skipped=skipped, interrupted=interrupted, worker_deaths=deaths[0])
+
+
+def _jobs_text(labels: list[str], what: str) -> str:
+    shown = ", ".join(labels[:4]) + (", ..." if len(labels) > 4 else "")
+    return f"{len(labels)} running job{'s' if len(labels) != 1 else ''} {what} ({shown}); " if labels else ""
+
+
+def _interrupted_text(cancelled: list[str], let_finish: list[str] = ()) -> str:
+    return (f"interrupted: {_jobs_text(list(let_finish), 'let finish')}{_jobs_text(cancelled, 'cancelled')}"
+            "the summary covers the finished jobs; run again with --resume")
 
 
 def write_batch_outputs(out: Path, jobs: Sequence[JobSpec], summaries: Sequence[JobSummary], *, interrupted: bool, scenario_reports: bool = True) -> None:

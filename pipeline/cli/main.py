@@ -14,6 +14,7 @@ import importlib
 import sys
 import traceback
 
+from pipeline import interrupt
 from pipeline.cli.args import CommandParser
 from pipeline.cli.console import guarded_console
 from pipeline.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_USAGE, ConfigError
@@ -79,6 +80,11 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(argv: list[str], debug: bool) -> int:
+    with interrupt.handling():  # Ctrl-C always stops, also when a library swallowed it (pipeline/interrupt.py)
+        return _command(argv, debug)
+
+
+def _command(argv: list[str], debug: bool) -> int:
     selected = next((a for a in argv if a in COMMANDS), None)
     prog = f"flightworthy {selected}" if selected else "flightworthy"
     try:
@@ -97,6 +103,9 @@ def _run(argv: list[str], debug: bool) -> int:
         print(f"{prog}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as error:  # noqa: BLE001 (the one place that turns any failure into a line and a code)
+        if interrupt.requested():  # the interrupt, surfacing inside a library as another exception
+            print(f"{prog}: interrupted", file=sys.stderr)
+            return EXIT_INTERRUPTED
         if debug:
             traceback.print_exc(file=sys.stderr)
         print(f"{prog}: internal error: {_one_line(error)}"
