@@ -139,23 +139,24 @@ def read_json_file(path: str | os.PathLike, *, what: str = "a JSON file", max_by
         raise ConfigError(f"not valid JSON ({' '.join(str(error).split())[:200]})", file=name) from None
     except MemoryError:
         raise ConfigError(f"{what} is too large for this machine's memory", file=name) from None
-    problem = json_bounds_problem(document)
+    problem = document_bounds_problem(document)
     if problem is not None:
         key, message = problem
         raise ConfigError(f"{key + ': ' if key else ''}{message}", file=name, key=key or None)
     return document
 
 
-def json_bounds_problem(document) -> tuple[str, str] | None:
-    """``(key, message)`` of the first value beyond the bounds (nesting, integers), or None.
+def document_bounds_problem(document, *, max_nesting: int = MAX_JSON_NESTING) -> tuple[str, str] | None:
+    """``(key, message)`` of the first value of a parsed JSON or TOML document beyond the bounds
+    (nesting, integers beyond 64 bits: ``tomllib`` and ``json`` return any size), or None.
 
     Iterative (no recursion), so a deep document is measured, not a crash."""
     stack = [(document, "", 0)]
     while stack:
         value, key, depth = stack.pop()
         if isinstance(value, (dict, list)):
-            if depth >= MAX_JSON_NESTING:
-                return key, f"nested more than {MAX_JSON_NESTING} levels deep"
+            if depth >= max_nesting:
+                return key, f"nested more than {max_nesting} levels deep"
             items = value.items() if isinstance(value, dict) else enumerate(value)
             for child_key, child in items:
                 child_name = f"{key}[{child_key}]" if isinstance(value, list) else (f"{key}.{child_key}" if key else str(child_key))

@@ -94,7 +94,7 @@ def is_batch_file(path: str | Path) -> bool:
     """True when ``path`` is a TOML file with a top-level ``[batch]`` table (else: a scenario)."""
     try:  # a FIFO, a device or a file too large is not a batch file: loading it as a scenario then says why
         data = tomllib.loads(read_regular_bytes(path, max_bytes=bounds.MAX_FILE_BYTES).decode("utf-8"))
-    except (ConfigError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, MemoryError):
+    except (ConfigError, ValueError, RecursionError, MemoryError):  # ValueError: not UTF-8, not TOML, a 5000-digit integer
         return False
     return isinstance(data.get("batch"), dict)
 

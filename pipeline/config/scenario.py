@@ -44,7 +44,7 @@ from pipeline.config.settings import (
     to_mapping,
 )
 from pipeline.errors import ConfigError
-from pipeline.inputs import read_regular_bytes, regular_file, side_file_problem
+from pipeline.inputs import document_bounds_problem, read_regular_bytes, regular_file, side_file_problem
 from planners import dem as dem_io
 from planners.fitness import CURVATURE_READINGS
 from planners.optimizer import MAX_EVALUATIONS
@@ -749,6 +749,8 @@ def read_toml(path: Path, *, label: str) -> dict[str, Any]:
         data = tomllib.loads(raw.decode("utf-8"))
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"invalid TOML: {error}", file=label) from None
+    except ValueError as error:  # an integer of more than 4300 digits: Python's int() refuses it
+        raise ConfigError(f"invalid TOML: {' '.join(str(error).split())[:120]}", file=label) from None
     except RecursionError:
         raise ConfigError(f"invalid TOML: nested more than {bounds.MAX_NESTING} levels deep", file=label) from None
     except MemoryError:
@@ -758,6 +760,10 @@ def read_toml(path: Path, *, label: str) -> dict[str, Any]:
     depth = nesting_depth(data)
     if depth > bounds.MAX_NESTING:
         raise ConfigError(f"tables and arrays nested {depth} levels deep, more than {bounds.MAX_NESTING}", file=label)
+    problem = document_bounds_problem(data, max_nesting=bounds.MAX_NESTING + 1)
+    if problem is not None:  # TOML's integers are 64-bit; tomllib returns any size (a float field overflowed: exit 4)
+        key, message = problem
+        raise ConfigError(f"{key}: {message}" if key else message, file=label, key=key or None)
     return data
 
 

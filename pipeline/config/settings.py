@@ -143,6 +143,14 @@ def is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _finite(value) -> bool:
+    """Finite as a float: an integer beyond float range (10**400, which TOML parsers return) is not."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 class Reader:
     """Reads tables against specs and collects every problem; :meth:`raise_if_any` raises them all."""
 
@@ -208,7 +216,7 @@ class Reader:
 def _type_problem(value, fld: Field) -> str | None:
     kind = fld.kind
     if kind == "number":
-        if not is_number(value) or not math.isfinite(value):
+        if not is_number(value) or not _finite(value):
             return f"expected a finite number, got {describe(value)}"
     elif kind == "integer":
         if not isinstance(value, int) or isinstance(value, bool):
@@ -227,7 +235,7 @@ def _type_problem(value, fld: Field) -> str | None:
     elif kind == "vector":
         count = f"{fld.length}" if fld.length is not None else f"at least {fld.min_length}"
         if (not isinstance(value, (list, tuple)) or (fld.length is not None and len(value) != fld.length)
-                or len(value) < fld.min_length or not all(is_number(v) and math.isfinite(v) for v in value)):
+                or len(value) < fld.min_length or not all(is_number(v) and _finite(v) for v in value)):
             return f"expected an array of {count} finite numbers, got {describe(value)}"
     elif kind == "integers":
         if not isinstance(value, (list, tuple)) or not all(isinstance(v, int) and not isinstance(v, bool) for v in value):
@@ -279,7 +287,7 @@ def _plain_problem(value) -> str | None:
             stack.extend(item.values())
         elif isinstance(item, (list, tuple)):
             stack.extend(item)
-        elif not isinstance(item, (str, int, float, bool)) or (isinstance(item, float) and not math.isfinite(item)):
+        elif not isinstance(item, (str, int, float, bool)) or (isinstance(item, (int, float)) and not _finite(item)):
             return f"option values must be strings, finite numbers, booleans, arrays or tables, got {describe(item)}"
     return None
 

@@ -21,7 +21,7 @@ from pipeline.config.scenario import builtin_names
 SCENARIO_DIR = Path(__file__).resolve().parents[2] / "pipeline" / "config" / "scenarios"
 
 NASTY_VALUES = (
-    0, 1, -1, 3, 2**63 - 1, -(2**63), 10**9, 10**6, 100_000_000, 20_000,
+    0, 1, -1, 3, 2**63 - 1, -(2**63), 2**64, 10**400, -(10**400), 10**9, 10**6, 100_000_000, 20_000,
     0.0, -0.0, 1e308, -1e308, 1e-300, 5e-324, 1e18, 1e6, -1e6, 0.5, 99.999, math.nan, math.inf, -math.inf,
     True, False, "", " ", "x" * 300, "a" * 5000, "os:system", "json:JSONDecoder", "math:pi", "no_such_mod:Thing",
     "../../etc/passwd", "package:jacksboro", "package:nowhere", "dem.asc", "ipso", "nmpc", "c172p", "severe",
@@ -132,6 +132,8 @@ def mutate_text(text: str, rng: np.random.Generator) -> str:
         return "\n".join(lines[: i + 1] + lines[i:])
     if action == 3:
         junk = "".join(rng.choice(list("[]{}=,\"'#\n\\.0123456789e+-_ x\u0661\u00e9\t"), size=int(rng.integers(1, 12))))
+        if rng.random() < 0.2:  # a number of 400 or 5000 digits (beyond float range; beyond int()'s own limit)
+            junk = "9" * int(rng.choice([400, 5000]))
         return text[:a] + junk + text[a:]
     depth = int(rng.choice([20, 500, 5000]))
     return text + f"\ndeep = {'[' * depth}{']' * depth}\n"

@@ -332,3 +332,12 @@ def test_npz_dem_with_a_structured_or_complex_dtype(tmp_path, capsys, z, fragmen
     scenario.write_text(GRID.format(file="dem.npz"))
     code, err = run_cli(["plan", scenario, "--seed", "0", "--budget", "30", "--quiet", "--out", tmp_path / "out"], capsys)
     _assert_refused(code, err, "[terrain] file", fragment)
+
+
+@pytest.mark.parametrize(("value", "fragment"), [("9" * 400, "terrain.peaks[0].h_m: an integer of 400 digits"),
+                                                 ("9" * 5000, "invalid TOML"), ("-" + "9" * 400, "400 digits")])
+def test_integers_beyond_float_range_in_a_scenario(tmp_path, capsys, tiny_scenario, value, fragment):
+    """tomllib returns integers of any size: a float field overflowed (OverflowError, exit 4)."""
+    path = tiny_scenario(replace={"h_m = 60.0": f"h_m = {value}"})
+    code, err = run_cli(["plan", path, "--seed", "0", "--out", tmp_path / "out"], capsys)
+    _assert_refused(code, err, str(path), fragment)
