@@ -171,7 +171,7 @@ def _make_dask_executor(workers: int, dask_address: str | None) -> DaskExecutor:
         import distributed  # noqa: PLC0415
     except ImportError:
         raise ConfigError("--executor dask needs the dask extra: pip install 'flightworthy[dask]'", key="executor") from None
-    if dask_address:
+    if dask_address is not None:
         try:
             client = distributed.Client(check_dask_address(dask_address), timeout="10s")
         except (OSError, TimeoutError, ValueError) as error:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from pathlib import Path
 
@@ -46,7 +47,8 @@ def config_from_inputs(inputs: list[str]) -> BatchConfig:
     """The batch named by the positional arguments (see the module docstring)."""
     if not inputs:
         return default_suite()
-    if len(inputs) == 1 and Path(inputs[0]).is_dir():
+    # os.path's tests: a name the system refuses (too long) is no file, where Path's raised (exit 4)
+    if len(inputs) == 1 and os.path.isdir(inputs[0]):
         files = sorted(str(p) for p in Path(inputs[0]).glob("*.toml"))
         if not files:
             raise ConfigError("no *.toml scenario file in this folder", file=inputs[0])
@@ -54,9 +56,9 @@ def config_from_inputs(inputs: list[str]) -> BatchConfig:
         if batch_files:
             raise ConfigError(f"the folder holds a batch file ({batch_files[0]}): pass it alone", file=inputs[0])
         return scenario_batch(files, source=inputs[0])
-    if len(inputs) == 1 and inputs[0].endswith(".toml") and Path(inputs[0]).is_file() and is_batch_file(inputs[0]):
+    if len(inputs) == 1 and inputs[0].endswith(".toml") and os.path.isfile(inputs[0]) and is_batch_file(inputs[0]):
         return load_batch(inputs[0])
-    batch_files = [i for i in inputs if i.endswith(".toml") and Path(i).is_file() and is_batch_file(i)]
+    batch_files = [i for i in inputs if i.endswith(".toml") and os.path.isfile(i) and is_batch_file(i)]
     if batch_files:
         raise ConfigError("a batch file must be the only argument", file=batch_files[0])
     return scenario_batch(list(inputs))
@@ -92,9 +94,9 @@ def run(args: argparse.Namespace) -> int:
     workers = default_workers() if args.workers is None else args.workers
     if not 1 <= workers <= MAX_WORKERS:
         raise ConfigError(f"--workers: expected 1 to {MAX_WORKERS}, got {workers}", key="workers")
-    if args.dask_address and args.executor != "dask":
+    if args.dask_address is not None and args.executor != "dask":
         raise ConfigError("--dask-address needs --executor dask", key="dask-address")
-    if args.dask_address:
+    if args.dask_address is not None:  # an empty one too: it ran a local cluster
         check_dask_address(args.dask_address)  # before any job: a typo stopped the batch after it started
     check_export_args(args, have_plan=True, have_flight=True)
     changes = check_overrides(args)  # the options' own errors first, naming the option, not the batch file

@@ -21,6 +21,7 @@ scenario is loaded when the jobs are expanded (:mod:`pipeline.batch.jobs`), befo
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 import tomllib
 from dataclasses import dataclass
@@ -78,7 +79,7 @@ def load_batch(path: str | Path) -> BatchConfig:
     """Read and validate a batch file. Raises :class:`ConfigError` naming the file and key."""
     file = Path(path)
     source = str(file)
-    if not file.exists():
+    if not os.path.exists(file):  # False for a name too long (Path.exists raised)
         raise ConfigError("batch file not found", file=source)
     data = read_toml(file, label=source)
     unknown = sorted(set(data) - {"batch"})

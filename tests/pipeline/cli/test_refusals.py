@@ -341,3 +341,17 @@ def test_integers_beyond_float_range_in_a_scenario(tmp_path, capsys, tiny_scenar
     path = tiny_scenario(replace={"h_m = 60.0": f"h_m = {value}"})
     code, err = run_cli(["plan", path, "--seed", "0", "--out", tmp_path / "out"], capsys)
     _assert_refused(code, err, str(path), fragment)
+
+
+@pytest.mark.parametrize("command", ["batch", "batch-folder", "plan", "check", "check-path", "export"])
+def test_an_input_name_too_long_for_the_file_system(flown, tmp_path, capsys, command):
+    """A 300-byte name is no file: Path.is_dir() raised ENAMETOOLONG in the batch's argument handling (exit 4)."""
+    long = tmp_path / ("x" * 300)
+    argv = {"batch": ["batch", f"{long}.toml", "--executor", "serial", "--out", tmp_path / "out"],
+            "batch-folder": ["batch", long, "--executor", "serial", "--out", tmp_path / "out"],
+            "plan": ["plan", f"{long}.toml", "--seed", "0", "--out", tmp_path / "out"],
+            "check": ["check", f"{long}.csv", "--scenario", "uav_hills", "--out", tmp_path / "out"],
+            "check-path": ["check", flown / "flight.csv", "--scenario", "uav_hills", "--path", f"{long}.json", "--out", tmp_path / "out"],
+            "export": ["export", f"{long}.json", "--scenario", "uav_hills", "--format", "kml", "--out", tmp_path / "m.kml"]}[command]
+    code, err = run_cli(argv, capsys)
+    _assert_refused(code, err, "xxxxxxxxxx")
