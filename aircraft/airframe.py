@@ -38,10 +38,13 @@ Format (all keys required unless marked optional; degrees only in keys named ``_
     kp, ki, kd, integral_limit       # see aircraft.autopilot for what each loop reads and drives
     [time_constants]                 # first-order lags of the autopilot, identified from step responses
     roll_s, flight_path_s, airspeed_s, roll_fit_rms, flight_path_fit_rms, airspeed_fit_rms
+    [tracking]                       # measured margins for planning (bench/bench_tracking_margins.py), m >= 0
+    vertical_error_m, lateral_error_m   # tables keyed by every turbulence level: { none = ., light = ., moderate = ., severe = . }
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import tomllib
 from dataclasses import dataclass
@@ -49,8 +52,9 @@ from pathlib import Path
 
 import numpy as np
 
+from aircraft.tracking_margins import TrackingMargins
 from aircraft.types import GRAVITY_MPS2, Envelope, EnvelopeTable
-from pipeline.config.settings import INVALID, Field, Reader, SettingsError
+from flightworthy.settings import INVALID, Field, Reader, SettingsError
 
 AIRFRAMES_DIR = Path(__file__).resolve().parent / "airframes"
 BUNDLED = "jsbsim-bundled"
@@ -178,6 +182,7 @@ class Airframe:
     limits: HardLimits
     autopilot: AutopilotGains
     time_constants: TimeConstants
+    tracking: TrackingMargins  # the measured tracking error the planner keeps as margins
     source: Path
 
     @property
@@ -299,6 +304,8 @@ AIRFRAME_SPEC: dict[str, Field] = {
     "envelope_table": Field("table", spec=ENVELOPE_TABLE_SPEC),
     "corridor": Field("table", spec={k: Field("number", low=0.0, open_low=True)
                                      for k in ("max_lateral_deviation_m", "max_vertical_deviation_m")}),
+    "tracking": Field("table", spec={k: Field("table", spec={level: Field("number", low=0.0) for level in TrackingMargins.levels})
+                                     for k in ("vertical_error_m", "lateral_error_m")}),
 }
 
 
@@ -355,11 +362,23 @@ def _measured_table(table: dict, margins: EnvelopeMargins) -> MeasuredTable:
 
 
 def load_airframe(name: str) -> Airframe:
-    """Read ``aircraft/airframes/<name>.toml``; :class:`UnknownAirframeError` lists the known names."""
+    """Read ``aircraft/airframes/<name>.toml``; :class:`UnknownAirframeError` lists the known names.
+
+    Read once: the airframe (frozen, all the way down) is cached by the file's path, modification
+    time and size, so the flight, the limits and the report of one job share one read, and an
+    edited file is read again.
+    """
     file = AIRFRAMES_DIR / f"{name}.toml"
     if not isinstance(name, str) or "/" in name or not file.is_file():
         known = ", ".join(airframe_names()) or "(none)"
         raise UnknownAirframeError(f"unknown airframe {name!r}; known airframes: {known}")
+    stat = file.stat()
+    return _airframe_of_file(file, stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=32)
+def _airframe_of_file(file: Path, mtime_ns: int, size: int) -> Airframe:
+    """The airframe of one version of a file (the key's time and size say which version)."""
     root = _read_file(file)
     js, me, en, li, ap, tc = (root[k] for k in ("jsbsim", "measured", "envelope", "limits", "autopilot", "time_constants"))
     model_dir = js["model_dir"]
@@ -378,7 +397,7 @@ def load_airframe(name: str) -> Airframe:
         name=root["name"],
         description=root["description"],
         jsbsim_model=js["model"],
-        model_dir=None if model_dir == BUNDLED else (AIRFRAMES_DIR / model_dir).resolve(),
+        model_dir=None if model_dir == BUNDLED else (file.parent / model_dir).resolve(),
         lean_mixture_above_m=js["lean_mixture_above_m"],
         lean_mixture=js["lean_mixture"],
         measured=MeasuredEnvelope(
@@ -403,5 +422,6 @@ def load_airframe(name: str) -> Airframe:
         time_constants=TimeConstants(
             *(tc[k] for k in ("roll_s", "flight_path_s", "airspeed_s", "roll_fit_rms", "flight_path_fit_rms", "airspeed_fit_rms"))
         ),
+        tracking=TrackingMargins.from_tables(root["tracking"]["vertical_error_m"], root["tracking"]["lateral_error_m"]),
         source=file,
     )

@@ -25,8 +25,9 @@ import math
 from aircraft import jsbsim_adapter as js
 from aircraft.airframe import Airframe, load_airframe
 from aircraft.autopilot import Autopilot
-from aircraft.plant import TURBULENCE_LEVELS, HeightField, TerrainUnder, Wind, termination_of
+from aircraft.plant import TURBULENCE_LEVELS, TerrainUnder, Wind, termination_of
 from aircraft.types import AircraftState, Command, InitialCondition, Termination
+from flightworthy.protocols import HeightField
 
 DEFAULT_RATE_HZ = 120.0
 # Airframes whose 60 s manoeuvring flight at 60 Hz stays within 1 m of the same flight at 120 Hz
@@ -44,7 +45,10 @@ class JSBSimPlant:
 
     ``wind`` is any object with ``speed_mps`` and ``from_rad`` (e.g. :class:`aircraft.plant.Wind`);
     ``turbulence`` one of none/light/moderate/severe (MIL-F-8785C via JSBSim's Milspec model, or
-    Tustin with ``turbulence_model="tustin"``). Wind and turbulence start after the trim.
+    Tustin with ``turbulence_model="tustin"``). Wind and turbulence start after the trim; the wind's
+    direction is from true north (JSBSim's), whatever the map's grid. ``reference`` places the ENU
+    frame on Earth (:class:`aircraft.jsbsim_adapter.GeodeticFrame`; a map's own frame, or a tangent
+    plane at JSBSim's default point).
     ``dt_s`` defaults to the airframe's rate (:func:`plant_rate_hz`).
     """
 
@@ -57,7 +61,7 @@ class JSBSimPlant:
         wind: Wind | None = None,
         turbulence: str = "none",
         turbulence_model: str = "milspec",
-        reference: js.GeodeticReference = js.GeodeticReference(),
+        reference: js.GeodeticFrame = js.GeodeticReference(),
         terrain_refresh_m: float = 5.0,
     ):
         if turbulence not in TURBULENCE_LEVELS:
@@ -159,7 +163,7 @@ class JSBSimPlant:
         self._terrain_written_m = written_m
         self.state = AircraftState(t_s=fdm.get_sim_time(), position_m=(x, y, z), velocity_mps=(vx, vy, vz),
                                    roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, airspeed_mps=airspeed,
-                                   terrain_m=terrain_m)
+                                   terrain_m=terrain_m, wind_mps=io.wind_mps(x, y, z))
         return self.state
 
     @property

@@ -24,11 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from aircraft.airframe import HardLimits
-from aircraft.plant import HeightField, TerrainUnder, termination_of
+from aircraft.plant import TerrainUnder, termination_of
 from aircraft.types import GRAVITY_MPS2, AircraftState, Command, InitialCondition, Termination
+from flightworthy.protocols import HeightField
 
-STATE_NAMES = ("x_m", "y_m", "z_m", "course_rad", "flight_path_rad", "airspeed_mps", "bank_rad")
-N_STATES = 7
+N_STATES = 7  # x_m, y_m, z_m, course_rad, flight_path_rad, airspeed_mps, bank_rad
 N_COMMANDS = 3
 
 
@@ -166,11 +166,6 @@ class PointMassPlant:
     def close(self) -> None:
         self._state = None
 
-    @property
-    def model_state(self) -> np.ndarray:
-        """The 7 model states (see :data:`STATE_NAMES`), for tests and diagnostics."""
-        return np.array(self._state, dtype=float)
-
     def _observe(self) -> AircraftState:
         x, y, z, chi, gamma, speed, bank = self._state
         horizontal = speed * math.cos(gamma)
@@ -180,7 +175,7 @@ class PointMassPlant:
         return AircraftState(
             t_s=self._t_s, position_m=(x, y, z), velocity_mps=velocity, roll_rad=bank,
             pitch_rad=gamma, yaw_rad=math.atan2(math.sin(chi), math.cos(chi)), airspeed_mps=speed,
-            terrain_m=terrain_m,
+            terrain_m=terrain_m, wind_mps=w,
         )
 
 

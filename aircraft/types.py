@@ -20,13 +20,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-GRAVITY_MPS2 = 9.80665  # standard gravity, the one value every module uses
+from flightworthy.arrays import readonly
+from flightworthy.geodesy import GRAVITY_MPS2 as GRAVITY_MPS2
+
+TURBULENCE_LEVELS = ("none", "light", "moderate", "severe")  # the plants' levels; airframe files key margins by them
 
 
 def _readonly_vector(values) -> np.ndarray:
-    array = np.array(values, dtype=float, copy=True).reshape(3)
-    array.setflags(write=False)
-    return array
+    return readonly(np.reshape(values, 3))
 
 
 @dataclass(frozen=True)
@@ -56,10 +57,9 @@ class Envelope:
 
 
 def _readonly_levels(values, name: str, count: int | None) -> np.ndarray:
-    array = np.array(values, dtype=float, copy=True)
+    array = readonly(values)
     if array.ndim != 1 or (count is not None and array.size != count) or not np.all(np.isfinite(array)):
         raise ValueError(f"EnvelopeTable.{name}: expected {count or 'at least 2'} finite values, got {values!r}")
-    array.setflags(write=False)
     return array
 
 
@@ -234,10 +234,12 @@ class AircraftState:
     yaw_rad: float
     airspeed_mps: float
     terrain_m: float = field(default=0.0)  # terrain height under the aircraft
+    wind_mps: np.ndarray = field(default=(0.0, 0.0, 0.0))  # (3,) the air mass's velocity here, turbulence included
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position_m", _readonly_vector(self.position_m))
         object.__setattr__(self, "velocity_mps", _readonly_vector(self.velocity_mps))
+        object.__setattr__(self, "wind_mps", _readonly_vector(self.wind_mps))
 
     @property
     def course_rad(self) -> float:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,24 +25,32 @@ from aircraft.airframe import load_airframe
 from aircraft.plant import TURBULENCE_LEVELS, Wind
 from aircraft.point_mass import PointMassPlant, lags_of
 from aircraft.types import InitialCondition
+from flight import codegen
 from flight.closed_loop import check_rates, fly, initial_condition
 from flight.log import FlightLog, flight_csv_text, tracking_summary
+from flight.nearest import LIBRARY as NEAREST_LIBRARY
 from flight.reference import distinct_samples, reference_from_samples
+from flightworthy.arrays import readonly
+from flightworthy.geodesy import DEFAULT_LON_LAT_DEG
+from flightworthy.plugins import PluginError, is_plugin, load_plugin
+from flightworthy.protocols import Terrain
+from flightworthy.settings import SettingsError
 from pipeline import interrupt
-from pipeline.config.scenario import options_error, with_aircraft
-from pipeline.config.settings import SettingsError
+from pipeline.config.air import grid_wind_mps, map_frame
+from pipeline.config.scenario import Scenario, options_error, with_aircraft
 from pipeline.errors import ConfigError
 from pipeline.flyability.termination import LogRecord, goal_radius_m, log_record
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
-from pipeline.registry import CONTROLLERS, PLANTS, PluginError, is_plugin, load_plugin, unknown_name
-from planners.georef import DEFAULT_LON_LAT_DEG
+from pipeline.progress import compile_phase
+from pipeline.registry import CONTROLLERS, PLANTS, unknown_name
+from planners.georef import metres_per_degree
 
 TRACKING_SCHEMA_VERSION = 1
 PATH_END_TOLERANCE_M = 0.01  # a path's ends are the scenario's start and goal, to rounding
 
 
 @dataclass(frozen=True)
-class FlightOutcome:
+class FlightResult:
     """One flight of a scenario: its log, tracking summary and the settings it was flown with."""
 
     scenario: str
@@ -58,9 +66,12 @@ class FlightOutcome:
     tracking: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        samples = np.array(self.path_samples_m, dtype=float, copy=True)
-        samples.setflags(write=False)
-        object.__setattr__(self, "path_samples_m", samples)
+        object.__setattr__(self, "path_samples_m", readonly(self.path_samples_m))
+
+    def to_dict(self) -> dict[str, Any]:
+        """``tracking.json``: the tracking summary and the settings the flight was flown with, JSON-safe
+        (the flight's samples are ``flight.csv``, :func:`write_flight_csv`)."""
+        return json_safe(dict(self.tracking))
 
     def settings(self) -> dict:
         return {
@@ -70,7 +81,7 @@ class FlightOutcome:
         }
 
 
-def check_path_belongs(planned, scenario, file: str) -> None:
+def check_path_belongs(planned, scenario: Scenario, file: str) -> None:
     """ConfigError unless the planned path (a ``path.json`` read back) belongs to ``scenario``: planned
     for the scenario of that name, starting at its start, ending at its goal, waypoints inside its map.
 
@@ -98,7 +109,7 @@ def check_path_belongs(planned, scenario, file: str) -> None:
                           file=file, key="waypoints_m")
 
 
-def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, terrain, source: str | None = None,
+def make_controller(name: str, *, envelope, lags, options: Mapping, wind_mps, terrain: Terrain, source: str | None = None,
                     envelope_table=None):
     """A controller from the registry or a ``"package.module:Name"`` string; ConfigError if unknown or bad options.
 
@@ -134,7 +145,7 @@ def _start(reference, table, wind_mps) -> InitialCondition:
     return dataclasses.replace(initial, flight_path_rad=gamma)
 
 
-def flight_limits(scenario, cruise_speed_mps: float, path_length_m: float) -> tuple[float, float]:
+def flight_limits(scenario: Scenario, cruise_speed_mps: float, path_length_m: float) -> tuple[float, float]:
     """Goal radius (:func:`pipeline.flyability.termination.goal_radius_m`, from the planned path's
     length) and time-out: the scenario's, or automatic when 0 (see the scenario schema)."""
     radius = goal_radius_m(scenario, cruise_speed_mps=cruise_speed_mps, length_m=path_length_m)
@@ -151,7 +162,7 @@ def _reference(path_samples_m, path_source: str | None):
                           key="samples_m") from None
 
 
-def _plant_dt_s(scenario, plant: str, aircraft_name: str) -> float:
+def _plant_dt_s(scenario: Scenario, plant: str, aircraft_name: str) -> float:
     """The plant's step: the scenario's ``[flight] plant_rate_hz``, else the airframe's (JSBSim) or 120 Hz."""
     if scenario.flight.plant_rate_hz:
         return 1.0 / scenario.flight.plant_rate_hz
@@ -162,7 +173,7 @@ def _plant_dt_s(scenario, plant: str, aircraft_name: str) -> float:
     return 1.0 / 120.0
 
 
-def check_controller_rate(scenario, *, aircraft: str | None = None, plant: str = "jsbsim") -> float:
+def check_controller_rate(scenario: Scenario, *, aircraft: str | None = None, plant: str = "jsbsim") -> float:
     """The plant's step (s) after checking the controller rate against it: a ConfigError naming
     ``[controller] rate_hz``. ``fly`` calls it before planning, the flight before the controller is
     built (an NMPC may compile its QP first)."""
@@ -174,15 +185,41 @@ def check_controller_rate(scenario, *, aircraft: str | None = None, plant: str =
     return dt_s
 
 
-def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, controller: str | None = None,
+def fly_scenario(scenario: Scenario, path_samples_m, *, aircraft: str | None = None, controller: str | None = None,
                  wind: tuple[float, float] | None = None, turbulence: str | None = None, seed: int,
-                 plant: str = "jsbsim", callback=None, path_source: str | None = None) -> FlightOutcome:
+                 plant: str = "jsbsim", callback=None, path_source: str | None = None,
+                 on_compile: Callable[[str | None], None] | None = None) -> FlightResult:
     """Fly ``path_samples_m`` (n, 3) over ``scenario``'s terrain.
 
     ``wind`` is ``(speed_mps, from_rad)`` (meteorological: where it blows FROM, clockwise from
     north); ``aircraft``, ``controller``, ``wind`` and ``turbulence`` override the scenario's.
     ``path_source`` names the path's file in errors (a degenerate path is a ConfigError).
+    ``on_compile(phase)`` hears when the flight's C code starts compiling (or waiting for another
+    process compiling it): :func:`pipeline.progress.compile_phase`, e.g. "compiling the NMPC for
+    c172p (once per machine)"; and ``on_compile(None)`` when that is done.
     """
+    if on_compile is None:
+        return _fly_scenario(scenario, path_samples_m, aircraft=aircraft, controller=controller, wind=wind,
+                             turbulence=turbulence, seed=seed, plant=plant, callback=callback, path_source=path_source)
+    with codegen.observed(_compile_observer(on_compile, aircraft or scenario.aircraft.name)):
+        return _fly_scenario(scenario, path_samples_m, aircraft=aircraft, controller=controller, wind=wind,
+                             turbulence=turbulence, seed=seed, plant=plant, callback=callback, path_source=path_source)
+
+
+def _compile_observer(on_compile: Callable[[str | None], None], aircraft_name: str) -> Callable:
+    """A :func:`flight.codegen.observed` observer saying what compiles, in the flight's terms."""
+    def observe(event) -> None:
+        what = "the path search's C code" if event.name == NEAREST_LIBRARY else f"the NMPC for {aircraft_name}"
+        if event.kind in (codegen.COMPILING, codegen.WAITING):
+            on_compile(compile_phase(what, waiting=event.kind == codegen.WAITING))
+        elif event.kind in (codegen.COMPILED, codegen.WAITED):
+            on_compile(None)
+
+    return observe
+
+
+def _fly_scenario(scenario, path_samples_m, *, aircraft, controller, wind, turbulence, seed, plant, callback,
+                  path_source) -> FlightResult:
     aircraft_name = aircraft or scenario.aircraft.name
     scenario = with_aircraft(scenario, aircraft_name)  # its ceiling, and the ends checked against it
     try:
@@ -197,25 +234,24 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
                           file=scenario.source, key="wind.turbulence")
     if plant not in PLANTS:
         raise ConfigError(f"plant must be one of {', '.join(PLANTS)}, got {plant!r}")
-    east, north = Wind(float(speed_mps), float(from_rad)).east_north_mps
-    wind_mps = (east, north, 0.0)
+    terrain = scenario.terrain
+    wind_mps = grid_wind_mps(terrain, Wind(float(speed_mps), float(from_rad)), source=scenario.source)
     reference = _reference(path_samples_m, path_source)
     rate_hz = scenario.controller.rate_hz
     dt_s = check_controller_rate(scenario, aircraft=aircraft_name, plant=plant)  # before the controller is built
     controller_name = controller or scenario.controller.name
     options = scenario.controller.options if controller_name == scenario.controller.name else {}
-    terrain = scenario.terrain
     control = make_controller(controller_name, envelope=envelope, lags=lags, options=options, wind_mps=wind_mps,
                               terrain=terrain, source=scenario.source, envelope_table=airframe.envelope_table)
-    where = None
     if plant == "jsbsim":
         from aircraft.jsbsim_plant import JSBSimPlant  # noqa: PLC0415 (JSBSim only when flying it)
 
-        geodetic, where = plant_reference(terrain, source=scenario.source)
+        frame, where = plant_reference(terrain, source=scenario.source)
         sim = JSBSimPlant(airframe, terrain, wind=Wind(float(speed_mps), float(from_rad)), turbulence=turbulence,
-                          dt_s=dt_s, reference=geodetic)
-    else:
+                          dt_s=dt_s, reference=frame)
+    else:  # the point-mass model flies in the map's axes: the wind as the grid sees it
         sim = PointMassPlant.from_airframe(airframe, wind_mps=wind_mps, terrain=terrain, dt_s=dt_s)
+        where = {}
     radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, reference.length_m)
 
     def step(state, command, stats) -> None:
@@ -230,59 +266,57 @@ def fly_scenario(scenario, path_samples_m, *, aircraft: str | None = None, contr
     finally:
         sim.close()
     interrupt.check()
-    outcome = FlightOutcome(
+    outcome = FlightResult(
         scenario=scenario.name, aircraft=aircraft_name, controller=controller_name, plant=plant, seed=int(seed),
         wind_speed_mps=float(speed_mps), wind_from_rad=float(from_rad), turbulence=turbulence,
         path_samples_m=np.asarray(path_samples_m, dtype=float), log=log, tracking={},
     )
     merged = len(path_samples_m) - len(distinct_samples(path_samples_m))  # repeated samples, flown as one
     record = log_record(log.columns, log.goal_radius_m)  # the log's first line says the same: they belong together
-    object.__setattr__(outcome, "tracking", {**tracking_summary(log), **outcome.settings(),
-                                             "path_samples_merged": merged, **(where or {}),
-                                             "run_id": record.run_id, "log_rows": record.rows,
-                                             "schema_version": TRACKING_SCHEMA_VERSION})
-    return outcome
+    return dataclasses.replace(outcome, tracking={**tracking_summary(log), **outcome.settings(), "path_samples_merged": merged,
+                                                  **where, "run_id": record.run_id, "log_rows": record.rows,
+                                                  "schema_version": TRACKING_SCHEMA_VERSION})
 
 
-def plant_reference(terrain, *, source: str | None = None):
-    """JSBSim's geodetic reference (the ENU origin's latitude and longitude) and what the report says of it
-    (flat ``jsbsim_reference*`` keys, so that the report's tracking table shows them).
+def plant_reference(terrain: Terrain, *, source: str | None = None):
+    """The frame JSBSim flies the map in, and what the report says of it (flat ``jsbsim_*`` and
+    ``grid_*`` keys, so that the report's tracking table shows them).
 
-    A geo-referenced terrain puts the origin where its CRS says (:mod:`planners.georef`); JSBSim's
-    own ENU <-> geodetic mapping is a WGS-84 local tangent plane about that point
-    (:mod:`aircraft.jsbsim_adapter`), and ``jsbsim_reference_offset_max_m`` is how far that mapping puts the map's
-    corners from their true place (docs/geo.md). Without geo-reference: JSBSim's default point.
+    A geo-referenced terrain: :class:`planners.geoframe.GridFrame`, the terrain's own conversion
+    (pyproj for a projected CRS) with the grid convergence and scale for velocities, headings and
+    the wind; ``jsbsim_reference_offset_max_m`` is how far, over the map's corners and edge
+    midpoints, JSBSim's latitude/longitude of a map point is from where the exports put it (the same
+    conversion: zero to rounding). Without geo-reference: a tangent plane at JSBSim's default point
+    (docs/geo.md, "JSBSim at the true place").
     """
-    from aircraft import jsbsim_adapter as js  # noqa: PLC0415 (JSBSim only when flying it)
+    from aircraft.jsbsim_adapter import GeodeticReference  # noqa: PLC0415 (the JSBSim adapter only when flying)
 
     geo = getattr(terrain, "geo", None)
     if geo is None:
         lon_deg, lat_deg = DEFAULT_LON_LAT_DEG  # the point exports and ULog readers use for such a terrain too
-        default = js.GeodeticReference(lat_deg=lat_deg, lon_deg=lon_deg, alt_m=0.0)
+        default = GeodeticReference(lat_deg=lat_deg, lon_deg=lon_deg, alt_m=0.0)
         return default, {"jsbsim_reference_lat_deg": default.lat_deg, "jsbsim_reference_lon_deg": default.lon_deg,
                          "jsbsim_reference": "default: the terrain has no geo-reference, JSBSim flies at its default point"}
-    try:
-        lon, lat = geo.origin_lonlat()
-        reference = js.GeodeticReference(lat_deg=lat, lon_deg=lon, alt_m=0.0)
-        offset_m = _ltp_offset_max_m(terrain, geo, reference, js)
-    except ValueError as error:  # a projected CRS without pyproj
-        raise ConfigError(f"[terrain] file: {error}", file=source, key="terrain.file") from None
+    frame = map_frame(terrain, source=source)
+    offset_m = _frame_offset_max_m(terrain, geo, frame)
     crs = geo.crs if len(geo.crs) < 80 else "its CRS (WKT in the settings)"
-    return reference, {"jsbsim_reference_lat_deg": lat, "jsbsim_reference_lon_deg": lon,
-                       "jsbsim_reference": f"the terrain's geo-reference, {crs}", "jsbsim_reference_offset_max_m": offset_m}
+    return frame, {"jsbsim_reference_lat_deg": frame.lat_deg, "jsbsim_reference_lon_deg": frame.lon_deg,
+                   "jsbsim_reference": f"the terrain's geo-reference, {crs}", "jsbsim_reference_offset_max_m": offset_m,
+                   **frame.describe()}
 
 
-def _ltp_offset_max_m(terrain, geo, reference, js) -> float:
-    """The largest distance, over the map's corners and edge midpoints, between the true geodetic
-    position of a map point and the one JSBSim's local tangent plane gives it (metres)."""
+def _frame_offset_max_m(terrain: Terrain, geo, frame) -> float:
+    """The largest distance (m), over the map's corners and edge midpoints, between a map point's
+    latitude/longitude as the exports give it and as JSBSim's frame gives it."""
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     xs = np.array([x0, x1, x0, x1, 0.5 * (x0 + x1), 0.5 * (x0 + x1), x0, x1])
     ys = np.array([y0, y0, y1, y1, y0, y1, 0.5 * (y0 + y1), 0.5 * (y0 + y1)])
     lon, lat = geo.enu_to_lonlat(xs, ys)
     worst = 0.0
     for x, y, lo, la in zip(xs, ys, lon, lat):
-        back_x, back_y, _ = js.geodetic_to_enu(float(la), float(lo), 0.0, reference)
-        worst = max(worst, math.hypot(back_x - x, back_y - y))
+        flown_lat, flown_lon, _ = frame.enu_to_geodetic(float(x), float(y), 0.0)
+        east_m, north_m = metres_per_degree(float(la))
+        worst = max(worst, math.hypot((flown_lon - lo) * east_m, (flown_lat - la) * north_m))
     return worst
 
 
@@ -299,12 +333,12 @@ def write_flight_csv(path: str | Path, log: FlightLog, tracking: Mapping | None 
     return write_text_atomic(path, flight_csv_text(log, record.line()))
 
 
-def write_flight_outputs(directory: str | Path, outcome: FlightOutcome, *, terrain=None, plot: bool = True) -> dict:
+def write_flight_outputs(directory: str | Path, outcome: FlightResult, *, terrain: Terrain | None = None, plot: bool = True) -> dict:
     """Write ``flight.csv``, ``tracking.json`` and (with ``terrain``) ``flight.png``; returns their paths."""
     directory = Path(directory)
     files = {
         "flight.csv": write_flight_csv(directory / "flight.csv", outcome.log, outcome.tracking),
-        "tracking.json": write_json_atomic(directory / "tracking.json", json_safe(dict(outcome.tracking))),
+        "tracking.json": write_json_atomic(directory / "tracking.json", outcome.to_dict()),
     }
     if plot and terrain is not None:
         from pipeline.plots.flight import write_flight_png  # noqa: PLC0415 (matplotlib only when drawing)

@@ -18,21 +18,34 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from flightworthy.arrays import readonly
 from pipeline import interrupt
+from pipeline.config.air import scenario_wind_mps
 from pipeline.config.bounds import MAX_COORDINATE_M
-from pipeline.config.scenario import options_error
-from pipeline.errors import ConfigError
-from pipeline.flyability.limits import Limits, make_fitness, scenario_limits
+from pipeline.config.scenario import Scenario, options_error
+from pipeline.errors import ConfigError, NoPathFound
+from pipeline.flyability.limits import Limits, flight_margins, make_fitness, planning_airspeed_mps, scenario_limits
 from pipeline.inputs import read_json_file
 from pipeline.io import write_json_atomic
 from pipeline.registry import REFINEMENTS
-from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer
+from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer, same_planner
 from planners.path import Path as SampledPath
-from planners.path import SplineBasis
+from planners.path import SplineBasis, resample
+from planners.resolution import (
+    FITNESS_STRETCH,
+    MAX_FITNESS_SAMPLES,
+    MAX_PATH_SAMPLES,
+    aircraft_spacing_m,
+    samples_for,
+    terrain_spacing_m,
+)
+
+if TYPE_CHECKING:  # the refinement's type only: CasADi is imported when a path is refined
+    from planners.refine import RefineResult
 
 # 2: the path to fly at the top level, the planner's own path under "raw", the "refinement" record
 PATH_SCHEMA_VERSION = 2
@@ -41,12 +54,25 @@ PAPER_MAP_UNITS = 100.0
 FITNESS_TERMS = ("total", "length", "curvature", "climb", "collision")
 
 
-def scenario_basis(scenario) -> SplineBasis:
-    """The spline basis of the scenario's ``[planner] waypoints`` and ``samples``."""
-    return SplineBasis(scenario.planner.waypoints, scenario.planner.samples)
+def scenario_basis(scenario: Scenario) -> SplineBasis:
+    """The spline basis the planners' fitness samples: the scenario's ``[planner] waypoints`` and
+    ``samples``; in aircraft mode at least enough samples to put one every half terrain detail over 1.5
+    times the straight distance (:func:`fitness_samples`), so no ridge fits between two of them."""
+    return SplineBasis(scenario.planner.waypoints, fitness_samples(scenario))
 
 
-def decision_bounds(scenario, basis: SplineBasis | None = None) -> Bounds:
+def fitness_samples(scenario: Scenario) -> int:
+    """The fitness's sample count: ``[planner] samples``, raised in aircraft mode by the terrain's detail
+    (:func:`planners.resolution.terrain_spacing_m`, capped at MAX_FITNESS_SAMPLES); paper mode keeps the paper's."""
+    samples = int(scenario.planner.samples)
+    if scenario.limits.mode != "aircraft":
+        return samples
+    spacing = terrain_spacing_m(scenario.terrain)
+    distance = math.dist(scenario.start_m, scenario.goal_m)
+    return samples_for(FITNESS_STRETCH * distance, spacing, minimum=samples, maximum=MAX_FITNESS_SAMPLES)
+
+
+def decision_bounds(scenario: Scenario, basis: SplineBasis | None = None) -> Bounds:
     """Box of the decision vector ``[x1, y1, z1, ...]``: the map in x and y, ``[0, ceiling_m]`` in z."""
     basis = basis or scenario_basis(scenario)
     (x0, x1), (y0, y1) = scenario.terrain.x_bounds_m, scenario.terrain.y_bounds_m
@@ -69,7 +95,7 @@ class Problem:
         return iter((self.fitness, self.bounds))
 
 
-def build_problem(scenario, limits: Limits | None = None) -> Problem:
+def build_problem(scenario: Scenario, limits: Limits | None = None) -> Problem:
     """Fitness, bounds, limits and basis of ``scenario`` (limits resolved from it unless given)."""
     limits = limits or scenario_limits(scenario)
     basis = scenario_basis(scenario)
@@ -86,18 +112,51 @@ class PlanOutcome:
     budget: int | None  # None = the paper's iteration counts
     result: OptimizeResult
     limits: Limits
-    refinement: Any = None  # a planners.refine.RefineResult, None when not refined
+    refinement: RefineResult | None = None  # None when not refined
     refine_method: str = "none"
+    # the path to fly and the planner's own, as written to path.json (resampled to written_spacing_m);
+    # None: as the planner and the refinement gave them
+    written: tuple[SampledPath, SampledPath] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``path.json`` payload (:func:`path_json`)."""
+        return path_json(self)
 
     @property
     def path_to_fly(self) -> SampledPath:
-        """The refined path when the refinement converged, else the planner's own."""
+        """The refined path when the refinement converged, else the planner's own (as written, when resampled)."""
+        if self.written is not None:
+            return self.written[0]
         if self.refinement is not None:
             return self.refinement.path
         return self.result.best_path
 
+    @property
+    def raw_path(self) -> SampledPath:
+        """The planner's own path (as written, when resampled)."""
+        return self.result.best_path if self.written is None else self.written[1]
 
-def refine_method(scenario, override: str | None = None) -> str:
+
+def written_spacing_m(limits: Limits) -> float | None:
+    """The widest gap between two samples of a written path: in aircraft mode the spacing at which a
+    chord of the tightest turn the limits allow sags 0.25 m (:func:`planners.resolution.aircraft_spacing_m`);
+    paper mode keeps the paper's samples (None)."""
+    if limits.mode != "aircraft":
+        return None
+    kappa = limits.max_curvature_per_m if limits.along is None else float(np.max(limits.along.max_curvature_per_m))
+    return aircraft_spacing_m(max(kappa, limits.max_curvature_per_m))
+
+
+def written_paths(outcome: PlanOutcome) -> PlanOutcome:
+    """``outcome`` with its path to fly and the planner's own resampled for path.json (:func:`written_spacing_m`)."""
+    spacing = written_spacing_m(outcome.limits)
+    if spacing is None or outcome.result.best_path is None:
+        return outcome
+    dense = tuple(resample(path, spacing, max_samples=MAX_PATH_SAMPLES) for path in (outcome.path_to_fly, outcome.result.best_path))
+    return dataclasses.replace(outcome, written=dense)
+
+
+def refine_method(scenario: Scenario, override: str | None = None) -> str:
     """``override``, else the scenario's ``[planner] refine``, else ``"nlp"`` in aircraft mode and
     ``"none"`` in paper mode (the reproduction stays the paper's)."""
     method = override or scenario.planner.refine or ("nlp" if scenario.limits.mode == "aircraft" else "none")
@@ -106,26 +165,31 @@ def refine_method(scenario, override: str | None = None) -> str:
     return method
 
 
-def refine_problem(scenario, limits: Limits):
+def refine_problem(scenario: Scenario, limits: Limits):
     """The :class:`planners.refine.RefineProblem` of a scenario: its terrain, ends, airspace and limits."""
     from planners.refine import RefineProblem  # noqa: PLC0415 (CasADi only when refining)
 
+    vertical_m, lateral_m = flight_margins(scenario, limits)
     return RefineProblem(
         terrain=scenario.terrain, start_m=scenario.start_m, goal_m=scenario.goal_m,
         max_curvature_per_m=limits.max_curvature_per_m, max_climb_rad=limits.max_climb_rad,
         max_descent_rad=limits.max_descent_rad, min_clearance_m=limits.min_clearance_m,
         ceiling_m=float(scenario.ceiling_m), margin=limits.planning_margin, altitude_limits=limits.along,
+        vertical_margin_m=vertical_m, lateral_inset_m=lateral_m,
+        wind_mps=scenario_wind_mps(scenario) or (0.0, 0.0, 0.0), airspeed_mps=planning_airspeed_mps(scenario),
     )
 
 
-def refine_settings(scenario):
-    """The refinement's settings for a scenario: its ``[planner] samples``, the measured defaults otherwise."""
+
+def refine_settings(scenario: Scenario):
+    """The refinement's settings for a scenario: its ``[planner] samples`` as the fewest constraint samples,
+    the measured defaults otherwise."""
     from planners.refine import RefineSettings  # noqa: PLC0415
 
     return RefineSettings(samples=int(scenario.planner.samples))
 
 
-def resolve_budget(scenario, budget: int | str | None) -> int | None:
+def resolve_budget(scenario: Scenario, budget: int | str | None) -> int | None:
     """``None`` -> the scenario's ``[planner] budget``; ``"paper"`` -> None; ``"equal"`` -> its evaluations."""
     if budget is None:
         budget = scenario.planner.budget
@@ -139,7 +203,7 @@ def resolve_budget(scenario, budget: int | str | None) -> int | None:
 
 
 def plan(
-    scenario,
+    scenario: Scenario,
     *,
     planner: str | None = None,
     seed: int,
@@ -151,15 +215,17 @@ def plan(
 ) -> PlanOutcome:
     """Plan ``scenario`` with ``planner`` (default: the scenario's) from ``seed``, then refine the path.
 
-    The scenario's ``[planner] options`` apply when ``planner`` is the scenario's own planner (they
-    are that planner's settings); another planner runs with its defaults. ``refine`` (``"nlp"`` or
+    The scenario's ``[planner] options`` apply when ``planner`` is the scenario's own planner, by
+    name or by reference (``"planners.ipso:IPSO"`` for ``"ipso"``: they are that planner's
+    settings); another planner runs with its defaults. ``refine`` (``"nlp"`` or
     ``"none"``) overrides :func:`refine_method`; a refinement that does not converge keeps the
     planner's path (``outcome.path_to_fly``) and says so in ``outcome.refinement``. ``on_refine`` is
-    called when the refinement starts (a batch job's progress phase).
+    called when the refinement starts (a batch job's progress phase). A planner that found no path
+    (``result.best_path`` None) raises :class:`pipeline.errors.NoPathFound` with its message.
     """
     method = refine_method(scenario, refine)
     name = planner or scenario.planner.name
-    options = dict(scenario.planner.options) if name == scenario.planner.name else {}
+    options = dict(scenario.planner.options) if same_planner(name, scenario.planner.name) else {}
     try:
         optimizer = make_optimizer(name, options)
     except SettingsError as error:
@@ -178,15 +244,17 @@ def plan(
     except SettingsError as error:
         raise options_error(error, scenario.source, "planner") from None
     interrupt.check()
+    if result.best_path is None:  # a planner that found no path (ompl: status "no_solution"): nothing to fly
+        raise NoPathFound(f"planner {name!r} (seed {int(seed)}): {result.message or result.status}", result=result)
     refinement = None
-    if method == "nlp" and result.best_path is not None:
+    if method == "nlp":
         from planners.refine import refine as refine_path  # noqa: PLC0415 (CasADi only when refining)
 
         if on_refine is not None:
             on_refine()
         refinement = refine_path(result.best_path, refine_problem(scenario, problem.limits), refine_settings(scenario))
         interrupt.check()  # IPOPT turns a Ctrl-C into a failed solve: never a result
-    return PlanOutcome(scenario.name, name, int(seed), evaluations, result, problem.limits, refinement, method)
+    return written_paths(PlanOutcome(scenario.name, name, int(seed), evaluations, result, problem.limits, refinement, method))
 
 
 # --- path.json ----------------------------------------------------------------------------------
@@ -200,10 +268,9 @@ def _finite(value: float) -> float | None:
 def path_json(outcome: PlanOutcome) -> dict[str, Any]:
     """The ``path.json`` payload (JSON-safe; a non-finite best-so-far before the first success is null)."""
     result = outcome.result
-    raw = result.best_path
-    if raw is None:
+    if result.best_path is None:
         raise ValueError("the optimizer's fitness gave no path")
-    path = outcome.path_to_fly
+    raw, path = outcome.raw_path, outcome.path_to_fly
     fitness = {key: float(result.best_terms[key]) for key in FITNESS_TERMS}
     return {
         "schema_version": PATH_SCHEMA_VERSION,
@@ -231,7 +298,7 @@ def path_json(outcome: PlanOutcome) -> dict[str, Any]:
 
 def refinement_record(outcome: PlanOutcome) -> dict[str, Any]:
     """The ``refinement`` entry of ``path.json`` (docs/report-schema.md); ``method = "none"``: not refined."""
-    raw_length_m = float(outcome.result.best_path.length_m)
+    raw_length_m = float(outcome.raw_path.length_m)
     refined = outcome.refinement
     if refined is None:
         return {"method": "none", "status": "off", "converged": False, "iterations": 0, "wall_time_s": 0.0,
@@ -239,7 +306,7 @@ def refinement_record(outcome: PlanOutcome) -> dict[str, Any]:
     return {
         "method": outcome.refine_method, "status": refined.status, "converged": bool(refined.converged),
         "iterations": int(refined.iterations), "wall_time_s": float(refined.wall_time_s), "message": refined.message,
-        "length_m": float(refined.length_m), "raw_length_m": raw_length_m,
+        "length_m": float(outcome.path_to_fly.length_m), "raw_length_m": raw_length_m,
         "refined_length_m": None if refined.refined_length_m is None else float(refined.refined_length_m),
     }
 
@@ -275,9 +342,7 @@ class PlannedPath:
         if self.raw_samples_m is None:
             object.__setattr__(self, "raw_samples_m", self.samples_m)
         for name in ("waypoints_m", "samples_m", "history_evaluations", "history_best", "raw_waypoints_m", "raw_samples_m"):
-            array = np.array(getattr(self, name), dtype=float, copy=True)
-            array.setflags(write=False)
-            object.__setattr__(self, name, array)
+            object.__setattr__(self, name, readonly(getattr(self, name)))
 
     @property
     def raw(self) -> PlannedPath:

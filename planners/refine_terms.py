@@ -16,20 +16,40 @@ Only numpy and casadi: ``planners`` imports no other project package.
 
 from __future__ import annotations
 
+import hashlib
+
 import casadi as ca
 import numpy as np
+
+from flightworthy.protocols import Terrain
 
 # Width of the soft corner of each ramp (m): small beside the hundreds of metres between the
 # envelope table's altitudes, large enough that IPOPT's Newton steps see a smooth curve.
 RAMP_WIDTH_M = 10.0
 
 
-def terrain_height(terrain) -> ca.Function:
-    """``h(x_m, y_m) -> z_m`` of ``terrain`` as a CasADi function of two scalars (SX for peaks)."""
-    peaks = getattr(terrain, "peaks", None)
-    if peaks is not None:
-        return _peaks_height(np.asarray(peaks, dtype=float))
-    return _grid_height(terrain)
+_HEIGHT_FUNCTIONS: dict[bytes, ca.Function] = {}  # by terrain content: a DEM's B-spline takes ~1.7 s to fit
+_HEIGHT_FUNCTIONS_KEPT = 4
+
+
+def terrain_height(terrain: Terrain) -> ca.Function:
+    """``h(x_m, y_m) -> z_m`` of ``terrain`` as a CasADi function of two scalars (SX for peaks).
+
+    Built once per terrain (by its content) and kept: every solver of the refinement on that terrain
+    (other sample counts, waypoint counts, the feasibility phase) shares it."""
+    digest = hashlib.sha256(type(terrain).__name__.encode())
+    for name in ("peaks", "x_m", "y_m", "z_m"):
+        array = getattr(terrain, name, None)
+        digest.update(b"-" if array is None else np.ascontiguousarray(array, dtype=float).tobytes())
+    key = digest.digest()
+    function = _HEIGHT_FUNCTIONS.pop(key, None)
+    if function is None:
+        peaks = getattr(terrain, "peaks", None)
+        function = _peaks_height(np.asarray(peaks, dtype=float)) if peaks is not None else _grid_height(terrain)
+    _HEIGHT_FUNCTIONS[key] = function
+    while len(_HEIGHT_FUNCTIONS) > _HEIGHT_FUNCTIONS_KEPT:
+        _HEIGHT_FUNCTIONS.pop(next(iter(_HEIGHT_FUNCTIONS)))
+    return function
 
 
 def _peaks_height(peaks: np.ndarray) -> ca.Function:
@@ -40,7 +60,7 @@ def _peaks_height(peaks: np.ndarray) -> ca.Function:
     return ca.Function("terrain_height", [x, y], [z])
 
 
-def _grid_height(terrain) -> ca.Function:
+def _grid_height(terrain: Terrain) -> ca.Function:
     x_axis, y_axis = np.asarray(terrain.x_m, dtype=float), np.asarray(terrain.y_m, dtype=float)
     # values run over the first grid axis fastest: the (n_y, n_x) array in C order
     spline = ca.interpolant("terrain_grid", "bspline", [x_axis, y_axis], np.asarray(terrain.z_m, dtype=float).ravel())

@@ -4,7 +4,9 @@ Expansion gives a deterministic list of jobs (scenario as listed, planner, contr
 wind, repetition). Each job's seed comes from :func:`pipeline.seeds.derive_seed` over the root
 seed and the job's own labels, so adding a scenario or a planner never changes the seeds of the
 other jobs. ``settings_key`` hashes the job's fully resolved settings: ``--resume`` re-runs a job
-whose settings changed.
+whose settings changed. A job of a batch with ``turbulence_seeds = N > 1`` flies its plan N times
+(:attr:`JobSpec.monte_carlo`, part of its key); with N = 1 the job, its key and its files are those
+of a job that flies once.
 """
 
 from __future__ import annotations
@@ -18,11 +20,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from pipeline import registry
-from pipeline.config.batch_file import BatchConfig, WindCase
-from pipeline.config.scenario import WindConfig, load_scenario, with_aircraft
+from pipeline.config.batch_file import BatchConfig, MonteCarlo, WindCase
+from pipeline.config.scenario import Scenario, WindConfig, load_scenario, with_aircraft
 from pipeline.errors import ConfigError
+from pipeline.flyability.report import terrain_warnings
 from pipeline.planning import refine_method
 from pipeline.seeds import derive_seed
+from planners.optimizer import same_planner
 
 SETTINGS_SCHEMA = 1  # bump when the meaning of a job's settings changes: --resume then re-runs all
 
@@ -47,6 +51,7 @@ class JobSpec:
     seed: int
     settings_key: str
     refine: str | None = None  # the batch's refinement for every job; None: the scenario's
+    monte_carlo: MonteCarlo | None = None  # N > 1 flights of the plan in turbulence; None: one flight
 
     @property
     def rel_dir(self) -> str:
@@ -56,6 +61,8 @@ class JobSpec:
 
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
+        if self.monte_carlo is None:  # a job that flies once is written as it always was
+            del data["monte_carlo"]
         data["rel_dir"] = self.rel_dir
         return data
 
@@ -65,7 +72,7 @@ def _folder_label(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_]+", "_", name)
 
 
-def scenario_wind_case(scenario) -> WindCase:
+def scenario_wind_case(scenario: Scenario) -> WindCase:
     """The scenario's own wind as a named case: ``calm`` or e.g. ``w8at270_moderate``."""
     wind = scenario.wind
     from_deg = round(math.degrees(wind.from_rad) % 360.0, 6)
@@ -76,15 +83,15 @@ def scenario_wind_case(scenario) -> WindCase:
     return WindCase(name=name, speed_mps=float(wind.speed_mps), from_deg=from_deg, turbulence=wind.turbulence)
 
 
-def job_scenario(scenario, spec: JobSpec):
+def job_scenario(scenario: Scenario, spec: JobSpec):
     """The scenario with the job's planner, controller, aircraft and wind applied.
 
     Planner and controller options are specific to one implementation: they are kept only when
     the name is unchanged. The same function resolves settings for the resume key and for the run.
     """
     planner = scenario.planner
-    if planner.name != spec.planner:
-        planner = dataclasses.replace(planner, name=spec.planner, options={})
+    if planner.name != spec.planner:  # the options stay with their class, named by its name or its reference
+        planner = dataclasses.replace(planner, name=spec.planner, options=planner.options if same_planner(planner.name, spec.planner) else {})
     # the method the job will use (the mode's default resolved), so --refine nlp keeps a default run's key
     planner = dataclasses.replace(planner, refine=refine_method(scenario, spec.refine))
     controller = scenario.controller
@@ -101,16 +108,19 @@ def settings_key(resolved_scenario_dict: dict, spec_fields: dict) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def make_job(scenario, *, scenario_ref: str, planner: str, controller: str, aircraft: str, wind: WindCase, repetition: int, root_seed: int,
-             refine: str | None = None) -> JobSpec:
+def make_job(scenario: Scenario, *, scenario_ref: str, planner: str, controller: str, aircraft: str, wind: WindCase, repetition: int, root_seed: int,
+             refine: str | None = None, monte_carlo: MonteCarlo | None = None) -> JobSpec:
     """One job: derive its seed and the key of its resolved settings."""
     seed = derive_seed(root_seed, scenario.name, planner, controller, aircraft, wind.name, repetition)
     draft = JobSpec(
         scenario=scenario.name, scenario_ref=scenario_ref, planner=planner, controller=controller,
         aircraft=aircraft, wind=wind, repetition=repetition, root_seed=root_seed, seed=seed, settings_key="", refine=refine,
+        monte_carlo=monte_carlo,
     )
     resolved = job_scenario(scenario, draft).to_dict()
     fields = {"planner": planner, "controller": controller, "aircraft": aircraft, "wind": wind.to_dict(), "repetition": repetition, "seed": seed}
+    if monte_carlo is not None:  # one flight keeps the key it always had (a resumed batch re-runs nothing)
+        fields["monte_carlo"] = monte_carlo.to_dict()
     return dataclasses.replace(draft, settings_key=settings_key(resolved, fields))
 
 
@@ -133,12 +143,17 @@ def load_scenarios(config: BatchConfig) -> list:
     return scenarios
 
 
-def expand_jobs(config: BatchConfig) -> list[JobSpec]:
+def expand_jobs(config: BatchConfig, *, notify=None) -> list[JobSpec]:
     """Validate every scenario and expand the matrix into jobs, in a fixed order.
 
-    Order: scenario (as listed), planner, controller, aircraft, wind, repetition.
+    Order: scenario (as listed), planner, controller, aircraft, wind, repetition. ``notify(text)``
+    hears what each scenario's DEM file lacked (:func:`pipeline.flyability.report.terrain_warnings`).
     """
     scenarios = load_scenarios(config)
+    if notify is not None:
+        for scenario in scenarios:
+            for text in terrain_warnings(scenario.to_dict().get("terrain") or {}):
+                notify(f"{scenario.name}: {text}")
     _check_names(config)
     jobs = []
     for ref, scenario in zip(config.scenarios, scenarios):
@@ -148,7 +163,8 @@ def expand_jobs(config: BatchConfig) -> list[JobSpec]:
                     for wind in config.winds or (scenario_wind_case(scenario),):
                         for k in range(config.seeds):
                             jobs.append(make_job(scenario, scenario_ref=ref, planner=planner, controller=controller, aircraft=aircraft,
-                                                 wind=wind, repetition=k, root_seed=config.root_seed, refine=config.refine))
+                                                 wind=wind, repetition=k, root_seed=config.root_seed, refine=config.refine,
+                                                 monte_carlo=config.monte_carlo))
     return jobs
 
 

@@ -25,6 +25,7 @@ from pipeline.config.bounds import MAX_SEED, MAX_WIND_MPS
 from pipeline.errors import EXIT_USAGE, ConfigError
 
 _UNRECOGNIZED = "unrecognized arguments: "
+NMPC = "nmpc"  # the registered controller whose QP data and step are compiled (flight.nmpc_rti)
 _INVALID_CHOICE = re.compile(r"invalid choice: '(?P<value>[^']*)' \(choose from (?P<choices>.*)\)")
 _WIND = re.compile(r"^\s*(?P<speed>[+-]?[0-9]*\.?[0-9]+)\s*@\s*(?P<from>[+-]?[0-9]*\.?[0-9]+)\s*$")
 
@@ -257,11 +258,11 @@ def seed(text: str) -> int:
 
 
 def overrides(args: argparse.Namespace, spec, options: dict[str, str]) -> dict:
-    """Command-line overrides read by the same :class:`pipeline.config.settings.Field` as the files
+    """Command-line overrides read by the same :class:`flightworthy.settings.Field` as the files
     (one bounds table: ``--seeds 1001`` is refused as ``seeds = 1001`` in a batch file is):
     ``{key: value}`` of the options given (``options``: argparse ``dest`` -> key of ``spec``); every
     problem at once, each naming its option, not a file."""
-    from pipeline.config.settings import INVALID, Reader
+    from flightworthy.settings import INVALID, Reader
 
     reader, values, problems = Reader(), {}, []
     for dest, key in options.items():
@@ -277,3 +278,24 @@ def overrides(args: argparse.Namespace, spec, options: dict[str, str]) -> dict:
     if problems:
         raise ConfigError(problems[0], key=problems[0].split(":", 1)[0].lstrip("-"), problems=problems)
     return values
+
+
+def say_terrain_notes(scenario, *, report: bool = False) -> None:
+    """What the scenario's DEM file lacked (heights filled in, feet converted), one ``note:`` line each on
+    stderr; not with ``report`` (its verdict lines and page say it: :func:`pipeline.flyability.report.map_warnings`)."""
+    if report:
+        return
+    from pipeline.flyability.report import terrain_warnings
+
+    for text in terrain_warnings(scenario.to_dict().get("terrain") or {}):
+        print(f"note: {text}", file=sys.stderr)
+
+
+def say_no_compiler(*controllers: str) -> None:
+    """One ``note:`` line on stderr when an NMPC flies and no C compiler is found (its Python step then
+    runs: the same numbers, slower; :data:`pipeline.progress.NO_COMPILER_NOTE`)."""
+    from flight.codegen import c_compiler
+    from pipeline.progress import NO_COMPILER_NOTE
+
+    if NMPC in controllers and c_compiler() is None:
+        print(f"note: {NO_COMPILER_NOTE}", file=sys.stderr)

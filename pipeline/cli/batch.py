@@ -17,9 +17,10 @@ import os
 import sys
 from pathlib import Path
 
-from pipeline.cli.args import output_dir, overrides
+from pipeline.cli.args import output_dir, overrides, say_no_compiler
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
-from pipeline.config.batch_file import BATCH_SPEC, BatchConfig, default_suite, is_batch_file, load_batch, scenario_batch
+from pipeline.cli.monte_carlo import add_monte_carlo_options, monte_carlo_changes
+from pipeline.config.batch_file import BATCH_SPEC, BatchConfig, default_suite, is_batch_file, load_batch, load_suite, scenario_batch
 from pipeline.config.bounds import MAX_WORKERS
 from pipeline.errors import ConfigError
 from pipeline.executors import EXECUTOR_KINDS, check_dask_address, default_workers
@@ -29,6 +30,8 @@ from pipeline.registry import REFINEMENTS
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("inputs", nargs="*", metavar="BATCH.toml | SCENARIO... | DIR",
                         help="a batch file, scenario files or built-in names, or a folder of scenario files; none = the built-in suite")
+    parser.add_argument("--suite", default=None, metavar="NAME",
+                        help="a built-in suite instead of inputs: default (the one run without inputs) or hard (docs/batch.md)")
     parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
     parser.add_argument("--executor", choices=EXECUTOR_KINDS, default="process", help="where jobs run (default: process)")
     parser.add_argument("--workers", type=int, default=None, help="parallel workers (default: the number of cores)")
@@ -41,6 +44,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_export_option(parser)
     parser.add_argument("--refine", choices=REFINEMENTS, default=None,
                         help="NLP refinement of every planned path (overrides the batch file and the scenarios' [planner] refine)")
+    add_monte_carlo_options(parser, batch=True)
 
 
 def config_from_inputs(inputs: list[str]) -> BatchConfig:
@@ -76,16 +80,28 @@ def check_overrides(args: argparse.Namespace) -> dict:
     if args.planners is not None:
         args.planners = list(dict.fromkeys(args.planners))
         problems = [f"--planners: {problem}" for name in args.planners if (problem := registry.check_name("planner", name))]
-    try:
-        values = overrides(args, BATCH_SPEC, OVERRIDES)
-    except ConfigError as error:
-        problems += error.problems
+    values = {}
+    for read in (lambda: overrides(args, BATCH_SPEC, OVERRIDES), lambda: monte_carlo_changes(args)):  # turbulence_seeds, min_p_flyable
+        try:
+            values.update(read())
+        except ConfigError as error:
+            problems += error.problems
     if problems:  # every option's problem at once
         raise ConfigError(problems[0], key=problems[0].split(":", 1)[0].lstrip("-"), problems=problems)
     return values
 
 
-
+def config_of(args: argparse.Namespace, say) -> BatchConfig:
+    """The batch of ``--suite`` or of the positional inputs (not both); a suite's planner whose extra is
+    missing is left out, and ``say`` tells so."""
+    if args.suite is None:
+        return config_from_inputs(args.inputs)
+    if args.inputs:
+        raise ConfigError("--suite runs a built-in suite: give it without batch files or scenarios", key="suite")
+    config, missing = load_suite(args.suite)
+    for planner in missing:
+        say(f"suite {args.suite!r}: planner {planner!r} left out (pip install 'flightworthy[{planner}]' adds it)")
+    return config
 
 
 def run(args: argparse.Namespace) -> int:
@@ -109,10 +125,12 @@ def _run_batch(args: argparse.Namespace, workers: int, changes: dict, say) -> in
     from pipeline.batch.jobs import expand_jobs
     from pipeline.batch.runner import run_batch
 
-    config = config_from_inputs(args.inputs).replace(**changes)
-    jobs = expand_jobs(config)  # validates the batch and every scenario before any job starts
+    config = config_of(args, say).replace(**changes)
+    jobs = expand_jobs(config, notify=say)  # validates the batch and every scenario before any job starts
     parallel = 1 if args.executor == "serial" else workers
     say(f"{len(jobs)} jobs from {config.source} on {args.executor} x{parallel} -> {args.out}")
+    if not args.quiet:
+        say_no_compiler(*{job.controller for job in jobs})
     progress = None if args.quiet else make_progress(len(jobs), workers=parallel)
     handler = _NoteHandler(progress)
     logging.getLogger("pipeline").addHandler(handler)  # the batch's own warnings: one line each, no traceback
@@ -159,7 +177,7 @@ def make_progress(total: int, *, workers: int, stream=None, tty: bool | None = N
 
 def export_jobs(jobs, out: Path, args: argparse.Namespace) -> None:
     """``--export``: every finished job's plan and flight in each format, beside its outputs."""
-    from pipeline.batch.job import has_rows
+    from pipeline.batch.job import has_rows, shown_flight_dir
     from pipeline.batch.jobs import job_scenario
     from pipeline.config.scenario import load_scenario
     from pipeline.export.writer import read_track
@@ -172,7 +190,7 @@ def export_jobs(jobs, out: Path, args: argparse.Namespace) -> None:
             continue  # a job that failed before planning has nothing to export
         if job.scenario_ref not in scenarios:
             scenarios[job.scenario_ref] = load_scenario(job.scenario_ref)
-        flight = directory / "flight.csv"
+        flight = shown_flight_dir(directory) / "flight.csv"  # a plan flown N times: its worst flight
         flew = flight.is_file() and has_rows(flight)  # a flight that never started has no track
         formats = [f for f in args.export if f != "tacview" or flew]
         write_exports(directory, formats, scenario=job_scenario(scenarios[job.scenario_ref], job),

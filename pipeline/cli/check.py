@@ -1,18 +1,20 @@
 """Check a flight log (and optionally its planned path) and write report.json and report.html.
 
-``flightworthy check flight.csv --scenario SCENARIO [--path path.json] --out DIR``
+``flightworthy check flight.csv|flight.ulg --scenario SCENARIO [--path path.json] [--from-s S] [--to-s S] --out DIR``
 
 Prints the verdict, its grouped reasons (one line per source and kind), the diagnosis and the
 report's paths. The flight is held to the corridor around the plan when the plan is known (the
 log's ``lateral_cross_track_m`` / ``vertical_cross_track_m``, or ``--path``).
 
 The CSV needs ``t_s, x_m, y_m, z_m`` (and uses ``vx_mps, vy_mps, vz_mps``, ``terrain_m`` and the
-cross-track columns when present), so logs from another simulator can be checked too. How the
-flight ended (:func:`how_it_ended`) comes from ``--termination``, else from the tracking summary
-named by ``--tracking`` or lying beside the log when it is provably of this log (the same run id
-and row count, :mod:`pipeline.flyability.termination`), else from the log alone: its last sample
-within the goal radius the flight recorded (or the scenario's rule) is ``goal_reached``,
-otherwise ``goal_not_reached``; the same with and without ``--path``.
+cross-track columns when present), so logs from another simulator can be checked too; a PX4 ULog
+is judged on its airborne part (:mod:`pipeline.flyability.log_part`; ``--from-s``/``--to-s`` name
+another part), which ``check`` prints and the report records (``judged_part``). How the flight
+ended (:func:`how_it_ended`) comes from ``--termination``, else from the tracking summary named by
+``--tracking`` or lying beside the log when it is provably of this log (the same run id and row
+count, :mod:`pipeline.flyability.termination`), else from the judged samples alone: the last one
+within the goal radius the flight recorded (or the scenario's rule) is ``goal_reached``, otherwise
+``goal_not_reached``; the same with and without ``--path``.
 Exit codes: 0 FLYABLE, 1 NOT_FLYABLE, 2 a malformed input or an output that cannot be written
 (report.html and report.json are one set: both appear, or neither replaces its earlier copy).
 """
@@ -24,10 +26,14 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pipeline.cli.args import output_dir, writes_one_set
 from pipeline.config.bounds import MAX_GROUND_SPEED_MPS, MAX_LOG_SPAN_S
 from pipeline.errors import ConfigError
+
+if TYPE_CHECKING:  # the scenario's type only: this module imports scenarios when it runs
+    from pipeline.config.scenario import Scenario
 
 
 def _termination(text: str) -> str:
@@ -42,7 +48,7 @@ def _termination(text: str) -> str:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("flight_csv", metavar="FLIGHT_LOG", type=Path,
-                        help="flight log: CSV with a header row, or a PX4 ULog (.ulg, vehicle_global_position)")
+                        help="flight log: CSV with a header row, or a PX4 ULog (.ulg: global, local or GPS positions)")
     parser.add_argument("--scenario", required=True, help="scenario file or built-in name the flight belongs to")
     parser.add_argument("--path", type=Path, default=None, help="path.json of the planned path (checked too)")
     parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")
@@ -56,6 +62,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the flight's tracking summary (default: tracking.json beside the log, if it is of this log)")
     parser.add_argument("--termination", default=None, type=_termination,
                         help="how the flight ended, e.g. goal_reached (default: the tracking summary, else the log's last sample)")
+    parser.add_argument("--from-s", type=float, default=None, metavar="S",
+                        help="judge the log from this time on (s; a ULog's from its start; default: a ULog's airborne part)")
+    parser.add_argument("--to-s", type=float, default=None, metavar="S",
+                        help="judge the log up to this time (s; default: a ULog's airborne part, a CSV's end)")
     parser.add_argument("--no-figures", action="store_true", help="write the report without figures (faster)")
 
 
@@ -63,17 +73,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from pipeline.config.scenario import load_scenario
     from pipeline.flyability.checker import FLOWN_TOLERANCE
+    from pipeline.flyability.limits import judging_limits
+    from pipeline.flyability.log_part import read_log_part
     from pipeline.flyability.report import (
         cruise_speed_mps,
         exit_code,
-        judging_limits,
         map_warnings,
         planned_from,
         planner_summary,
     )
-    from pipeline.flyability.trajectory import check_terrain_column, read_flight_log
+    from pipeline.flyability.trajectory import check_terrain_column
     from pipeline.planning import read_path_json
-    from pipeline.reporting import make_check_report
+    from pipeline.reporting import CheckRequest, make_check_report, mean_wind_mps
 
     tolerance = FLOWN_TOLERANCE if args.tolerance is None else args.tolerance
     if not (0 <= args.min_duration_s <= MAX_LOG_SPAN_S and 0 <= tolerance <= 10.0
@@ -81,30 +92,35 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"--min-duration-s must be in [0, {MAX_LOG_SPAN_S:g}] s, --tolerance in [0, 10] "
                           f"and --speed-mps in (0, {MAX_GROUND_SPEED_MPS:g}] m/s")
     scenario = load_scenario(args.scenario)
-    flown = read_flight_log(args.flight_csv, getattr(scenario.terrain, "geo", None))  # a .ulg: in the scenario's frame
+    # a .ulg in the scenario's frame; the judged part: a ULog's airborne part, or --from-s/--to-s
+    flown, part = read_log_part(args.flight_csv, getattr(scenario.terrain, "geo", None), from_s=args.from_s, to_s=args.to_s)
     check_terrain_column(flown, scenario.terrain, file=str(args.flight_csv))  # a log of another map
     limits = judging_limits(scenario)
     speed_mps = args.speed_mps if args.speed_mps is not None else cruise_speed_mps(scenario)
-    planned, planner = None, None
+    ended = how_it_ended(args, flown, part, scenario, speed_mps)
+    for note in ended.notes:
+        print(f"note: {note}")
+    termination, tracking = ended.termination, ended.tracking
+    wind_mps = mean_wind_mps(scenario, tracking)  # the flight's wind (its tracking summary's), else the scenario's
+    planned, planned_calm, planner = None, None, None
     if args.path is not None:
         plan = read_path_json(args.path)
         from pipeline.flying import check_path_belongs
 
         check_path_belongs(plan, scenario, str(args.path))
-        planned = planned_from(plan, speed_mps)
+        planned = planned_from(plan, speed_mps, wind_mps)
+        planned_calm = planned_from(plan, speed_mps) if wind_mps is not None else None
         planner = planner_summary(plan)
-    ended = how_it_ended(args, flown, scenario, speed_mps)
-    for note in ended.notes:
-        print(f"note: {note}")
-    termination, tracking = ended.termination, ended.tracking
-    made = make_check_report(
+    made = make_check_report(CheckRequest(
         terrain=scenario.terrain, limits=limits, planned=planned, flown=flown, scenario=scenario,
         termination=termination, tracking=tracking, seed=(planner or {}).get("seed"), planner=planner,
         speed_mps=speed_mps, min_duration_s=args.min_duration_s, flown_tolerance=tolerance, figures=not args.no_figures,
-        extra={"termination_source": ended.source},
-    )
+        wind_mps=wind_mps, planned_calm=planned_calm,
+        extra={"judged_part": part.to_dict(), "termination_source": ended.source},
+    ))
     paths = made.write(args.out)
     print(f"{made.verdict.verdict}: {scenario.name}")
+    print(f"  {part.text()}")
     print(f"  how the flight ended: {termination} ({ended.source})")
     for reason in made.verdict.reasons:
         print(f"  - {reason}")
@@ -139,12 +155,13 @@ class Ending:
     notes: tuple[str, ...] = ()
 
 
-def how_it_ended(args: argparse.Namespace, flown, scenario, speed_mps: float) -> Ending:
+def how_it_ended(args: argparse.Namespace, flown, part, scenario: Scenario, speed_mps: float) -> Ending:
     """The termination of the checked flight (docs/flyability.md, "How the flight ended"):
     ``--termination``, else the tracking summary named by ``--tracking`` or lying beside the log and
     provably of this log (the same run id and row count), else inferred from the log's last sample
     with the goal radius the flight recorded (its summary, its log's first line), or the scenario's
-    rule for a log that recorded none. Never from a summary of another run."""
+    rule for a log that recorded none. Never from a summary of another run, nor from the whole flight's
+    summary when ``part`` (:class:`pipeline.flyability.log_part.JudgedPart`) is a part of the log."""
     from pipeline.flyability.termination import (
         goal_radius_m,
         infer_termination,
@@ -159,11 +176,16 @@ def how_it_ended(args: argparse.Namespace, flown, scenario, speed_mps: float) ->
     rows, flown_id = len(flown), run_id(flown.t_s, flown.position_m)
     record = read_log_record(args.flight_csv) if args.flight_csv.suffix.lower() != ".ulg" else None
     notes = []
-    if record is not None and (record.rows, record.run_id) != (rows, flown_id):
+    whole = part.samples == part.of
+    if record is not None and whole and (record.rows, record.run_id) != (rows, flown_id):
         notes.append(f"the log holds {rows} rows (run {flown_id}); its first line announces {record.rows} rows of run "
                      f"{record.run_id}: it was cut short or edited, and is judged as it is")
     tracking, tracking_file = None, None
-    if args.tracking is not None:
+    if not whole:  # a part of the log is judged: the whole flight's summary does not say how the part ended
+        named = args.tracking or (args.flight_csv.parent / "tracking.json" if os.path.lexists(args.flight_csv.parent / "tracking.json") else None)
+        if named is not None:
+            notes.append(f"{named} not used: it sums up the whole flight, and a part of the log is judged")
+    elif args.tracking is not None:
         tracking_file = str(args.tracking)
         tracking = read_json_file(args.tracking, what="a tracking summary (tracking.json)")
         if not isinstance(tracking, dict):

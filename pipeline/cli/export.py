@@ -14,11 +14,15 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pipeline.cli.args import output_file
 from pipeline.config.bounds import MAX_EXPORT_TOLERANCE_M, MIN_EXPORT_TOLERANCE_M
 from pipeline.errors import ConfigError
 from pipeline.export.formats import DEFAULT_TOLERANCE_M, FORMATS
+
+if TYPE_CHECKING:  # the scenario's type only: this module imports scenarios when it runs
+    from pipeline.config.scenario import Scenario
 
 FORMAT_NAMES = tuple(FORMATS)
 
@@ -58,7 +62,7 @@ def check_export_args(args, *, have_plan: bool, have_flight: bool) -> None:
     check_formats(args.export if hasattr(args, "export") else [args.format], have_plan=have_plan, have_flight=have_flight)
 
 
-def write_exports(directory: Path, formats, *, scenario, planned_m=None, track=None, tolerance_m: float = DEFAULT_TOLERANCE_M,
+def write_exports(directory: Path, formats, *, scenario: Scenario, planned_m=None, track=None, tolerance_m: float = DEFAULT_TOLERANCE_M,
                   rtl: bool = False) -> bool:
     """Each format beside a run's outputs (``pipeline.export.formats.FORMATS`` names the files); prints
     each file, then the notes and the mission check once; True when the mission keeps the limits."""
@@ -67,7 +71,7 @@ def write_exports(directory: Path, formats, *, scenario, planned_m=None, track=N
     mission = plan_mission(scenario, planned_m, tolerance_m) if planned_m is not None else None
     notes: dict[str, None] = {}
     for fmt in dict.fromkeys(formats):
-        result = export(fmt, Path(directory) / FORMATS[fmt][0], scenario=scenario, planned_m=planned_m, track=track,
+        result = export(fmt, Path(directory) / FORMATS[fmt].file_name, scenario=scenario, planned_m=planned_m, track=track,
                         tolerance_m=tolerance_m, rtl=rtl, mission=mission)
         print(result.path)
         notes.update(dict.fromkeys(result.notes))
@@ -77,6 +81,7 @@ def write_exports(directory: Path, formats, *, scenario, planned_m=None, track=N
 
 
 def run(args: argparse.Namespace) -> int:
+    from pipeline.cli.args import say_terrain_notes
     from pipeline.config.scenario import load_scenario
     from pipeline.export.writer import export, read_track
     from pipeline.flyability.trajectory import check_terrain_column, read_flight_csv
@@ -89,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
     if args.map_png is not None and args.format != "kml":
         raise ConfigError("--map-png needs --format kml", key="map_png")
     scenario = load_scenario(args.scenario)
+    say_terrain_notes(scenario)
     planned = None
     if path_json is not None:
         read = read_path_json(path_json)

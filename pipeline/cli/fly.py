@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from pipeline import registry
-from pipeline.cli.args import check_names, output_dir, parse_wind, seed, writes_one_set
+from pipeline.cli.args import check_names, output_dir, parse_wind, say_no_compiler, say_terrain_notes, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
+from pipeline.cli.monte_carlo import add_monte_carlo_options, fly_monte_carlo, fly_monte_carlo_of
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,6 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--report", action="store_true",
                         help="also check the plan and the flight: report.json, report.html (exit 1 if not flyable)")
     add_export_option(parser)
+    add_monte_carlo_options(parser, batch=False)
 
 
 @writes_one_set  # path.json, flight.csv, tracking.json, flight.png and the report: one set
@@ -40,7 +43,9 @@ def run(args: argparse.Namespace) -> int:
 
     check_names(planner=args.planner, aircraft=args.aircraft, controller=args.controller)
     check_export_args(args, have_plan=True, have_flight=True)
+    monte_carlo = fly_monte_carlo_of(args)  # N > 1 flights of one plan: None for one
     scenario = load_scenario(args.scenario)
+    say_terrain_notes(scenario, report=args.report or monte_carlo is not None)
     if args.aircraft:  # planned, refined and judged for the airframe that flies (its limits and ceiling)
         scenario = with_aircraft(scenario, args.aircraft)
     check_controller_rate(scenario, aircraft=args.aircraft, plant=args.plant)  # before planning
@@ -57,9 +62,13 @@ def run(args: argparse.Namespace) -> int:
         planned = plan(scenario, planner=args.planner, seed=args.seed, refine=args.refine)
         write_path_json(args.out, planned)
         samples = planned.path_to_fly.samples_m
+    say_no_compiler(args.controller or scenario.controller.name)
+    if monte_carlo is not None:
+        return fly_monte_carlo(args, scenario, planned, samples, monte_carlo)
     flight = fly_scenario(scenario, samples, aircraft=args.aircraft, controller=args.controller, wind=args.wind,
                           turbulence=args.turbulence, seed=args.seed, plant=args.plant,
-                          path_source=str(args.path) if args.path is not None else None)
+                          path_source=str(args.path) if args.path is not None else None,
+                          on_compile=lambda compiling: compiling and print(f"fly: {compiling} ...", file=sys.stderr))
     files = write_flight_outputs(args.out, flight, terrain=scenario.terrain)
     t = flight.tracking
     print(f"{flight.controller} on {flight.plant} ({flight.aircraft}): {t['termination']} after {t['duration_s']:.1f} s; "
@@ -75,8 +84,10 @@ def run(args: argparse.Namespace) -> int:
 
         t = flight.tracking
         if "jsbsim_reference_lat_deg" in t:
+            grid = (f"; grid convergence {t['grid_convergence_deg']:.3f} deg, scale {t['grid_scale_factor']:.6f} at the map's centre"
+                    if "grid_convergence_deg" in t else "")
             print(f"flown at lat {t['jsbsim_reference_lat_deg']:.6f}, lon {t['jsbsim_reference_lon_deg']:.6f} "
-                  f"(JSBSim reference: {t['jsbsim_reference']})")
+                  f"(JSBSim reference: {t['jsbsim_reference']}{grid})")
         flew = len(flight.log.columns["t_s"]) >= 2  # a flight that never started has no track
         formats = [f for f in args.export if flew or f != "tacview"]
         if len(formats) < len(args.export):

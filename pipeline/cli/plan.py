@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pipeline.cli.args import check_names, output_dir, overrides, seed, writes_one_set
+from pipeline.cli.args import check_names, output_dir, overrides, say_terrain_notes, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 from pipeline.registry import REFINEMENTS
 
@@ -71,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
     if isinstance(args.budget, int):  # the bounds of [planner] evaluations (--budget 1000001 ran)
         overrides(args, PLANNER_SPEC, {"budget": "evaluations"})
     scenario = load_scenario(args.scenario)
+    say_terrain_notes(scenario, report=args.report)
     name = args.planner or scenario.planner.name
 
     def progress(p) -> None:

@@ -1,7 +1,7 @@
 """Scenario files (TOML): validated at load into frozen, typed settings (schema: README, "Scenarios").
 
-Validation is table-driven on the one settings engine (:mod:`pipeline.config.settings`). Each
-section is a dict of :class:`~pipeline.config.settings.Field` specs (type, default, range, choices,
+Validation is table-driven on the one settings engine (:mod:`flightworthy.settings`). Each
+section is a dict of :class:`~flightworthy.settings.Field` specs (type, default, range, choices,
 and the conversion between the file's units and the internal ones, e.g. degrees to radians) plus
 the frozen dataclass it builds; :data:`SECTIONS` lists the optional sections. A new section is one
 spec, one dataclass and one line in :data:`SECTIONS`; ``to_dict`` runs the same table backwards.
@@ -27,9 +27,8 @@ from typing import Any
 import numpy as np
 
 from aircraft.airframe import load_airframe
-from pipeline import registry
-from pipeline.config import bounds
-from pipeline.config.settings import (
+from flightworthy.protocols import Terrain
+from flightworthy.settings import (
     INVALID,
     Field,
     Problem,
@@ -43,6 +42,8 @@ from pipeline.config.settings import (
     nesting_depth,
     to_mapping,
 )
+from pipeline import registry
+from pipeline.config import bounds
 from pipeline.errors import ConfigError
 from pipeline.inputs import document_bounds_problem, read_regular_bytes, regular_file, side_file_problem
 from planners import dem as dem_io
@@ -188,6 +189,8 @@ class TerrainConfig:
     grid_sha256: str | None = None  # DEM: the grid actually used (axes and heights, after fill and crop)
     nodata_filled: int = 0
     crs: str | None = None  # DEM: [terrain] crs, the CRS of a file without one
+    nodata: Mapping | None = None  # DEM: where heights were filled in (planners.dem.filled_summary), None: nowhere
+    height_unit: str = "metre"  # DEM: the unit the file's heights were in (converted to metres)
 
 
 @dataclass(frozen=True, eq=False)
@@ -453,7 +456,7 @@ def _peak_centres_near(peaks, size_m, reader: Reader) -> bool:
     return fine
 
 
-def _dem_extent_problem(terrain) -> str | None:
+def _dem_extent_problem(terrain: Terrain) -> str | None:
     """A DEM whose extent or heights are beyond the bounds a Gaussian map has (None when fine)."""
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     sides = (x1 - x0, y1 - y0)
@@ -519,6 +522,7 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
     config = TerrainConfig(
         kind="dem", ceiling_m=values["ceiling_m"], size_m=size, file=resolved, crop_m=crop,
         grid_sha256=digest.hexdigest(), nodata_filled=dem.nodata_filled, crs=crs,
+        nodata=FrozenMapping(dem.filled_summary()) if dem.nodata_filled else None, height_unit=dem.height_unit,
     )
     return terrain, config
 
@@ -596,6 +600,10 @@ def _terrain_dict(scenario: Scenario) -> dict[str, Any]:
             shape=list(terrain.z_m.shape),
             min_height_m=float(terrain.z_m.min()),
         )
+        if config and config.nodata:  # only where heights were filled in (other settings, and resume keys, unchanged)
+            out["nodata"] = _thaw(config.nodata)
+        if config and config.height_unit != "metre":
+            out["height_unit"] = config.height_unit
         if config and config.crs:
             out["crs"] = config.crs
         if terrain.geo is not None:  # where the grid is on Earth (absent: a grid in local metres only)
@@ -660,7 +668,7 @@ def with_aircraft(scenario: Scenario, name: str) -> Scenario:
     return scenario.replace(aircraft=dataclasses.replace(scenario.aircraft, name=name), ceiling_m=ceiling_m)
 
 
-def _endpoint(section: str, values, terrain, reader: Reader) -> tuple[tuple[float, float, float], str] | None:
+def _endpoint(section: str, values, terrain: Terrain, reader: Reader) -> tuple[tuple[float, float, float], str] | None:
     """The one position of ``[start]`` / ``[goal]`` in ENU metres and the key it was given by."""
     given = [key for key in POSITION_SPEC if values[key] is not None]
     if len(given) != 1:
@@ -697,7 +705,7 @@ def _geo_position(key: str, value, geo) -> tuple[float, float, float]:
     return float(x), float(y), float(alt_m)
 
 
-def _check_endpoint(section: str, position, terrain, ceiling_m: float, reader: Reader, key: str = "position_m") -> None:
+def _check_endpoint(section: str, position, terrain: Terrain, ceiling_m: float, reader: Reader, key: str = "position_m") -> None:
     x, y, z = position
     (x0, x1), (y0, y1) = terrain.x_bounds_m, terrain.y_bounds_m
     if not (x0 <= x <= x1 and y0 <= y <= y1):

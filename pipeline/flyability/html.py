@@ -14,8 +14,9 @@ import json
 import math
 from collections.abc import Mapping
 
-from pipeline.flyability.kinds import SOURCES
+from pipeline.flyability.kinds import SOURCES, kinds
 from pipeline.flyability.kinds import kind as kind_of
+from pipeline.flyability.log_part import judged_part_text
 from pipeline.flyability.report import map_warnings
 from pipeline.flyability.verdict import VERDICT_COLOURS
 
@@ -45,10 +46,6 @@ def _fmt(value, digits: int = 4) -> str:
     if isinstance(value, float):
         return f"{value:.{digits}g}"
     return html.escape(str(value))
-
-
-def _deg(value) -> str:
-    return "–" if value is None else f"{math.degrees(value):.2f}"
 
 
 def _user_value(kind: str, value) -> str:
@@ -89,12 +86,11 @@ def _checks_table(report: dict) -> str:
     checks = {k: v for k, v in report["checks"].items() if v is not None}
     if not checks:
         return ""
+    # each kind's extreme, in the summary's order (lower bounds first), in the kind's units
+    extremes = [(kind_of(name).row_label, limit, kind_of(name).text) for name, limit in _kind_limits(checks)]
     lines = [
         ("samples", "samples", _fmt), ("duration (s)", "duration_s", _fmt), ("length (km)", "length_m", _km),
-        ("lowest height above ground (m)", "min_clearance_m", _fmt), ("max curvature (1/m)", "max_curvature_per_m", _fmt),
-        ("max climb (deg)", "max_climb_rad", _deg), ("max descent (deg)", "max_descent_rad", _deg),
-        ("max lateral deviation from the plan (m)", "max_lateral_deviation_m", _fmt),
-        ("max vertical deviation from the plan (m)", "max_vertical_deviation_m", _fmt),
+        *extremes,
         ("deviation measured from", "deviation_from", _fmt), ("kinds skipped", "skipped_kinds", _skipped),
         ("sustained violations", "sustained_violations", _fmt), ("transient exceedances", "transient_exceedances", _fmt),
         ("terrain strike at (s)", "terrain_strike_t_s", _fmt),
@@ -109,6 +105,13 @@ def _checks_table(report: dict) -> str:
     return f"<table>{head}{body}</table>"
 
 
+def _kind_limits(checks: Mapping[str, Mapping]) -> list[tuple[str, str]]:
+    """(kind, limit name) of the kinds whose extremes the checks' summaries hold, in their order."""
+    by_limit = {k.limit: k.name for k in kinds()}
+    keys = dict.fromkeys(key for c in checks.values() for key in c)
+    return [(by_limit[key], key) for key in keys if key in by_limit]
+
+
 def _km(value_m) -> str:
     return "–" if value_m is None else f"{value_m / 1000:.2f}"
 
@@ -119,23 +122,14 @@ def _skipped(skipped) -> str:
     return "<br>".join(f"{html.escape(str(name))}: {html.escape(str(why))}" for name, why in skipped.items())
 
 
-def _corridor(value) -> str:
-    return "none" if value is None else _fmt(value)  # an infinite corridor is null in report.json
-
-
 def _limits_table(limits: dict | None) -> str:
+    """One line per kind (an infinite limit, e.g. no corridor, is null in report.json: "none"), and the turn radius."""
     if not limits:
         return ""
-    return "<table>" + _rows([
-        ("mode", _fmt(limits["mode"])),
-        ("max curvature (1/m)", _fmt(limits["max_curvature_per_m"])),
-        ("min turn radius (m)", _fmt(limits["min_turn_radius_m"])),
-        ("max climb (deg)", _deg(limits["max_climb_rad"])),
-        ("max descent (deg)", _deg(limits["max_descent_rad"])),
-        ("min clearance (m)", _fmt(limits["min_clearance_m"])),
-        ("corridor around the plan, lateral (m)", _corridor(limits.get("max_lateral_deviation_m"))),
-        ("corridor around the plan, vertical (m)", _corridor(limits.get("max_vertical_deviation_m"))),
-    ]) + "</table>"
+    rows = [("mode", _fmt(limits["mode"]))]
+    rows += [(k.row_label, "none" if limits.get(k.limit) is None else k.text(limits[k.limit])) for k in kinds()]
+    rows.append(("min turn radius (m)", _fmt(limits["min_turn_radius_m"])))
+    return "<table>" + _rows(rows) + "</table>"
 
 
 # tracking.json key -> (label, unit shown, scale from the key's unit), in sections in reading order.
@@ -251,10 +245,47 @@ def _refinement_table(record: Mapping) -> str:
     return "<table>" + "".join(f"<tr><th>{html.escape(k)}</th><td>{v}</td></tr>" for k, v in rows) + "</table>"
 
 
-def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, links=()) -> str:
+FLIGHT_TABLE_OPEN = 20  # a plan's table of flights is shown open up to this many rows, folded beyond
+
+
+def _figure(caption: str, png: bytes) -> str:
+    data = base64.b64encode(png).decode("ascii")
+    return (f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
+            f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+
+
+def _monte_carlo_section(record: Mapping, figure: bytes | None) -> str:
+    """A plan flown N times: P(FLYABLE) with its interval and rule, the tracks, a row per flight linking its report."""
+    interval = record["interval"]
+    worst = record["worst"]
+    parts = [f"<h2>{record['flights']} flights of this plan in turbulence</h2>",
+             f"<p><b>P(FLYABLE) = {record['p_flyable']:.2f}</b> ({record['flyable']} of {record['flights']} flights FLYABLE), "
+             f"{100 * interval['confidence']:.0f} % Wilson score interval {interval['low']:.2f}–{interval['high']:.2f}. "
+             f"Verdict rule: {html.escape(record['rule'])}. Every flight flies the same plan with its own turbulence seed.</p>"]
+    if figure is not None:
+        parts.append(_figure(f"the {record['flights']} flights over the terrain, coloured by verdict; the worst thick", figure))
+    head = ("<tr><th>flight</th><th>turbulence seed</th><th class='l'>verdict</th><th class='l'>termination</th>"
+            "<th>sustained violations (s)</th><th>max cross-track (m)</th></tr>")
+    rows = "".join(
+        f"<tr><td class='l'><a href='{html.escape(f['folder'])}/report.html'>{html.escape(f['folder'])}</a></td>"
+        f"<td>{f['seed']}</td><td class='l' style='color:{VERDICT_COLOURS.get(f['verdict'], '#444')}'><b>{html.escape(f['verdict'])}</b></td>"
+        f"<td class='l'>{_fmt(f['termination'])}</td><td>{_fmt(f['sustained_violation_s'], 3)}</td>"
+        f"<td>{_fmt(f['cross_track_max_m'], 3)}</td></tr>"
+        for f in record["seeds"])
+    opened = " open" if record["flights"] <= FLIGHT_TABLE_OPEN else ""
+    parts.append(f"<details{opened}><summary>every flight</summary><table>{head}{rows}</table></details>")
+    parts.append(f"<p class='muted'>The violations, checks, figures and tracking below are the worst flight's "
+                 f"(<a href='{html.escape(worst['folder'])}/report.html'>{html.escape(worst['folder'])}</a>, turbulence seed "
+                 f"{worst['seed']}; ranked: {html.escape(worst['ranked_by'])}).</p>")
+    return "".join(parts)
+
+
+def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, links=(),
+                monte_carlo_figure: bytes | None = None) -> str:
     """The report as one HTML page; figures are embedded as ``data:image/png;base64`` images.
 
     ``links``: ``(text, relative href)`` pairs shown above the verdict (a batch job's scenario and index).
+    A plan flown N times (``report["monte_carlo"]``) gets its section, with ``monte_carlo_figure``, after the reasons.
     """
     verdict = report["verdict"]
     title = f"{verdict} — {report.get('scenario') or 'job'}"
@@ -266,11 +297,16 @@ def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, lin
         f"<p><b>Judged on:</b> {html.escape(str(report.get('basis')))} trajectory. "
         f"<b>Diagnosis:</b> {html.escape(str(report.get('diagnosis') or '–'))}.</p>",
     ]
+    part = judged_part_text(report.get("judged_part"))
+    if part:
+        parts.append(f"<p><b>Flight log:</b> {html.escape(part)}.</p>")
     if report["reasons"]:  # one grouped reason per line; every interval is in the violations table
         parts.append("<ul class='reasons'>" + "".join(f"<li>{html.escape(r)}</li>" for r in report["reasons"]) + "</ul>")
     warnings = map_warnings(report)
     if warnings:
         parts.append("<ul class='warnings'>" + "".join(f"<li>{html.escape(w)}</li>" for w in warnings) + "</ul>")
+    if report.get("monte_carlo"):
+        parts.append(_monte_carlo_section(report["monte_carlo"], monte_carlo_figure))
     parts.append(
         f"<p class='muted'>seed {_fmt(report.get('seed'))} · termination {_fmt(report.get('termination'))} · "
         f"planned path timed at {_fmt(report.get('planned_speed_mps'))} m/s · sustained when at least "
@@ -292,9 +328,7 @@ def render_html(report: dict, figures: Mapping[str, bytes] | None = None, *, lin
         if planning and planning != report["limits"]:
             parts.append("<p class='muted'>the planner used other limits:</p>" + _limits_table(planning))
     for caption, png in (figures or {}).items():
-        data = base64.b64encode(png).decode("ascii")
-        parts.append(f"<figure><img alt='{html.escape(caption)}' src='data:image/png;base64,{data}'>"
-                     f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+        parts.append(_figure(caption, png))
     if report.get("tracking"):
         parts.append("<h2>Tracking</h2>" + _tracking_tables(report["tracking"]))
     if report.get("planner"):

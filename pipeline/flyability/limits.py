@@ -2,17 +2,23 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from aircraft.airframe import load_airframe
+from flightworthy.geodesy import GRAVITY_MPS2
+from pipeline.config.air import scenario_wind_mps
+from pipeline.config.scenario import Scenario
 from pipeline.errors import ConfigError
+from pipeline.flyability.kinds import kinds
 from planners.altitude_limits import QUANTITIES, AltitudeLimits
 from planners.fitness import PaperFitness
 from planners.fitness_aircraft import AircraftFitness
 from planners.path import SplineBasis
+from planners.resolution import SAG_TOLERANCE_M
 
 DEFAULT_PLANNING_MARGIN = 0.9
 
@@ -41,6 +47,13 @@ class Limits:
     # aircraft mode: the curvature, climb and descent limits by altitude (the scalars above are then
     # the airframe's reference altitude's, for reports); None: the scalars hold everywhere
     along: AltitudeLimits | None = None
+    # what a flight is judged by beyond the geometry (aircraft_limits; inf / 0: not judged): the bank limit,
+    # and the stall and the maximum level speed, by altitude in ``speeds``
+    max_bank_rad: float = math.inf
+    min_airspeed_mps: float = 0.0
+    max_airspeed_mps: float = math.inf
+    speeds: SpeedLimits | None = None
+    basis: str = "planning"  # "planning": the limits a plan is judged by; "aircraft": the airframe's own (a flight's)
 
     def to_dict(self) -> dict:
         """The limits as path.json and report.json record them (SI units, radians)."""
@@ -55,16 +68,44 @@ class Limits:
             "max_lateral_deviation_m": self.max_lateral_deviation_m if math.isfinite(self.max_lateral_deviation_m) else None,
             "max_vertical_deviation_m": self.max_vertical_deviation_m if math.isfinite(self.max_vertical_deviation_m) else None,
         }
+        for kind in kinds():  # a kind whose limit is its own, not a field here (pipeline.flyability.kinds)
+            if not hasattr(self, kind.limit):
+                out[kind.limit] = kind.default_limit if math.isfinite(kind.default_limit) else None
         if self.along is not None:
             out["by_altitude"] = {"altitude_m": self.along.altitude_m.tolist(),
                                   **{name: getattr(self.along, name).tolist() for name in ALTITUDE_QUANTITIES}}
+        if self.basis != "planning":
+            out["basis"] = self.basis
+            out["max_bank_rad"] = self.max_bank_rad if math.isfinite(self.max_bank_rad) else None
+            out["min_airspeed_mps"] = self.min_airspeed_mps
+            out["max_airspeed_mps"] = self.max_airspeed_mps if math.isfinite(self.max_airspeed_mps) else None
+            if self.speeds is not None:
+                out["by_altitude"] = {**out.get("by_altitude", {"altitude_m": self.speeds.altitude_m.tolist()}),
+                                      "min_airspeed_mps": self.speeds.min_airspeed_mps.tolist(),
+                                      "max_airspeed_mps": self.speeds.max_airspeed_mps.tolist()}
         return out
 
     def at_altitudes(self, name: str, altitude_m) -> np.ndarray:
         """The limit ``name`` (a field of this class) at each altitude of ``altitude_m``."""
         if self.along is not None and name in ALTITUDE_QUANTITIES:
             return self.along.at(name, altitude_m)
+        if self.speeds is not None and name in SpeedLimits.QUANTITIES:
+            return self.speeds.at(name, altitude_m)
         return np.full(np.shape(altitude_m), float(getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class SpeedLimits:
+    """The stall speed, the maximum level speed and the flight speed (true airspeed, m/s) at ascending altitudes, no margins."""
+
+    altitude_m: np.ndarray
+    min_airspeed_mps: np.ndarray
+    max_airspeed_mps: np.ndarray
+    flight_speed_mps: np.ndarray  # the speed the sweep measured the climb and descent at (the energy climb's reference)
+    QUANTITIES = ("min_airspeed_mps", "max_airspeed_mps", "flight_speed_mps")
+
+    def at(self, name: str, altitude_m) -> np.ndarray:
+        return np.interp(altitude_m, self.altitude_m, getattr(self, name))
 
 
 PAPER_LIMITS = Limits(
@@ -77,7 +118,7 @@ PAPER_LIMITS = Limits(
 )
 
 
-# --- resolution from a scenario's [limits] section (issue 6, item 1) ------------------------------
+# --- resolution from a scenario's [limits] section (docs/algorithms.md, "Limits and aircraft-mode planning") ---
 
 LIMIT_KEYS = ("max_curvature_per_m", "max_climb_rad", "max_descent_rad", "min_clearance_m")
 CORRIDOR_KEYS = ("max_lateral_deviation_m", "max_vertical_deviation_m")
@@ -156,7 +197,7 @@ def _planning_margin(limits_config, mode: str, file: str | None) -> float:
     return margin
 
 
-def scenario_limits(scenario) -> Limits:
+def scenario_limits(scenario: Scenario) -> Limits:
     """:func:`resolve_limits` for a scenario, loading the airframe's envelope in aircraft mode."""
     envelope = table = None
     if scenario.limits.mode == "aircraft":
@@ -168,14 +209,117 @@ def scenario_limits(scenario) -> Limits:
     return resolve_limits(scenario.limits, envelope, file=scenario.source, table=table)
 
 
-def make_fitness(scenario, limits: Limits, basis=None):
+def judging_limits(scenario: Scenario) -> Limits:
+    """The limits a report judges flyability by: always the airframe's.
+
+    In aircraft mode these are the scenario's limits (overrides included), the same object the
+    planner used. In paper mode the planner's limits are the paper's (kappa_max = 0.5 per scenario
+    unit, theta_max = pi/3, no clearance), which say nothing about an aircraft; the report then
+    judges by the scenario airframe's envelope (the paper-mode overrides are in the planner's
+    units and are not applied) and records the planner's limits beside them.
+    """
+    if scenario.limits.mode == "aircraft":
+        return scenario_limits(scenario)
+    try:
+        airframe = load_airframe(scenario.aircraft.name)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+    return resolve_limits(dataclasses.replace(scenario.limits, mode="aircraft", max_curvature_per_m=None,
+                                              max_climb_rad=None, max_descent_rad=None, min_clearance_m=None),
+                          airframe.envelope, file=scenario.source, table=airframe.envelope_table)
+
+
+def aircraft_limits(scenario: Scenario, planning: Limits | None = None) -> Limits:
+    """What a flight is judged by: the airframe's own capability at each altitude, without the planning
+    margins (docs/flyability.md, "The flight in the air mass").
+
+    From the airframe's measured sweep (``[envelope_table]``, no factors): the sustained climb at the
+    flight speed with the excess power of the best-rate speed (:data:`BEST_RATE_EXCESS`: the energy
+    climb reads any speed's excess power at the flight speed), the steepest steady descent there, the
+    stall speed and the maximum level speed; the turn
+    at the full bank limit (``bank_limit_deg``, the autopilot's clamp, not the planning bank) at the
+    flight speed, ``g tan(bank) / V^2``; the bank limit itself. The clearance and the corridor are the
+    planning limits' (``planning``, default :func:`judging_limits`'s rule: the
+    scenario's in aircraft mode), and so is any limit the scenario overrides in aircraft mode."""
+    try:
+        airframe = load_airframe(scenario.aircraft.name)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+    if planning is None:
+        planning = judging_limits(scenario)
+    table, bank = airframe.measured_table, airframe.margins.bank_limit_rad
+    speed = table.values("flight_speed_mps")
+    curvature = GRAVITY_MPS2 * math.tan(bank) / speed**2
+    climb = np.arcsin(np.minimum(BEST_RATE_EXCESS * np.sin(table.values("max_climb_rad")), 1.0))
+    along = AltitudeLimits(altitude_m=table.altitude_m, max_curvature_per_m=curvature,
+                           max_climb_rad=climb, max_descent_rad=table.values("max_descent_rad"))
+    overrides = scenario.limits if scenario.limits.mode == "aircraft" else None
+    for key in ALTITUDE_QUANTITIES:
+        value = getattr(overrides, key, None)
+        if value is not None:
+            along = along.with_constant(key, value)
+    speeds = SpeedLimits(table.altitude_m, table.values("stall_speed_mps"), table.values("max_speed_mps"), speed)
+    reference = airframe.measured
+    return Limits(
+        mode="aircraft", planning_margin=1.0, basis="aircraft", along=along, speeds=speeds, max_bank_rad=bank,
+        max_curvature_per_m=float(np.interp(reference.altitude_m, along.altitude_m, along.max_curvature_per_m)),
+        max_climb_rad=float(np.interp(reference.altitude_m, along.altitude_m, along.max_climb_rad)),
+        max_descent_rad=float(np.interp(reference.altitude_m, along.altitude_m, along.max_descent_rad)),
+        min_clearance_m=planning.min_clearance_m, max_lateral_deviation_m=planning.max_lateral_deviation_m,
+        max_vertical_deviation_m=planning.max_vertical_deviation_m,
+        min_airspeed_mps=reference.stall_speed_mps, max_airspeed_mps=reference.max_speed_mps,
+    )
+
+
+# the excess power at the best-rate speed over that at the speed the sweep measured the climb at: up to 1.032
+# (python -m bench.bench_excess_power, 2026-12-24: aerosonde at sea level, c172p at 1 km), rounded up
+BEST_RATE_EXCESS = 1.035
+# the energy window: this many of the airframe's airspeed time constants (docs/flyability.md, "The flight in the air mass")
+ENERGY_WINDOW_TIME_CONSTANTS = 4.0
+
+
+def energy_window_s(scenario: Scenario) -> float:
+    """The window a flight's climb through the air is read over: ENERGY_WINDOW_TIME_CONSTANTS times the
+    airframe's airspeed time constant (its energy's: the throttle changes the total energy that fast)."""
+    try:
+        airframe = load_airframe(scenario.aircraft.name)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+    return ENERGY_WINDOW_TIME_CONSTANTS * airframe.time_constants.airspeed_s
+
+
+def flight_margins(scenario: Scenario, limits: Limits) -> tuple[float, float]:
+    """The margins a plan keeps for the flight that will follow it, metres (docs/algorithms.md, "Margins
+    for the flight"): vertical, above the clearance and below the ceiling: the airframe's measured vertical
+    tracking error in the scenario's turbulence (its ``[tracking]`` table) plus the 0.25 m a written
+    polyline may lie off its curve (:data:`planners.resolution.SAG_TOLERANCE_M`); lateral, inside the
+    map's edge: the corridor around the plan or the measured lateral tracking error, whichever is wider.
+    Paper mode keeps none (the paper's fitness)."""
+    if limits.mode != "aircraft":
+        return 0.0, 0.0
+    tracking = load_airframe(scenario.aircraft.name).tracking
+    turbulence = scenario.wind.turbulence
+    vertical = tracking.vertical_error_m(turbulence) + SAG_TOLERANCE_M
+    corridor = limits.max_lateral_deviation_m if math.isfinite(limits.max_lateral_deviation_m) else 0.0
+    return vertical, max(corridor, tracking.lateral_error_m(turbulence))
+
+
+def planning_airspeed_mps(scenario: Scenario) -> float:
+    """The airspeed plans are timed and refined at through the wind: the airframe's cruise speed."""
+    try:
+        return float(load_airframe(scenario.aircraft.name).envelope.cruise_speed_mps)
+    except ValueError as error:
+        raise ConfigError(f"[aircraft] name: {error}", file=scenario.source, key="aircraft.name") from None
+
+
+def make_fitness(scenario: Scenario, limits: Limits, basis=None):
     """The planner's fitness: the paper's in paper mode, the scale-free aircraft fitness otherwise.
 
     Paper mode uses the paper's formula with ``limits.max_curvature_per_m`` and
     ``limits.max_climb_rad`` as kappa_max and theta_max (its climb penalty is symmetric, and it has
     no clearance). Aircraft mode: :class:`planners.fitness_aircraft.AircraftFitness` with the
-    limits, ``limits.planning_margin`` and the scenario's ``ceiling_m`` (the map's edge and the
-    ceiling bound the airspace). ``basis`` defaults to the scenario's ``[planner] waypoints`` and
+    limits, ``limits.planning_margin``, the margins for the flight (:func:`flight_margins`) and the
+    scenario's ``ceiling_m`` (the map's edge and the ceiling bound the airspace). ``basis`` defaults to the scenario's ``[planner] waypoints`` and
     ``samples``.
     """
     if basis is None:
@@ -186,6 +330,7 @@ def make_fitness(scenario, limits: Limits, basis=None):
             kappa_max=limits.max_curvature_per_m, theta_max_rad=limits.max_climb_rad,
             curvature_reading=scenario.fitness.curvature_reading,
         )
+    vertical_m, lateral_m = flight_margins(scenario, limits)
     return AircraftFitness(
         scenario.terrain, scenario.start_m, scenario.goal_m, basis,
         max_curvature_per_m=limits.max_curvature_per_m,
@@ -195,4 +340,8 @@ def make_fitness(scenario, limits: Limits, basis=None):
         ceiling_m=float(scenario.ceiling_m),
         planning_margin=limits.planning_margin,
         altitude_limits=limits.along,
+        vertical_margin_m=vertical_m,
+        lateral_inset_m=lateral_m,
+        wind_mps=scenario_wind_mps(scenario) or (0.0, 0.0, 0.0),
+        airspeed_mps=planning_airspeed_mps(scenario),
     )

@@ -24,17 +24,19 @@ from pathlib import Path
 
 import numpy as np
 
+from flightworthy.arrays import readonly
+from flightworthy.protocols import Terrain
 from pipeline.config import bounds
 from pipeline.errors import ConfigError
-from pipeline.inputs import read_regular_bytes, regular_file
-from planners.arrays import readonly
+from pipeline.inputs import read_regular_bytes
 from planners.geometry import cumulative_arc_length
-from planners.path import SplineBasis
+from planners.path import BSplineBasis, SplineBasis
+from planners.wind import air_kinematics
 
 REQUIRED_COLUMNS = ("t_s", "x_m", "y_m", "z_m")
 VELOCITY_COLUMNS = ("vx_mps", "vy_mps", "vz_mps")
 OPTIONAL_COLUMNS = ("terrain_m", "cross_track_m", "lateral_cross_track_m", "vertical_cross_track_m",
-                    "roll_rad", "pitch_rad", "yaw_rad", "airspeed_mps")
+                    "roll_rad", "pitch_rad", "yaw_rad", "airspeed_mps", "wind_x_mps", "wind_y_mps", "wind_z_mps")
 
 
 def _readonly(array) -> np.ndarray | None:
@@ -65,6 +67,9 @@ class Trajectory:
     pitch_rad: np.ndarray | None = None
     yaw_rad: np.ndarray | None = None
     airspeed_mps: np.ndarray | None = None
+    wind_x_mps: np.ndarray | None = None  # the air mass's velocity at each sample (turbulence included), if logged
+    wind_y_mps: np.ndarray | None = None
+    wind_z_mps: np.ndarray | None = None
     source_file: str | None = None
 
     def __post_init__(self) -> None:
@@ -146,16 +151,6 @@ def read_flight_csv(path: str | Path) -> Trajectory:
         **{column: values.get(column) for column in OPTIONAL_COLUMNS},
         source_file=name,
     )
-
-
-def read_flight_log(path: str | Path, geo=None) -> Trajectory:
-    """A flight log by its suffix: a PX4 ULog (``.ulg``, in the frame of ``geo``) or a CSV (:func:`read_flight_csv`)."""
-    regular_file(path, what="a flight log")  # a FIFO or a device would block the reader forever
-    if Path(path).suffix.lower() == ".ulg":
-        from pipeline.flyability.ulog import read_ulog  # noqa: PLC0415 (pyulog only for ULogs)
-
-        return read_ulog(path, geo)
-    return read_flight_csv(path)
 
 
 def _log_lines(path: Path, name: str) -> tuple[bytes, bytes, np.ndarray, int | None]:
@@ -259,13 +254,7 @@ def _parse_columns(source, numbers: np.ndarray, header: list[str], wanted: list[
         raise ConfigError(f"read {table.shape[0]} rows of {len(numbers)}", file=name)
     out = {column: np.ascontiguousarray(table[:, k]) for k, column in enumerate(wanted)}
     del table
-    for column, values in out.items():
-        limit = MAX_LOG_TIME_S if column == "t_s" else bounds.MAX_COORDINATE_M
-        beyond = np.flatnonzero(~(np.abs(values) <= limit))
-        if beyond.size:
-            r = int(beyond[0])
-            what = "is not finite" if not math.isfinite(values[r]) else f"is beyond +-{limit:g}"
-            raise ConfigError(f"column {column}, row {numbers[r]}: {_plain(values[r])} {what}", file=name, key=column)
+    check_log_values(out, numbers, name)
     return out
 
 
@@ -313,12 +302,30 @@ def _plain(value: float) -> str:
     return repr(float(value))  # the shortest text that reads back as the same number
 
 
-def check_log_physics(values: dict[str, np.ndarray], numbers: np.ndarray, name: str) -> None:
-    """Time strictly increasing in bounded steps over a bounded span; no jump faster than an aircraft flies.
+def check_log_values(values: dict[str, np.ndarray], numbers: np.ndarray, name: str, labels: dict[str, str] | None = None) -> None:
+    """Every value finite and bounded: times within :data:`MAX_LOG_TIME_S`, every other column (positions,
+    velocities, ...) within :data:`bounds.MAX_COORDINATE_M`. ``labels`` names a column as its source
+    calls it (a ULog's ``vehicle_global_position.alt`` for ``z_m``). Every flight-log reader goes through it."""
+    for column, column_values in values.items():
+        limit = MAX_LOG_TIME_S if column == "t_s" else bounds.MAX_COORDINATE_M
+        beyond = np.flatnonzero(~(np.abs(column_values) <= limit))
+        if beyond.size:
+            r = int(beyond[0])
+            what = "is not finite" if not math.isfinite(column_values[r]) else f"is beyond +-{limit:g}"
+            shown = (labels or {}).get(column, column)
+            raise ConfigError(f"column {shown}, row {numbers[r]}: {_plain(column_values[r])} {what}", file=name, key=shown)
 
-    ``values`` holds ``t_s``, ``x_m``, ``y_m``, ``z_m``; ``numbers`` the row (or sample) number of each,
-    for the messages. Every flight-log reader (CSV, ULog) goes through it.
+
+def check_log_physics(values: dict[str, np.ndarray], numbers: np.ndarray, name: str) -> None:
+    """Finite, bounded values (:func:`check_log_values`); time strictly increasing in bounded steps over
+    a bounded span; no jump faster than an aircraft flies; no sample repeating the previous one's
+    position (a stalled sensor or a duplicated row: no aircraft in flight stands still).
+
+    ``values`` holds ``t_s``, ``x_m``, ``y_m``, ``z_m`` (and may hold more columns, checked for their
+    bounds); ``numbers`` the row (or sample) number of each, for the messages. Every flight-log reader
+    (CSV, ULog) goes through it.
     """
+    check_log_values(values, numbers, name)
     t = values["t_s"]
     steps = np.diff(t)
     bad = np.flatnonzero(~(steps > 0))
@@ -337,7 +344,15 @@ def check_log_physics(values: dict[str, np.ndarray], numbers: np.ndarray, name: 
     if span > bounds.MAX_LOG_SPAN_S:
         raise ConfigError(f"column t_s: the log spans {_plain(span)} s, more than {bounds.MAX_LOG_SPAN_S:g} s", file=name, key="t_s")
     position = np.column_stack([values["x_m"], values["y_m"], values["z_m"]])
-    speed = np.linalg.norm(np.diff(position, axis=0), axis=1) / steps
+    moved = np.linalg.norm(np.diff(position, axis=0), axis=1)
+    still = np.flatnonzero(moved == 0.0)
+    if still.size:
+        i = int(still[0]) + 1
+        raise ConfigError(f"row {numbers[i]}: the position ({_plain(position[i, 0])}, {_plain(position[i, 1])}, "
+                          f"{_plain(position[i, 2])}) repeats row {numbers[i - 1]}'s {steps[i - 1]:.4g} s later "
+                          "(a stalled sensor or a duplicated sample: an aircraft in flight does not stand still)",
+                          file=name, key="x_m")
+    speed = moved / steps
     fast = np.flatnonzero(speed > bounds.MAX_GROUND_SPEED_MPS)
     if fast.size:
         i = int(fast[0]) + 1
@@ -348,7 +363,7 @@ def check_log_physics(values: dict[str, np.ndarray], numbers: np.ndarray, name: 
                           file=name, key="x_m")
 
 
-def check_terrain_column(trajectory: Trajectory, terrain, *, file: str | None = None) -> None:
+def check_terrain_column(trajectory: Trajectory, terrain: Terrain, *, file: str | None = None) -> None:
     """ConfigError when the log's ``terrain_m`` disagrees with ``terrain`` (the scenario's) under the
     flown positions by more than :data:`bounds.MIN_TERRAIN_TOLERANCE_M` or
     :data:`bounds.TERRAIN_TOLERANCE_FRACTION` of the terrain's relief: the log was flown over other terrain."""
@@ -378,6 +393,7 @@ def trajectory_from_path(
     *,
     d1_m=None,
     d2_m=None,
+    wind_mps=None,
 ) -> Trajectory:
     """A planned path flown at constant ``speed_mps``: ``t = s / V`` with ``s`` the arc length.
 
@@ -387,6 +403,10 @@ def trajectory_from_path(
     ``|v x a| / |v|^3`` is the spline's own curvature at each sample, the quantity the paper's
     fitness penalizes. Without them, an interpolating cubic spline over arc length supplies the
     derivatives analytically.
+
+    ``wind_mps`` (a steady wind, ENU): ``speed_mps`` is then the airspeed; each sample is flown at the
+    ground speed the wind triangle gives along the path (:mod:`planners.wind`), ``t`` is the integral of
+    ``ds / V_g``, and the velocity and acceleration are the ground's (exact, from the same derivatives).
     """
     points = np.asarray(samples_m, dtype=float)
     if points.ndim != 2 or points.shape[1] != 3 or len(points) < 2:
@@ -401,6 +421,8 @@ def trajectory_from_path(
         d1 = np.asarray(d1_m, dtype=float)[keep]
         d2 = np.asarray(d2_m, dtype=float)[keep]
     points, s = points[keep], s[keep]
+    if wind_mps is not None and np.any(np.asarray(wind_mps, float) != 0.0):
+        return _through_wind(points, s, d1, d2, speed_mps, np.asarray(wind_mps, float))
     speed_u = np.linalg.norm(d1, axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore"):
         tangent = d1 / speed_u
@@ -411,6 +433,23 @@ def trajectory_from_path(
         position_m=points,
         velocity_mps=speed_mps * tangent,
         acceleration_mps2=speed_mps**2 * d2r_ds2,
+    )
+
+
+def _through_wind(points: np.ndarray, s: np.ndarray, d1: np.ndarray, d2: np.ndarray, airspeed_mps: float,
+                  wind_mps: np.ndarray) -> Trajectory:
+    if float(np.hypot(wind_mps[0], wind_mps[1])) >= airspeed_mps:
+        raise ValueError(f"a wind of {float(np.linalg.norm(wind_mps)):.1f} m/s is not slower than the airspeed "
+                         f"{airspeed_mps:.1f} m/s: the path cannot be flown over the ground")
+    v_air, a_ground, ground_speed = air_kinematics(tuple(d1.T), tuple(d2.T), tuple(wind_mps), airspeed_mps)
+    ground_speed = np.asarray(ground_speed, float)
+    step_s = np.diff(s) / (0.5 * (ground_speed[1:] + ground_speed[:-1]))
+    velocity = np.column_stack(v_air) + wind_mps
+    return Trajectory(
+        t_s=np.concatenate([[0.0], np.cumsum(step_s)]),
+        position_m=points,
+        velocity_mps=velocity,
+        acceleration_mps2=np.column_stack(a_ground),
     )
 
 
@@ -447,22 +486,27 @@ def trajectory_from_flight_log(log) -> Trajectory:
     )
 
 
-def planned_trajectory(waypoints_m, samples_m, speed_mps: float) -> Trajectory:
-    """The planned path of ``path.json`` at ``speed_mps``, with exact spline derivatives if possible.
+def planned_trajectory(waypoints_m, samples_m, speed_mps: float, *, wind_mps=None) -> Trajectory:
+    """The planned path of ``path.json`` at ``speed_mps`` (through ``wind_mps`` when given), with exact
+    spline derivatives if possible.
 
-    ``samples_m`` are samples of the not-a-knot spline through ``waypoints_m`` at uniform parameter
-    (:class:`planners.path.SplineBasis`); when rebuilding that spline reproduces the samples (to
-    1e-6 m) its analytic derivatives are used, otherwise an arc-length spline through the samples.
+    ``samples_m`` are samples at uniform parameter of the not-a-knot spline through ``waypoints_m``
+    (:class:`planners.path.SplineBasis`, a planner's path) or of the B-spline with those control
+    points (:class:`planners.path.BSplineBasis`, a refined path); when rebuilding either reproduces the
+    samples (to 1e-6 m) its analytic derivatives are used, otherwise an arc-length spline through the samples.
     """
     samples = np.asarray(samples_m, dtype=float)
     d1 = d2 = None
     if waypoints_m is not None:
         waypoints = np.asarray(waypoints_m, dtype=float)
         if waypoints.ndim == 2 and waypoints.shape[1] == 3 and len(waypoints) >= 2 and len(samples) >= 3:
-            basis = SplineBasis(len(waypoints) - 2, len(samples))
-            if np.allclose(basis.B0 @ waypoints, samples, rtol=0.0, atol=1e-6):
-                d1, d2 = basis.B1 @ waypoints, basis.B2 @ waypoints
-    return trajectory_from_path(samples, speed_mps, d1_m=d1, d2_m=d2)
+            kinds = (SplineBasis, BSplineBasis) if len(waypoints) >= 4 else (SplineBasis,)
+            for kind in kinds:
+                basis = kind(len(waypoints) - 2, len(samples))
+                if np.allclose(basis.B0 @ waypoints, samples, rtol=0.0, atol=1e-6):
+                    d1, d2 = basis.B1 @ waypoints, basis.B2 @ waypoints
+                    break
+    return trajectory_from_path(samples, speed_mps, d1_m=d1, d2_m=d2, wind_mps=wind_mps)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 """The verdict of a job: FLYABLE, NOT_FLYABLE or ERROR, with the reasons in words.
 
-Rule (README, "Flyability"):
+Rule (docs/flyability.md, "Verdict"):
 
 * ``ERROR`` -- planning or flying failed (an exception, a trim failure); the error is the reason.
 * ``FLYABLE`` -- the flown trajectory has no sustained violation, never went below the terrain and
@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 from pipeline.errors import EXIT_JOB_ERROR, EXIT_NOT_FLYABLE, EXIT_OK
 from pipeline.flyability.checker import CheckResult, Violation
-from pipeline.flyability.kinds import KIND_NAMES, MAX, STRIKE_HEADING, describe_strike
+from pipeline.flyability.kinds import MAX, STRIKE_HEADING, describe_strike, kind_names
 from pipeline.flyability.kinds import kind as kind_of
 
 FLYABLE = "FLYABLE"
@@ -98,7 +98,11 @@ def decide(
     if termination != GOAL_REACHED:
         reasons.append(f"the flight did not reach the goal (termination: {termination or 'unknown'})")
     verdict = NOT_FLYABLE if reasons else FLYABLE
-    return Verdict(verdict, tuple(reasons), "flown", _diagnosis(planned_problems, reasons))
+    if planned is None:  # a log judged alone: nothing tells the planner's part from the flight's
+        diagnosis = ("no plan was given: the flight broke the limits, whether or not a plan asked for it" if reasons
+                     else "the flight within the limits (no plan given)")
+        return Verdict(verdict, tuple(reasons), "flown", diagnosis)
+    return Verdict(verdict, tuple(reasons), "flown", _diagnosis(planned_problems, reasons, flown, termination))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -155,7 +159,7 @@ def reason_groups(result: CheckResult) -> list[ReasonGroup]:
     """The problems of a check, grouped: terrain strikes first, then one group per kind in table order."""
     strikes = tuple(v for v in result.violations if v.terrain_strike)
     groups = [ReasonGroup(result.source, strikes[0].kind, True, strikes)] if strikes else []
-    for name in KIND_NAMES:
+    for name in kind_names():
         members = tuple(v for v in result.sustained if v.kind == name and not v.terrain_strike)
         if members:
             groups.append(ReasonGroup(result.source, name, False, members))
@@ -181,14 +185,34 @@ def _span(t_start_s: float, t_end_s: float) -> str:
 # diagnosis
 
 
-def _diagnosis(planned_problems: Sequence[ReasonGroup], flown_reasons: list[str] | None) -> str:
+def _diagnosis(planned_problems: Sequence[ReasonGroup], flown_reasons: list[str] | None, flown: CheckResult | None = None,
+               termination: str | None = None) -> str:
     asked = planner_asked(planned_problems)
     if flown_reasons is None:
         return asked or "the planned path is within the limits"
     if not flown_reasons:
         return (f"the aircraft flew within the limits although {asked}" if asked
                 else "plan and flight within the limits")
-    return asked or "the plan was feasible but the controller or aircraft failed to follow it"
+    if asked:
+        return asked
+    followed = _followed_within_corridor(flown, termination)
+    if followed:
+        return (f"the plan keeps every limit and the flight kept to its corridor around it ({followed}), yet it broke "
+                f"them: the plan left too little margin for the flight's own error")
+    return "the plan was feasible but the controller or aircraft failed to follow it"
+
+
+def _followed_within_corridor(flown: CheckResult | None, termination: str | None) -> str:
+    """'up to 3.1 m off laterally, 0.8 m vertically' when the flight reached the goal without leaving its
+    corridor (the corridor measured and no sustained deviation), else ''."""
+    if flown is None or termination != GOAL_REACHED:
+        return ""
+    lateral, vertical = flown.lateral_deviation_m, flown.vertical_deviation_m
+    if lateral is None or vertical is None:
+        return ""
+    if any(v.kind in ("lateral_deviation", "vertical_deviation") for v in flown.sustained):
+        return ""
+    return f"up to {float(lateral.max()):.1f} m off laterally, {float(vertical.max()):.1f} m vertically"
 
 
 def planner_asked(planned_problems: Sequence[ReasonGroup]) -> str:
@@ -200,7 +224,7 @@ def planner_asked(planned_problems: Sequence[ReasonGroup]) -> str:
     by_kind: dict[str, list[Violation]] = {}
     for group in planned_problems:
         by_kind.setdefault(group.kind, []).extend(group.violations)
-    phrases = [f"{kind_of(name).asked} at {_altitude_range(by_kind[name])}" for name in KIND_NAMES if name in by_kind]
+    phrases = [f"{kind_of(name).asked} at {_altitude_range(by_kind[name])}" for name in kind_names() if name in by_kind]
     if not phrases:
         return ""
     listed = phrases[0] if len(phrases) == 1 else ", ".join(phrases[:-1]) + " and " + phrases[-1]

@@ -22,8 +22,9 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
 from matplotlib.lines import Line2D
 
-from pipeline.flyability.kinds import KIND_NAMES
+from pipeline.config.scenario import Scenario
 from pipeline.flyability.kinds import kind as kind_of
+from pipeline.flyability.kinds import kind_names
 from pipeline.flyability.verdict import ERROR, VERDICT_MARKERS
 from pipeline.plots.report import PAGE_DPI, PAGE_WIDTH_IN, TOP_VIEW_RESOLUTION
 from pipeline.plots.reuse import Skeleton, agg_figure, show_colour_scale, skeleton
@@ -82,13 +83,18 @@ def read_flown(job_dir: Path, max_points: int = 2000) -> np.ndarray | None:
     return None if columns is None else _decimate(columns[:, 1:], max_points)
 
 
-def read_job_tracks(job_dir: Path, *, planner: str, verdict: str, label: str, max_points: int = 2000) -> JobTracks:
-    """A job's planned path, decimated flight and the flight's sustained violations (from report.json)."""
-    columns = _read_flight_columns(job_dir)
+def read_job_tracks(job_dir: Path, *, planner: str, verdict: str, label: str, max_points: int = 2000,
+                    flight_dir: Path | None = None) -> JobTracks:
+    """A job's planned path, decimated flight and the flight's sustained violations (from report.json).
+
+    ``flight_dir`` holds the flight shown and its report (default: the job's folder; a plan flown N
+    times: its worst flight's folder)."""
+    flight_dir = job_dir if flight_dir is None else flight_dir
+    columns = _read_flight_columns(flight_dir)
     violations = []
     if columns is not None:
         try:
-            records = json.loads((job_dir / "report.json").read_text(encoding="utf-8"))["violations"]["flown"]
+            records = json.loads((flight_dir / "report.json").read_text(encoding="utf-8"))["violations"]["flown"]
         except (OSError, ValueError, KeyError, TypeError):
             records = []
         for record in records:
@@ -153,7 +159,7 @@ def _scenario_skeleton() -> Skeleton:
     return Skeleton(fig, (top, bar, side), (top, side), colorbar)
 
 
-def scenario_figure(scenario, tracks: list[JobTracks], *, wind=None, dpi: int = PAGE_DPI, reuse: bool = True) -> bytes:
+def scenario_figure(scenario: Scenario, tracks: list[JobTracks], *, wind=None, dpi: int = PAGE_DPI, reuse: bool = True) -> bytes:
     """The scenario's terrain with every job's paths, as PNG bytes (the page embeds them).
 
     Colour = planner; planned dashed, flown solid; the verdict as the marker's shape; the
@@ -216,7 +222,7 @@ def scenario_figure(scenario, tracks: list[JobTracks], *, wind=None, dpi: int = 
     handles += [Line2D([], [], color="k", ls="--", lw=1, label="planned"), Line2D([], [], color="k", ls="-", lw=1.6, label="flown")]
     handles += [Line2D([], [], ls="", marker=m, color="lightgrey", mec="black", ms=8, label=v) for v, (m, _) in VERDICT_MARKERS.items()]
     handles += [Line2D([], [], color=kind_of(k).colour, lw=5, alpha=0.75, label=f"{kind_of(k).label} violation")
-                for k in KIND_NAMES if k in kinds_seen]
+                for k in kind_names() if k in kinds_seen]
     fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.01, 0.995), ncol=(len(handles) + 1) // 2, fontsize=8,
                frameon=False)
     side.text(0.0, 1.01, "altitude profiles (thin lines, shaded: terrain under each track)", transform=side.transAxes,

@@ -24,9 +24,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from flightworthy.protocols import Terrain
 from pipeline.io import write_bytes_atomic
 from pipeline.plots.terrain import draw_surface, draw_top_view, figure_png_bytes
-from pipeline.reproduce.runner import display_name
+from pipeline.reproduce.experiment import ABLATION, ExperimentResult
+from pipeline.reproduce.runner import best_record, display_name
 
 COLORS = {"ipso": "tab:blue", "cpso": "tab:orange", "abc": "tab:green", "afsa": "tab:purple", "full": "tab:blue"}
 # Colours of labels without a fixed one (ablation variants); no grey, which the legend uses.
@@ -125,7 +127,7 @@ def boxplot_figure(groups: Mapping[str, Sequence], *, title: str, seed: int = 0)
     return fig
 
 
-def paths_figure(best: Mapping[str, object], terrain, *, start_m, goal_m, ceiling_m: float, title: str):
+def paths_figure(best: Mapping[str, object], terrain: Terrain, *, start_m, goal_m, ceiling_m: float, title: str):
     """Best path of each algorithm over the terrain, top view (left) and 3-D (right)."""
     fig = plt.figure(figsize=(14, 6.2), layout="constrained")
     ax_top = fig.add_subplot(1, 2, 1)
@@ -151,3 +153,18 @@ def paths_figure(best: Mapping[str, object], terrain, *, start_m, goal_m, ceilin
 def write_png(path: str | Path, fig) -> Path:
     """Write a figure atomically and close it."""
     return write_bytes_atomic(path, figure_png_bytes(fig, dpi=140))
+
+
+def write_experiment_figures(out: Path, result: ExperimentResult) -> tuple[str, ...]:
+    """``convergence.png``, ``boxplot.png`` and ``paths.png`` of one experiment into ``out``; returns their names."""
+    scenario, groups = result.scenario, result.groups()
+    subtitle = f"{scenario.name}, {result.runs} runs each, {result.budget_text}"
+    write_png(out / "convergence.png", convergence_figure(groups, title=f"Convergence ({subtitle})"))
+    write_png(out / "boxplot.png", boxplot_figure(groups, title=f"Final best fitness ({subtitle})"))
+    best = {name: best_record(group) for name, group in groups.items()}
+    what = "variant" if result.experiment == ABLATION else "algorithm"
+    write_png(out / "paths.png", paths_figure(
+        best, scenario.terrain, start_m=scenario.start_m, goal_m=scenario.goal_m, ceiling_m=scenario.ceiling_m,
+        title=f"Best path of each {what} over {result.runs} runs ({scenario.name}, {result.budget_text})",
+    ))
+    return ("convergence.png", "boxplot.png", "paths.png")

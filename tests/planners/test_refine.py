@@ -17,7 +17,7 @@ from pipeline.flyability.limits import Limits, scenario_limits
 from pipeline.flyability.trajectory import planned_trajectory
 from pipeline.planning import refine_problem
 from planners.path import SplineBasis
-from planners.refine import CONVERGED, NOT_CONVERGED, RefineProblem, RefineSettings, refine, straight_path, violated_limits
+from planners.refine import CHECK_FAILED, CONVERGED, NOT_CONVERGED, RefineProblem, RefineSettings, refine, straight_path, violated_limits
 from planners.terrain import GridTerrain
 
 SPEED_MPS = 25.0
@@ -87,14 +87,19 @@ def test_warm_start_from_the_straight_line():
     assert line.length_m <= result.length_m < 1.1 * line.length_m
 
 
-def test_a_refinement_that_does_not_converge_returns_the_raw_path_and_says_so():
-    scenario = load_scenario("uav_hills")
-    problem = refine_problem(scenario, scenario_limits(scenario))
-    raw = _zigzag(scenario.start_m, scenario.goal_m, z_m=40.0, offset_m=150.0, basis=SplineBasis(4, 100))
-    result = refine(raw, problem, RefineSettings(max_iterations=2))
-    assert result.status == NOT_CONVERGED and not result.converged
+def test_a_refinement_that_does_not_converge_returns_the_raw_path_and_says_why():
+    # a wall across the whole map, above the ceiling: no path exists
+    x, y = np.arange(0.0, 2001.0, 50.0), np.arange(0.0, 1501.0, 50.0)
+    xx, _ = np.meshgrid(x, y)
+    wall = GridTerrain(x_m=x, y_m=y, z_m=20.0 + 500.0 * np.exp(-(((xx - 1000.0) / 100.0) ** 2)))
+    problem = RefineProblem(wall, (100.0, 700.0, 80.0), (1900.0, 700.0, 90.0), 1 / 140.0, math.radians(10.0),
+                            math.radians(6.0), 30.0, ceiling_m=300.0)
+    raw = _zigzag(problem.start_m, problem.goal_m, z_m=70.0, offset_m=120.0, basis=SplineBasis(4, 100))
+    result = refine(raw, problem, RefineSettings(max_iterations=20, race_iterations=10))
+    assert result.status in (NOT_CONVERGED, CHECK_FAILED) and not result.converged
     assert result.path is raw and result.refined_length_m is None
-    assert "raw path is kept" in result.message and "Maximum_Iterations_Exceeded" in result.message
+    assert "raw path is kept" in result.message and "closes every way" in result.cause
+    assert result.attempts and not any(a.feasible for a in result.attempts)
 
 
 def test_settings_and_margin_are_validated():
@@ -120,3 +125,28 @@ def test_one_built_solver_serves_other_ends_on_the_same_terrain():
         assert result.converged, result.message
         np.testing.assert_allclose(result.path.samples_m[[0, -1]], [problem.start_m, problem.goal_m])
         assert violated_limits(result.path, problem) == []
+
+
+@pytest.mark.slow
+def test_a_refined_long_route_keeps_its_clearance_between_samples_by_a_dense_independent_sampling():
+    # 34.7 km over the Jacksboro DEM (75 m x 92 m cells): the NLP holds its constraints at one sample a cell,
+    # the written path has one every 33 m; between them the terrain is checked exactly. Here the written path
+    # is sampled every metre along its polyline and the bilinear terrain read at each point.
+    from pipeline.planning import written_spacing_m
+    from planners.path import resample
+
+    scenario = load_scenario("jacksboro_long")
+    limits = scenario_limits(scenario)
+    problem = refine_problem(scenario, limits)
+    result = refine(straight_path(problem, SplineBasis(4, 100)), problem)
+    assert result.converged, result.message
+    written = resample(result.path, written_spacing_m(limits), max_samples=20_000).samples_m
+    gaps = np.linalg.norm(np.diff(written, axis=0), axis=1)
+    assert gaps.max() <= 34.0
+    steps = np.maximum(1, np.ceil(gaps).astype(int))
+    dense = np.vstack([a + np.linspace(0.0, 1.0, k, endpoint=False)[:, None] * (b - a)
+                       for a, b, k in zip(written[:-1], written[1:], steps)])
+    clearance = dense[1:, 2] - scenario.terrain.height(dense[1:, 0], dense[1:, 1])
+    assert clearance.min() >= limits.min_clearance_m - 1e-6
+    samples_only = written[1:-1, 2] - scenario.terrain.height(written[1:-1, 0], written[1:-1, 1])
+    assert samples_only.min() >= clearance.min()  # the dense sampling sees at least as low a point

@@ -184,7 +184,7 @@ def test_turbulence_sized_position_noise_gives_no_violation_on_a_straight_line()
     lim = limits(kappa=0.01, climb_deg=5.0, descent_deg=5.0)
     result = check(Trajectory(t, noisy), lim, PlaneTerrain(), source="flown")
     assert result.violations == ()
-    assert result.max_curvature_per_m < 0.3 * lim.max_curvature_per_m
+    assert result.extremes()["max_curvature_per_m"] < 0.3 * lim.max_curvature_per_m
     # The noise is not harmless: raw double differences would flag the straight line everywhere.
     d1 = (noisy[2:] - noisy[:-2]) / (2 * LOG_DT_S)
     d2 = (noisy[2:] - 2 * noisy[1:-1] + noisy[:-2]) / LOG_DT_S**2
@@ -203,7 +203,7 @@ def test_turbulence_sized_velocity_noise_gives_no_violation_on_a_straight_line()
     result = check(Trajectory(t, p_noisy, v_noisy), lim, PlaneTerrain(), source="flown")
     assert result.derivative_method == "savgol-velocity"
     assert result.violations == ()
-    assert result.max_curvature_per_m < 0.3 * lim.max_curvature_per_m
+    assert result.extremes()["max_curvature_per_m"] < 0.3 * lim.max_curvature_per_m
 
 
 def test_non_uniform_sampling_is_resampled():
@@ -320,7 +320,11 @@ def random_population(scenario, rng, count):
     return rng.uniform(lower, upper, size=(count, 12))
 
 
-def test_clearance_violation_iff_paper_collision_term(paper):
+def test_clearance_violation_iff_paper_collision_term_or_a_dip_between_samples(paper):
+    # the paper's fitness judges collision at its samples (paper mode keeps it as written); the checker
+    # judges the polyline between them too, so it also sees a dip into the terrain no sample shows
+    from planners.clearance import segment_min_clearance_m
+
     scenario, fitness = paper
     X = random_population(scenario, np.random.default_rng(2026), 400)
     terms = fitness.terms(X)
@@ -332,7 +336,8 @@ def test_clearance_violation_iff_paper_collision_term(paper):
         assert len(trajectory) == samples.points_m.shape[1]  # the same samples, none dropped
         result = check(trajectory, PAPER_LIMITS, scenario.terrain, source="planned")
         clearance = [v for v in result.violations if v.kind == "clearance"]
-        assert bool(clearance) == bool(collides[i]), f"path {i}"
+        between = segment_min_clearance_m(samples.points_m[i], scenario.terrain).min() < 0
+        assert bool(clearance) == bool(collides[i] or between), f"path {i}"
         assert all(v.terrain_strike for v in clearance)  # zero clearance: below the floor is below ground
 
 
