@@ -25,6 +25,7 @@ import numpy as np
 from pipeline.config import bounds
 from pipeline.errors import ConfigError
 from pipeline.flyability.trajectory import MAX_LOG_TIME_S, OPTIONAL_COLUMNS, Trajectory, check_log_physics, read_flight_csv
+from pipeline.inputs import regular_file
 
 PARKED_EXTENT_M = 1.0  # a part whose positions all lie within 1 m of each other is a vehicle standing still
 
@@ -63,6 +64,7 @@ def read_log_part(path: str | Path, geo=None, *, from_s: float | None = None, to
     the file (and ``--from-s``/``--to-s``) when there is nothing to judge."""
     name = str(path)
     _check_bounds(from_s, to_s)
+    regular_file(path, what="a flight log")  # a FIFO or a device would block a reader forever
     if Path(path).suffix.lower() == ".ulg":
         from pipeline.flyability.ulog import read_ulog_flight  # noqa: PLC0415 (pyulog only for ULogs)
 

@@ -291,7 +291,7 @@ def side_files(i: int, rng, folder: Path, base: Base) -> Case:
     log = _copy_log(base, folder)
     if kind == 0:  # the log cut short, the whole flight's tracking.json beside it
         lines = log.read_text().splitlines(keepends=True)
-        keep = max(2, int(float(rng.uniform(0.001, 0.999)) * (len(lines) - 2)))
+        keep = max(20, int(float(rng.uniform(0.001, 0.999)) * (len(lines) - 2)))  # 20 rows: a flight, not a parked vehicle
         log.write_text("".join(lines[:2 + keep]))
         (folder / "tracking.json").write_bytes((base.flight / "tracking.json").read_bytes())
         from pipeline.config.scenario import load_scenario

@@ -74,12 +74,12 @@ def small_jobs(scenario_path: str | Path, seeds: int = 1) -> list[JobSpec]:
 def small_body(spec: JobSpec, job_dir: Path, log) -> JobResult:
     """Plan (cpso/abc), refine (IPOPT), fly on the point mass with L1, check: the batch job without JSBSim and figures."""
     from pipeline.config.scenario import load_scenario
-    from pipeline.flyability.limits import scenario_limits
-    from pipeline.flyability.report import cruise_speed_mps, judging_limits, planned_from
+    from pipeline.flyability.limits import judging_limits, scenario_limits
+    from pipeline.flyability.report import cruise_speed_mps, planned_from
     from pipeline.flyability.trajectory import read_flight_csv
     from pipeline.flying import fly_scenario, write_flight_outputs
     from pipeline.planning import plan, read_path_json, write_path_json
-    from pipeline.reporting import make_check_report
+    from pipeline.reporting import CheckRequest, make_check_report
 
     scenario = job_scenario(load_scenario(spec.scenario_ref), spec)
     outcome = plan(scenario, planner=spec.planner, seed=spec.seed, limits=scenario_limits(scenario))
@@ -91,9 +91,10 @@ def small_body(spec: JobSpec, job_dir: Path, log) -> JobResult:
                           seed=spec.seed, plant="point-mass")
     write_flight_outputs(job_dir, flight, plot=False)
     tracking = json.loads((job_dir / "tracking.json").read_text())
-    made = make_check_report(terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned_from(planned, speed_mps),
-                             flown=read_flight_csv(job_dir / "flight.csv"), scenario=scenario, termination=tracking["termination"],
-                             tracking=tracking, seed=spec.seed, speed_mps=speed_mps, figures=False)
+    made = make_check_report(CheckRequest(
+        terrain=scenario.terrain, limits=judging_limits(scenario), planned=planned_from(planned, speed_mps),
+        flown=read_flight_csv(job_dir / "flight.csv"), scenario=scenario, termination=tracking["termination"],
+        tracking=tracking, seed=spec.seed, speed_mps=speed_mps, figures=False))
     log.info("small job: %s, refinement %s", made.verdict.verdict, (planned.refinement or {}).get("status"))
     metrics = JobMetrics(verdict=made.verdict.verdict, fitness=planned.fitness["total"], termination=tracking["termination"],
                          refinement=str((planned.refinement or {}).get("status")))

@@ -79,7 +79,12 @@ def test_log_cut_short_beside_a_stale_tracking_is_never_flyable(flight, tmp_path
     last = read_flight_csv(cut / "flight.csv").position_m[-1]
     stopped_short = math.dist(last, goal) > radius
     for extra in ((), ("--path", flight / "path.json")):
-        code, report = _check(cut / "flight.csv", tmp_path / f"out{len(extra)}", *extra)
+        code = main(["check", str(cut / "flight.csv"), "--scenario", "uav_hills", "--no-figures", "--out", str(tmp_path / f"out{len(extra)}"),
+                     *map(str, extra)])
+        if code == 2:  # too short to be a flight (a 'parked vehicle': it moved less than a metre): refused, not judged
+            assert fraction < 0.01
+            continue
+        report = json.loads((tmp_path / f"out{len(extra)}" / "report.json").read_text())
         assert "tracking.json" not in report["termination_source"]  # not the summary of this log
         if stopped_short:
             assert report["verdict"] == "NOT_FLYABLE" and code == 1
