@@ -150,6 +150,14 @@ def is_number(value) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
+def _finite(value) -> bool:
+    """Finite as a float: an integer beyond float range (10**400, which TOML parsers return) is not."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 class Reader:
     """Reads tables against specs and collects every problem; :meth:`raise_if_any` raises them all."""
 
@@ -215,7 +223,7 @@ class Reader:
 def _type_problem(value, fld: Field) -> str | None:
     kind = fld.kind
     if kind == "number":
-        if not is_number(value) or not math.isfinite(value):
+        if not is_number(value) or not _finite(value):
             return f"expected a finite number, got {describe(value)}"
     elif kind == "integer":
         if not isinstance(value, int) or isinstance(value, bool):
@@ -234,7 +242,7 @@ def _type_problem(value, fld: Field) -> str | None:
     elif kind == "vector":
         count = f"{fld.length}" if fld.length is not None else f"at least {fld.min_length}"
         if (not isinstance(value, (list, tuple)) or (fld.length is not None and len(value) != fld.length)
-                or len(value) < fld.min_length or not all(is_number(v) and math.isfinite(v) for v in value)):
+                or len(value) < fld.min_length or not all(is_number(v) and _finite(v) for v in value)):
             return f"expected an array of {count} finite numbers, got {describe(value)}"
     elif kind == "integers":
         if not isinstance(value, (list, tuple)) or not all(isinstance(v, int) and not isinstance(v, bool) for v in value):
@@ -266,10 +274,15 @@ def _range_problem(value, fld: Field) -> str | None:
         return None
     for v in value if isinstance(value, tuple) else (value,):
         if fld.low is not None and (v <= fld.low if fld.open_low else v < fld.low):
-            return f"expected a value {'>' if fld.open_low else '>='} {fld.low:g}, got {v:g}"
+            return f"expected a value {'>' if fld.open_low else '>='} {_number(fld.low)}, got {_number(v)}"
         if fld.high is not None and v > fld.high:
-            return f"expected a value <= {fld.high:g}, got {v:g}"
+            return f"expected a value <= {_number(fld.high)}, got {_number(v)}"
     return None
+
+
+def _number(value) -> str:
+    """A bound or a value as a message shows it: integers exactly (1000001, not 1e+06), others short."""
+    return str(value) if isinstance(value, int) else f"{value:g}"
 
 
 def _plain_problem(value) -> str | None:
@@ -281,7 +294,7 @@ def _plain_problem(value) -> str | None:
             stack.extend(item.values())
         elif isinstance(item, (list, tuple)):
             stack.extend(item)
-        elif not isinstance(item, (str, int, float, bool)) or (isinstance(item, float) and not math.isfinite(item)):
+        elif not isinstance(item, (str, int, float, bool)) or (isinstance(item, (int, float)) and not _finite(item)):
             return f"option values must be strings, finite numbers, booleans, arrays or tables, got {describe(item)}"
     return None
 

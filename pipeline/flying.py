@@ -35,9 +35,11 @@ from flightworthy.geodesy import DEFAULT_LON_LAT_DEG
 from flightworthy.plugins import PluginError, is_plugin, load_plugin
 from flightworthy.protocols import Terrain
 from flightworthy.settings import SettingsError
+from pipeline import interrupt
 from pipeline.config.air import grid_wind_mps, map_frame
 from pipeline.config.scenario import Scenario, options_error, with_aircraft
 from pipeline.errors import ConfigError
+from pipeline.flyability.termination import LogRecord, goal_radius_m, log_record
 from pipeline.io import json_safe, write_json_atomic, write_text_atomic
 from pipeline.progress import compile_phase
 from pipeline.registry import CONTROLLERS, PLANTS, unknown_name
@@ -144,9 +146,10 @@ def start_condition(reference, table, wind_mps) -> InitialCondition:
                              max_descent_rad=here.max_descent_rad)
 
 
-def flight_limits(scenario: Scenario, cruise_speed_mps: float, rate_hz: float, path_length_m: float) -> tuple[float, float]:
-    """Goal radius and time-out: the scenario's, or automatic when 0 (see the scenario schema)."""
-    radius = scenario.flight.goal_radius_m or max(3.0 * cruise_speed_mps / rate_hz, 0.02 * path_length_m)
+def flight_limits(scenario: Scenario, cruise_speed_mps: float, path_length_m: float) -> tuple[float, float]:
+    """Goal radius (:func:`pipeline.flyability.termination.goal_radius_m`, from the planned path's
+    length) and time-out: the scenario's, or automatic when 0 (see the scenario schema)."""
+    radius = goal_radius_m(scenario, cruise_speed_mps=cruise_speed_mps, length_m=path_length_m)
     max_time = scenario.flight.max_time_s or 2.0 * path_length_m / cruise_speed_mps + 60.0
     return float(radius), float(max_time)
 
@@ -250,21 +253,30 @@ def _fly_scenario(scenario, path_samples_m, *, aircraft, controller, wind, turbu
     else:  # the point-mass model flies in the map's axes: the wind as the grid sees it
         sim = PointMassPlant.from_airframe(airframe, wind_mps=wind_mps, terrain=terrain, dt_s=dt_s)
         where = {}
-    goal_radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, rate_hz, reference.length_m)
+    radius_m, max_time_s = flight_limits(scenario, envelope.cruise_speed_mps, reference.length_m)
+
+    def step(state, command, stats) -> None:
+        interrupt.check()  # a Ctrl-C the controller's solver swallowed stops the flight at the next step
+        if callback is not None:
+            callback(state, command, stats)
+
     try:
         log = fly(sim, control, reference, initial=start_condition(reference, airframe.envelope_table, wind_mps),
-                  seed=int(seed), controller_rate_hz=rate_hz, goal_radius_m=goal_radius_m, max_time_s=max_time_s,
-                  terrain=terrain, callback=callback)
+                  seed=int(seed), controller_rate_hz=rate_hz, goal_radius_m=radius_m, max_time_s=max_time_s,
+                  terrain=terrain, callback=step)
     finally:
         sim.close()
+    interrupt.check()
     outcome = FlightResult(
         scenario=scenario.name, aircraft=aircraft_name, controller=controller_name, plant=plant, seed=int(seed),
         wind_speed_mps=float(speed_mps), wind_from_rad=float(from_rad), turbulence=turbulence,
         path_samples_m=np.asarray(path_samples_m, dtype=float), log=log, tracking={},
     )
     merged = len(path_samples_m) - len(distinct_samples(path_samples_m))  # repeated samples, flown as one
+    record = log_record(log.columns, log.goal_radius_m)  # the log's first line says the same: they belong together
     return dataclasses.replace(outcome, tracking={**tracking_summary(log), **outcome.settings(), "path_samples_merged": merged,
-                                                  **where, "schema_version": TRACKING_SCHEMA_VERSION})
+                                                  **where, "run_id": record.run_id, "log_rows": record.rows,
+                                                  "schema_version": TRACKING_SCHEMA_VERSION})
 
 
 def plant_reference(terrain: Terrain, *, source: str | None = None):
@@ -309,16 +321,24 @@ def _frame_offset_max_m(terrain: Terrain, geo, frame) -> float:
     return worst
 
 
-def write_flight_csv(path: str | Path, log: FlightLog) -> Path:
-    """``flight.csv``: header, then one row per logged step (columns: :data:`flight.log.FLIGHT_COLUMNS`)."""
-    return write_text_atomic(path, flight_csv_text(log))
+def write_flight_csv(path: str | Path, log: FlightLog, tracking: Mapping | None = None) -> Path:
+    """``flight.csv``: the log's record (run id, rows, goal radius: :mod:`pipeline.flyability.termination`),
+    the header, then one row per logged step (columns: :data:`flight.log.FLIGHT_COLUMNS`).
+
+    The run id and row count are ``tracking``'s when it has them (the flight's summary), else computed."""
+    tracking = tracking or {}
+    if "run_id" in tracking and "log_rows" in tracking:
+        record = LogRecord(str(tracking["run_id"]), int(tracking["log_rows"]), float(log.goal_radius_m))
+    else:
+        record = log_record(log.columns, log.goal_radius_m)
+    return write_text_atomic(path, flight_csv_text(log, record.line()))
 
 
 def write_flight_outputs(directory: str | Path, outcome: FlightResult, *, terrain: Terrain | None = None, plot: bool = True) -> dict:
     """Write ``flight.csv``, ``tracking.json`` and (with ``terrain``) ``flight.png``; returns their paths."""
     directory = Path(directory)
     files = {
-        "flight.csv": write_flight_csv(directory / "flight.csv", outcome.log),
+        "flight.csv": write_flight_csv(directory / "flight.csv", outcome.log, outcome.tracking),
         "tracking.json": write_json_atomic(directory / "tracking.json", outcome.to_dict()),
     }
     if plot and terrain is not None:

@@ -14,7 +14,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,11 +23,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from flightworthy.arrays import readonly
+from pipeline import interrupt
 from pipeline.config.air import scenario_wind_mps
 from pipeline.config.bounds import MAX_COORDINATE_M
 from pipeline.config.scenario import Scenario, options_error
 from pipeline.errors import ConfigError, NoPathFound
 from pipeline.flyability.limits import Limits, flight_margins, make_fitness, planning_airspeed_mps, scenario_limits
+from pipeline.inputs import read_json_file
 from pipeline.io import write_json_atomic
 from pipeline.registry import REFINEMENTS
 from planners.optimizer import Bounds, OptimizeResult, Progress, SettingsError, make_optimizer, same_planner
@@ -231,12 +232,18 @@ def plan(
         raise options_error(error, scenario.source, "planner") from None
     problem = build_problem(scenario, limits)
     evaluations = resolve_budget(scenario, budget)
+
+    def progress(p: Progress):
+        interrupt.check()  # a Ctrl-C a library swallowed stops the run here
+        return callback(p) if callback is not None else None
+
     try:  # a planner may refuse the problem itself (ompl needs aircraft-mode limits)
         result = optimizer.minimize(
-            problem.fitness, problem.bounds, rng=np.random.default_rng(int(seed)), budget=evaluations, callback=callback
+            problem.fitness, problem.bounds, rng=np.random.default_rng(int(seed)), budget=evaluations, callback=progress
         )
     except SettingsError as error:
         raise options_error(error, scenario.source, "planner") from None
+    interrupt.check()
     if result.best_path is None:  # a planner that found no path (ompl: status "no_solution"): nothing to fly
         raise NoPathFound(f"planner {name!r} (seed {int(seed)}): {result.message or result.status}", result=result)
     refinement = None
@@ -246,6 +253,7 @@ def plan(
         if on_refine is not None:
             on_refine()
         refinement = refine_path(result.best_path, refine_problem(scenario, problem.limits), refine_settings(scenario))
+        interrupt.check()  # IPOPT turns a Ctrl-C into a failed solve: never a result
     return written_paths(PlanOutcome(scenario.name, name, int(seed), evaluations, result, problem.limits, refinement, method))
 
 
@@ -347,16 +355,7 @@ class PlannedPath:
 def read_path_json(file: str | Path) -> PlannedPath:
     """Read and validate a ``path.json``; :class:`ConfigError` names the file and the bad key."""
     file = Path(file)
-    try:
-        data = json.loads(file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError("file not found", file=str(file)) from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
-        raise ConfigError(f"not valid JSON ({error})", file=str(file)) from None
-    except IsADirectoryError:
-        raise ConfigError("is a folder, expected a path.json file", file=str(file)) from None
-    except OSError as error:
-        raise ConfigError(f"cannot read the file: {error.strerror or error}", file=str(file)) from None
+    data = read_json_file(file, what="a path.json file")  # regular, UTF-8, bounded nesting and integers
     if not isinstance(data, dict):
         raise ConfigError("expected a JSON object", file=str(file))
 

@@ -7,7 +7,7 @@ The face, ``flightworthy.api`` and ``flightworthy.__main__`` (the public API and
 flightworthy``), sits on top: it may import anything and nothing imports it but
 ``flightworthy/__init__.py``, and that only when a name of the API is first used.
 
-Inside pipeline: the foundation modules (errors, io, seeds, progress, executors, registry) import no
+Inside pipeline: the foundation modules (errors, interrupt, io, inputs, seeds, progress, executors, registry) import no
 sub-package; config imports only the foundation; flyability adds config; reproduce adds the
 planning glue; plots (the only importer of matplotlib) adds flyability and reproduce; the glue
 modules (planning, flying, reporting) add plots; batch everything but cli; cli is imported by nobody.
@@ -32,7 +32,7 @@ ALLOWED = {
     "pipeline": {FLOOR, "planners", "aircraft", "flight"},
 }
 
-FOUNDATION = {"errors", "io", "seeds", "progress", "executors", "registry"}
+FOUNDATION = {"errors", "interrupt", "io", "inputs", "seeds", "progress", "executors", "registry"}
 GLUE = {"planning", "flying", "reporting"}
 # pipeline unit (sub-package or top-level module) -> the units it may import
 LAYERS = {

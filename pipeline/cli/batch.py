@@ -13,15 +13,17 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from pathlib import Path
 
-from pipeline.cli.args import output_dir, say_no_compiler
+from pipeline.cli.args import output_dir, overrides, say_no_compiler
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 from pipeline.cli.monte_carlo import add_monte_carlo_options, monte_carlo_changes
-from pipeline.config.batch_file import BatchConfig, default_suite, is_batch_file, load_batch, load_suite, scenario_batch
+from pipeline.config.batch_file import BATCH_SPEC, BatchConfig, default_suite, is_batch_file, load_batch, load_suite, scenario_batch
+from pipeline.config.bounds import MAX_WORKERS
 from pipeline.errors import ConfigError
-from pipeline.executors import EXECUTOR_KINDS, default_workers
+from pipeline.executors import EXECUTOR_KINDS, check_dask_address, default_workers
 from pipeline.registry import REFINEMENTS
 
 
@@ -49,7 +51,8 @@ def config_from_inputs(inputs: list[str]) -> BatchConfig:
     """The batch named by the positional arguments (see the module docstring)."""
     if not inputs:
         return default_suite()
-    if len(inputs) == 1 and Path(inputs[0]).is_dir():
+    # os.path's tests: a name the system refuses (too long) is no file, where Path's raised (exit 4)
+    if len(inputs) == 1 and os.path.isdir(inputs[0]):
         files = sorted(str(p) for p in Path(inputs[0]).glob("*.toml"))
         if not files:
             raise ConfigError("no *.toml scenario file in this folder", file=inputs[0])
@@ -57,12 +60,35 @@ def config_from_inputs(inputs: list[str]) -> BatchConfig:
         if batch_files:
             raise ConfigError(f"the folder holds a batch file ({batch_files[0]}): pass it alone", file=inputs[0])
         return scenario_batch(files, source=inputs[0])
-    if len(inputs) == 1 and inputs[0].endswith(".toml") and Path(inputs[0]).is_file() and is_batch_file(inputs[0]):
+    if len(inputs) == 1 and inputs[0].endswith(".toml") and os.path.isfile(inputs[0]) and is_batch_file(inputs[0]):
         return load_batch(inputs[0])
-    batch_files = [i for i in inputs if i.endswith(".toml") and Path(i).is_file() and is_batch_file(i)]
+    batch_files = [i for i in inputs if i.endswith(".toml") and os.path.isfile(i) and is_batch_file(i)]
     if batch_files:
         raise ConfigError("a batch file must be the only argument", file=batch_files[0])
     return scenario_batch(list(inputs))
+
+
+OVERRIDES = {"seeds": "seeds", "planners": "planners", "root_seed": "root_seed", "refine": "refine"}  # option -> [batch] key
+
+
+def check_overrides(args: argparse.Namespace) -> dict:
+    """The batch file's keys the command line overrides, through the batch file's own bounds
+    (:data:`pipeline.config.batch_file.BATCH_SPEC`); ConfigError naming the option."""
+    from pipeline import registry
+
+    problems = []
+    if args.planners is not None:
+        args.planners = list(dict.fromkeys(args.planners))
+        problems = [f"--planners: {problem}" for name in args.planners if (problem := registry.check_name("planner", name))]
+    values = {}
+    for read in (lambda: overrides(args, BATCH_SPEC, OVERRIDES), lambda: monte_carlo_changes(args)):  # turbulence_seeds, min_p_flyable
+        try:
+            values.update(read())
+        except ConfigError as error:
+            problems += error.problems
+    if problems:  # every option's problem at once
+        raise ConfigError(problems[0], key=problems[0].split(":", 1)[0].lstrip("-"), problems=problems)
+    return values
 
 
 def config_of(args: argparse.Namespace, say) -> BatchConfig:
@@ -78,36 +104,28 @@ def config_of(args: argparse.Namespace, say) -> BatchConfig:
     return config
 
 
-def apply_overrides(config: BatchConfig, args: argparse.Namespace) -> BatchConfig:
-    changes = {}
-    if args.seeds is not None:
-        if args.seeds < 1:
-            raise ConfigError(f"--seeds must be >= 1, got {args.seeds}", key="seeds")
-        changes["seeds"] = args.seeds
-    if args.planners is not None:
-        changes["planners"] = tuple(dict.fromkeys(args.planners))
-    if args.root_seed is not None:
-        if args.root_seed < 0:
-            raise ConfigError(f"--root-seed must be >= 0, got {args.root_seed}", key="root-seed")
-        changes["root_seed"] = args.root_seed
-    if args.refine is not None:
-        changes["refine"] = args.refine
-    changes.update(monte_carlo_changes(args))  # turbulence_seeds, min_p_flyable
-    return config.replace(**changes)
-
-
 def run(args: argparse.Namespace) -> int:
+    from pipeline.batch.lock import batch_lock
+
+    workers = default_workers() if args.workers is None else args.workers
+    if not 1 <= workers <= MAX_WORKERS:
+        raise ConfigError(f"--workers: expected 1 to {MAX_WORKERS}, got {workers}", key="workers")
+    if args.dask_address is not None and args.executor != "dask":
+        raise ConfigError("--dask-address needs --executor dask", key="dask-address")
+    if args.dask_address is not None:  # an empty one too: it ran a local cluster
+        check_dask_address(args.dask_address)  # before any job: a typo stopped the batch after it started
+    check_export_args(args, have_plan=True, have_flight=True)
+    changes = check_overrides(args)  # the options' own errors first, naming the option, not the batch file
+    say = (lambda text: None) if args.quiet else (lambda text: print(f"flightworthy batch: {text}", file=sys.stderr))
+    with batch_lock(args.out, on_note=say):  # one batch per folder: a second one is refused here, naming the holder
+        return _run_batch(args, workers, changes, say)
+
+
+def _run_batch(args: argparse.Namespace, workers: int, changes: dict, say) -> int:
     from pipeline.batch.jobs import expand_jobs
     from pipeline.batch.runner import run_batch
 
-    workers = default_workers() if args.workers is None else args.workers
-    if workers < 1:
-        raise ConfigError(f"--workers must be >= 1, got {workers}", key="workers")
-    if args.dask_address and args.executor != "dask":
-        raise ConfigError("--dask-address needs --executor dask", key="dask-address")
-    check_export_args(args, have_plan=True, have_flight=True)
-    say = (lambda text: None) if args.quiet else (lambda text: print(f"flightworthy batch: {text}", file=sys.stderr))
-    config = apply_overrides(config_of(args, say), args)
+    config = config_of(args, say).replace(**changes)
     jobs = expand_jobs(config, notify=say)  # validates the batch and every scenario before any job starts
     parallel = 1 if args.executor == "serial" else workers
     say(f"{len(jobs)} jobs from {config.source} on {args.executor} x{parallel} -> {args.out}")

@@ -23,6 +23,7 @@ scenario is loaded when the jobs are expanded (:mod:`pipeline.batch.jobs`), befo
 from __future__ import annotations
 
 import dataclasses
+import os
 import re
 import tomllib
 from dataclasses import dataclass
@@ -35,6 +36,7 @@ from pipeline import registry
 from pipeline.config import bounds
 from pipeline.config.scenario import DEFAULT_WIND_FROM_DEG, config_error, read_toml
 from pipeline.errors import ConfigError
+from pipeline.inputs import read_regular_bytes
 
 SUITES_DIR = Path(__file__).with_name("suites")
 DEFAULT_SUITE = SUITES_DIR / "default.toml"
@@ -100,7 +102,7 @@ def load_batch(path: str | Path) -> BatchConfig:
     """Read and validate a batch file. Raises :class:`ConfigError` naming the file and key."""
     file = Path(path)
     source = str(file)
-    if not file.exists():
+    if not os.path.exists(file):  # False for a name too long (Path.exists raised)
         raise ConfigError("batch file not found", file=source)
     data = read_toml(file, label=source)
     unknown = sorted(set(data) - {"batch"})
@@ -114,11 +116,9 @@ def load_batch(path: str | Path) -> BatchConfig:
 
 def is_batch_file(path: str | Path) -> bool:
     """True when ``path`` is a TOML file with a top-level ``[batch]`` table (else: a scenario)."""
-    try:
-        if Path(path).stat().st_size > bounds.MAX_FILE_BYTES:
-            return False  # loading it as a scenario then says why
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, MemoryError):
+    try:  # a FIFO, a device or a file too large is not a batch file: loading it as a scenario then says why
+        data = tomllib.loads(read_regular_bytes(path, max_bytes=bounds.MAX_FILE_BYTES).decode("utf-8"))
+    except (ConfigError, ValueError, RecursionError, MemoryError):  # ValueError: not UTF-8, not TOML, a 5000-digit integer
         return False
     return isinstance(data.get("batch"), dict)
 
@@ -165,7 +165,7 @@ WIND_SPEC = {
 }
 BATCH_SPEC = {
     "description": Field("string", default="", max_length=bounds.MAX_DESCRIPTION_CHARS),
-    "root_seed": Field("integer", default=0, low=0),
+    "root_seed": Field("integer", default=0, low=0, high=bounds.MAX_SEED),
     "scenarios": Field("strings", min_length=1, check=_scenario_refs),
     "planners": Field("strings", default=None, min_length=1, check=_names_check(plugins=True)),
     "seeds": Field("integer", default=1, low=1, high=bounds.MAX_SEEDS),

@@ -50,6 +50,13 @@ MAX_BATCH_SCENARIOS = 1000
 # P(FLYABLE) is at most 6.2 points wide, finer than the turbulence model is faithful; each flight is a full
 # simulation (the 30 s golden flight: 0.05-0.2 s of CPU; a 10 min c172p flight: about a minute).
 MAX_TURBULENCE_SEEDS = 1000
+MAX_SEED = 2**63 - 1  # numpy's SeedSequence takes any non-negative integer; path.json and TOML hold 64 bits
+MAX_WORKERS = 1024  # more processes than any one machine has cores; a cluster is given by --dask-address
+MAX_REPLICATES = 100_000  # the initialization study's swarms per method (the paper's Table 1 used 500)
+
+# ---- exports
+# A mission's legs within 1 cm of the plan: finer than any autopilot's position estimate; at most the widest corridor.
+MIN_EXPORT_TOLERANCE_M, MAX_EXPORT_TOLERANCE_M = 0.01, MAX_CORRIDOR_M
 
 # ---- flight logs (``check``)
 MIN_LOG_SAMPLES = 2  # a trajectory has at least one time step

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import math
+import os
 import re
 import tomllib
 from collections.abc import Callable, Mapping
@@ -44,6 +45,7 @@ from flightworthy.settings import (
 from pipeline import registry
 from pipeline.config import bounds
 from pipeline.errors import ConfigError
+from pipeline.inputs import document_bounds_problem, read_regular_bytes, regular_file, side_file_problem
 from planners import dem as dem_io
 from planners.fitness import CURVATURE_READINGS
 from planners.optimizer import MAX_EVALUATIONS
@@ -345,6 +347,16 @@ WIND_SPEC = {
     "from_deg": Field("number", default=DEFAULT_WIND_FROM_DEG, low=-360.0, high=360.0, attr="from_rad", inward=degrees_in, outward=degrees_out),
     "turbulence": Field("string", default="none", check=_registered("turbulence")),
 }
+GOAL_PERIODS = 3.0  # the automatic goal radius is at least 3 controller periods of flight at cruise speed
+GOAL_FRACTION = 0.02  # ... or 2 % of the planned path's length
+
+
+def automatic_goal_radius_m(cruise_speed_mps: float, rate_hz: float, length_m: float) -> float:
+    """``[flight] goal_radius_m = 0``: ``max(3 x cruise speed / controller rate, 2 % of length_m)`` (the
+    planned path's length; docs/flyability.md, "How the flight ended")."""
+    return float(max(GOAL_PERIODS * cruise_speed_mps / rate_hz, GOAL_FRACTION * length_m))
+
+
 FLIGHT_SPEC = {  # the goal radius is also smaller than the start-to-goal distance
     "goal_radius_m": Field("number", default=0.0, low=0.0, high=bounds.MAX_GOAL_RADIUS_M,
                            check=_zero_or_at_least(bounds.MIN_GOAL_RADIUS_M, "m")),
@@ -459,6 +471,10 @@ def _dem_extent_problem(terrain: Terrain) -> str | None:
 
 def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, TerrainConfig] | None:
     ref, crop, crs = values["file"], values["crop_m"], values["crs"]
+    problem = crs_problem(crs) if crs is not None else None
+    if problem:  # for every command, before the grid is read (EPSG:999999 planned, and only fly refused it)
+        reader.fail("terrain", "crs", problem)
+        return None
     try:
         if ref.startswith(PACKAGE_PREFIX):
             name = ref[len(PACKAGE_PREFIX):]
@@ -469,13 +485,9 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
             resolved = ref
         else:
             path = Path(ref) if Path(ref).is_absolute() else base_dir / ref
-            try:
-                found = path.is_file()
-            except OSError as error:  # a name longer than the file system allows (is_file raises it)
-                reader.fail("terrain", "file", f"DEM file cannot be looked up: {error.strerror or error}")
-                return None
-            if not found:
-                reader.fail("terrain", "file", f"DEM file not found: {path}")
+            problem = _dem_file_problem(path)
+            if problem:
+                reader.fail("terrain", "file", problem)
                 return None
             if path.suffix.lower() not in (".asc", ".npz", *RASTER_SUFFIXES):
                 reader.fail("terrain", "file", f"unsupported DEM format '{path.suffix}' (expected .asc, .npz or a "
@@ -496,6 +508,11 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
             reader.fail("terrain", "crop_m", str(error))
             return None
     terrain = dem.terrain
+    geo = terrain.geo
+    problem = crs_problem(geo.crs) if geo is not None and not geo.geographic and geo.crs != crs else None
+    if problem:  # the CRS of a .prj sidecar or of the raster itself
+        reader.fail("terrain", "file", f"DEM '{ref}': its CRS: {problem}")
+        return None
     problem = _dem_extent_problem(terrain)
     if problem:
         reader.fail("terrain", "file", f"DEM '{ref}': {problem}")
@@ -508,6 +525,50 @@ def _dem_terrain(values, reader: Reader, base_dir: Path) -> tuple[GridTerrain, T
         nodata=FrozenMapping(dem.filled_summary()) if dem.nodata_filled else None, height_unit=dem.height_unit,
     )
     return terrain, config
+
+
+METRE_UNITS = ("metre", "meter", "metres", "meters", "m")
+
+
+def crs_problem(text: str) -> str | None:
+    """Why a terrain's CRS cannot be used (None when it can): PROJ cannot build it; it is not a
+    horizontal CRS; its horizontal unit is not the metre (EPSG:2263, US survey feet, was read as
+    metres). A geographic CRS (degrees) is fine: such grids are reprojected. Vertical units (a
+    compound CRS's height, a band's unit) are the DEM readers' concern (docs/geo.md). Without pyproj
+    nothing is checked: positions in the CRS need no PROJ, latitude/longitude say they need pyproj."""
+    shown = text if len(text) <= 60 else text[:57] + "..."
+    try:
+        from pyproj import CRS  # noqa: PLC0415 (optional: the geo extra)
+        from pyproj.exceptions import CRSError  # noqa: PLC0415
+    except ImportError:  # checked when a conversion needs PROJ (which says then that it needs pyproj)
+        return None
+    try:
+        crs = CRS.from_user_input(text)
+    except CRSError as error:
+        return f"PROJ cannot build the CRS '{shown}' ({' '.join(str(error).split())[:160]})"
+    horizontal = crs.sub_crs_list[0] if crs.is_compound and crs.sub_crs_list else crs
+    if horizontal.is_geographic:
+        return None
+    if not horizontal.is_projected:
+        return f"'{shown}' is a {horizontal.type_name}, not a horizontal (projected or geographic) CRS"
+    units = {axis.unit_name.lower() for axis in horizontal.axis_info[:2]}
+    if not units <= set(METRE_UNITS):
+        return (f"'{shown}' has its horizontal coordinates in {', '.join(sorted(units))}, not metres; the terrain's "
+                "grid and positions are in metres: reproject the DEM to a CRS in metres (a UTM zone, a national grid in metres)")
+    return None
+
+
+def _dem_file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be read as a DEM without waiting forever (not a regular file, or a FIFO
+    beside it that its reader would open), or None."""
+    if not os.path.exists(path):
+        return f"DEM file not found: {path}"
+    try:
+        regular_file(path, what="a DEM")
+    except ConfigError as error:
+        return f"{path}: {error.problems[0].split(': ', 1)[-1]}"
+    side = side_file_problem(path)
+    return f"{path}: {side}" if side else None
 
 
 def _load_dem_file(path: Path, crs: str | None):
@@ -673,7 +734,7 @@ def builtin_names() -> list[str]:
 def load_scenario(ref: str | Path) -> Scenario:
     """Load and validate a scenario from a file path or a built-in name; raises ConfigError."""
     path = Path(ref)
-    if path.is_file():
+    if _names_something(path):  # a FIFO or a device is refused by the reader, not taken for a name
         return _load_file(path, label=str(ref), source=str(path))
     if isinstance(ref, str) and ref in builtin_names():
         return _load_file(_scenario_dir() / f"{ref}.toml", label=f"{ref}.toml", source=f"builtin:{ref}")
@@ -683,25 +744,34 @@ def load_scenario(ref: str | Path) -> Scenario:
     raise ConfigError(f"'{ref}' is neither a scenario file nor a built-in scenario{hint} (built-ins: {', '.join(builtin_names())})")
 
 
+def _names_something(path: Path) -> bool:
+    """Whether ``path`` exists as anything but a folder (a name the system refuses, too long or with a NUL byte, does not)."""
+    return os.path.exists(path) and not os.path.isdir(path)
+
+
 def read_toml(path: Path, *, label: str) -> dict[str, Any]:
     """A TOML file parsed, within :data:`bounds.MAX_FILE_BYTES` and :data:`bounds.MAX_NESTING`;
     every failure (unreadable, too large, invalid, nested too deeply, out of memory) a ConfigError."""
+    raw = read_regular_bytes(path, max_bytes=bounds.MAX_FILE_BYTES, what="a scenario or batch file (a few kB of TOML)")
     try:
-        size = path.stat().st_size
-        if size > bounds.MAX_FILE_BYTES:
-            raise ConfigError(f"the file has {size} bytes, more than {bounds.MAX_FILE_BYTES} (a scenario or batch file is a few kB)", file=label)
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(raw.decode("utf-8"))
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"invalid TOML: {error}", file=label) from None
+    except ValueError as error:  # an integer of more than 4300 digits: Python's int() refuses it
+        raise ConfigError(f"invalid TOML: {' '.join(str(error).split())[:120]}", file=label) from None
     except RecursionError:
         raise ConfigError(f"invalid TOML: nested more than {bounds.MAX_NESTING} levels deep", file=label) from None
     except MemoryError:
         raise ConfigError("the file is too large for this machine's memory", file=label) from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise ConfigError(f"cannot read the file: {error}", file=label) from None
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"not UTF-8 text (byte {error.start}): a TOML file is UTF-8", file=label) from None
     depth = nesting_depth(data)
     if depth > bounds.MAX_NESTING:
         raise ConfigError(f"tables and arrays nested {depth} levels deep, more than {bounds.MAX_NESTING}", file=label)
+    problem = document_bounds_problem(data, max_nesting=bounds.MAX_NESTING + 1)
+    if problem is not None:  # TOML's integers are 64-bit; tomllib returns any size (a float field overflowed: exit 4)
+        key, message = problem
+        raise ConfigError(f"{key}: {message}" if key else message, file=label, key=key or None)
     return data
 
 
@@ -713,28 +783,50 @@ def _load_file(path: Path, *, label: str, source: str) -> Scenario:
         raise ConfigError(f"the file asks for more than this machine has ({type(error).__name__})", file=label) from None
 
 
-def _check_options(section: str, config, reader: Reader) -> None:
-    """``[section] options`` read by the registered planner's or controller's own settings."""
-    read = registry.options_reader(section, config.name)
-    if read is None or not config.options:
+def _check_options(section: str, values: Mapping[str, Any] | None, reader: Reader) -> None:
+    """``[section] options`` read by the registered planner's or controller's own settings, whenever
+    its ``name`` and ``options`` are themselves valid: reported with the file's other problems."""
+    if values is None or values["name"] is INVALID or values["options"] is INVALID or not values["options"]:
+        return
+    read = registry.options_reader(section, values["name"])
+    if read is None:
         return
     try:
-        read(config.options.to_dict())
+        read(_thaw(values["options"]) if isinstance(values["options"], FrozenMapping) else dict(values["options"]))
     except SettingsError as error:
         reader.problems.extend(options_problems(error, section))
 
 
 def _check_reach(sections: Mapping[str, Any], positions: Mapping[str, tuple], ceiling_m: float | None, reader: Reader) -> None:
-    """Settings that bound each other: a goal radius inside the trip, a clearance below the ceiling."""
+    """Settings that bound each other: a goal radius inside the trip (the start outside the goal, also
+    for the automatic radius: a goal 1 um from the start planned a 0 m path), a clearance below the ceiling."""
     flight, limits = sections.get("flight"), sections.get("limits")
-    if flight is not None and flight.goal_radius_m > 0 and len(positions) == 2:
-        distance_m = math.dist(positions["start"], positions["goal"])
+    distance_m = math.dist(positions["start"], positions["goal"]) if len(positions) == 2 else None
+    if flight is not None and flight.goal_radius_m > 0 and distance_m is not None:
         if flight.goal_radius_m >= distance_m:
             reader.fail("flight", "goal_radius_m", f"{flight.goal_radius_m:g} m reaches the start: expected less than "
                                                    f"the start-to-goal distance {distance_m:.1f} m")
+    elif flight is not None and distance_m is not None and 0.0 < distance_m:
+        least_m = _least_automatic_radius_m(sections)
+        if least_m is not None and distance_m <= least_m:
+            reader.fail("goal", None, f"is {distance_m:.3g} m from [start]: the flight ends within the goal radius, at least "
+                                      f"{least_m:.1f} m here (3 controller periods at cruise speed), so start and goal must be "
+                                      f"farther apart than that (or set [flight] goal_radius_m)")
     if limits is not None and limits.min_clearance_m is not None and ceiling_m is not None and limits.min_clearance_m >= ceiling_m:
         reader.fail("limits", "min_clearance_m", f"{limits.min_clearance_m:g} m leaves no airspace: expected less than "
                                                  f"the ceiling ({ceiling_m:g} m)")
+
+
+def _least_automatic_radius_m(sections: Mapping[str, Any]) -> float | None:
+    """The smallest automatic goal radius of the scenario's airframe and controller (None if unknown)."""
+    aircraft, controller = sections.get("aircraft"), sections.get("controller")
+    if aircraft is None or controller is None:
+        return None
+    try:
+        cruise_mps = load_airframe(aircraft.name).envelope.cruise_speed_mps
+    except ValueError:  # a malformed airframe file: reported by the ceiling's check
+        return None
+    return automatic_goal_radius_m(cruise_mps, controller.rate_hz, 0.0)
 
 
 def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source: str) -> Scenario:
@@ -753,14 +845,13 @@ def parse_scenario(data: Mapping[str, Any], *, file: str, base_dir: Path, source
             reader.fail("", None, f"missing required table [{required}]")
     built = _read_terrain(data["terrain"], reader, Path(base_dir)) if "terrain" in data else None
     ends = {name: reader.table(data[name], POSITION_SPEC, name) for name in ("start", "goal") if name in data}
-    sections = {}
+    sections, read_values = {}, {}
     for name, (cls, spec) in SECTIONS.items():
-        values = reader.table(data.get(name, {}), spec, name)
+        values = read_values[name] = reader.table(data.get(name, {}), spec, name)
         if values is not None and not any(v is INVALID for v in values.values()):
             sections[name] = build(cls, values, spec)
-    for section in ("planner", "controller"):  # the registered ones validate their own options now
-        if section in sections:
-            _check_options(section, sections[section], reader)
+    for section in ("planner", "controller"):  # the registered ones validate their own options now, with the rest
+        _check_options(section, read_values[section], reader)
     terrain_built = built[0] if built is not None else None
     resolved = {name: _endpoint(name, v, terrain_built, reader) for name, v in ends.items() if v is not None}
     positions = {name: r[0] for name, r in resolved.items() if r is not None}
