@@ -67,7 +67,12 @@ CHECK_FAILED = "check_failed"  # IPOPT's solutions break a limit at full resolut
 STATUSES = (CONVERGED, KEPT_RAW, NOT_CONVERGED, CHECK_FAILED)
 _SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _FEASIBLE_SLACK = 1e-6  # the feasibility phase's slack sum below which its point satisfies every constraint
-NLP_SPACING_FACTOR = 2.0  # the NLP's samples every whole terrain detail (a DEM cell, a peak's width); checked finer after
+# the NLP's samples, in terrain spacings (half a DEM cell, half a peak's width): every second DEM cell (a
+# bilinear grid between them; every cell made a 35 km route's solve 3.6x the CPU for the same path:
+# python -m bench.bench_refine --suite hard --scenarios jacksboro_long), every whole peak width; the
+# solution is checked at full resolution after and solved again with twice the samples where it must
+NLP_SPACING_GRID = 4.0
+NLP_SPACING_PEAKS = 2.0
 # limits the NLP holds at its samples only: broken between them, a solve with more samples mends them
 _SAMPLED = {"the curvature limit", "the climb limit", "the descent limit", "the terrain clearance"}
 
@@ -357,7 +362,8 @@ class _StartRun:
         self.name, self.problem, self.settings, self.scale_m, self.budget = name, problem, settings, scale_m, budget
         self.w_m = np.asarray(w0_m, float)
         self.k = len(self.w_m)
-        spacing = NLP_SPACING_FACTOR * terrain_spacing_m(problem.terrain, problem.min_clearance_m)
+        factor = NLP_SPACING_GRID if getattr(problem.terrain, "x_m", None) is not None else NLP_SPACING_PEAKS
+        spacing = factor * terrain_spacing_m(problem.terrain, problem.min_clearance_m)
         probe = BSplineBasis(self.k, settings.samples).path(self.w_m.ravel(), problem.start_m, problem.goal_m)
         self.n = _rounded(samples_for(1.1 * probe.length_m, spacing, minimum=settings.samples, maximum=settings.max_samples))
         self.iterations, self.notes, self.fallback, self.path = 0, [], None, None
