@@ -320,7 +320,9 @@ def check(
             continue
         values = series[kind.name]
         # each sample judged by the limit at its altitude (or, for a kind that says so, at its airspeed too)
-        limit = kind.limit_from(samples, limits) if kind.limit_from is not None else kind.limit_of(limits, position[:, 2])
+        limit = kind.limit_from(samples, limits) if kind.limit_from is not None else None
+        if limit is None:
+            limit = kind.limit_of(limits, position[:, 2])
         limit_series[kind.name] = np.broadcast_to(np.asarray(limit, float), values.shape)
         mask = values > (over if kind.tolerant else 1.0) * limit if kind.direction == MAX else values < limit
         for i0, i1 in runs(mask):

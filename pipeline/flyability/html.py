@@ -127,11 +127,12 @@ def _skipped(skipped) -> str:
 def _limits_table(columns: Mapping[str, tuple[Mapping, str]]) -> str:
     """One line per kind, one column per set of limits and the check it judges (``(limits, source)``): an
     infinite limit (e.g. no corridor, null in report.json) is "none", a kind that does not apply to that
-    check "–", a limit read from the airspeed flown (the load factor's) says so; then the turn radius."""
+    check "–", a limit read from the airspeed flown (the load factor's, a flown turn's) says so; then the turn radius."""
     def cell(limits: Mapping, source: str, k) -> str:
         if not k.applies_to(source) or k.limit not in limits:
             return "–"
-        if k.limit_from is not None:
+        # the load factor's stall boundary; a flown turn's radius at the bank limit
+        if k.limit_from is not None and (not k.applies_to("planned") or (source == "flown" and limits.get("max_bank_rad"))):
             return "by the airspeed"
         return "none" if limits[k.limit] is None else k.text(limits[k.limit])
 

@@ -251,6 +251,18 @@ def _stall_load_factor(samples: Samples, limits) -> np.ndarray:
         return np.where(stall > 0, (samples.airspeed_mps / stall) ** 2, np.inf)
 
 
+def _turn_limit_per_m(samples: Samples, limits) -> np.ndarray | None:
+    """A flight judged by the aircraft's own limits turns at its bank limit at the airspeed it flies,
+    ``g tan(bank_max) / V_a^2`` (the coordinated turn, Beard & McLain sec. 9.2): slowed in a climb it
+    turns tighter at the same bank, faster downhill wider. None (the limit at each altitude) for
+    planned paths, which are timed at the flight speed, and for limits without a bank limit."""
+    bank_rad = getattr(limits, "max_bank_rad", math.inf)
+    if samples.source != "flown" or not math.isfinite(bank_rad):
+        return None
+    with np.errstate(divide="ignore"):
+        return GRAVITY_MPS2 * math.tan(bank_rad) / np.asarray(samples.airspeed_mps, float) ** 2
+
+
 def _airspeed_mps(samples: Samples) -> np.ndarray:
     return samples.airspeed_mps
 
@@ -325,8 +337,9 @@ class ViolationKind:
     summary_floor: float | None = None
     on_altitude_profile: bool = False
     unmeasured: str = "not measured"
-    # a limit that depends on more than the altitude (the load factor's on the airspeed): from the samples
-    limit_from: Callable[[Samples, object], np.ndarray] | None = None
+    # a limit that depends on more than the altitude (the load factor's and a flown turn's on the airspeed):
+    # from the samples; None from it means the limit at each altitude
+    limit_from: Callable[[Samples, object], np.ndarray | None] | None = None
 
     def limit_of(self, limits, altitude_m=None):
         """The limit this kind is judged by: the one place the checker reads a limit.
@@ -377,7 +390,7 @@ _TABLE: list[ViolationKind] = [
         name="curvature", label="curvature", unit="1/m", display_unit="1/m", display_scale=1.0, display_format=".4g",
         direction=MAX, series=_curvature_per_m, limit="max_curvature_per_m", tolerant=True,
         colour="tab:red", marker="X", heading="turns too tight", words=_turn_words,
-        asked="turns tighter than the aircraft can fly"),
+        asked="turns tighter than the aircraft can fly", limit_from=_turn_limit_per_m),
     ViolationKind(
         name="climb", label="climb angle", unit="rad", display_unit="deg", display_scale=_DEG, display_format=".2f",
         direction=MAX, series=_climb_rad, limit="max_climb_rad", tolerant=True,

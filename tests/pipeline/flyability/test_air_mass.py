@@ -34,13 +34,13 @@ def _logged(t, air_position, air_velocity, wind, *, roll=None, airspeed=None, z0
                       wind_x_mps=np.full(n, wind[0]), wind_y_mps=np.full(n, wind[1]), wind_z_mps=np.full(n, wind[2]))
 
 
-def _turning(bank_deg: float, seconds: float = 120.0):
-    """A coordinated turn through the air at AIRSPEED and ``bank_deg``: positions and velocities in the air."""
-    radius = AIRSPEED**2 / (G * math.tan(math.radians(bank_deg)))
+def _turning(bank_deg: float, seconds: float = 120.0, airspeed: float = AIRSPEED):
+    """A coordinated turn through the air at ``airspeed`` and ``bank_deg``: positions and velocities in the air."""
+    radius = airspeed**2 / (G * math.tan(math.radians(bank_deg)))
     t = np.arange(0.0, seconds, 0.05)
-    angle = AIRSPEED * t / radius
+    angle = airspeed * t / radius
     p = radius * np.column_stack([np.sin(angle), 1.0 - np.cos(angle), np.zeros_like(t)])
-    v = AIRSPEED * np.column_stack([np.cos(angle), np.sin(angle), np.zeros_like(t)])
+    v = airspeed * np.column_stack([np.cos(angle), np.sin(angle), np.zeros_like(t)])
     return t, p, v
 
 
@@ -71,6 +71,20 @@ def test_a_turn_beyond_the_bank_limit_is_too_tight_in_any_wind(uav_limits):
                        source="flown", tolerance=0.02, wind_mps=wind)
         kinds = {v.kind for v in result.sustained}
         assert {"curvature", "bank"} <= kinds
+
+
+@pytest.mark.parametrize(("bank_deg", "too_tight"), [(28.0, False), (33.0, True)])
+def test_a_slow_turn_is_judged_at_the_bank_limit_at_its_own_airspeed(uav_limits, bank_deg, too_tight):
+    # slowed to 21 m/s (climbing behind its plan), 28 deg of bank turns on a 90 m radius: tighter than the
+    # 110 m the airframe needs at its 25 m/s flight speed, yet within the bank limit; 33 deg is not
+    speed = 21.0
+    t, p, v = _turning(bank_deg, airspeed=speed)
+    wind = np.array([-8.0, 0.0, 0.0])
+    log = _logged(t, p, v, wind, roll=np.full(len(t), math.radians(bank_deg)), airspeed=np.full(len(t), speed))
+    result = check(log, uav_limits, Flat(), source="flown", tolerance=0.02, wind_mps=wind)
+    assert speed**2 / (G * math.tan(math.radians(bank_deg))) < 1.0 / uav_limits.max_curvature_per_m
+    assert any(v.kind == "curvature" and v.sustained for v in result.violations) is too_tight
+    assert any(v.kind == "bank" and v.sustained for v in result.violations) is too_tight
 
 
 def _climbing(climb_deg: float, seconds: float = 60.0):
