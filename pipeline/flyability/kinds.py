@@ -166,11 +166,29 @@ class Samples:
     @functools.cached_property
     def energy_climb_rad(self) -> np.ndarray:
         """The climb through the air as the aircraft's energy sees it: ``asin(P_s / V)`` with the specific
-        excess power ``P_s = v_a . (a + g e_z) / g``, the rate of the energy height ``E = h + V_a^2 / 2 g`` that
-        thrust less drag supplies (total-energy control's quantity; docs/flyability.md, "The flight in the air
-        mass"), averaged over :attr:`energy_window_s`, and ``V`` the speed the airframe's climb limit was
-        measured at (:attr:`energy_speed_mps`): the angle the same excess power climbs at there, so that a
-        slower flight's steeper climb for the same power is not read as more than the aircraft can do. ``v_a`` is the ground velocity less the log's wind,
+        excess power ``P_s`` (:attr:`specific_excess_power_mps`) and ``V`` the speed the airframe's climb
+        limit was measured at (:attr:`energy_speed_mps`): the angle the same excess power climbs at there,
+        so that a slower flight's steeper climb for the same power is not read as more than the aircraft
+        can do."""
+        speed = self.airspeed_mps if self.energy_speed_mps is None else np.asarray(self.energy_speed_mps, float)
+        return self._energy_angle_rad(speed)
+
+    @functools.cached_property
+    def energy_descent_rad(self) -> np.ndarray:
+        """The signed angle a flown descent is judged by: as :attr:`energy_climb_rad`, at the airspeed
+        flown where it is faster than the limit's speed. Above the speed of least drag the steepest steady
+        descent steepens with speed (the glide angle is D/W), so an aircraft that sheds energy faster
+        because it flies faster (an updraft it descends through, a dive it pulls out of) is judged at
+        its own speed; slower, at the limit's speed as for the climb."""
+        if self.energy_speed_mps is None:
+            return self.energy_climb_rad
+        return self._energy_angle_rad(np.maximum(self.airspeed_mps, np.asarray(self.energy_speed_mps, float)))
+
+    @functools.cached_property
+    def specific_excess_power_mps(self) -> np.ndarray:
+        """``P_s = v_a . (a + g e_z) / g``, the rate of the energy height ``E = h + V_a^2 / 2 g`` that thrust
+        less drag supplies (total-energy control's quantity; docs/flyability.md, "The flight in the air
+        mass"), averaged over :attr:`energy_window_s`. ``v_a`` is the ground velocity less the log's wind,
         gusts included, where it has one: an updraft's lift or a gust's change of airspeed is not the
         aircraft's climb; a short exchange of speed for height leaves ``E`` as it was."""
         logged = self.trajectory
@@ -180,10 +198,11 @@ class Samples:
             air = self.air_velocity_mps
         a = self.acceleration_mps2
         excess_mps = (air[:, 0] * a[:, 0] + air[:, 1] * a[:, 1] + air[:, 2] * (a[:, 2] + GRAVITY_MPS2)) / GRAVITY_MPS2
-        mean_mps = window_mean(self.t_s, excess_mps, float(self.energy_window_s))
-        speed = self.airspeed_mps if self.energy_speed_mps is None else np.asarray(self.energy_speed_mps, float)
+        return window_mean(self.t_s, excess_mps, float(self.energy_window_s))
+
+    def _energy_angle_rad(self, speed_mps: np.ndarray) -> np.ndarray:
         with np.errstate(divide="ignore", invalid="ignore"):
-            return np.arcsin(np.clip(mean_mps / speed, -1.0, 1.0))
+            return np.arcsin(np.clip(self.specific_excess_power_mps / speed_mps, -1.0, 1.0))
 
     @functools.cached_property
     def specific_force_g(self) -> np.ndarray:
@@ -272,6 +291,8 @@ def _climb_rad(samples: Samples) -> np.ndarray:
 
 
 def _descent_rad(samples: Samples) -> np.ndarray:
+    if samples.source == "flown" and samples.energy_window_s:
+        return -samples.energy_descent_rad
     return -samples.flight_path_rad  # the descent's magnitude: its limit is positive
 
 

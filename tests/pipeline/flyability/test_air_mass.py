@@ -106,6 +106,19 @@ def test_an_updraft_lifts_the_aircraft_but_is_not_its_climb(uav_limits):
     assert any(x.kind == "climb" and x.sustained for x in steep.violations)  # more excess power than the airframe has
 
 
+@pytest.mark.parametrize(("below_limit_deg", "flagged"), [(0.5, False), (-1.5, True)])
+def test_a_fast_descent_is_judged_at_its_own_airspeed(uav_limits, below_limit_deg, flagged):
+    # a steady descent at 30 m/s (1.2 x the flight speed): its energy falls 1.2 x as fast as the same
+    # angle's at 25 m/s, and the aircraft's steepest steady descent is no shallower there (D/W grows)
+    limit_deg = math.degrees(float(uav_limits.at_altitudes("max_descent_rad", np.array([1000.0]))[0]))
+    speed, gamma = 30.0, math.radians(-(limit_deg - below_limit_deg))
+    t = np.arange(0.0, 60.0, 0.05)
+    v = np.tile([speed * math.cos(gamma), 0.0, speed * math.sin(gamma)], (len(t), 1))
+    log = Trajectory(t, np.outer(t, v[0]) + [0.0, 0.0, 1000.0], v, airspeed_mps=np.full(len(t), speed))
+    result = check(log, uav_limits, Flat(), source="flown", tolerance=0.02, energy_window_s=7.1)
+    assert any(x.kind == "descent" and x.sustained for x in result.violations) is flagged
+
+
 def test_an_exchange_of_speed_for_height_is_no_climb(uav_limits):
     t = np.arange(0.0, 40.0, 0.05)
     # a zoom: airspeed falls from 25 to 20 m/s while the aircraft rises at 9 m/s for 4 s, then flies level
