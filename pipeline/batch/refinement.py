@@ -2,7 +2,8 @@
 
 For each planner: how many of its raw plans the planned check alone judges FLYABLE (the planner's
 own path, before refinement), how many jobs were FLYABLE as flown (the path flown: refined when the
-refinement converged, docs/algorithms.md "Refinement"), how many refinements converged, and the
+refinement converged, docs/algorithms.md "Refinement"), how many refinements converged or kept the
+raw path (already flyable and no longer: ``kept_raw``), and the
 median length of the raw and of the flown path over the straight start-goal distance; when the
 batch holds jobs of the reference planner :data:`REFERENCE_PLANNER` (OMPL's Dubins-airplane RRT*,
 feasible by construction, docs/reference-planners.md), also the median of each job's flown length
@@ -65,6 +66,7 @@ def refinement_rates(summaries: Sequence[JobSummary]) -> list[dict]:
             "raw_plan_flyable": sum(m.raw_plan_flyable is True for m in metrics),
             "flown_flyable": sum(s.verdict == FLYABLE for s in members),
             "refined": sum(m.refinement == "converged" for m in metrics),
+            "raw_kept": sum(m.refinement == "kept_raw" for m in metrics),  # the raw path already flyable and shorter
             "raw_length_ratio": _median(_ratio(m.raw_length_m, m.straight_m) for m in metrics),
             "flown_length_ratio": _median(_ratio(m.path_length_m, m.straight_m) for m in metrics),
             "reference_length_ratio": _median(_ratio(s.metrics.path_length_m, reference_m.get(s.scenario))
@@ -87,7 +89,8 @@ COLUMNS: list[tuple[str, Callable[[dict], str]]] = [
     ("jobs", lambda r: str(r["jobs"])),
     ("raw plans FLYABLE (planned check)", lambda r: _rate(r["raw_plan_flyable"], r["jobs"])),
     ("refined plans FLYABLE (flown)", lambda r: _rate(r["flown_flyable"], r["jobs"])),
-    ("refinements converged", lambda r: _rate(r["refined"], r["jobs"])),
+    ("refinements converged (or raw path kept)", lambda r: _rate(r["refined"] + r["raw_kept"], r["jobs"])
+     + (f", {r['raw_kept']} kept" if r["raw_kept"] else "")),
     ("raw length / straight (median)", lambda r: _number(r["raw_length_ratio"])),
     ("flown length / straight (median)", lambda r: _number(r["flown_length_ratio"])),
 ]
