@@ -2,9 +2,9 @@
 
 The flown check reads climb and descent through the air as the rate of energy height ``E = h + V_a^2 / 2g``
 averaged over a window of :data:`pipeline.flyability.limits.ENERGY_WINDOW_TIME_CONSTANTS` airspeed time
-constants (docs/flyability.md, "The flight in the air mass"). Too short a window reads a gust or a short
-exchange of speed for height as a climb the aircraft cannot sustain; too long a window averages a climb
-the aircraft cannot hold away into the level flight around it. Measured here per airframe (``aerosonde``,
+constants (docs/flyability.md, "The flight in the air mass"). Too short a window reads a few seconds of
+turbulence (the drag of its gusts, the controller's answer to them) as a climb or descent beyond the
+aircraft's; too long a window averages an excess away into the flight around it. Measured here per airframe (``aerosonde``,
 ``c172p``), on straight eastbound paths over flat ground at height 0 flown with
 ``pipeline.flying.fly_scenario`` (JSBSim, the NMPC at 5 Hz, JSBSim's Milspec turbulence):
 
@@ -13,18 +13,23 @@ the aircraft cannot hold away into the level flight around it. Measured here per
   reserve included: what a planner may ask), at the worst altitude the path spans, in calm air (one flight:
   the seed changes nothing), light and moderate turbulence (seeds :data:`SEEDS`). Specificity is the share
   of flights whose flown check has no sustained ``climb`` or ``descent`` violation;
-* too-steep climbs (sensitivity): straight climbs at :data:`STEEP_FACTORS` times the airframe's own sustained
-  climb at the start (``aircraft_limits``: the envelope sweep, no planning factors), which the aircraft cannot
-  hold: it falls behind and bleeds speed. Calm air and light turbulence (seeds :data:`SEEDS`). Sensitivity is
-  the share of flights flagged with a sustained ``climb`` violation; the table also gives the share judged
-  NOT FLYABLE for any reason (the airspeed and corridor checks do not depend on the window).
+* too-steep paths (sensitivity): straight climbs (``steep_climb``) and descents (``steep_descent``) at
+  :data:`STEEP_FACTORS` times the airframe's own sustained climb (steepest steady descent) at the path's lowest
+  point (``aircraft_limits``: the envelope sweep, no planning factors), which the aircraft cannot hold, in the
+  same air. Sensitivity is the share of flights flagged with a sustained ``climb`` (``descent``) violation;
+  the tables also give the share judged NOT FLYABLE for any reason (the airspeed and corridor checks do not
+  depend on the window). A climb's energy rate cannot exceed what the engine supplies, so a too-steep climb
+  shows as the aircraft falling below the plan (the corridor), not as an energy climb beyond the limit; a
+  descent's can (the aircraft dives and gains drag).
 
-Each path is a level lead-in of 15 s, a 4 s blend into its flight-path angle, then :data:`CLIMB_S` s at it.
-Every flight is checked as a report checks it (``pipeline.reporting.flight_request`` and
-``make_check_report``: the airframe's own limits, the 2 % flown tolerance, the 1 s sustained rule) with
-energy windows of :data:`WINDOWS_TC` airspeed time constants, re-checking the same log per window (the
-flight is flown once). Writes ``bench/results/energy_window.json`` (every flight and window). 36 flights,
-about 4 minutes of CPU on the shared 2-core machine (2026-12-24).
+The paths' lowest point is :data:`ABOVE_CLEARANCE_M` above the airframe's clearance. Each is a level lead-in of
+15 s, a 4 s blend into its flight-path angle, then :data:`CLIMB_S` s at it. Every flight is checked as a report
+checks it (``pipeline.reporting.flight_request`` and ``make_check_report``: the airframe's own limits, the 2 %
+flown tolerance, the 1 s sustained rule) with energy windows of :data:`WINDOWS_TC` airspeed time constants,
+re-checking the same log per window (the flight is flown once). Prints per airframe, path and turbulence the
+flights flagged per window and the largest energy climb (descent) over its limit, then both airframes pooled.
+Writes ``bench/results/energy_window.json`` (every flight and window). 492 flights, about 2 CPU minutes
+(2.7 minutes wall on the shared 2-core machine, 2026-12-24).
 
     python -m bench.bench_energy_window [--seeds N] [--airframe NAME]
 """

@@ -322,8 +322,11 @@ RESERVE_FLOOR_RAD = math.radians(0.1)
 # the excess power at the best-rate speed over that at the speed the sweep measured the climb at: up to 1.032
 # (python -m bench.bench_excess_power, 2026-12-24: aerosonde at sea level, c172p at 1 km), rounded up
 BEST_RATE_EXCESS = 1.035
-# the energy window: this many of the airframe's airspeed time constants (docs/flyability.md, "The flight in the air mass")
-ENERGY_WINDOW_TIME_CONSTANTS = 4.0
+# the energy window: this many of the airframe's airspeed time constants (docs/flyability.md, "The flight in the
+# air mass"). Measured (python -m bench.bench_energy_window, 2026-12-24; docs/performance.md, "The energy window"):
+# honest climbs and descents at the planning limit in light and moderate turbulence were judged clean in 146 of
+# 160 flights at 4, 154 at 6, 158 at 8; too-steep descents were flagged in 158 of 160 at 4 and 6, 155 at 8
+ENERGY_WINDOW_TIME_CONSTANTS = 6.0
 
 
 def energy_window_s(scenario: Scenario) -> float:

@@ -9,6 +9,7 @@ import re
 import pytest
 
 from pipeline.flyability.html import page_identity, render_html
+from pipeline.flyability.limits import energy_window_s
 from tests.helpers.figure_cases import windy_turn_report
 
 
@@ -48,7 +49,7 @@ def test_a_failed_batch_job_page_says_which_job_failed():
 
 def test_the_plan_in_the_wind_beside_the_plan_in_calm_air():
     # a 200 m ground circle: within the 137 m planning turn in calm air, too tight through the air downwind
-    _, made = windy_turn_report(figures=False)
+    scenario, made = windy_turn_report(figures=False)
     air = made.report["air"]
     assert air["planned_in_calm_air"]["flyable"] is True and air["planned_in_wind"]["flyable"] is False
     assert air["planned_in_wind"]["reasons"][0].startswith("planned: turns too tight")
@@ -57,7 +58,7 @@ def test_the_plan_in_the_wind_beside_the_plan_in_calm_air():
     assert "in the wind (8.0 m/s)" in section and "in calm air" in section
     assert section.count("<b>NOT_FLYABLE</b>") == 1 and section.count("<b>FLYABLE</b>") == 1
     assert "planned: turns too tight" in section and "within the planning limits" in section
-    assert "read from the rate of energy height over 7.1 s" in section
+    assert f"read from the rate of energy height over {energy_window_s(scenario):.1f} s" in section
 
 
 def test_limits_table_shows_what_the_plan_and_what_the_flight_is_judged_by():
