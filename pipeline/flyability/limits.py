@@ -324,8 +324,8 @@ RESERVE_FLOOR_RAD = math.radians(0.1)
 BEST_RATE_EXCESS = 1.035
 # the energy window: this many of the airframe's airspeed time constants (docs/flyability.md, "The flight in the
 # air mass"). Measured (python -m bench.bench_energy_window, 2026-12-24; docs/performance.md, "The energy window"):
-# honest climbs and descents at the planning limit in light and moderate turbulence were judged clean in 146 of
-# 160 flights at 4, 154 at 6, 158 at 8; too-steep descents were flagged in 158 of 160 at 4 and 6, 155 at 8
+# honest climbs and descents at the planning limit in light and moderate turbulence were judged clean in 152 of
+# 160 flights at 4, 157 at 6, 159 at 8; every too-steep one NOT FLYABLE at every window (its vertical deviation)
 ENERGY_WINDOW_TIME_CONSTANTS = 6.0
 
 
