@@ -34,7 +34,7 @@ output, a formula. The convention a doc follows (docs/performance.md, "Docs exam
 Run: ``python -m bench.docs_examples`` (every example but the long ones; prints a table of
 file, line, command, exit code, seconds and result, writes ``bench/results/docs_examples.json``);
 ``--quick`` the quick ones only (what ``tests/docs/test_docs_examples.py`` runs);
-``--file docs/x.md`` (repeatable) one document; ``--long`` the long ones too; ``--keep`` keeps
+``--file DOC ...`` these documents only (``--file docs/*.md``: all but README); ``--long`` the long ones too; ``--keep`` keeps
 the folders. Exit 0 when every example that ran passed, 1 otherwise.
 """
 
@@ -532,7 +532,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the quick examples only (no slow or long ones)")
     parser.add_argument("--long", action="store_true", help="the long examples too (hours)")
-    parser.add_argument("--file", action="append", type=Path, metavar="DOC", help="this document only (repeatable)")
+    parser.add_argument("--file", action="extend", nargs="+", type=Path, metavar="DOC", help="these documents only (e.g. docs/*.md)")
     parser.add_argument("--keep", action="store_true", help="keep the examples' folders (their path is printed)")
     parser.add_argument("--out", type=Path, default=RESULTS, help=f"JSON results (default {RESULTS.relative_to(ROOT)})")
     args = parser.parse_args(argv)
