@@ -503,9 +503,10 @@ def load_file(path: Path, lang: str) -> tuple[str, str | None]:
 
 
 def run(docs: list[Path], options: Options, on_row: Callable[[Row], None] = lambda row: None,
-        parent: Path | None = None, root: Path = ROOT) -> list[Row]:
-    """Every example of ``docs``, each document in a folder of its own under ``parent`` (a temporary one by default)."""
-    files = repository_files(root)
+        parent: Path | None = None, root: Path = ROOT, files: list[str] | None = None) -> list[Row]:
+    """Every example of ``docs``, each chain of blocks in a folder of its own under ``parent`` (a temporary
+    one by default) holding ``files`` of ``root`` (default: every file a clone has)."""
+    files = repository_files(root) if files is None else files
     own = parent is None
     base = Path(tempfile.mkdtemp(prefix="docs-examples-")) if own else parent
     rows: list[Row] = []

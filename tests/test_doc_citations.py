@@ -1,5 +1,6 @@
-"""Every code comment or docstring that cites a README or docs section, ``README, "Heading"`` or
-``docs/x.md, "Heading"``, cites a heading that exists (the heading itself, or its part before a colon)."""
+"""Every code comment or docstring (of the .py files, and the comments of the .toml files) that cites a
+README or docs section, ``README, "Heading"`` or ``docs/x.md, "Heading"``, cites a heading that exists
+(the heading itself, or its part before a colon)."""
 
 from __future__ import annotations
 
@@ -46,7 +47,7 @@ def test_every_cited_section_exists():
     missing = []
     count = 0
     for folder in SOURCES:
-        for path in sorted((ROOT / folder).rglob("*.py")):
+        for path in sorted(p for suffix in ("*.py", "*.toml") for p in (ROOT / folder).rglob(suffix)):
             if path == Path(__file__).resolve():  # its own examples
                 continue
             for document, heading, line in citations(path.read_text(encoding="utf-8")):
