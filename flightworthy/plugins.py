@@ -2,7 +2,7 @@
 
 Planners and controllers may be user classes named ``"package.module:Name"`` in a scenario, a batch
 file or on the command line; the built-in planners are such references too
-(:data:`planners.optimizer.OPTIMIZERS` maps ``ipso`` to ``"planners.ipso:IPSO"``, ...), so a name and
+(:data:`planners.names.OPTIMIZERS` maps ``ipso`` to ``"planners.ipso:IPSO"``, ...), so a name and
 its reference build the same object. :func:`load_plugin` imports the module, finds ``Name`` and,
 for a ``kind``, checks that it is a class with the kind's methods (:data:`PLUGIN_CONTRACTS`) that
 can be built the way that kind is built (:data:`PLUGIN_CONSTRUCTORS`), so that a wrong class is

@@ -3,7 +3,7 @@
 Scenario files, batch files and the CLI all read their names here, and each name list comes from
 where the thing itself lives, so adding one is a one-place change (docs/architecture.md, "Where to change things"):
 
-* planners: :data:`planners.optimizer.OPTIMIZERS`;
+* planners: :data:`planners.names.OPTIMIZERS` (built by :mod:`planners.optimizer`);
 * airframes: the files ``aircraft/airframes/<name>.toml`` (:func:`aircraft.airframe.airframe_names`);
 * controllers: :data:`CONTROLLERS` below (factories that import :mod:`flight` only when called);
 * plants: :data:`PLANTS`; refinements: :data:`REFINEMENTS`; turbulence levels: :data:`aircraft.plant.TURBULENCE_LEVELS`.
@@ -81,16 +81,16 @@ def options_reader(kind: str, name: str) -> Callable | None:
 
 
 def planner_names() -> tuple[str, ...]:
-    from planners.optimizer import OPTIMIZERS  # noqa: PLC0415
+    from planners.names import OPTIMIZERS  # noqa: PLC0415
 
     return tuple(OPTIMIZERS)
 
 
 def planner_available(name: str) -> bool:
-    """Whether a registered planner's optional extra (``planners.optimizer.PLANNER_EXTRAS``) is installed; plug-ins: True."""
+    """Whether a registered planner's optional extra (``planners.names.PLANNER_EXTRAS``) is installed; plug-ins: True."""
     import importlib.util  # noqa: PLC0415
 
-    from planners.optimizer import PLANNER_EXTRAS  # noqa: PLC0415
+    from planners.names import PLANNER_EXTRAS  # noqa: PLC0415
 
     extra = PLANNER_EXTRAS.get(name)
     return extra is None or importlib.util.find_spec(extra) is not None

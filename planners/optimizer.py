@@ -18,7 +18,7 @@ Every optimizer is an object with a ``name`` and one method::
   stops the run (status ``"stopped"``).
 
 Optimizers are built from a settings mapping by :func:`make_optimizer`; unknown keys are rejected
-with :class:`SettingsError`. :data:`OPTIMIZERS` maps each built-in name to its class's reference
+with :class:`SettingsError`. :data:`OPTIMIZERS` (from :mod:`planners.names`) maps each built-in name to its class's reference
 (``"ipso"`` -> ``"planners.ipso:IPSO"``); ``"package.module:Name"`` names a user optimizer, loaded by
 the one plug-in loader (:mod:`flightworthy.plugins`): a class with ``minimize`` as above, built as
 ``Name.from_options(options)`` when it has that classmethod, else as ``Name(options)``.
@@ -44,6 +44,7 @@ from flightworthy.plugins import PluginError, build_planner, is_plugin, load_plu
 from flightworthy.protocols import Optimizer
 from flightworthy.settings import Problem, SettingsError
 from flightworthy.settings import settings_from_mapping as _settings_from_mapping
+from planners.names import OPTIMIZERS, PLANNER_EXTRAS, STATE_SPACE_PLANNERS  # noqa: F401 (this module's registry names)
 from planners.path import Path
 
 
@@ -337,22 +338,7 @@ def require_run_size(population_key: str, population: int, iterations_key: str, 
 
 # --- registry -----------------------------------------------------------------------------------
 
-# name -> the plug-in reference of its class: a built-in planner is loaded and built exactly as the
-# same class named "package.module:Name" would be (flightworthy.plugins); the modules are imported
-# only when a planner is built (they import this one).
-OPTIMIZERS: dict[str, str] = {
-    "ipso": "planners.ipso:IPSO",
-    "cpso": "planners.cpso:CPSO",
-    "abc": "planners.bee_colony:BeeColony",
-    "afsa": "planners.fish_swarm:FishSwarm",
-    "cmaes": "planners.cmaes:CMAES",  # a reference beside the paper's four (docs/reference-planners.md)
-    "ompl": "planners.ompl_dubins:OMPLPlanner",  # Dubins-airplane informed RRT*: the optional extra flightworthy[ompl]
-}
-# planners whose library is an optional extra: name -> the extra's top-level module (and pip extra)
-PLANNER_EXTRAS = {"ompl": "ompl"}
-# planners that search the aircraft's state space, not the spline fitness: outside the optimizers'
-# contract suite (they return the fitness of their own path; docs/reference-planners.md)
-STATE_SPACE_PLANNERS = frozenset({"ompl"})
+# the names and their classes' references: planners/names.py (no imports, so --help lists them cheaply)
 
 
 def same_planner(name: str, other: str) -> bool:

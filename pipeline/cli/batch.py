@@ -25,6 +25,7 @@ from pipeline.config.bounds import MAX_WORKERS
 from pipeline.errors import ConfigError
 from pipeline.executors import EXECUTOR_KINDS, check_dask_address, default_workers
 from pipeline.registry import REFINEMENTS
+from planners.names import planner_list
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -38,7 +39,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dask-address", default=None, help="address of an existing Dask scheduler (with --executor dask)")
     parser.add_argument("--resume", action="store_true", help="skip jobs whose report exists with the same settings")
     parser.add_argument("--seeds", type=int, default=None, help="repetitions per combination (overrides the batch file)")
-    parser.add_argument("--planners", nargs="+", default=None, metavar="PLANNER", help="planners to run (overrides the batch file)")
+    parser.add_argument("--planners", nargs="+", default=None, metavar="PLANNER", help=f"planners to run, of {planner_list(' ', ' ')} or package.module:Name "
+                        "(overrides the batch file)")
     parser.add_argument("--root-seed", type=int, default=None, help="root seed of the job seeds (overrides the batch file)")
     parser.add_argument("--quiet", action="store_true", help="no progress on stderr, only the last line (the verdict counts)")
     add_export_option(parser)

@@ -10,13 +10,15 @@ from pipeline import registry
 from pipeline.cli.args import check_names, output_dir, parse_wind, say_no_compiler, say_terrain_notes, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 from pipeline.cli.monte_carlo import add_monte_carlo_options, fly_monte_carlo, fly_monte_carlo_of
+from planners.names import planner_list
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file or built-in name (see `flightworthy scenarios`)")
     source = parser.add_mutually_exclusive_group()
     source.add_argument("--path", type=Path, metavar="PATH_JSON", help="fly this path.json (from `flightworthy plan`)")
-    source.add_argument("--planner", metavar="NAME", help="plan first with this planner (default: the scenario's)")
+    source.add_argument("--planner", metavar="NAME", help=f"plan first with this planner: {planner_list(' | ', ' | ')} | package.module:Name "
+                        "(default: the scenario's)")
     parser.add_argument("--refine", choices=registry.REFINEMENTS, default=None,
                         help="with --planner (or no --path): NLP refinement of the planned path (default: the scenario's "
                         "[planner] refine)")

@@ -19,12 +19,13 @@ from pipeline import interrupt
 from pipeline.cli.args import CommandParser
 from pipeline.cli.console import guarded_console
 from pipeline.errors import EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_JOB_ERROR, EXIT_USAGE, ConfigError, NoPathFound
+from planners.names import planner_list
 
 # name -> (module, help). Help lives here so that --help imports nothing heavy.
 COMMANDS: dict[str, tuple[str, str]] = {
     "scenarios": ("pipeline.cli.scenarios", "list the built-in scenarios"),
     "terrain": ("pipeline.cli.terrain", "draw a scenario's terrain with start and goal"),
-    "plan": ("pipeline.cli.plan", "plan a path with ipso, cpso, abc or afsa: path.json and path.png"),
+    "plan": ("pipeline.cli.plan", f"plan a path with {planner_list()}: path.json and path.png"),
     "fly": ("pipeline.cli.fly", "fly a path in JSBSim with the NMPC or L1: flight.csv, tracking.json, flight.png"),
     "check": ("pipeline.cli.check", "check a flight log (and its planned path) against the limits; write the flyability report"),
     "export": ("pipeline.cli.export", "export a path or a flight: QGroundControl .plan, QGC WPL, KML, GeoJSON, Tacview ACMI"),

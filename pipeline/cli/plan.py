@@ -12,6 +12,7 @@ import sys
 from pipeline.cli.args import check_names, output_dir, overrides, say_terrain_notes, seed, writes_one_set
 from pipeline.cli.export import add_export_option, check_export_args, write_exports
 from pipeline.registry import REFINEMENTS
+from planners.names import planner_list
 
 
 def _budget(text: str):
@@ -41,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", metavar="SCENARIO", help="scenario file or built-in name (see `flightworthy scenarios`)")
     parser.add_argument(
         "--planner", metavar="NAME", default=None,
-        help="ipso | cpso | abc | afsa | cmaes | ompl (extra flightworthy[ompl]) | package.module:Name (default: the scenario's [planner] name)",
+        help=f"{planner_list(' | ', ' | ')} | package.module:Name (default: the scenario's [planner] name)",
     )
     parser.add_argument("--seed", type=seed, required=True, help="seed of the planner's random generator")
     parser.add_argument("--out", metavar="DIR", required=True, type=output_dir, help="output folder (created if missing)")

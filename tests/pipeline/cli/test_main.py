@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from pipeline.cli.main import main
@@ -47,6 +49,19 @@ def test_light_commands_import_no_heavy_module(argv):
             f"print(json.dumps([m for m in {HEAVY_MODULES!r} if m in sys.modules]), file=sys.stderr)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert json.loads(done.stderr.strip().splitlines()[-1]) == []
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["plan", "--help"], ["fly", "--help"], ["batch", "--help"]])
+def test_help_names_every_registered_planner(argv, capsys):
+    from pipeline.cli.main import main
+    from pipeline.registry import planner_names
+
+    with pytest.raises(SystemExit):
+        main(argv)
+    text = " ".join(capsys.readouterr().out.split())
+    assert len(planner_names()) >= 6
+    assert [name for name in planner_names() if not re.search(rf"\b{name}\b", text)] == []
+    assert "flightworthy[ompl]" in text  # the one planner with an extra says so
 
 
 def test_scenarios_reads_map_sizes_without_building_terrain(capsys):
