@@ -19,7 +19,8 @@ output, a formula. The convention a doc follows (docs/performance.md, "Docs exam
   folder, a fresh copy of the repository's files (what a clone has), with this Python's scripts
   first on ``PATH``. A command that runs ``pip install`` gets a fresh virtual environment of its
   own in that folder (the runner's own stays untouched), which the block's later commands, and
-  the blocks that continue it, use. Lines starting ``#`` are comments. In ``console`` blocks
+  the blocks that continue it, use. Each command runs on its own, so a ``cd`` lasts for its line
+  only (``cd x && cmd``). Lines starting ``#`` are comments. In ``console`` blocks
   commands start with ``$ `` and the lines after a command are its expected output: each must
   appear in order in what the command printed (``...`` matches anything).
 * Python blocks run as a script in the block's folder.
@@ -34,8 +35,10 @@ output, a formula. The convention a doc follows (docs/performance.md, "Docs exam
 Run: ``python -m bench.docs_examples`` (every example but the long ones; prints a table of
 file, line, command, exit code, seconds and result, writes ``bench/results/docs_examples.json``);
 ``--quick`` the quick ones only (what ``tests/docs/test_docs_examples.py`` runs);
-``--file DOC ...`` these documents only (``--file docs/*.md``: all but README); ``--long`` the long ones too; ``--keep`` keeps
-the folders. Exit 0 when every example that ran passed, 1 otherwise.
+``--file DOC ...`` these documents only (``--file docs/*.md``: all but README); ``--long`` the
+long ones too; ``--keep`` keeps the folders. Exit 0 when every example that ran passed, 1
+otherwise. Every example runs with ``FLIGHTWORTHY_DOCS_EXAMPLE=1`` in its environment, so a test
+suite an example runs (README's ``pytest``) skips the test that runs the docs' examples.
 """
 
 from __future__ import annotations
@@ -362,7 +365,7 @@ class Options:
 
 
 def run_doc(blocks: list[Block], parent: Path, files: list[str], options: Options,
-            on_row: Callable[[Row], None] = lambda row: None) -> list[Row]:
+            on_row: Callable[[Row], None] = lambda row: None, root: Path = ROOT) -> list[Row]:
     """Run a document's examples in order; every block's rows (passes, failures and skips)."""
     rows: list[Row] = []
     folder: Folder | None = None
@@ -380,7 +383,7 @@ def run_doc(blocks: list[Block], parent: Path, files: list[str], options: Option
                 previous_passed = False
             continue
         if not d.continues or folder is None:
-            folder = fresh_folder(parent, label, files)
+            folder = fresh_folder(parent, label, files, root)
         block_rows = run_block(block, folder, on_row)
         rows += block_rows
         previous_passed = all(r.result == "pass" for r in block_rows)
@@ -513,7 +516,7 @@ def run(docs: list[Path], options: Options, on_row: Callable[[Row], None] = lamb
     try:
         for doc in docs:
             name = str(doc.resolve().relative_to(root.resolve())) if doc.resolve().is_relative_to(root.resolve()) else str(doc)
-            rows += run_doc(read_blocks(doc, name=name), base, files, options, on_row)
+            rows += run_doc(read_blocks(doc, name=name), base, files, options, on_row, root)
     finally:
         if own and not options.keep:
             shutil.rmtree(base, ignore_errors=True)
