@@ -103,8 +103,8 @@ def mutate_document(data, rng: np.random.Generator, value=None):
     key = keys[int(rng.integers(len(keys)))]
     number = isinstance(container[key], (int, float)) and not isinstance(container[key], bool)
     if number and value is None and rng.random() < 0.6:  # a mild change, often still valid
-        factor = float(rng.choice([0.5, 0.9, 1.1, 2.0, 10.0]))
-        container[key] = max(int(container[key] * factor), 0) if isinstance(container[key], int) else container[key] * factor
+        tenths = int(rng.choice([5, 9, 11, 20, 100]))  # x 0.5 ... x 10; integers exactly (a huge int overflows a float)
+        container[key] = max(container[key] * tenths // 10, 0) if isinstance(container[key], int) else container[key] * tenths / 10
         return data
     if action == 1:
         del container[key]
