@@ -1,8 +1,8 @@
 """The docs-examples runner (``bench/docs_examples.py``): how it reads a document's blocks and their
-directives, how it runs and judges them, and every quick example of docs/*.md run as written.
+directives, how it runs and judges them, and every quick example of README.md and docs/*.md run
+as written.
 
-The convention is the runner's docstring and docs/performance.md, "Docs examples". README.md is not
-run here (its own blocks follow the same convention; ``python -m bench.docs_examples --file README.md``).
+The convention is the runner's docstring and docs/performance.md, "Docs examples".
 """
 
 from __future__ import annotations
@@ -137,10 +137,14 @@ def test_file_blocks_are_read_by_the_project_loaders(tmp_path):
 # ------------------------------------------------------------------------------------------ the docs
 
 
+def _documents() -> list[Path]:
+    return [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
 def test_the_docs_follow_the_convention():
     """No directive word a reader cannot act on, and every non-example says why."""
-    problems = [f"{b.doc}:{b.line}: {b.directive.problem or 'no reason'}" for path in sorted((ROOT / "docs").glob("*.md"))
-                for b in de.read_blocks(path, name=f"docs/{path.name}")
+    problems = [f"{b.doc}:{b.line}: {b.directive.problem or 'no reason'}" for path in _documents()
+                for b in de.read_blocks(path, name=str(path.relative_to(ROOT)))
                 if b.directive.problem or (not b.directive.example and not b.directive.reason)]
     assert not problems
 
@@ -149,8 +153,8 @@ def test_the_docs_follow_the_convention():
 @pytest.mark.jsbsim
 @pytest.mark.skipif(os.environ.get(de.RUNNING) == "1", reason="run by a docs example itself: no examples inside examples")
 def test_every_quick_example_of_the_docs_runs_as_written(tmp_path):
-    rows = de.run(sorted((ROOT / "docs").glob("*.md")), de.Options(frozenset({"quick"})), parent=tmp_path)
+    rows = de.run(_documents(), de.Options(frozenset({"quick"})), parent=tmp_path)
     ran = [r for r in rows if r.result != "skip"]
-    assert len(ran) >= 8  # the docs' quick examples: api.md, batch.md, geo.md, reference-planners.md, scenario-format.md
+    assert len(ran) >= 13  # the quick examples: README.md's, api.md, batch.md, geo.md, reference-planners.md, scenario-format.md
     failed = [f"{r.doc}:{r.line}: {r.command}: {r.detail}" for r in ran if r.result != "pass"]
     assert not failed, "docs examples that do not run as written (python -m bench.docs_examples --quick --file DOC):\n" + "\n".join(failed)
