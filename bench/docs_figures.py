@@ -43,7 +43,7 @@ class Figure:
 
 FIGURES: tuple[Figure, ...] = (
     Figure("envelope_c172p.png", ("flightworthy envelope c172p --out runs/envelope",), "runs/envelope/envelope.png",
-           'README.md, "Flyability at altitude"'),
+           'README.md, "Flyability in the air mass"'),
     Figure("export_kml_dem_front.png",
            ("flightworthy fly dem_front --seed 1 --out runs/front --export kml",
             "flightworthy export runs/front/flight.csv --path runs/front/path.json --scenario dem_front --format kml "

@@ -235,10 +235,14 @@ def test_unknown_reference_is_a_config_error():
         load_scenario("missing/dir/x.toml")
 
 
-def test_readme_example_scenario_loads_with_the_documented_defaults(tmp_path):
-    """README's annotated scenario (its first ```toml block) is a valid file whose values are the defaults."""
-    readme = (Path(__file__).resolve().parents[3] / "README.md").read_text(encoding="utf-8")
-    block = readme.split("```toml\n", 1)[1].split("```", 1)[0]
+def test_the_documented_scenario_loads_with_the_documented_defaults(tmp_path):
+    """docs/scenario-format.md's annotated scenario (its first ```toml block) is a valid file whose
+    optional sections are the defaults; README's example scenario is a valid file too."""
+    root = Path(__file__).resolve().parents[3]
+    readme_block = (root / "README.md").read_text(encoding="utf-8").split("```toml\n", 1)[1].split("```", 1)[0]
+    (tmp_path / "readme.toml").write_text(readme_block, encoding="utf-8")
+    assert load_scenario(tmp_path / "readme.toml").name == "ridge"
+    block = (root / "docs" / "scenario-format.md").read_text(encoding="utf-8").split("```toml\n", 1)[1].split("```", 1)[0]
     path = tmp_path / "readme.toml"
     path.write_text(block, encoding="utf-8")
     scenario = load_scenario(path)
