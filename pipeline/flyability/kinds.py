@@ -240,9 +240,19 @@ def window_mean(t_s: np.ndarray, values: np.ndarray, window_s: float) -> np.ndar
 
 
 def _curvature_per_m(samples: Samples) -> np.ndarray:
-    # the path through the air, |v_a x a| / |v_a|^3 (a steady wind adds nothing to the acceleration); in
-    # calm air the ground track's, the fitness's curvature
-    kappa = curvature(samples.air_velocity_mps, samples.acceleration_mps2)
+    """The curvature of the path through the air. A flown log with the aircraft's roll and airspeed: the
+    coordinated turn it flew, ``g tan|roll| / V_a^2`` (Beard & McLain sec. 9.2), which a gust that carries
+    the aircraft over the ground does not change (the ground velocity less the mean wind curves with every
+    sustained gust: a UAV banked 27.5 deg of its 30 in light turbulence read as a turn of 88 m against
+    103 m). Otherwise ``|v_a x a| / |v_a|^3`` of the ground velocity less the steady wind (which adds
+    nothing to the acceleration); in calm air the ground track's, the fitness's curvature."""
+    roll, airspeed = samples.trajectory.roll_rad, samples.trajectory.airspeed_mps
+    if samples.source == "flown" and roll is not None and airspeed is not None:
+        with np.errstate(divide="ignore"):
+            kappa = GRAVITY_MPS2 * np.tan(np.minimum(np.abs(np.asarray(roll, float)), 0.5 * math.pi - 1e-9)) \
+                / np.asarray(airspeed, float) ** 2
+    else:
+        kappa = curvature(samples.air_velocity_mps, samples.acceleration_mps2)
     return np.where(np.isfinite(kappa), kappa, np.inf)  # a cusp (zero speed) exceeds any limit
 
 

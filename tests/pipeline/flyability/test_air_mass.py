@@ -73,6 +73,25 @@ def test_a_turn_beyond_the_bank_limit_is_too_tight_in_any_wind(uav_limits):
         assert {"curvature", "bank"} <= kinds
 
 
+def test_a_gust_that_carries_the_aircraft_is_not_a_tighter_turn(uav_limits):
+    # a 27 deg turn through the air while a gust from the side builds to 4 m/s over 4 s: over the
+    # ground (less the mean wind) the track bends with the gust, the aircraft's turn does not
+    t, p, v = _turning(27.0, seconds=60.0)
+    mean = np.array([-8.0, 0.0, 0.0])
+    gust_y = 4.0 * np.clip((t - 20.0) / 4.0, 0.0, 1.0) * (t < 34.0) * np.clip((38.0 - t) / 4.0, 0.0, 1.0)
+    wind = np.column_stack([np.full_like(t, mean[0]), gust_y, np.zeros_like(t)])
+    drift = np.cumsum(wind, axis=0) * 0.05
+    log = Trajectory(t, p + drift + [0.0, 0.0, 300.0], v + wind, roll_rad=np.full(len(t), math.radians(27.0)),
+                     airspeed_mps=np.full(len(t), AIRSPEED), wind_x_mps=wind[:, 0], wind_y_mps=wind[:, 1],
+                     wind_z_mps=wind[:, 2])
+    result = check(log, uav_limits, Flat(), source="flown", tolerance=0.02, wind_mps=mean)
+    assert not [x for x in result.violations if x.kind in ("curvature", "bank")]
+    # the same log without its roll: the kinematic reading of the ground track less the mean wind
+    bare = Trajectory(t, log.position_m, log.velocity_mps, airspeed_mps=log.airspeed_mps)
+    kinematic = check(bare, uav_limits, Flat(), source="flown", tolerance=0.02, wind_mps=mean)
+    assert float(kinematic.series["curvature"].max()) > 1.02 * float(result.series["curvature"].max())
+
+
 @pytest.mark.parametrize(("bank_deg", "too_tight"), [(28.0, False), (33.0, True)])
 def test_a_slow_turn_is_judged_at_the_bank_limit_at_its_own_airspeed(uav_limits, bank_deg, too_tight):
     # slowed to 21 m/s (climbing behind its plan), 28 deg of bank turns on a 90 m radius: tighter than the
