@@ -27,6 +27,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.helpers.tiny_scenario import TINY_BODY
+
 # ------------------------------------------------------------------------------------------ timings
 
 # Run-to-run timings are not results: wall clock, CPU time, solver times, real-time factors, creation time.
@@ -80,19 +82,7 @@ def report_set():
 # A small valid scenario with every section the tests need (batch jobs label themselves by its aircraft and
 # wind). It replaces a 100 m copy of the same idea in the fitness-reading and planner-option tests, which
 # only needed some valid scenario to add one table to.
-TINY_SCENARIO = """
-[terrain]
-kind = "gaussian"
-size_m = [1000.0, 1000.0]
-ceiling_m = 400.0
-peaks = [ { x_m = 500.0, y_m = 500.0, h_m = 60.0, sx_m = 150.0, sy_m = 150.0 } ]
-[start]
-position_m = [100.0, 100.0, 120.0]
-[goal]
-position_m = [900.0, 900.0, 120.0]
-[aircraft]
-name = "aerosonde"
-[wind]
+TINY_SCENARIO = "\n" + TINY_BODY + """[wind]
 speed_mps = 3.0
 from_deg = 90.0
 turbulence = "light"

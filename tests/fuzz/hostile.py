@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from tests.helpers.fuzz import builtin_documents, toml_text
+from tests.helpers.tiny_scenario import TINY_BODY
 
 REFUSED = frozenset({2})
 JUDGED = frozenset({0, 1})
@@ -67,19 +68,7 @@ def _main_quiet(argv: list[str]) -> int:
         return main([str(a) for a in argv])
 
 
-TINY = """name = "tiny"
-[terrain]
-kind = "gaussian"
-size_m = [1000.0, 1000.0]
-ceiling_m = 400.0
-peaks = [ { x_m = 500.0, y_m = 500.0, h_m = 60.0, sx_m = 150.0, sy_m = 150.0 } ]
-[start]
-position_m = [100.0, 100.0, 120.0]
-[goal]
-position_m = [900.0, 900.0, 120.0]
-[aircraft]
-name = "aerosonde"
-"""
+TINY = 'name = "tiny"\n' + TINY_BODY
 ASC = "ncols 20\nnrows 20\nxllcorner 500000\nyllcorner 4000000\ncellsize 50\nNODATA_value -9999\n" + \
       "\n".join(" ".join(str(10 + r + c) for c in range(20)) for r in range(20)) + "\n"
 DEM_SCENARIO = ('name = "grid"\n[terrain]\nkind = "dem"\nfile = "grid.asc"\nceiling_m = 600.0\n[start]\nposition_m = [100.0, 100.0, 200.0]\n'

@@ -34,20 +34,9 @@ from pipeline.batch.jobs import JobSpec, expand_jobs, job_scenario
 from pipeline.config.batch_file import scenario_batch
 from pipeline.errors import EXIT_INTERRUPTED
 from pipeline.progress import Silent
+from tests.helpers.tiny_scenario import TINY_BODY
 
-SCENARIO = """name = "interrupted"
-[terrain]
-kind = "gaussian"
-size_m = [1000.0, 1000.0]
-ceiling_m = 400.0
-peaks = [ { x_m = 500.0, y_m = 500.0, h_m = 60.0, sx_m = 150.0, sy_m = 150.0 } ]
-[start]
-position_m = [100.0, 100.0, 120.0]
-[goal]
-position_m = [900.0, 900.0, 120.0]
-[aircraft]
-name = "aerosonde"
-[limits]
+SCENARIO = 'name = "interrupted"\n' + TINY_BODY + """[limits]
 mode = "aircraft"
 [planner]
 budget = "equal"
