@@ -31,6 +31,7 @@ import numpy as np
 from aircraft.airframe import load_airframe
 from aircraft.jsbsim_plant import JSBSimPlant
 from aircraft.point_mass import PointMassPlant, lags_of
+from bench.machine import load_average
 from flight.closed_loop import fly, initial_condition
 from flight.l1 import L1Controller
 from flight.log import tracking_summary
@@ -190,13 +191,6 @@ def suite_speed(rows: list, quick: bool) -> None:
               f"{100 * t['loop_cpu_share']:5.0f}% {ceiling:10.0f} {fraction:10.2f}", flush=True)
 
 
-def _load_average() -> list:
-    """The 1, 5 and 15 minute load averages when the run ends (empty where the system has none)."""
-    try:
-        return [round(x, 2) for x in os.getloadavg()]
-    except (AttributeError, OSError):
-        return []
-
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -208,11 +202,11 @@ def main(argv=None) -> int:
         accuracy(args.quick, rows)
     speed(rows)
     suite_speed(rows, args.quick)
-    print(f"  load average at the end (1, 5, 15 min): {', '.join(f'{x:g}' for x in _load_average())} "
+    print(f"  load average at the end (1, 5, 15 min): {', '.join(f'{x:g}' for x in load_average())} "
           f"on {os.cpu_count()} cores")
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     payload = {"benchmark": "tracking", "date": time.strftime("%Y-%m-%d %H:%M:%S"), "python": sys.version.split()[0],
-               "machine": platform.machine(), "load_average": _load_average(), "fast": FAST, "converged": CONVERGED, "rows": rows}
+               "machine": platform.machine(), "load_average": load_average(), "fast": FAST, "converged": CONVERGED, "rows": rows}
     RESULTS.write_text(json.dumps(payload, indent=2, allow_nan=False) + "\n")
     print(f"\nwrote {RESULTS}")
     return 0

@@ -63,6 +63,7 @@ from pathlib import Path
 import numpy as np
 
 from aircraft.airframe import AirframeFileError, load_airframe
+from bench.machine import load_average
 from flight.paths import helix, s_curve_climb
 from pipeline.config.scenario import LimitsConfig, parse_scenario
 from pipeline.flyability.limits import DEFAULT_PLANNING_MARGIN, resolve_limits
@@ -355,12 +356,6 @@ def _print_by_path(rows: list[dict]) -> None:
             print(f"  {airframe_name:9s} {turbulence:10s} " + " ".join(f"{c:>15s}" for c in cells))
 
 
-def _load_average() -> list:
-    try:
-        return [round(x, 2) for x in os.getloadavg()]
-    except (AttributeError, OSError):
-        return []
-
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -381,11 +376,11 @@ def main(argv=None) -> int:
     _print_margins(margins)
     elapsed_s = time.time() - started
     print(f"  {len(flights)} flights in {elapsed_s:.0f} s wall; load average at the end (1, 5, 15 min): "
-          f"{', '.join(f'{x:g}' for x in _load_average())} on {os.cpu_count()} cores")
+          f"{', '.join(f'{x:g}' for x in load_average())} on {os.cpu_count()} cores")
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     payload = {"benchmark": "tracking_margins", "date": time.strftime("%Y-%m-%d %H:%M:%S"),
                "command": "python -m bench.bench_tracking_margins" + (" " + " ".join(argv if argv is not None else sys.argv[1:])).rstrip(),
-               "python": sys.version.split()[0], "machine": platform.machine(), "load_average": _load_average(),
+               "python": sys.version.split()[0], "machine": platform.machine(), "load_average": load_average(),
                "wall_time_s": elapsed_s, "seeds": seeds, "wind_from_deg": list(directions), "wind_mps": WIND_MPS,
                "rate_hz": RATE_HZ, "start_s": START_S, "planning_margin": DEFAULT_PLANNING_MARGIN, "round_to_m": ROUND_TO_M,
                "cells": cells, "by_path": paths, "margins": margins, "flights": flights}

@@ -1,10 +1,20 @@
-"""What the machine itself was doing during a benchmark: the hypervisor's CPU steal (Linux only).
+"""What the machine itself was doing during a benchmark: the hypervisor's CPU steal (Linux only), the load.
 
 On a shared virtual machine other guests take CPU time from ours ("steal"); a benchmark that
 reports it lets a reader tell a slow run of the code from a run on a busy host.
 """
 
 from __future__ import annotations
+
+import os
+
+
+def load_average() -> list[float]:
+    """The 1, 5 and 15 minute load averages now (empty where the system has none)."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except (AttributeError, OSError):
+        return []
 
 
 def cpu_ticks() -> list[int] | None:
