@@ -175,22 +175,23 @@ class BSplineBasis:
         return Path(waypoints_m=controls, samples_m=self.B0 @ controls, d1_m=self.B1 @ controls, d2_m=self.B2 @ controls)
 
 
+def _samples_on(basis_class, least_points: int, path: Path, atol_m: float) -> bool:
+    """Whether ``path``'s samples are ``basis_class``'s curve through (or on) its waypoints at uniform parameter."""
+    points, samples = path.waypoints_m, path.samples_m
+    if len(points) < least_points or len(samples) < 3:
+        return False
+    basis = basis_class(len(points) - 2, len(samples))
+    return bool(np.allclose(basis.B0 @ points, samples, rtol=0.0, atol=atol_m))
+
+
 def is_bspline_path(path: Path, atol_m: float = 1e-6) -> bool:
     """Whether ``path``'s samples are its control points' :class:`BSplineBasis` curve at uniform parameter."""
-    controls, samples = path.waypoints_m, path.samples_m
-    if len(controls) < 4 or len(samples) < 3:
-        return False
-    basis = BSplineBasis(len(controls) - 2, len(samples))
-    return bool(np.allclose(basis.B0 @ controls, samples, rtol=0.0, atol=atol_m))
+    return _samples_on(BSplineBasis, 4, path, atol_m)
 
 
 def is_spline_path(path: Path, atol_m: float = 1e-6) -> bool:
     """Whether ``path``'s samples are its waypoints' spline sampled at uniform parameter (the planners' own form)."""
-    waypoints, samples = path.waypoints_m, path.samples_m
-    if len(waypoints) < 2 or len(samples) < 3:
-        return False
-    basis = SplineBasis(len(waypoints) - 2, len(samples))
-    return bool(np.allclose(basis.B0 @ waypoints, samples, rtol=0.0, atol=atol_m))
+    return _samples_on(SplineBasis, 2, path, atol_m)
 
 
 def resample(path: Path, spacing_m: float, *, max_samples: int) -> Path:
