@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -91,6 +92,19 @@ def environment_variable(name: str) -> str | None:
 def toy_job(spec: JobSpec, out_root: str) -> object:
     """The toy job kind (picklable: a module-level function)."""
     return execute_job(spec, out_root, toy_body)
+
+
+def kill_after_reports(out: Path, reports: int, *arguments: str, env: dict) -> int:
+    """Run this script on ``out`` with ``arguments`` in a session of its own and SIGKILL the whole session
+    once ``reports`` job reports exist there (or after 60 s): a batch killed mid-run. Returns its pid."""
+    process = subprocess.Popen([sys.executable, __file__, str(out), *arguments], env=env,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 60
+    while len(list(out.glob("*/*/seed-*/report.json"))) < reports and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    return process.pid
 
 
 def main(argv=None) -> int:

@@ -5,10 +5,8 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -83,14 +81,8 @@ def test_two_batches_started_together_one_runs_one_exits_2_then_resume_is_identi
 def test_a_killed_batch_leaves_a_stale_lock_that_the_next_takes_over(tmp_path, report_set):
     env = {**os.environ, "FW_TESTKIT_SLOW_S": "0.3"}
     out = tmp_path / "out"
-    process = subprocess.Popen([sys.executable, str(SCRIPT), str(out), "--workers", "2"], env=env,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.monotonic() + 60
-    while len(list(out.glob("*/*/seed-*/report.json"))) < 3 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
-    assert read_holder(out)["pid"] == process.pid  # the file still names the dead holder
+    pid = batch_testkit.kill_after_reports(out, 3, "--workers", "2", env=env)
+    assert read_holder(out)["pid"] == pid  # the file still names the dead holder
     resumed = subprocess.run([sys.executable, str(SCRIPT), str(out), "--workers", "2", "--resume"], env=env, capture_output=True,
                              text=True, timeout=180)
     assert resumed.returncode == 0, resumed.stderr

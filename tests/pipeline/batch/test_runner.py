@@ -118,13 +118,7 @@ def test_kill_9_of_the_whole_batch_then_resume_gives_the_identical_set(tmp_path,
     assert len(expected) == 18
 
     killed = tmp_path / "killed"
-    process = subprocess.Popen([sys.executable, str(script), str(killed), "--workers", "2"], env=env,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.monotonic() + 60
-    while len(list(killed.glob("*/*/seed-*/report.json"))) < 5 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    os.killpg(process.pid, signal.SIGKILL)
-    process.wait()
+    batch_testkit.kill_after_reports(killed, 5, "--workers", "2", env=env)
     partial = len(list(killed.glob("*/*/seed-*/report.json")))
     assert 5 <= partial < 18
     assert not (killed / "summary.csv").exists()
